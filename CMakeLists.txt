@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.22)
+project(aippms VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(AIPPMS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(AIPPMS_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+# Plugins live in one folder so the registry finds them next to the build or install.
+set(AIPPMS_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/aippms/plugins")
+set(AIPPMS_BUILD_PLUGIN_DIR "${PROJECT_BINARY_DIR}/plugins")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/lib")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options filesystem)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+
+add_subdirectory(framework)
+include(cmake/AippmsPlugin.cmake)
+
+file(GLOB _plugin_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/plugins/* ${PROJECT_SOURCE_DIR}/problems/* ${PROJECT_SOURCE_DIR}/solvers/*)
+foreach(_dir IN LISTS _plugin_dirs)
+  if(EXISTS "${_dir}/CMakeLists.txt")
+    add_subdirectory("${_dir}")
+  endif()
+endforeach()
+
+if(AIPPMS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(AIPPMS_BUILD_BENCH AND EXISTS "${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()

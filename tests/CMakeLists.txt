@@ -1,0 +1,19 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test binary for the whole suite (links once); test files mirror the source tree.
+file(GLOB_RECURSE AIPPMS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(aippms_tests ${AIPPMS_TEST_SOURCES})
+target_link_libraries(aippms_tests PRIVATE aippms_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+target_include_directories(aippms_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(aippms_tests PRIVATE
+  AIPPMS_TEST_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}"
+  AIPPMS_TEST_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"
+  AIPPMS_CLI_PATH="$<TARGET_FILE:aippms>"
+  AIPPMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AIPPMS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_precompile_headers(aippms_tests PRIVATE <gtest/gtest.h> <Eigen/Dense> <vector> <string>)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
+  add_subdirectory(fixtures)
+endif()
+gtest_discover_tests(aippms_tests DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
