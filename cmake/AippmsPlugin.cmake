@@ -2,9 +2,9 @@
 #   Builds one aippms plugin: a MODULE library linked against aippms::core, with hidden visibility,
 #   named libaippms_<NAME>.so. In the aippms tree it lands in the build's plugin folder and installs
 #   into the installed plugin folder; out of tree it lands in ${CMAKE_BINARY_DIR}/plugins (or
-#   OUTPUT_DIRECTORY dir), which is what `aippms --plugin-path` or AIPPMS_PLUGIN_PATH should point at.
+#   OUTPUT_DIRECTORY dir; NO_INSTALL keeps a test fixture out of the install), which is what `aippms --plugin-path` or AIPPMS_PLUGIN_PATH should point at.
 function(aippms_add_plugin NAME)
-  cmake_parse_arguments(ARG "" "OUTPUT_DIRECTORY" "SOURCES" ${ARGN})
+  cmake_parse_arguments(ARG "NO_INSTALL" "OUTPUT_DIRECTORY" "SOURCES" ${ARGN})
   if(NOT ARG_SOURCES)
     message(FATAL_ERROR "aippms_add_plugin(${NAME}): SOURCES is required")
   endif()
@@ -27,7 +27,8 @@ function(aippms_add_plugin NAME)
     VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}")
   target_compile_options(${target} PRIVATE -Wall -Wextra)
-  if(DEFINED AIPPMS_PLUGIN_INSTALL_DIR AND PROJECT_NAME STREQUAL "aippms")
+  set_property(GLOBAL APPEND PROPERTY AIPPMS_PLUGIN_TARGETS ${target})
+  if(DEFINED AIPPMS_PLUGIN_INSTALL_DIR AND PROJECT_NAME STREQUAL "aippms" AND NOT ARG_NO_INSTALL)
     set_target_properties(${target} PROPERTIES INSTALL_RPATH "$ORIGIN/../..")
     install(TARGETS ${target} LIBRARY DESTINATION ${AIPPMS_PLUGIN_INSTALL_DIR})
   endif()

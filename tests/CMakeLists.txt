@@ -16,4 +16,8 @@ target_precompile_headers(aippms_tests PRIVATE <gtest/gtest.h> <Eigen/Dense> <ve
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
   add_subdirectory(fixtures)
 endif()
+get_property(_plugin_targets GLOBAL PROPERTY AIPPMS_PLUGIN_TARGETS)
+if(_plugin_targets)
+  add_dependencies(aippms_tests ${_plugin_targets})
+endif()
 gtest_discover_tests(aippms_tests DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

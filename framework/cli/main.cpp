@@ -1,3 +1,56 @@
+// aippms: the command-line front end. Every user-facing error is one line on stderr and exit code 2
+// (a usage error) or 1 (anything else).
 #include <cstdio>
+#include <fmt/format.h>
+#include <string>
+#include <vector>
+
+#include "aippms/error.hpp"
+#include "aippms/plugin.hpp"
 #include "aippms/version.hpp"
-int main() { std::printf("aippms %s\n", AIPPMS_VERSION_STRING); return 0; }
+#include "cli.hpp"
+
+namespace {
+
+constexpr const char* usage = R"(usage: aippms <command> [options]
+
+commands:
+  list [--kind problem|belief|solver|rollout]   every component, with its summary
+  describe NAME                                 a component's parameters, types, defaults and help
+  run [--problem P] [--belief B] [--solver S] [--set key=value ...]
+      [--trials N] [--seed S] [--jobs J] [--out DIR]
+                                                run trials and print a summary
+
+options for every command:
+  --plugin-path DIR   also load plugins from DIR (repeatable; after AIPPMS_PLUGIN_PATH)
+  --help              the command's own options
+  --version           print the version and the plugin ABI tag
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(usage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version") {
+    fmt::print("aippms {}\nplugin ABI {}\n", AIPPMS_VERSION_STRING, AIPPMS_ABI_TAG);
+    return 0;
+  }
+  const std::string command = args[0];
+  args.erase(args.begin());
+  try {
+    if (command == "list") return aippms::cli::list_command(args);
+    if (command == "describe") return aippms::cli::describe_command(args);
+    if (command == "run") return aippms::cli::run_command(args);
+    throw aippms::UsageError(fmt::format("unknown command '{}' (commands: list, describe, run; see aippms --help)", command));
+  } catch (const aippms::UsageError& e) {
+    fmt::print(stderr, "aippms: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "aippms: error: {}\n", e.what());
+    return 1;
+  }
+}

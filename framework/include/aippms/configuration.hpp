@@ -1,0 +1,69 @@
+#pragma once
+// Resolving a run's components and parameters: which plugins are selected (problem, belief, solver and,
+// if the solver takes one, its rollout policy) and the value of every declared parameter.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aippms/registry.hpp"
+
+namespace aippms {
+
+// One `key=value` or `component.key=value`, from the command line or an experiment file.
+struct Setting {
+  std::string component;  // empty: whichever selected component declares the key
+  std::string key;
+  ParamValue value;       // a string is parsed by the parameter's type; typed values are checked
+  bool from_text = true;  // true: `value` holds the text as typed (command line)
+  std::string origin;     // "--set" or "file.toml:12", for messages
+};
+// Parses "key=value" or "component.key=value"; throws UsageError for a malformed setting.
+AIPPMS_API Setting parse_setting(const std::string& text, const std::string& origin = "--set");
+
+struct Component {
+  const PluginRecord* plugin = nullptr;
+  ParamValues values;
+  const std::string& name() const { return plugin->descriptor.name; }
+};
+
+struct RunConfiguration {
+  Component problem, belief, solver;
+  std::optional<Component> rollout;
+  std::vector<const Component*> selected() const;
+  // "rover+gp+mcts_dpw(random)", for summaries.
+  std::string label() const;
+};
+
+// Selects the plugins and applies the settings. A key declared by no selected component, or by two
+// without qualification, a malformed value, a value out of range: UsageError naming component and key.
+// Also refuses a solver whose requirements the problem does not meet.
+AIPPMS_API RunConfiguration resolve_configuration(const Registry& registry, const std::string& problem,
+                                                  const std::string& belief, const std::string& solver,
+                                                  const std::vector<Setting>& settings);
+
+}  // namespace aippms
+
+namespace aippms {
+
+// Runs `work` (a call into plugin code) so that any exception reaches the caller as the core's own
+// error naming the plugin and the operation: a UsageError stays a UsageError, anything else becomes a
+// PluginError.
+template <class Work>
+auto call_plugin(const std::string& plugin, const char* operation, Work&& work) -> decltype(work());
+AIPPMS_API [[noreturn]] void rethrow_from_plugin(const std::string& plugin, const char* operation);
+
+template <class Work>
+auto call_plugin(const std::string& plugin, const char* operation, Work&& work) -> decltype(work()) {
+  try {
+    return work();
+  } catch (...) {
+    rethrow_from_plugin(plugin, operation);
+  }
+}
+
+AIPPMS_API std::shared_ptr<Problem> make_problem(const Component& component, std::uint64_t instance_seed);
+AIPPMS_API std::shared_ptr<BeliefModel> make_belief_model(const Component& component);
+AIPPMS_API std::shared_ptr<Solver> make_solver(const Component& component);
+AIPPMS_API std::shared_ptr<RolloutPolicy> make_rollout(const Component& component);
+
+}  // namespace aippms

@@ -1,0 +1,139 @@
+#pragma once
+// The POMDP layer: small abstract interfaces in the spirit of POMDPs.jl (gen, actions, isterminal,
+// discount, update, solve, action). States, observations and beliefs are opaque to solvers.
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aippms/export.hpp"
+#include "aippms/random.hpp"
+
+namespace aippms {
+
+// Actions are small integer ids; a problem names them.
+using Action = int;
+constexpr Action no_action = -1;
+
+class AIPPMS_API State {
+ public:
+  virtual ~State() = default;
+  virtual std::unique_ptr<State> clone() const = 0;
+};
+
+// Observations key the children of POMCP's observation nodes, so they provide hash and equality.
+class AIPPMS_API Observation {
+ public:
+  virtual ~Observation() = default;
+  virtual std::unique_ptr<Observation> clone() const = 0;
+  virtual std::size_t hash() const = 0;
+  virtual bool equals(const Observation& other) const = 0;
+};
+
+// What a problem can do beyond the minimum (declared in its plugin descriptor), so that an impossible
+// solver combination is refused before a run starts.
+struct ProblemCapabilities {
+  bool field = false;                   // an AIPPMS FieldProblem (location graph + hidden field)
+  bool belief_reward = false;           // defines the belief-dependent reward (MCTS-DPW on the belief MDP)
+  bool observation_likelihood = false;  // POMCPOW's particle weights
+  bool sweep = false;                   // a grid from the bottom-left to the top-right with up/down/right moves and a sampling action (raster)
+};
+
+// A generative POMDP.
+class AIPPMS_API Problem {
+ public:
+  virtual ~Problem() = default;
+  virtual std::unique_ptr<State> initial_state(Rng& rng) const = 0;
+  // Feasible actions only ("action pruning"); empty at a terminal state.
+  virtual void actions(const State& state, std::vector<Action>& out) const = 0;
+  // Moves `state` to the next state in place, writes the observation and returns the reward. In place,
+  // because tree search steps particles millions of times.
+  virtual double step(State& state, Action action, Rng& rng, Observation& observation) const = 0;
+  virtual std::unique_ptr<Observation> make_observation() const = 0;
+  virtual bool is_terminal(const State& state) const = 0;
+  virtual double discount() const { return 1.0; }
+  // p(observation | state, action, next_state). Needed by POMCPOW; the default throws Error.
+  virtual double observation_likelihood(const State& state, Action action, const State& next_state,
+                                        const Observation& observation) const;
+  virtual int action_count() const = 0;
+  virtual std::string action_name(Action action) const = 0;
+  // A short name used in messages ("rover", "isrs").
+  virtual std::string name() const = 0;
+};
+
+// An immutable belief. update() returns a new belief and leaves this one valid (tree search keeps both).
+class AIPPMS_API Belief {
+ public:
+  virtual ~Belief() = default;
+  virtual std::unique_ptr<State> sample(Rng& rng) const = 0;
+  virtual std::shared_ptr<const Belief> update(Action action, const Observation& observation) const = 0;
+  // The feasible actions, through the fully observed part of the state.
+  virtual void actions(std::vector<Action>& out) const = 0;
+  virtual bool is_terminal() const = 0;
+};
+
+// Plugin kind `belief`: builds the initial belief for a problem instance.
+class AIPPMS_API BeliefModel {
+ public:
+  virtual ~BeliefModel() = default;
+  // Throws UsageError if the model cannot represent this problem's beliefs.
+  virtual std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem) const = 0;
+};
+
+// Plugin kind `rollout`: estimates leaf values. A rollout is given the sampled state (POMCP) or the
+// belief (MCTS-DPW on the belief MDP), or both (POMCP-GCB carries a belief along the path).
+struct RolloutInput {
+  const Problem& problem;
+  const State* state = nullptr;
+  const Belief* belief = nullptr;
+};
+class AIPPMS_API RolloutPolicy {
+ public:
+  virtual ~RolloutPolicy() = default;
+  // no_action if nothing is feasible.
+  virtual Action action(const RolloutInput& input, Rng& rng) const = 0;
+  // True if the policy reads the belief (the solver must then carry one along the tree path).
+  virtual bool needs_belief() const { return false; }
+};
+
+// What one planning call did.
+struct PlanStatistics {
+  long iterations = 0;
+  long nodes = 0;
+  int max_depth = 0;
+  double wall_ms = 0.0;
+};
+enum class PlanStatus {
+  ok,               // `action` is a feasible action
+  mission_failure,  // a policy that ignores feasibility (raster) cannot reach the goal within the budget
+};
+struct Plan {
+  Action action = no_action;
+  PlanStatus status = PlanStatus::ok;
+  PlanStatistics statistics;
+};
+
+class AIPPMS_API Planner {
+ public:
+  virtual ~Planner() = default;
+  // `world` is the true state when the run says planner_model = oracle (reproducing the reference code,
+  // whose planner simulates with the real world); otherwise null and the planner must only use `belief`.
+  virtual Plan plan(const Belief& belief, const State* world) = 0;
+};
+
+struct PlanningContext {
+  std::shared_ptr<const Problem> problem;
+  std::shared_ptr<const BeliefModel> belief_model;
+  std::shared_ptr<const RolloutPolicy> rollout;  // null if the solver takes none
+  std::uint64_t seed = 0;
+};
+
+// Plugin kind `solver`: configured by its parameters, makes one planner per trial.
+class AIPPMS_API Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual std::unique_ptr<Planner> planner(const PlanningContext& context) const = 0;
+};
+
+}  // namespace aippms

@@ -1,0 +1,177 @@
+#include "aippms/registry.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <fmt/format.h>
+#include <mutex>
+
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+
+#include "aippms/error.hpp"
+
+namespace aippms {
+
+const char* to_string(PluginKind kind) {
+  switch (kind) {
+    case PluginKind::problem: return "problem";
+    case PluginKind::belief: return "belief";
+    case PluginKind::solver: return "solver";
+    case PluginKind::rollout: return "rollout";
+  }
+  return "?";
+}
+
+namespace {
+
+// Libraries are kept until the process exits: unloading a plugin while any object, vtable or exception
+// from it is alive crashes, and the gain is nil for a command-line tool.
+void keep_loaded(boost::dll::shared_library library) {
+  static std::mutex mutex;
+  static auto* libraries = new std::vector<boost::dll::shared_library>();  // never destroyed, on purpose
+  std::lock_guard lock(mutex);
+  libraries->push_back(std::move(library));
+}
+
+bool is_shared_object_name(const std::filesystem::path& file) {
+  const std::string name = file.filename().string();
+  return name.size() > 3 && (name.ends_with(".so") || name.find(".so.") != std::string::npos);
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::vector<std::string> closest_names(const std::string& name, const std::vector<std::string>& candidates,
+                                       std::size_t how_many) {
+  std::vector<std::pair<std::size_t, std::string>> scored;
+  for (const auto& c : candidates) scored.emplace_back(edit_distance(name, c), c);
+  std::stable_sort(scored.begin(), scored.end(), [](auto& x, auto& y) { return x.first < y.first; });
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < scored.size() && i < how_many; ++i) out.push_back(scored[i].second);
+  return out;
+}
+
+std::vector<std::filesystem::path> Registry::default_search_path(const std::vector<std::filesystem::path>& extra) {
+  std::vector<std::filesystem::path> folders;
+  // The folder next to the core library: <libdir>/aippms/plugins when installed, <build>/plugins in a build.
+  const std::filesystem::path core_dir = boost::dll::this_line_location().parent_path().string();
+  for (const auto& candidate : {core_dir / "aippms" / "plugins", core_dir.parent_path() / "plugins"}) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(candidate, ec)) {
+      folders.push_back(candidate);
+      break;
+    }
+  }
+  if (const char* env = std::getenv("AIPPMS_PLUGIN_PATH")) {
+    std::string path = env;
+    std::size_t begin = 0;
+    while (begin <= path.size()) {
+      const std::size_t end = std::min(path.find(':', begin), path.size());
+      if (end > begin) folders.emplace_back(path.substr(begin, end - begin));
+      begin = end + 1;
+    }
+  }
+  folders.insert(folders.end(), extra.begin(), extra.end());
+  return folders;
+}
+
+void Registry::scan(const std::vector<std::filesystem::path>& folders) {
+  for (const auto& folder : folders) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec)) {
+      diagnostics_.push_back({folder, "not a folder; no plugins loaded from it"});
+      continue;
+    }
+    std::vector<std::filesystem::path> files;
+    for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
+      if (entry.is_regular_file(ec)) files.push_back(entry.path());
+    std::sort(files.begin(), files.end());  // a fixed order, so "first one wins" means the same everywhere
+    for (const auto& file : files) load_file(file);
+  }
+}
+
+void Registry::load_file(const std::filesystem::path& file) {
+  auto diagnose = [&](std::string reason) { diagnostics_.push_back({file, std::move(reason)}); };
+  if (!is_shared_object_name(file)) {
+    diagnose("skipped: not a shared object (plugins are .so files)");
+    return;
+  }
+  boost::dll::shared_library library;
+  try {
+    library.load(file.string(), boost::dll::load_mode::rtld_lazy | boost::dll::load_mode::rtld_local);
+  } catch (const std::exception& e) {
+    diagnose(fmt::format("not a loadable shared object ({})", e.what()));
+    return;
+  }
+  if (!library.has("aippms_abi_tag") || !library.has("aippms_plugin")) {
+    diagnose("a shared object without the aippms plugin factory (AIPPMS_PLUGIN missing)");
+    return;
+  }
+  // Plain data: reading it runs none of the plugin's code.
+  const char* tag = &library.get<const char>("aippms_abi_tag");
+  if (std::string(tag) != AIPPMS_ABI_TAG) {
+    diagnose(fmt::format("built for ABI '{}', but this aippms is '{}'; rebuild the plugin", tag, AIPPMS_ABI_TAG));
+    return;
+  }
+  PluginDescriptor descriptor;
+  try {
+    descriptor = library.get_alias<PluginDescriptor()>("aippms_plugin")();
+  } catch (const std::exception& e) {
+    diagnose(fmt::format("the plugin factory threw: {}", e.what()));
+    return;
+  }
+  if (descriptor.name.empty()) {
+    diagnose("the plugin descriptor has no name");
+    return;
+  }
+  if (const PluginRecord* existing = find(descriptor.name)) {
+    diagnose(fmt::format("ignored: the name '{}' is already taken by {}", descriptor.name, existing->file.string()));
+    return;
+  }
+  keep_loaded(std::move(library));
+  plugins_.push_back({std::move(descriptor), file});
+}
+
+const PluginRecord* Registry::find(const std::string& name) const {
+  for (const auto& p : plugins_)
+    if (p.descriptor.name == name) return &p;
+  return nullptr;
+}
+
+const PluginRecord& Registry::require(const std::string& name, std::optional<PluginKind> kind) const {
+  const PluginRecord* record = find(name);
+  if (record && (!kind || record->descriptor.kind == *kind)) return *record;
+  std::vector<std::string> names;
+  for (const auto& p : plugins_)
+    if (!kind || p.descriptor.kind == *kind) names.push_back(p.descriptor.name);
+  const std::string what = kind ? fmt::format("unknown {}", to_string(*kind)) : std::string("unknown component");
+  std::string message = fmt::format("{} '{}'", what, name);
+  if (record) message += fmt::format(" ('{}' is a {})", name, to_string(record->descriptor.kind));
+  const auto near = closest_names(name, names);
+  if (!near.empty()) message += fmt::format("; closest: {}", fmt::join(near, ", "));
+  else message += "; no plugins found (check --plugin-path or AIPPMS_PLUGIN_PATH)";
+  throw UsageError(message);
+}
+
+std::vector<const PluginRecord*> Registry::of_kind(PluginKind kind) const {
+  std::vector<const PluginRecord*> out;
+  for (const auto& p : plugins_)
+    if (p.descriptor.kind == kind) out.push_back(&p);
+  return out;
+}
+
+}  // namespace aippms

@@ -1,0 +1,1 @@
+aippms_add_plugin(random SOURCES random_rollout.cpp)

@@ -1,0 +1,66 @@
+#pragma once
+// Test access to the in-tree plugins: every test goes through the registry and the public interfaces,
+// as a user's run does.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aippms/configuration.hpp"
+#include "aippms/field.hpp"
+#include "aippms/registry.hpp"
+
+namespace aippms::test {
+
+// The registry over the build's plugin folder (loaded once).
+inline const Registry& plugins() {
+  static const Registry registry(std::vector<std::filesystem::path>{AIPPMS_TEST_PLUGIN_DIR});
+  return registry;
+}
+
+inline std::vector<Setting> settings(const std::vector<std::string>& texts) {
+  std::vector<Setting> out;
+  for (const auto& t : texts) out.push_back(parse_setting(t, "test"));
+  return out;
+}
+
+// A resolved configuration of the given components with `key=value` settings.
+inline RunConfiguration configure(const std::string& problem, const std::string& belief, const std::string& solver,
+                                  const std::vector<std::string>& texts = {}) {
+  return resolve_configuration(plugins(), problem, belief, solver, settings(texts));
+}
+
+// A problem plugin alone, with its own parameters set from `key=value` texts.
+inline std::shared_ptr<Problem> make_problem(const std::string& name, const std::vector<std::string>& texts = {},
+                                             std::uint64_t instance_seed = 1) {
+  const PluginRecord& record = plugins().require(name, PluginKind::problem);
+  Component component{&record, ParamValues(record.descriptor.parameters)};
+  for (const auto& s : settings(texts)) {
+    for (const auto& spec : record.descriptor.parameters)
+      if (spec.name == s.key) component.values.set(s.key, spec.parse(name, std::get<std::string>(s.value)));
+  }
+  return aippms::make_problem(component, instance_seed);
+}
+
+inline std::shared_ptr<const FieldProblem> make_field_problem(const std::string& name,
+                                                              const std::vector<std::string>& texts = {},
+                                                              std::uint64_t instance_seed = 1) {
+  return std::dynamic_pointer_cast<const FieldProblem>(make_problem(name, texts, instance_seed));
+}
+
+// A component of any other kind with `key=value` texts applied to it.
+inline Component component(const std::string& name, const std::vector<std::string>& texts = {}) {
+  const PluginRecord& record = plugins().require(name);
+  Component c{&record, ParamValues(record.descriptor.parameters)};
+  for (const auto& s : settings(texts)) {
+    bool found = false;
+    for (const auto& spec : record.descriptor.parameters)
+      if (spec.name == s.key) {
+        c.values.set(s.key, spec.parse(name, std::get<std::string>(s.value)));
+        found = true;
+      }
+    if (!found) throw UsageError("test: " + name + " has no parameter " + s.key);
+  }
+  return c;
+}
+
+}  // namespace aippms::test
