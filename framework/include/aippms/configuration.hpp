@@ -26,7 +26,7 @@ struct Component {
   const std::string& name() const { return plugin->descriptor.name; }
 };
 
-struct RunConfiguration {
+struct AIPPMS_API RunConfiguration {
   Component problem, belief, solver;
   std::optional<Component> rollout;
   std::vector<const Component*> selected() const;

@@ -1,0 +1,108 @@
+#include "aippms/configuration.hpp"
+
+#include <gtest/gtest.h>
+
+#include "aippms/error.hpp"
+
+namespace aippms {
+namespace {
+
+const Registry& fixtures() {
+  static const Registry registry({std::filesystem::path(AIPPMS_TEST_FIXTURE_DIR) / "good"});
+  return registry;
+}
+
+std::vector<Setting> sets(std::initializer_list<const char*> texts) {
+  std::vector<Setting> out;
+  for (const char* t : texts) out.push_back(parse_setting(t));
+  return out;
+}
+
+RunConfiguration resolve(std::initializer_list<const char*> texts) {
+  return resolve_configuration(fixtures(), "fixture_problem", "fixture_belief", "fixture_solver", sets(texts));
+}
+
+std::string error_of(std::initializer_list<const char*> texts) {
+  try {
+    resolve(texts);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Configuration, DefaultsAndTheRolloutNamedByTheSolver) {
+  const auto config = resolve({});
+  EXPECT_EQ(config.problem.values.integer("horizon"), 3);
+  ASSERT_TRUE(config.rollout.has_value());
+  EXPECT_EQ(config.rollout->name(), "fixture_rollout");
+  EXPECT_EQ(config.rollout->values.integer("count"), 3);
+  EXPECT_EQ(config.label(), "fixture_problem+fixture_belief+fixture_solver(fixture_rollout)");
+}
+
+TEST(Configuration, UnqualifiedKeyGoesToTheOneComponentThatDeclaresIt) {
+  const auto config = resolve({"horizon=7", "count=9", "iterations=5", "mode=slow"});
+  EXPECT_EQ(config.problem.values.integer("horizon"), 7);
+  EXPECT_EQ(config.rollout->values.integer("count"), 9);
+  EXPECT_EQ(config.solver.values.integer("iterations"), 5);
+  EXPECT_EQ(config.rollout->values.text("mode"), "slow");
+}
+
+TEST(Configuration, KeyDeclaredByTwoComponentsMustBeQualified) {
+  EXPECT_EQ(error_of({"scale=3"}),
+            "--set: parameter 'scale' is declared by both fixture_problem and fixture_belief; write "
+            "fixture_problem.scale or fixture_belief.scale");
+  const auto config = resolve({"fixture_problem.scale=3", "fixture_belief.scale=4"});
+  EXPECT_DOUBLE_EQ(config.problem.values.real("scale"), 3.0);
+  EXPECT_DOUBLE_EQ(config.belief.values.real("scale"), 4.0);
+}
+
+TEST(Configuration, BadSettingsAreOneLineErrorsNamingComponentAndKey) {
+  EXPECT_EQ(error_of({"nosuch=1"}),
+            "--set: unknown parameter 'nosuch': no selected component (fixture_problem, fixture_belief, "
+            "fixture_solver, fixture_rollout) declares it");
+  EXPECT_EQ(error_of({"horizon=many"}),
+            "fixture_problem: parameter 'horizon' = 'many' is not allowed: expected an integer in [1, inf)");
+  EXPECT_EQ(error_of({"horizon=0"}),
+            "fixture_problem: parameter 'horizon' = '0' is not allowed: expected an integer in [1, inf)");
+  EXPECT_EQ(error_of({"fixture_rollout.count=11"}),
+            "fixture_rollout: parameter 'count' = '11' is not allowed: expected an integer in [1, 10]");
+  EXPECT_EQ(error_of({"fixture_belief.horizon=2"}),
+            "--set: fixture_belief has no parameter 'horizon' (it has: scale)");
+  EXPECT_NE(error_of({"other.count=2"}).find("names component 'other', which is not selected"), std::string::npos);
+  EXPECT_THROW(parse_setting("novalue"), UsageError);
+  EXPECT_THROW(parse_setting("=3"), UsageError);
+}
+
+TEST(Configuration, RolloutSettingSelectsTheRolloutPlugin) {
+  EXPECT_NE(error_of({"rollout=nosuch"}).find("unknown rollout 'nosuch'"), std::string::npos);
+  EXPECT_NE(error_of({"fixture_solver.rollout=fixture_throwing"}).find("'fixture_throwing' is a solver"),
+            std::string::npos);
+}
+
+TEST(Configuration, UnknownComponentsAreRefusedWithTheirKind) {
+  EXPECT_THROW(resolve_configuration(fixtures(), "nosuch", "fixture_belief", "fixture_solver", {}), UsageError);
+  try {
+    resolve_configuration(fixtures(), "fixture_problem", "fixture_belief", "fixture_problem", {});
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown solver 'fixture_problem'"), std::string::npos);
+  }
+}
+
+TEST(Configuration, UsageErrorFromAPluginKeepsItsKindAndNamesThePlugin) {
+  const auto config = resolve({});
+  try {
+    make_belief_model(config.belief);
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_STREQ(e.what(), "fixture_belief: it represents no problem");
+  }
+  auto problem = make_problem(config.problem, 0);
+  Rng rng(1);
+  auto state = problem->initial_state(rng);
+  EXPECT_FALSE(problem->is_terminal(*state));
+}
+
+}  // namespace
+}  // namespace aippms

@@ -1,0 +1,110 @@
+#include "aippms/registry.hpp"
+
+#include <gtest/gtest.h>
+
+#include "aippms/configuration.hpp"
+#include "aippms/error.hpp"
+
+namespace aippms {
+namespace {
+
+const std::filesystem::path fixtures = AIPPMS_TEST_FIXTURE_DIR;
+
+const PluginDiagnostic* diagnostic_for(const Registry& registry, const std::string& filename) {
+  for (const auto& d : registry.diagnostics())
+    if (d.file.filename() == filename) return &d;
+  return nullptr;
+}
+
+TEST(Registry, LoadsGoodPluginsWithTheirDescriptors) {
+  Registry registry({fixtures / "good"});
+  EXPECT_TRUE(registry.diagnostics().empty());
+  const PluginRecord* rollout = registry.find("fixture_rollout");
+  ASSERT_NE(rollout, nullptr);
+  EXPECT_EQ(rollout->descriptor.kind, PluginKind::rollout);
+  EXPECT_EQ(rollout->descriptor.parameters.size(), 4u);
+  EXPECT_EQ(registry.of_kind(PluginKind::solver).size(), 2u);
+  EXPECT_EQ(registry.plugins().size(), 5u);
+}
+
+TEST(Registry, BadFilesBecomeOneDiagnosticEachAndGoodPluginsStillLoad) {
+  Registry registry({fixtures / "mixed"});
+  // The good plugin loads (the first of the two with one name, in file-name order).
+  ASSERT_NE(registry.find("fixture_rollout"), nullptr);
+  EXPECT_EQ(registry.find("fixture_rollout")->file.filename(), "libaippms_fixture_duplicate.so");
+  EXPECT_EQ(registry.plugins().size(), 1u);
+
+  const auto* text = diagnostic_for(registry, "README.txt");
+  ASSERT_NE(text, nullptr);
+  EXPECT_NE(text->reason.find("not a shared object"), std::string::npos);
+
+  const auto* broken = diagnostic_for(registry, "libaippms_broken.so");
+  ASSERT_NE(broken, nullptr);
+  EXPECT_NE(broken->reason.find("not a loadable shared object"), std::string::npos);
+
+  const auto* no_factory = diagnostic_for(registry, "libfixture_no_factory.so");
+  ASSERT_NE(no_factory, nullptr);
+  EXPECT_NE(no_factory->reason.find("without the aippms plugin factory"), std::string::npos);
+
+  const auto* other_abi = diagnostic_for(registry, "libaippms_fixture_other_abi.so");
+  ASSERT_NE(other_abi, nullptr);
+  EXPECT_NE(other_abi->reason.find("built for ABI 'aippms-0.0|some other compiler'"), std::string::npos);
+
+  const auto* duplicate = diagnostic_for(registry, "libaippms_fixture_good_copy.so");
+  ASSERT_NE(duplicate, nullptr);
+  EXPECT_NE(duplicate->reason.find("already taken by"), std::string::npos);
+  EXPECT_NE(duplicate->reason.find("libaippms_fixture_duplicate.so"), std::string::npos);
+
+  EXPECT_EQ(registry.diagnostics().size(), 5u);
+  for (const auto& d : registry.diagnostics()) EXPECT_EQ(d.line().find('\n'), std::string::npos) << d.line();
+}
+
+TEST(Registry, MissingFolderIsADiagnosticNotACrash) {
+  Registry registry({fixtures / "no-such-folder"});
+  ASSERT_EQ(registry.diagnostics().size(), 1u);
+  EXPECT_NE(registry.diagnostics()[0].reason.find("not a folder"), std::string::npos);
+}
+
+TEST(Registry, UnknownNameSuggestsTheClosest) {
+  Registry registry({fixtures / "good"});
+  try {
+    registry.require("fixture_rolout");
+    FAIL() << "expected UsageError";
+  } catch (const UsageError& e) {
+    EXPECT_STREQ(e.what(), "unknown component 'fixture_rolout'; closest: fixture_rollout, fixture_solver, fixture_belief");
+  }
+  EXPECT_THROW(registry.require("fixture_rollout", PluginKind::solver), UsageError);
+}
+
+TEST(Registry, ClosestNamesByEditDistance) {
+  const auto near = closest_names("mcts_dp", {"raster", "mcts_dpw", "isrs", "mcts"}, 2);
+  ASSERT_EQ(near.size(), 2u);
+  EXPECT_EQ(near[0], "mcts_dpw");
+  EXPECT_EQ(near[1], "mcts");
+}
+
+TEST(Registry, ExceptionInsidePluginBecomesACoreErrorNamingThePlugin) {
+  Registry registry({fixtures / "good"});
+  const PluginRecord& record = registry.require("fixture_throwing");
+  Component component{&record, ParamValues(record.descriptor.parameters)};
+  try {
+    make_solver(component);
+    FAIL() << "expected PluginError";
+  } catch (const PluginError& e) {
+    EXPECT_STREQ(e.what(), "plugin 'fixture_throwing' failed in create: the fixture refuses to be created");
+  }
+}
+
+TEST(Registry, SearchPathOrderIsBuildFolderThenEnvironmentThenExtra) {
+  setenv("AIPPMS_PLUGIN_PATH", "/tmp/a:/tmp/b", 1);
+  const auto path = Registry::default_search_path({"/tmp/c"});
+  unsetenv("AIPPMS_PLUGIN_PATH");
+  ASSERT_EQ(path.size(), 4u);
+  EXPECT_EQ(path[0], std::filesystem::path(AIPPMS_TEST_PLUGIN_DIR));
+  EXPECT_EQ(path[1], "/tmp/a");
+  EXPECT_EQ(path[2], "/tmp/b");
+  EXPECT_EQ(path[3], "/tmp/c");
+}
+
+}  // namespace
+}  // namespace aippms
