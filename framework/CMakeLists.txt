@@ -23,3 +23,20 @@ file(GLOB AIPPMS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*
 add_executable(aippms ${AIPPMS_CLI_SOURCES})
 target_link_libraries(aippms PRIVATE aippms_core Boost::program_options nlohmann_json::nlohmann_json)
 set_target_properties(aippms PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# Installation and the CMake package for out-of-tree plugins.
+include(CMakePackageConfigHelpers)
+install(TARGETS aippms_core EXPORT aippmsTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS aippms RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/aippms ${CMAKE_CURRENT_BINARY_DIR}/include/aippms
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(AIPPMS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/aippms)
+install(EXPORT aippmsTargets NAMESPACE aippms:: DESTINATION ${AIPPMS_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/aippmsConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/aippmsConfig.cmake INSTALL_DESTINATION ${AIPPMS_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aippmsConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aippmsConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aippmsConfigVersion.cmake
+        ${PROJECT_SOURCE_DIR}/cmake/AippmsPlugin.cmake DESTINATION ${AIPPMS_CMAKE_DIR})

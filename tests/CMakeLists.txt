@@ -21,3 +21,8 @@ if(_plugin_targets)
   add_dependencies(aippms_tests ${_plugin_targets})
 endif()
 gtest_discover_tests(aippms_tests DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# The CMake package is tested the way a plugin author uses it.
+add_test(NAME sdk.out_of_tree_plugin
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/out_of_tree_plugin.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(sdk.out_of_tree_plugin PROPERTIES TIMEOUT 600)

@@ -1,11 +1,91 @@
-// `aippms run`.
+// `aippms run`: trials of one configuration, in parallel, with a summary on stdout.
+#include <chrono>
+#include <ctime>
+#include <fmt/format.h>
+#include <fstream>
+#include <thread>
+
 #include "aippms/error.hpp"
+#include "aippms/runner.hpp"
 #include "cli.hpp"
+#include "progress.hpp"
 
 namespace aippms::cli {
 
-int run_command(const std::vector<std::string>&) {
-  throw UsageError("run: not available yet");
+int run_command(const std::vector<std::string>& args) {
+  po::options_description options("run options");
+  options.add_options()
+      ("problem", po::value<std::string>()->default_value("rover"), "problem plugin")
+      ("belief", po::value<std::string>()->default_value("gp"), "belief model plugin")
+      ("solver", po::value<std::string>()->default_value("mcts_dpw"), "solver plugin")
+      ("set", po::value<std::vector<std::string>>()->composing(),
+       "key=value or component.key=value (repeatable); see aippms describe NAME")
+      ("trials", po::value<int>()->default_value(50), "number of trials")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "root seed; trial t uses a seed derived from (seed, t)")
+      ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
+       "parallel trials (results do not depend on it)")
+      ("out", po::value<std::string>(), "results folder (default: results/run-<time>)");
+  add_common_options(options);
+  po::variables_map values;
+  if (!parse("aippms run [options]", options, {}, args, values)) return 0;
+  const int trials = values["trials"].as<int>();
+  const int jobs = values["jobs"].as<int>();
+  if (trials < 1) throw UsageError(fmt::format("--trials {} is not allowed: expected an integer >= 1", trials));
+  if (jobs < 1) throw UsageError(fmt::format("--jobs {} is not allowed: expected an integer >= 1", jobs));
+
+  const Registry registry = load_registry(values);
+  print_diagnostics(registry);
+  std::vector<Setting> settings;
+  if (values.count("set"))
+    for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
+  const RunConfiguration config =
+      resolve_configuration(registry, values["problem"].as<std::string>(), values["belief"].as<std::string>(),
+                            values["solver"].as<std::string>(), settings);
+  // Create the components once up front, so that a parameter combination a plugin refuses (a budget
+  // that cannot reach the goal, say) is one usage error rather than fifty failed trials.
+  make_problem(config.problem, 0);
+  make_belief_model(config.belief);
+  make_solver(config.solver);
+  if (config.rollout) make_rollout(*config.rollout);
+
+  std::filesystem::path out;
+  if (values.count("out")) {
+    out = values["out"].as<std::string>();
+  } else {
+    const std::time_t now = std::time(nullptr);
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+    out = std::filesystem::path("results") / fmt::format("run-{}", stamp);
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
+
+  const std::uint64_t seed = values["seed"].as<std::uint64_t>();
+  std::vector<TrialJob> trial_jobs;
+  for (int t = 1; t <= trials; ++t) trial_jobs.push_back({&config, config.label(), seed, t});
+
+  JsonLinesWriter writer(out / "trials.jsonl", false);
+  ProgressDisplay progress(config.label());
+  RunOptions run;
+  run.jobs = jobs;
+  run.stop = &install_interrupt_handler();
+  run.on_result = [&](const TrialJob& job, const TrialResult& result) { writer.write(trial_json_line(job, result)); };
+  run.on_progress = [&](const Progress& p) { progress.update(p); };
+  const auto results = run_jobs(trial_jobs, run);
+  progress.finish();
+
+  const auto summaries = summarize(trial_jobs, results);
+  std::ofstream(out / "summary.json") << summary_json(summaries) << "\n";
+  fmt::print("{}", summary_table(summaries));
+  fmt::print("results: {}\n", (out / "trials.jsonl").string());
+  if (run.stop->load()) {
+    fmt::print(stderr, "aippms: interrupted; the finished trials are in {}\n", (out / "trials.jsonl").string());
+    return 130;
+  }
+  for (const auto& s : summaries)
+    if (s.errors) return 1;
+  return 0;
 }
 
 }  // namespace aippms::cli

@@ -76,7 +76,7 @@ std::string ParamSpec::allowed() const {
       if (words.empty()) return "a string";
       std::string s = "one of ";
       for (std::size_t i = 0; i < words.size(); ++i) s += (i ? "|" : "") + words[i];
-      return s + " or an integer" + range;
+      return s + (words_or_integer ? " or an integer" : " or a number") + range;
     }
     case ParamType::choice: {
       std::string s = "one of ";
@@ -130,10 +130,8 @@ ParamValue ParamSpec::check(const std::string& component, const ParamValue& valu
       if (auto* b = std::get_if<bool>(&value)) return *b;
       reject(component, *this, shown);
     case ParamType::text: {
-      if (auto* i = std::get_if<std::int64_t>(&value); i && !words.empty()) {
-        if (!in_range(*this, static_cast<double>(*i))) reject(component, *this, shown);
-        return std::to_string(*i);
-      }
+      if (auto* i = std::get_if<std::int64_t>(&value); i && !words.empty()) return parse(component, std::to_string(*i));
+      if (auto* d = std::get_if<double>(&value); d && !words.empty()) return parse(component, shown);
       auto* s = std::get_if<std::string>(&value);
       if (!s) reject(component, *this, shown);
       if (!words.empty()) return parse(component, *s);
@@ -172,10 +170,10 @@ ParamValue ParamSpec::parse(const std::string& component, const std::string& tex
       if (words.empty()) return text;
       for (const auto& w : words)
         if (w == text) return text;
-      std::int64_t v = 0;
+      double v = 0;
       auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-      if (ec != std::errc() || end != text.data() + text.size() || text.empty() ||
-          !in_range(*this, static_cast<double>(v)))
+      if (ec != std::errc() || end != text.data() + text.size() || text.empty() || !in_range(*this, v) ||
+          (words_or_integer && std::floor(v) != v))
         reject(component, *this, text);
       return text;
     }

@@ -29,6 +29,7 @@ struct AIPPMS_API ParamSpec {
   std::vector<std::string> choices;  // for choice
   // For text parameters whose value may be either a number or a word (e.g. rollout_depth = remaining | 5).
   std::vector<std::string> words;
+  bool words_or_integer = true;  // with words: the number must be an integer (false: any real)
 
   static ParamSpec integer(std::string name, std::int64_t value, std::string help);
   static ParamSpec real(std::string name, double value, std::string help);

@@ -1,0 +1,110 @@
+#pragma once
+// Gaussian process over a fixed set of 2-D query points, conditioned one measurement at a time.
+//
+// The posterior is kept as Sigma = K - A^T A and mean = m0 + A^T alpha, where A = L^{-1} K_{M,Q} and
+// L = chol(K_MM + diag(noise)). Conditioning appends one row to A in O(m n); the rows live in a persistent
+// list of immutable nodes, so copying a posterior copies two n-vectors and a pointer, and the planner can
+// branch thousands of beliefs from one parent without touching it.
+#include <memory>
+#include <span>
+
+#include <Eigen/Core>
+
+#include "aippms/export.hpp"
+#include "aippms/random.hpp"
+
+namespace aippms {
+
+enum class KernelKind { squared_exponential, matern52 };
+
+struct KernelSpec {
+  KernelKind kind = KernelKind::squared_exponential;
+  double length_scale = 1.0;  // must be > 0
+  double signal_variance = 1.0;  // must be > 0
+};
+
+// Throws UsageError naming the offending field if the kernel cannot define a covariance.
+AIPPMS_API void validate_kernel(const KernelSpec& kernel);
+
+// k(a, b) for 2-D points, r = |a - b|.
+// Squared exponential: s2 exp(-r^2 / (2 l^2));
+// Matern 5/2: s2 (1 + sqrt5 r/l + 5 r^2/(3 l^2)) exp(-sqrt5 r/l).
+AIPPMS_API double kernel_value(const KernelSpec& kernel, double ax, double ay, double bx, double by);
+
+// Immutable and shared by every posterior built on it: query points (n x 2), constant prior mean, and the
+// prior covariance K at the query points (n x n).
+class AIPPMS_API GaussianProcessPrior {
+ public:
+  GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec kernel, double prior_mean);
+
+  int size() const { return static_cast<int>(points_.rows()); }
+  const Eigen::MatrixX2d& points() const { return points_; }
+  const KernelSpec& kernel() const { return kernel_; }
+  double prior_mean() const { return prior_mean_; }
+  // K is stored when it is small (the planners' 10 x 10 grids); for many query points (the evaluation
+  // GP's 91 x 91 fine grid, whose K would take half a gigabyte) columns are computed on demand.
+  static constexpr int max_stored_points = 2048;
+  bool stores_covariance() const { return covariance_.size() > 0; }
+  // The stored K; throws aippms::Error when it is not stored.
+  const Eigen::MatrixXd& covariance() const;
+  void covariance_column(int query_index, Eigen::VectorXd& out) const;
+  double covariance_at(int i, int j) const;
+  double variance_at(int i) const { return kernel_.signal_variance; }  // stationary kernels: k(x, x)
+
+ private:
+  Eigen::MatrixX2d points_;
+  KernelSpec kernel_;
+  double prior_mean_;
+  Eigen::MatrixXd covariance_;
+};
+
+// The posterior at the prior's query points after measurements taken at query points (by index).
+// A value type: a copy shares the immutable parts and is independent of the original afterwards.
+// Query indices outside [0, size()) throw std::out_of_range.
+class AIPPMS_API GaussianProcessPosterior {
+ public:
+  explicit GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior);
+
+  const std::shared_ptr<const GaussianProcessPrior>& prior() const { return prior_; }
+
+  // Condition on `value` measured at query point `query_index` with Gaussian noise variance
+  // `noise_variance` (>= 0; 1e-9 serves as an "exact" measurement). Repeated exact measurements at one
+  // point are stable: the variance there goes to ~0, never negative or NaN.
+  void condition(int query_index, double value, double noise_variance);
+  GaussianProcessPosterior conditioned(int query_index, double value, double noise_variance) const;
+
+  // How much trace() would drop if we conditioned at `query_index` with that noise, without doing it.
+  // The drop does not depend on the measured value. O(m n).
+  double trace_reduction(int query_index, double noise_variance) const;
+
+  double mean(int query_index) const;
+  double variance(int query_index) const;  // >= 0
+  const Eigen::VectorXd& means() const { return means_; }
+  const Eigen::VectorXd& variances() const { return variances_; }
+  // TrSigma, the sum of the variances; kept up to date by condition(), so O(1).
+  double trace() const { return trace_; }
+  int measurement_count() const { return measurement_count_; }
+
+  // Joint sample of the field at `indices` from the posterior restricted to them (Cholesky with a small
+  // jitter, so repeated or exactly measured points are fine). Requires out.size() == indices.size().
+  void sample(std::span<const int> indices, Rng& rng, std::span<double> out) const;
+
+  // Full posterior covariance (n x n) in O(n^2 m): for tests and plots, not for the hot path.
+  Eigen::MatrixXd covariance() const;
+
+ private:
+  // One row of A with its alpha; defined in the source file.
+  struct Row;
+  // Sigma(q, :) = K(q, :) - l^T A into `out`, with l = A(:, q); also returns |l|^2 and l . alpha.
+  void unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const;
+  void check_index(int query_index) const;
+
+  std::shared_ptr<const GaussianProcessPrior> prior_;
+  std::shared_ptr<const Row> newest_row_;  // rows of A, newest first; null before any measurement
+  Eigen::VectorXd means_;
+  Eigen::VectorXd variances_;
+  double trace_ = 0.0;
+  int measurement_count_ = 0;
+};
+
+}  // namespace aippms

@@ -1,0 +1,66 @@
+#pragma once
+// Running many trials: in parallel on a pool of threads, each trial's result a function of (root seed,
+// trial index) only; results written one JSON line per trial as each finishes, so an interrupted run
+// loses no finished trial.
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aippms/simulator.hpp"
+
+namespace aippms {
+
+// One trial of one configuration, identified by (configuration label, seed, trial).
+struct TrialJob {
+  const RunConfiguration* config = nullptr;
+  std::string label;  // configuration name in summaries ("MCTS-DPW", or RunConfiguration::label())
+  std::uint64_t seed = 0;
+  int trial = 0;
+};
+
+struct Progress {
+  std::size_t done = 0, total = 0;
+  double elapsed_seconds = 0.0;
+};
+
+struct RunOptions {
+  int jobs = 1;
+  std::function<void(const TrialJob&, const TrialResult&)> on_result;  // called under a lock, in finish order
+  std::function<void(const Progress&)> on_progress;                    // likewise
+  const std::atomic<bool>* stop = nullptr;                             // set: take no further trials
+};
+
+// Runs the jobs; results[i] belongs to jobs[i] (unfinished ones keep status "not run").
+AIPPMS_API std::vector<TrialResult> run_jobs(const std::vector<TrialJob>& jobs, const RunOptions& options);
+
+// The JSON line of a finished trial (no newline): configuration, fully resolved parameters, seed, trial,
+// the totals and the per-step arrays.
+AIPPMS_API std::string trial_json_line(const TrialJob& job, const TrialResult& result);
+
+struct Summary {
+  std::string label;
+  std::string configuration;  // RunConfiguration::label()
+  int trials = 0, errors = 0, failures = 0;
+  double reward_mean = 0.0, reward_standard_error = 0.0;
+  double success_rate = 0.0, steps_mean = 0.0, planning_ms_mean = 0.0;
+};
+// Summaries per label, in the order labels first appear in `jobs`; only finished trials count.
+AIPPMS_API std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vector<TrialResult>& results);
+AIPPMS_API std::string summary_json(const std::vector<Summary>& summaries);
+AIPPMS_API std::string summary_table(const std::vector<Summary>& summaries);
+
+// Appends lines to a file, flushing each one (thread-safe through RunOptions::on_result's lock).
+class AIPPMS_API JsonLinesWriter {
+ public:
+  JsonLinesWriter(const std::filesystem::path& file, bool append);
+  ~JsonLinesWriter();
+  void write(const std::string& line);
+
+ private:
+  std::FILE* file_;
+};
+
+}  // namespace aippms

@@ -1,0 +1,107 @@
+#include "aippms/evaluation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "aippms/error.hpp"
+#include "aippms/gaussian_process.hpp"
+
+namespace aippms {
+
+namespace {
+
+KernelSpec kernel_of(const GaussianProcessSuggestion& suggestion) {
+  KernelSpec kernel;
+  kernel.kind = suggestion.kernel == "matern52" ? KernelKind::matern52 : KernelKind::squared_exponential;
+  kernel.length_scale = suggestion.length_scale;
+  return kernel;
+}
+
+}  // namespace
+
+EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : problem_(&problem) {
+  const LocationGraph& graph = problem.graph();
+  const int n = graph.size();
+  double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
+  for (int v = 0; v < n; ++v) {
+    const Point2 p = graph.coordinates(v);
+    min_x = std::min(min_x, p.x), max_x = std::max(max_x, p.x);
+    min_y = std::min(min_y, p.y), max_y = std::max(max_y, p.y);
+  }
+  // Round so that 1 + 90 * 0.1 lands on 10 exactly enough to count 91 points.
+  const int columns = static_cast<int>(std::floor((max_x - min_x) / spacing + 1e-6)) + 1;
+  const int rows = static_cast<int>(std::floor((max_y - min_y) / spacing + 1e-6)) + 1;
+  Eigen::MatrixX2d points(static_cast<Eigen::Index>(rows) * columns, 2);
+  location_of_point_.resize(static_cast<std::size_t>(rows) * columns);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      const int i = r * columns + c;
+      const double x = min_x + c * spacing, y = min_y + r * spacing;
+      points.row(i) << x, y;
+      int location;
+      if (graph.is_grid()) {
+        // A point lies in the cell whose centre is nearest; halves go up (floor(x + 0.5)).
+        const int g = graph.grid_size();
+        const int cx = std::clamp(static_cast<int>(std::floor(x + 0.5)), 1, g);
+        const int cy = std::clamp(static_cast<int>(std::floor(y + 0.5)), 1, g);
+        location = graph.vertex_at(cx, cy);
+      } else {
+        double best = std::numeric_limits<double>::infinity();
+        location = 0;
+        for (int v = 0; v < n; ++v) {
+          const Point2 p = graph.coordinates(v);
+          const double d = (p.x - x) * (p.x - x) + (p.y - y) * (p.y - y);
+          if (d < best) best = d, location = v;
+        }
+      }
+      location_of_point_[i] = location;
+    }
+  }
+  // Measurements are taken at locations; each location's coordinates is the nearest fine-grid point.
+  point_of_location_.resize(n);
+  for (int v = 0; v < n; ++v) {
+    const Point2 p = graph.coordinates(v);
+    const int c = static_cast<int>(std::lround((p.x - min_x) / spacing));
+    const int r = static_cast<int>(std::lround((p.y - min_y) / spacing));
+    point_of_location_[v] = r * columns + c;
+  }
+  const auto suggestion = problem.suggested_gp_prior();
+  auto prior = std::make_shared<const GaussianProcessPrior>(std::move(points), kernel_of(suggestion),
+                                                            suggestion.prior_mean);
+  posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
+}
+
+EvaluationGp::~EvaluationGp() = default;
+EvaluationGp::EvaluationGp(EvaluationGp&&) noexcept = default;
+
+void EvaluationGp::add(std::span<const Measurement> measurements) {
+  for (const auto& m : measurements)
+    posterior_->condition(point_of_location_.at(m.location), m.reading, gaussian_noise_variance(m));
+}
+
+double EvaluationGp::trace_sigma() const { return posterior_->trace(); }
+
+double EvaluationGp::rmse(const FieldState& world) const {
+  const auto& means = posterior_->means();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < location_of_point_.size(); ++i) {
+    const double error = means[static_cast<Eigen::Index>(i)] - problem_->evaluation_value(world, location_of_point_[i]);
+    sum += error * error;
+  }
+  return std::sqrt(sum / static_cast<double>(location_of_point_.size()));
+}
+
+int EvaluationGp::point_count() const { return static_cast<int>(location_of_point_.size()); }
+
+std::vector<double> EvaluationGp::means() const {
+  const auto& m = posterior_->means();
+  return {m.data(), m.data() + m.size()};
+}
+
+std::vector<double> EvaluationGp::variances() const {
+  const auto& v = posterior_->variances();
+  return {v.data(), v.data() + v.size()};
+}
+
+}  // namespace aippms

@@ -1,0 +1,270 @@
+#include "aippms/gaussian_process.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+
+namespace aippms {
+
+void validate_kernel(const KernelSpec& kernel) {
+  // Written as !(x > 0) so that NaN is rejected too.
+  if (!(kernel.length_scale > 0.0) || !std::isfinite(kernel.length_scale)) {
+    throw UsageError(
+        fmt::format("GP kernel length_scale must be a finite number > 0, got {}", kernel.length_scale));
+  }
+  if (!(kernel.signal_variance > 0.0) || !std::isfinite(kernel.signal_variance)) {
+    throw UsageError(
+        fmt::format("GP kernel signal_variance must be a finite number > 0, got {}", kernel.signal_variance));
+  }
+  if (kernel.kind != KernelKind::squared_exponential && kernel.kind != KernelKind::matern52) {
+    throw UsageError("GP kernel kind must be squared_exponential or matern52");
+  }
+}
+
+double kernel_value(const KernelSpec& kernel, double ax, double ay, double bx, double by) {
+  validate_kernel(kernel);
+  const double dx = ax - bx, dy = ay - by;
+  const double r_sq = dx * dx + dy * dy;
+  const double l = kernel.length_scale;
+  if (kernel.kind == KernelKind::squared_exponential) {
+    return kernel.signal_variance * std::exp(-r_sq / (2.0 * l * l));
+  }
+  // With t = sqrt5 r / l, 5 r^2 / (3 l^2) is t^2 / 3.
+  const double t = std::sqrt(5.0 * r_sq) / l;
+  return kernel.signal_variance * (1.0 + t + t * t / 3.0) * std::exp(-t);
+}
+
+GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec kernel, double prior_mean)
+    : points_(std::move(points)), kernel_(kernel), prior_mean_(prior_mean) {
+  validate_kernel(kernel_);
+  if (points_.rows() == 0) throw UsageError("GP prior needs at least one query point");
+  if (!points_.allFinite()) throw UsageError("GP prior query points must be finite");
+  if (!std::isfinite(prior_mean_)) {
+    throw UsageError(fmt::format("GP prior mean must be finite, got {}", prior_mean_));
+  }
+  const Eigen::Index n = points_.rows();
+  if (n > max_stored_points) return;
+  covariance_.resize(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = j; i < n; ++i) {
+      const double k = kernel_value(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
+      covariance_(i, j) = k;
+      covariance_(j, i) = k;
+    }
+  }
+}
+
+const Eigen::MatrixXd& GaussianProcessPrior::covariance() const {
+  if (!stores_covariance())
+    throw Error(fmt::format("GP prior over {} points does not store its covariance", points_.rows()));
+  return covariance_;
+}
+
+void GaussianProcessPrior::covariance_column(int q, Eigen::VectorXd& out) const {
+  if (stores_covariance()) {
+    out = covariance_.col(q);  // K is symmetric; a column is contiguous
+    return;
+  }
+  const Eigen::Index n = points_.rows();
+  out.resize(n);
+  const double qx = points_(q, 0), qy = points_(q, 1);
+  for (Eigen::Index i = 0; i < n; ++i) out[i] = kernel_value(kernel_, points_(i, 0), points_(i, 1), qx, qy);
+}
+
+double GaussianProcessPrior::covariance_at(int i, int j) const {
+  if (stores_covariance()) return covariance_(i, j);
+  return kernel_value(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
+}
+
+// Immutable once published; children point at their parent, never the other way round.
+struct GaussianProcessPosterior::Row {
+  Eigen::VectorXd values;  // one row of A = L^{-1} K_{M,Q}
+  double alpha = 0.0;      // the matching entry of L^{-1} (y - m0)
+  // Mutable only so that the destructor can unlink the chain; see ~Row.
+  mutable std::shared_ptr<const Row> parent;
+
+  Row() = default;
+  Row(const Row&) = delete;
+  Row& operator=(const Row&) = delete;
+  // Long chains would otherwise be freed by recursion, one stack frame per measurement.
+  ~Row() {
+    std::shared_ptr<const Row> next = std::move(parent);
+    while (next && next.use_count() == 1) next = std::move(next->parent);
+  }
+};
+
+namespace {
+
+// Smallest pivot, relative to the prior variance, so that noise 0 at an exactly known point cannot divide
+// by zero; far below the 1e-9 "exact" jitter, so it does not change ordinary results.
+constexpr double min_pivot_ratio = 1e-12;
+
+// d^2 = K(q,q) + s2 - |l|^2, with the posterior variance clamped at 0 first: rounding can make it slightly
+// negative after repeated exact measurements, and then the noise alone must carry the pivot.
+double pivot_squared(double prior_variance, double l_norm_sq, double noise_variance) {
+  const double d_sq = std::max(prior_variance - l_norm_sq, 0.0) + noise_variance;
+  return std::max(d_sq, min_pivot_ratio * prior_variance);
+}
+
+void check_noise(double noise_variance) {
+  if (!(noise_variance >= 0.0) || !std::isfinite(noise_variance)) {
+    throw UsageError(fmt::format("GP noise variance must be a finite number >= 0, got {}", noise_variance));
+  }
+}
+
+}  // namespace
+
+GaussianProcessPosterior::GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior)
+    : prior_(std::move(prior)) {
+  if (!prior_) throw std::invalid_argument("GaussianProcessPosterior needs a prior");
+  means_ = Eigen::VectorXd::Constant(prior_->size(), prior_->prior_mean());
+  variances_ = Eigen::VectorXd::Constant(prior_->size(), prior_->variance_at(0));
+  trace_ = variances_.sum();
+}
+
+void GaussianProcessPosterior::check_index(int query_index) const {
+  if (query_index < 0 || query_index >= prior_->size()) {
+    throw std::out_of_range(
+        fmt::format("GP query index {} is out of range [0, {})", query_index, prior_->size()));
+  }
+}
+
+void GaussianProcessPosterior::unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq,
+                                            double& l_dot_alpha) const {
+  prior_->covariance_column(query_index, out);
+  l_norm_sq = 0.0;
+  l_dot_alpha = 0.0;
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
+    const double l = row->values[query_index];
+    out.noalias() -= l * row->values;
+    l_norm_sq += l * l;
+    l_dot_alpha += l * row->alpha;
+  }
+}
+
+void GaussianProcessPosterior::condition(int query_index, double value, double noise_variance) {
+  check_index(query_index);
+  check_noise(noise_variance);
+  if (!std::isfinite(value)) throw std::invalid_argument("GP measurement value must be finite");
+
+  // The new row is computed in place in its final storage: one node, no temporaries.
+  auto row = std::make_shared<Row>();
+  double l_norm_sq = 0.0, l_dot_alpha = 0.0;
+  unscaled_row(query_index, row->values, l_norm_sq, l_dot_alpha);
+  const double prior_variance = prior_->variance_at(query_index);
+  const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance));
+  row->values /= d;
+  row->alpha = (value - prior_->prior_mean() - l_dot_alpha) / d;
+
+  means_.noalias() += row->alpha * row->values;
+  variances_ = (variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
+  // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
+  trace_ = variances_.sum();
+
+  row->parent = std::move(newest_row_);
+  newest_row_ = std::move(row);
+  ++measurement_count_;
+}
+
+GaussianProcessPosterior GaussianProcessPosterior::conditioned(int query_index, double value,
+                                                               double noise_variance) const {
+  GaussianProcessPosterior child(*this);
+  child.condition(query_index, value, noise_variance);
+  return child;
+}
+
+double GaussianProcessPosterior::trace_reduction(int query_index, double noise_variance) const {
+  check_index(query_index);
+  check_noise(noise_variance);
+  // Per-thread scratch: planners call this for every candidate action, and a const posterior may be
+  // shared between threads.
+  thread_local Eigen::VectorXd scratch;
+  double l_norm_sq = 0.0, l_dot_alpha = 0.0;
+  unscaled_row(query_index, scratch, l_norm_sq, l_dot_alpha);
+  const double prior_variance = prior_->variance_at(query_index);
+  const double d_sq = pivot_squared(prior_variance, l_norm_sq, noise_variance);
+  // The same clamped update condition() applies, so the two agree to rounding.
+  return (variances_ - (variances_ - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
+}
+
+double GaussianProcessPosterior::mean(int query_index) const {
+  check_index(query_index);
+  return means_[query_index];
+}
+
+double GaussianProcessPosterior::variance(int query_index) const {
+  check_index(query_index);
+  return variances_[query_index];
+}
+
+void GaussianProcessPosterior::sample(std::span<const int> indices, Rng& rng, std::span<double> out) const {
+  if (out.size() != indices.size()) {
+    throw std::invalid_argument(fmt::format("GP sample: {} indices but room for {} values", indices.size(),
+                                            out.size()));
+  }
+  for (int q : indices) check_index(q);
+  const auto k = static_cast<Eigen::Index>(indices.size());
+  if (k == 0) return;
+  // Exactly measured or repeated indices make Sigma_II singular; a jitter small against the prior
+  // variance keeps the factorisation defined, and grows only if rounding still defeats it.
+  const double scale = prior_->kernel().signal_variance;
+  const double first_jitter = 1e-10 * scale;
+  if (k == 1) {
+    // The planners' common case, one reading at one point: the variance is already at hand.
+    out[0] = means_[indices[0]] + std::sqrt(variances_[indices[0]] + first_jitter) * rng.normal();
+    return;
+  }
+
+  // Sigma_II = K_II - A_I^T A_I, with A_I the columns of A at the requested indices. Only the lower
+  // triangle is formed (half the work); LLT and the eigen solver read nothing else.
+  Eigen::MatrixXd a_columns(measurement_count_, k);
+  Eigen::Index m = 0;
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
+    for (Eigen::Index j = 0; j < k; ++j) a_columns(m, j) = row->values[indices[j]];
+  }
+  Eigen::MatrixXd covariance(k, k);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    for (Eigen::Index i = j; i < k; ++i) covariance(i, j) = prior_->covariance_at(indices[i], indices[j]);
+  }
+  if (measurement_count_ > 0) {
+    covariance.selfadjointView<Eigen::Lower>().rankUpdate(a_columns.transpose(), -1.0);
+  }
+
+  Eigen::VectorXd z(k);
+  for (Eigen::Index j = 0; j < k; ++j) z[j] = rng.normal();
+  Eigen::VectorXd draw;
+  const Eigen::VectorXd diagonal = covariance.diagonal();
+  for (double jitter = first_jitter; jitter <= 1e-4 * scale && draw.size() == 0; jitter *= 100.0) {
+    covariance.diagonal() = diagonal.array() + jitter;
+    const Eigen::LLT<Eigen::MatrixXd> llt(covariance);
+    if (llt.info() == Eigen::Success) draw = llt.matrixL() * z;
+  }
+  if (draw.size() == 0) {
+    // Last resort for a badly conditioned request: a symmetric square root with negative modes dropped.
+    covariance.diagonal() = diagonal;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(covariance);
+    draw = eigen.eigenvectors() * (eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().cwiseProduct(z));
+  }
+  for (Eigen::Index j = 0; j < k; ++j) out[j] = means_[indices[j]] + draw[j];
+}
+
+Eigen::MatrixXd GaussianProcessPosterior::covariance() const {
+  const Eigen::Index n = prior_->size();
+  Eigen::MatrixXd a(measurement_count_, n);
+  Eigen::Index m = 0;
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
+    a.row(m) = row->values.transpose();
+  }
+  Eigen::MatrixXd result = prior_->covariance();
+  result.noalias() -= a.transpose() * a;
+  return result;
+}
+
+}  // namespace aippms

@@ -1,0 +1,117 @@
+#include "aippms/simulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <fmt/format.h>
+#include <optional>
+
+#include "aippms/error.hpp"
+#include "aippms/evaluation.hpp"
+
+namespace aippms {
+
+double TrialResult::planning_ms_mean() const {
+  if (steps.empty()) return 0.0;
+  double sum = 0.0;
+  for (const auto& s : steps) sum += s.planning_ms;
+  return sum / static_cast<double>(steps.size());
+}
+
+namespace {
+
+bool is_oracle(const RunConfiguration& config) {
+  const auto& values = config.problem.values;
+  return values.has("planner_model") && values.text("planner_model") == "oracle";
+}
+
+void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, const TrialOptions& options,
+          TrialResult& result) {
+  const std::string& problem_name = config.problem.name();
+  const std::string& belief_name = config.belief.name();
+  const std::string& solver_name = config.solver.name();
+
+  std::shared_ptr<const Problem> problem = make_problem(config.problem, derive_seed(root_seed, trial, SeedStream::instance));
+  auto belief_model = make_belief_model(config.belief);
+  std::shared_ptr<const RolloutPolicy> rollout = config.rollout ? make_rollout(*config.rollout) : nullptr;
+  auto solver = make_solver(config.solver);
+
+  Rng world_rng(derive_seed(root_seed, trial, SeedStream::world));
+  std::unique_ptr<State> world =
+      call_plugin(problem_name, "initial_state", [&] { return problem->initial_state(world_rng); });
+  std::shared_ptr<const Belief> belief =
+      call_plugin(belief_name, "initial_belief", [&] { return belief_model->initial_belief(problem); });
+  PlanningContext context{problem, belief_model, rollout, derive_seed(root_seed, trial, SeedStream::planner)};
+  std::unique_ptr<Planner> planner = call_plugin(solver_name, "planner", [&] { return solver->planner(context); });
+
+  const auto* field_problem = dynamic_cast<const FieldProblem*>(problem.get());
+  std::optional<EvaluationGp> evaluation;
+  if (field_problem) {
+    evaluation.emplace(*field_problem);
+    result.initial_trace_sigma = evaluation->trace_sigma();
+    result.initial_rmse = evaluation->rmse(as_field_state(*world));
+  }
+
+  std::unique_ptr<Observation> observation = problem->make_observation();
+  std::vector<Action> feasible;
+  const State* oracle_world = result.oracle ? world.get() : nullptr;
+  while (!problem->is_terminal(*world)) {
+    if (static_cast<int>(result.steps.size()) >= options.max_steps)
+      throw Error(fmt::format("the episode did not end within {} steps", options.max_steps));
+    const auto start = std::chrono::steady_clock::now();
+    const Plan plan = call_plugin(solver_name, "plan", [&] { return planner->plan(*belief, oracle_world); });
+    const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (plan.status == PlanStatus::mission_failure) {
+      result.failure = "mission failure: the policy cannot reach the goal within the budget";
+      return;
+    }
+    problem->actions(*world, feasible);
+    if (std::find(feasible.begin(), feasible.end(), plan.action) == feasible.end())
+      throw PluginError(fmt::format("plugin '{}' returned action {} , which is not feasible here", solver_name,
+                                    plan.action));
+    StepRecord step;
+    step.action = plan.action;
+    step.action_name = problem->action_name(plan.action);
+    step.planning_ms = planning_ms;
+    step.statistics = plan.statistics;
+    step.reward = call_plugin(problem_name, "step", [&] { return problem->step(*world, plan.action, world_rng, *observation); });
+    belief = call_plugin(belief_name, "update", [&] { return belief->update(plan.action, *observation); });
+    result.total_reward += step.reward;
+    if (field_problem) {
+      const auto& state = as_field_state(*world);
+      evaluation->add(as_field_observation(*observation).measurements);
+      step.location = state.agent.location;
+      step.spent = state.agent.spent;
+      step.trace_sigma = evaluation->trace_sigma();
+      step.rmse = evaluation->rmse(state);
+    }
+    result.steps.push_back(std::move(step));
+  }
+  if (field_problem) {
+    const auto& agent = as_field_state(*world).agent;
+    const bool within = agent.spent <= field_problem->budget() + 1e-9;
+    result.success = agent.location == field_problem->goal() && within;
+    if (!result.success)
+      result.failure = agent.location != field_problem->goal() ? "ended away from the goal" : "over budget";
+  } else {
+    result.success = true;
+  }
+}
+
+}  // namespace
+
+TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, int trial, const TrialOptions& options) {
+  TrialResult result;
+  result.seed = root_seed;
+  result.trial = trial;
+  result.oracle = is_oracle(config);
+  try {
+    play(config, root_seed, trial, options, result);
+  } catch (const std::exception& e) {
+    result.status = "error";
+    result.error = e.what();
+    result.success = false;
+  }
+  return result;
+}
+
+}  // namespace aippms

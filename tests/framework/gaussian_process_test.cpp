@@ -1,0 +1,349 @@
+#include "aippms/gaussian_process.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "aippms/error.hpp"
+#include "aippms/random.hpp"
+
+namespace aippms {
+namespace {
+
+Eigen::MatrixX2d grid_points(int side) {
+  Eigen::MatrixX2d points(side * side, 2);
+  for (int i = 0; i < side * side; ++i) {
+    points(i, 0) = i % side;
+    points(i, 1) = i / side;
+  }
+  return points;
+}
+
+std::shared_ptr<const GaussianProcessPrior> grid_prior(int side, KernelKind kind, double length_scale = 1.0,
+                                                       double prior_mean = 0.3) {
+  KernelSpec kernel;
+  kernel.kind = kind;
+  kernel.length_scale = length_scale;
+  return std::make_shared<const GaussianProcessPrior>(grid_points(side), kernel, prior_mean);
+}
+
+struct Measurement {
+  int index;
+  double value;
+  double noise_variance;
+};
+
+// The second method: the paper's batch formulas, solved from scratch with LDLT.
+struct BatchPosterior {
+  Eigen::VectorXd means;
+  Eigen::MatrixXd covariance;
+};
+
+BatchPosterior batch_posterior(const GaussianProcessPrior& prior,
+                               const std::vector<Measurement>& measurements) {
+  const Eigen::MatrixXd& k = prior.covariance();
+  const int n = prior.size();
+  const int m = static_cast<int>(measurements.size());
+  Eigen::MatrixXd k_mm(m, m), k_qm(n, m);
+  Eigen::VectorXd residual(m);
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) k_mm(a, b) = k(measurements[a].index, measurements[b].index);
+    k_mm(a, a) += measurements[a].noise_variance;
+    k_qm.col(a) = k.col(measurements[a].index);
+    residual[a] = measurements[a].value - prior.prior_mean();
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(k_mm);
+  BatchPosterior result;
+  result.means = Eigen::VectorXd::Constant(n, prior.prior_mean()) + k_qm * ldlt.solve(residual);
+  result.covariance = k - k_qm * ldlt.solve(Eigen::MatrixXd(k_qm.transpose()));
+  return result;
+}
+
+class GaussianProcessBatch : public ::testing::TestWithParam<KernelKind> {};
+
+TEST_P(GaussianProcessBatch, IncrementalMatchesBatchFormula) {
+  const auto prior = grid_prior(5, GetParam());
+  Rng rng(2024);
+  GaussianProcessPosterior posterior(prior);
+  std::vector<Measurement> measurements;
+  for (int step = 0; step < 30; ++step) {
+    // A small index range after the first few steps forces repeated locations.
+    const int index = step < 10 ? rng.uniform_int(prior->size()) : rng.uniform_int(6);
+    const Measurement measurement{index, rng.normal(0.3, 1.0), rng.uniform(0.01, 1.0)};
+    measurements.push_back(measurement);
+    posterior.condition(measurement.index, measurement.value, measurement.noise_variance);
+
+    const BatchPosterior batch = batch_posterior(*prior, measurements);
+    ASSERT_EQ(posterior.measurement_count(), step + 1);
+    EXPECT_LT((posterior.means() - batch.means).cwiseAbs().maxCoeff(), 1e-9) << "step " << step;
+    EXPECT_LT((posterior.covariance() - batch.covariance).cwiseAbs().maxCoeff(), 1e-9) << "step " << step;
+    EXPECT_LT((posterior.variances() - batch.covariance.diagonal()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_NEAR(posterior.trace(), batch.covariance.trace(), 1e-9);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(GaussianProcess, GaussianProcessBatch,
+                         ::testing::Values(KernelKind::squared_exponential, KernelKind::matern52),
+                         [](const auto& info) {
+                           return info.param == KernelKind::squared_exponential ? "SquaredExponential"
+                                                                                : "Matern52";
+                         });
+
+TEST(GaussianProcess, RepeatedExactMeasurementsStayStable) {
+  const auto prior = grid_prior(5, KernelKind::squared_exponential);
+  GaussianProcessPosterior posterior(prior);
+  const int drilled = 12;
+  for (int i = 0; i < 20; ++i) {
+    posterior.condition(drilled, 0.8, 1e-9);
+    // A neighbour too, so the repeated point is not the only measurement.
+    if (i % 5 == 0) posterior.condition(drilled + 1, 0.1, 1e-9);
+  }
+  EXPECT_TRUE(posterior.means().allFinite());
+  EXPECT_TRUE(posterior.variances().allFinite());
+  EXPECT_TRUE(posterior.covariance().allFinite());
+  EXPECT_TRUE(std::isfinite(posterior.trace()));
+  EXPECT_GE(posterior.variances().minCoeff(), 0.0);
+  EXPECT_LT(posterior.variance(drilled), 1e-6);
+  EXPECT_LT(posterior.variance(drilled + 1), 1e-6);
+  EXPECT_NEAR(posterior.mean(drilled), 0.8, 1e-6);
+  EXPECT_NEAR(posterior.mean(drilled + 1), 0.1, 1e-6);
+  EXPECT_TRUE(std::isfinite(posterior.trace_reduction(drilled, 1e-9)));
+  EXPECT_GE(posterior.trace_reduction(drilled, 1e-9), 0.0);
+
+  // Zero noise at an exactly known point must not divide by zero either.
+  posterior.condition(drilled, 0.8, 0.0);
+  EXPECT_TRUE(posterior.means().allFinite());
+  EXPECT_TRUE(posterior.variances().allFinite());
+
+  Rng rng(5);
+  const std::vector<int> indices{drilled, drilled, drilled + 1, 0, 24};
+  std::vector<double> out(indices.size());
+  for (int i = 0; i < 100; ++i) {
+    posterior.sample(indices, rng, out);
+    for (double v : out) ASSERT_TRUE(std::isfinite(v));
+    EXPECT_NEAR(out[0], 0.8, 1e-3);
+    EXPECT_NEAR(out[1], 0.8, 1e-3);
+    EXPECT_NEAR(out[2], 0.1, 1e-3);
+  }
+}
+
+TEST(GaussianProcess, TraceIsNonIncreasingAndConsistent) {
+  for (const KernelKind kind : {KernelKind::squared_exponential, KernelKind::matern52}) {
+    const auto prior = grid_prior(5, kind);
+    GaussianProcessPosterior posterior(prior);
+    EXPECT_NEAR(posterior.trace(), prior->size() * 1.0, 1e-12);
+    Rng rng(99);
+    std::vector<Measurement> measurements;
+    for (int step = 0; step < 40; ++step) {
+      const Measurement measurement{rng.uniform_int(prior->size()), rng.normal(), rng.uniform(0.01, 1.0)};
+      measurements.push_back(measurement);
+      const double before = posterior.trace();
+      posterior.condition(measurement.index, measurement.value, measurement.noise_variance);
+      EXPECT_LE(posterior.trace(), before);
+      EXPECT_NEAR(posterior.trace(), posterior.variances().sum(), 1e-12);
+      EXPECT_NEAR(posterior.trace(), batch_posterior(*prior, measurements).covariance.trace(), 1e-9);
+    }
+  }
+}
+
+TEST(GaussianProcess, TraceReductionPredictsConditioning) {
+  const auto prior = grid_prior(5, KernelKind::matern52);
+  GaussianProcessPosterior posterior(prior);
+  Rng rng(17);
+  for (int step = 0; step < 25; ++step) {
+    const int index = rng.uniform_int(prior->size());
+    const double noise = step % 3 == 0 ? 1e-9 : rng.uniform(0.01, 1.0);
+    const double predicted = posterior.trace_reduction(index, noise);
+    const GaussianProcessPosterior child = posterior.conditioned(index, rng.normal(), noise);
+    EXPECT_NEAR(predicted, posterior.trace() - child.trace(), 1e-9);
+    EXPECT_GE(predicted, 0.0);
+    posterior = child;
+  }
+}
+
+TEST(GaussianProcess, ConditionedLeavesTheParentUntouched) {
+  const auto prior = grid_prior(5, KernelKind::squared_exponential);
+  GaussianProcessPosterior parent(prior);
+  parent.condition(3, 1.0, 0.1);
+  parent.condition(17, -0.5, 0.2);
+  const Eigen::VectorXd means = parent.means();
+  const Eigen::VectorXd variances = parent.variances();
+  const Eigen::MatrixXd covariance = parent.covariance();
+  const double trace = parent.trace();
+
+  const GaussianProcessPosterior child = parent.conditioned(8, 2.0, 0.05);
+  GaussianProcessPosterior copy = parent;
+  copy.condition(9, -1.0, 1e-9);
+  copy.condition(9, -1.0, 1e-9);
+  // A grandchild of the copy and a sibling branch from the parent share the parent's rows.
+  const GaussianProcessPosterior sibling = parent.conditioned(8, 2.0, 0.05);
+
+  EXPECT_EQ(parent.means(), means);
+  EXPECT_EQ(parent.variances(), variances);
+  EXPECT_EQ(parent.covariance(), covariance);
+  EXPECT_EQ(parent.trace(), trace);
+  EXPECT_EQ(parent.measurement_count(), 2);
+  EXPECT_EQ(child.measurement_count(), 3);
+  EXPECT_EQ(copy.measurement_count(), 4);
+  EXPECT_EQ(child.means(), sibling.means());
+  EXPECT_EQ(child.covariance(), sibling.covariance());
+  EXPECT_NE(child.means(), means);
+  EXPECT_EQ(child.prior(), parent.prior());
+}
+
+TEST(GaussianProcess, KernelValuesMatchHandComputation) {
+  const double l = 1.7;
+  const KernelSpec se{KernelKind::squared_exponential, l, 1.0};
+  const KernelSpec matern{KernelKind::matern52, l, 1.0};
+  EXPECT_DOUBLE_EQ(kernel_value(se, 0.4, -2.0, 0.4, -2.0), 1.0);
+  EXPECT_DOUBLE_EQ(kernel_value(matern, 0.4, -2.0, 0.4, -2.0), 1.0);
+  // Distance l along a diagonal: (0.6 l, 0.8 l).
+  const double bx = 1.0 + 0.6 * l, by = 2.0 + 0.8 * l;
+  EXPECT_NEAR(kernel_value(se, 1.0, 2.0, bx, by), std::exp(-0.5), 1e-14);
+  const double sqrt5 = std::sqrt(5.0);
+  EXPECT_NEAR(kernel_value(matern, 1.0, 2.0, bx, by), (1.0 + sqrt5 + 5.0 / 3.0) * std::exp(-sqrt5), 1e-14);
+  // Signal variance scales the kernel; symmetric in its arguments.
+  const KernelSpec scaled{KernelKind::squared_exponential, l, 2.5};
+  EXPECT_NEAR(kernel_value(scaled, 1.0, 2.0, bx, by), 2.5 * std::exp(-0.5), 1e-14);
+  EXPECT_DOUBLE_EQ(kernel_value(matern, 1.0, 2.0, bx, by), kernel_value(matern, bx, by, 1.0, 2.0));
+
+  const auto prior = grid_prior(3, KernelKind::squared_exponential, 0.5, 0.0);
+  EXPECT_EQ(prior->size(), 9);
+  EXPECT_DOUBLE_EQ(prior->covariance()(0, 1), std::exp(-1.0 / (2.0 * 0.25)));
+  EXPECT_EQ(prior->covariance(), prior->covariance().transpose());
+}
+
+TEST(GaussianProcess, SamplesMatchPosteriorMoments) {
+  const auto prior = grid_prior(5, KernelKind::squared_exponential);
+  GaussianProcessPosterior posterior(prior);
+  posterior.condition(0, 1.2, 0.05);
+  posterior.condition(6, -0.4, 0.3);
+  posterior.condition(18, 0.9, 0.1);
+  const std::vector<int> indices{1, 7, 12};
+  const Eigen::MatrixXd full = posterior.covariance();
+
+  Rng rng(31337);
+  const int count = 20000;
+  std::vector<double> out(indices.size());
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
+  for (int s = 0; s < count; ++s) {
+    posterior.sample(indices, rng, out);
+    const Eigen::Vector3d x(out[0], out[1], out[2]);
+    sum += x;
+    sum_outer += x * x.transpose();
+  }
+  const Eigen::Vector3d mean = sum / count;
+  const Eigen::Matrix3d covariance = sum_outer / count - mean * mean.transpose();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(mean[a], posterior.mean(indices[a]), 0.03) << a;
+    for (int b = 0; b < 3; ++b) EXPECT_NEAR(covariance(a, b), full(indices[a], indices[b]), 0.03) << a << b;
+  }
+  // The requested indices are genuinely correlated, so the joint part of the test means something.
+  EXPECT_GT(std::abs(full(indices[0], indices[1])), 0.05);
+
+  // One index takes a shortcut through the stored variance; it must agree too.
+  const std::vector<int> one{7};
+  std::vector<double> single(1);
+  double single_sum = 0.0, single_sum_sq = 0.0;
+  for (int s = 0; s < count; ++s) {
+    posterior.sample(one, rng, single);
+    single_sum += single[0];
+    single_sum_sq += single[0] * single[0];
+  }
+  const double single_mean = single_sum / count;
+  EXPECT_NEAR(single_mean, posterior.mean(7), 0.03);
+  EXPECT_NEAR(single_sum_sq / count - single_mean * single_mean, posterior.variance(7), 0.03);
+}
+
+TEST(GaussianProcess, SameSeedSameSample) {
+  const auto prior = grid_prior(4, KernelKind::matern52);
+  const GaussianProcessPosterior posterior = GaussianProcessPosterior(prior).conditioned(5, 0.5, 0.1);
+  const std::vector<int> indices{0, 5, 15};
+  std::vector<double> a(3), b(3);
+  Rng first(8), second(8);
+  posterior.sample(indices, first, a);
+  posterior.sample(indices, second, b);
+  EXPECT_EQ(a, b);
+}
+
+TEST(GaussianProcess, RejectsInvalidInput) {
+  KernelSpec bad;
+  bad.length_scale = 0.0;
+  EXPECT_THROW(GaussianProcessPrior(grid_points(3), bad, 0.0), UsageError);
+  bad.length_scale = -1.0;
+  EXPECT_THROW(GaussianProcessPrior(grid_points(3), bad, 0.0), UsageError);
+  EXPECT_THROW(kernel_value(bad, 0, 0, 1, 1), UsageError);
+  bad.length_scale = std::nan("");
+  EXPECT_THROW(validate_kernel(bad), UsageError);
+  KernelSpec no_signal;
+  no_signal.signal_variance = 0.0;
+  EXPECT_THROW(validate_kernel(no_signal), UsageError);
+  EXPECT_THROW(GaussianProcessPrior(Eigen::MatrixX2d(0, 2), KernelSpec{}, 0.0), UsageError);
+
+  const auto prior = grid_prior(3, KernelKind::squared_exponential);
+  GaussianProcessPosterior posterior(prior);
+  EXPECT_THROW(posterior.condition(9, 0.0, 0.1), std::out_of_range);
+  EXPECT_THROW(posterior.condition(-1, 0.0, 0.1), std::out_of_range);
+  EXPECT_THROW((void)posterior.conditioned(9, 0.0, 0.1), std::out_of_range);
+  EXPECT_THROW((void)posterior.trace_reduction(9, 0.1), std::out_of_range);
+  EXPECT_THROW((void)posterior.mean(9), std::out_of_range);
+  EXPECT_THROW((void)posterior.variance(-1), std::out_of_range);
+  EXPECT_THROW(posterior.condition(0, 0.0, -0.1), UsageError);
+  Rng rng(1);
+  std::vector<double> out(2);
+  const std::vector<int> outside{0, 9};
+  EXPECT_THROW(posterior.sample(outside, rng, out), std::out_of_range);
+  const std::vector<int> three{0, 1, 2};
+  EXPECT_THROW(posterior.sample(three, rng, out), std::invalid_argument);
+  // Nothing above changed the posterior.
+  EXPECT_EQ(posterior.measurement_count(), 0);
+  EXPECT_NEAR(posterior.trace(), 9.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// Past max_stored_points the prior computes covariance columns on demand; the posterior must agree with
+// the batch formula all the same (checked at a few query points, the batch side built from kernel_value).
+TEST(GaussianProcessLargePrior, ComputesColumnsOnDemandAndMatchesTheBatchFormula) {
+  const int side = 46;  // 2116 points > max_stored_points
+  Eigen::MatrixX2d points(side * side, 2);
+  for (int i = 0; i < side * side; ++i) points.row(i) << 1.0 + 0.2 * (i % side), 1.0 + 0.2 * (i / side);
+  const KernelSpec kernel{KernelKind::squared_exponential, 1.0, 1.0};
+  auto prior = std::make_shared<const GaussianProcessPrior>(points, kernel, 0.0);
+  ASSERT_FALSE(prior->stores_covariance());
+  EXPECT_THROW(prior->covariance(), Error);
+  GaussianProcessPosterior posterior(prior);
+  const std::vector<int> measured{0, 500, 1000, 500};
+  const std::vector<double> values{0.3, -0.2, 0.9, 0.1};
+  const std::vector<double> noise{0.1, 0.2, 1e-9, 0.2};
+  for (std::size_t i = 0; i < measured.size(); ++i) posterior.condition(measured[i], values[i], noise[i]);
+
+  const Eigen::Index m = static_cast<Eigen::Index>(measured.size());
+  auto k = [&](int a, int b) { return kernel_value(kernel, points(a, 0), points(a, 1), points(b, 0), points(b, 1)); };
+  Eigen::MatrixXd gram(m, m);
+  Eigen::VectorXd y(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    y[i] = values[i];
+    for (Eigen::Index j = 0; j < m; ++j) gram(i, j) = k(measured[i], measured[j]) + (i == j ? noise[i] : 0.0);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> solve(gram);
+  for (int q : {0, 1, 47, 499, 501, 1500, side * side - 1}) {
+    Eigen::VectorXd cross(m);
+    for (Eigen::Index i = 0; i < m; ++i) cross[i] = k(q, measured[i]);
+    EXPECT_NEAR(posterior.mean(q), cross.dot(solve.solve(y)), 1e-9) << q;
+    EXPECT_NEAR(posterior.variance(q), std::max(1.0 - cross.dot(solve.solve(cross)), 0.0), 1e-9) << q;
+  }
+}
+
+}  // namespace
+}  // namespace aippms

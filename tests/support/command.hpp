@@ -1,0 +1,48 @@
+#pragma once
+// Runs the aippms CLI as a user would, capturing stdout, stderr and the exit code.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace aippms::test {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+inline std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// `arguments` is appended to the CLI path as shell words (the tests quote what needs quoting).
+inline CommandResult run_cli(const std::string& arguments) {
+  static int counter = 0;
+  const auto base = std::filesystem::temp_directory_path() /
+                    ("aippms_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const std::string command = std::string(AIPPMS_CLI_PATH) + " " + arguments + " >" + base.string() + ".out 2>" +
+                              base.string() + ".err";
+  const int status = std::system(command.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(base.string() + ".out");
+  r.err = read_file(base.string() + ".err");
+  std::filesystem::remove(base.string() + ".out");
+  std::filesystem::remove(base.string() + ".err");
+  return r;
+}
+
+inline int line_count(const std::string& text) {
+  int n = 0;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+
+}  // namespace aippms::test
