@@ -87,6 +87,9 @@ FieldState& as_field_state(State& state) { return static_cast<FieldState&>(state
 const FieldObservation& as_field_observation(const Observation& observation) {
   return static_cast<const FieldObservation&>(observation);
 }
+FieldObservation& as_field_observation(Observation& observation) {
+  return static_cast<FieldObservation&>(observation);
+}
 const FieldBelief& as_field_belief(const Belief& belief) {
   const auto* field = dynamic_cast<const FieldBelief*>(&belief);
   if (!field) throw UsageError("this solver needs a field belief (a belief over a location graph's field)");

@@ -4,6 +4,7 @@
 // observation is the new location plus measurements (location, reading, sensor model).
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -101,6 +102,12 @@ class AIPPMS_API FieldProblem : public Problem {
   virtual GaussianProcessSuggestion suggested_gp_prior() const = 0;
   // The belief-dependent reward that MCTS-DPW maximises on the belief MDP.
   virtual double belief_reward(const FieldBelief& before, Action action, const FieldBelief& after) const = 0;
+  // The expected true reward of `action` under the belief, for actions that collect reward (drilling,
+  // entering a rock cell); nullopt for the others (moves, sensing), whose value is information. GCB
+  // rollouts weigh actions by it.
+  virtual std::optional<double> expected_reward(const FieldBelief& /*belief*/, Action /*action*/) const {
+    return std::nullopt;
+  }
   // The field a trial is scored against (its true value per location) for the evaluation GP's RMSE.
   virtual double evaluation_value(const FieldState& world, int location) const { return world.field[location]; }
 
@@ -120,6 +127,7 @@ class AIPPMS_API FieldProblem : public Problem {
 AIPPMS_API const FieldState& as_field_state(const State& state);
 AIPPMS_API FieldState& as_field_state(State& state);
 AIPPMS_API const FieldObservation& as_field_observation(const Observation& observation);
+AIPPMS_API FieldObservation& as_field_observation(Observation& observation);
 
 // What a belief model plugin implements for field problems: a belief over the hidden field plus the
 // known agent part.

@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+add_executable(aippms_bench planning_bench.cpp)
+target_link_libraries(aippms_bench PRIVATE aippms_core benchmark::benchmark)
+target_compile_definitions(aippms_bench PRIVATE AIPPMS_BENCH_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}")
+get_property(_plugin_targets GLOBAL PROPERTY AIPPMS_PLUGIN_TARGETS)
+add_dependencies(aippms_bench ${_plugin_targets})

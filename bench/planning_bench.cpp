@@ -1,0 +1,113 @@
+// Planning-step benchmarks at the paper's settings (10 x 10, 100 iterations, depth 5), on one core.
+//   build/bin/aippms_bench                      all of them
+//   build/bin/aippms_bench --benchmark_filter=Mcts
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "aippms/belief_mdp.hpp"
+#include "aippms/configuration.hpp"
+#include "aippms/field.hpp"
+#include "aippms/gaussian_process.hpp"
+
+namespace {
+
+using namespace aippms;
+
+const Registry& registry() {
+  static const Registry r(std::vector<std::filesystem::path>{AIPPMS_BENCH_PLUGIN_DIR});
+  return r;
+}
+
+struct Setup {
+  RunConfiguration config;
+  std::shared_ptr<const Problem> problem;
+  std::shared_ptr<const BeliefModel> belief_model;
+  std::shared_ptr<const RolloutPolicy> rollout;
+  std::unique_ptr<Planner> planner;
+  std::unique_ptr<State> world;
+  std::shared_ptr<const Belief> belief;
+};
+
+Setup make_setup(const std::string& problem, const std::string& belief, const std::string& solver,
+                 const std::vector<std::string>& texts) {
+  std::vector<Setting> settings;
+  for (const auto& t : texts) settings.push_back(parse_setting(t));
+  Setup s{resolve_configuration(registry(), problem, belief, solver, settings)};
+  s.problem = make_problem(s.config.problem, 1);
+  s.belief_model = make_belief_model(s.config.belief);
+  if (s.config.rollout) s.rollout = make_rollout(*s.config.rollout);
+  s.planner = make_solver(s.config.solver)->planner({s.problem, s.belief_model, s.rollout, 7});
+  Rng rng(11);
+  s.world = s.problem->initial_state(rng);
+  s.belief = s.belief_model->initial_belief(s.problem);
+  return s;
+}
+
+// Plays `steps` steps with the planner itself, so the belief holds a realistic set of measurements.
+void advance(Setup& s, int steps) {
+  Rng rng(5);
+  auto observation = s.problem->make_observation();
+  for (int i = 0; i < steps && !s.problem->is_terminal(*s.world); ++i) {
+    const Plan plan = s.planner->plan(*s.belief, nullptr);
+    s.problem->step(*s.world, plan.action, rng, *observation);
+    s.belief = s.belief->update(plan.action, *observation);
+  }
+}
+
+void BM_MctsDpwRoverInitial(benchmark::State& state) {
+  Setup s = make_setup("rover", "gp", "mcts_dpw", {});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwRoverInitial)->Unit(benchmark::kMillisecond);
+
+void BM_MctsDpwRoverMidEpisode(benchmark::State& state) {
+  Setup s = make_setup("rover", "gp", "mcts_dpw", {});
+  advance(s, 30);
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwRoverMidEpisode)->Unit(benchmark::kMillisecond);
+
+void BM_MctsDpwRoverDiscrete(benchmark::State& state) {
+  Setup s = make_setup("rover", "discrete", "mcts_dpw", {});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwRoverDiscrete)->Unit(benchmark::kMillisecond);
+
+// One GP conditioning step on 100 query points after 30 measurements.
+void BM_GpConditionRover(benchmark::State& state) {
+  Eigen::MatrixX2d points(100, 2);
+  for (int i = 0; i < 100; ++i) points.row(i) << 1 + i % 10, 1 + i / 10;
+  auto prior = std::make_shared<const GaussianProcessPrior>(points, KernelSpec{}, 0.0);
+  GaussianProcessPosterior posterior(prior);
+  Rng rng(3);
+  for (int i = 0; i < 30; ++i) posterior.condition(rng.uniform_int(100), rng.uniform(), 0.01);
+  int q = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(posterior.conditioned(q, 0.5, 0.01));
+    q = (q + 37) % 100;
+  }
+}
+BENCHMARK(BM_GpConditionRover)->Unit(benchmark::kMicrosecond);
+
+// One belief-MDP transition (sample the reading, step, update the GP belief, belief reward).
+void BM_BeliefMdpStepRover(benchmark::State& state) {
+  Setup s = make_setup("rover", "gp", "mcts_dpw", {});
+  advance(s, 30);
+  auto field_problem = std::dynamic_pointer_cast<const FieldProblem>(s.problem);
+  BeliefMDP mdp(field_problem);
+  const auto& belief = as_field_belief(*s.belief);
+  std::vector<Action> actions;
+  belief.actions(actions);
+  Rng rng(9);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(mdp.step(belief, actions[i % actions.size()], rng));
+    ++i;
+  }
+}
+BENCHMARK(BM_BeliefMdpStepRover)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

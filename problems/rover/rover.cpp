@@ -1,0 +1,315 @@
+// `rover`: Rover Exploration (Ott, Balaban, Kochenderfer, ICRA 2023), exactly as spec/problems.md says.
+//
+// An n x n grid, 8-connected; cell (x, y) (1-based, (1,1) bottom-left) is vertex (y-1)*n + (x-1), the
+// numbering of LocationGraph::grid. The rover starts at (1,1) and must end at (n,n) within the budget
+// (strict rule: spent + cost + dist(next, goal) < B). Each cell hides a rock type; moving or waiting reads
+// the new cell with a noisy spectrometer, drilling reads the current cell exactly and pays +1 for a rock
+// type not drilled before, -1 for a repeat.
+//
+// Actions are ids 0..9: up, down, left, right, NE, NW, SE, SW, wait, drill.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <numbers>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/plugin.hpp"
+
+namespace {
+
+using aippms::Action;
+
+enum RoverAction : Action { up, down, left, right, north_east, north_west, south_east, south_west, wait, drill };
+constexpr int move_count = 8;
+constexpr int rover_action_count = 10;
+constexpr std::array<const char*, rover_action_count> action_names{"up", "down", "left", "right", "NE",
+                                                                  "NW", "SE", "SW", "wait", "drill"};
+constexpr std::array<int, move_count> move_dx{0, 0, -1, 1, 1, -1, 1, -1};
+constexpr std::array<int, move_count> move_dy{1, -1, 0, 0, 1, 1, -1, -1};
+
+// Readings and values compare equal within this tolerance (they are multiples of 0.1 computed exactly,
+// but a belief MDP may hand us values that went through arithmetic).
+constexpr double value_tolerance = 1e-9;
+
+double round_to_tenth(double x) { return std::round(10.0 * x) / 10.0; }
+
+bool contains_value(const std::vector<double>& values, double v) {
+  for (double d : values)
+    if (std::abs(d - v) <= value_tolerance) return true;
+  return false;
+}
+
+struct RoverSettings {
+  int size = 10;
+  int sample_types = 10;
+  double budget = 100.0;
+  double sigma_s = 0.1;
+  double drill_cost = 3.0;
+  double info_weight = 0.1;
+};
+
+class RoverProblem final : public aippms::FieldProblem {
+ public:
+  explicit RoverProblem(const RoverSettings& s)
+      : FieldProblem(aippms::LocationGraph::grid(s.size, aippms::GridConnectivity::eight), 0,
+                     s.size * s.size - 1, s.budget, aippms::BudgetRule::strict),
+        n_(s.size),
+        beta_(s.sample_types),
+        sigma_s_(s.sigma_s),
+        reading_variance_(std::max(s.sigma_s * s.sigma_s, 1e-9)),
+        drill_cost_(s.drill_cost),
+        info_weight_(s.info_weight) {
+    // k / beta exactly (not k * (1/beta)), so that a value computed the same way compares equal.
+    sample_types_.resize(beta_);
+    for (int k = 0; k < beta_; ++k) sample_types_[k] = static_cast<double>(k) / static_cast<double>(beta_);
+    // next_[v * 8 + m]: the cell reached by move m from v, or -1 off the grid.
+    next_.assign(static_cast<std::size_t>(n_) * n_ * move_count, -1);
+    for (int v = 0; v < n_ * n_; ++v) {
+      const int x = v % n_ + 1, y = v / n_ + 1;
+      for (int m = 0; m < move_count; ++m) next_[v * move_count + m] = graph().vertex_at(x + move_dx[m], y + move_dy[m]);
+    }
+    const double shortest = distance_to_goal(start());
+    if (!aippms::within_budget(0.0, 0.0, shortest, budget(), budget_rule()))
+      throw aippms::UsageError(fmt::format("rover: budget {} cannot reach the goal (shortest path costs {:.6g})",
+                                           budget(), shortest));
+  }
+
+  // ---- Problem ----
+  std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
+    auto state = std::make_unique<aippms::FieldState>();
+    state->agent = initial_agent();
+    generate_field(rng, state->field);
+    return state;
+  }
+
+  double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
+    auto& s = aippms::as_field_state(state);
+    auto& o = static_cast<aippms::FieldObservation&>(observation);
+    auto& agent = s.agent;
+    o.measurements.resize(1);
+    aippms::Measurement& m = o.measurements[0];
+    agent.steps += 1;
+    if (action == drill) {
+      const double value = s.field[agent.location];
+      agent.spent += drill_cost_;
+      o.location = agent.location;
+      m = {agent.location, value, aippms::SensorModel::exact, 0.0};
+      const double reward = contains_value(agent.collected, value) ? -1.0 : 1.0;
+      agent.collected.push_back(value);
+      return reward;
+    }
+    const int next = next_location(agent.location, action);
+    agent.spent += cost_of(action);
+    agent.location = next;
+    if (next != start()) agent.left_start = true;
+    // The noise is rounded to 0.1, not the sum (the reference's spectrometer).
+    const double noise = sigma_s_ > 0.0 ? round_to_tenth(rng.normal(0.0, sigma_s_)) : 0.0;
+    o.location = next;
+    m = {next, s.field[next] + noise, aippms::SensorModel::gaussian, reading_variance_};
+    return 0.0;
+  }
+
+  double observation_likelihood(const aippms::State& /*state*/, Action action, const aippms::State& next_state,
+                                const aippms::Observation& observation) const override {
+    const auto& next = aippms::as_field_state(next_state);
+    const auto& o = aippms::as_field_observation(observation);
+    if (o.location != next.agent.location || o.measurements.size() != 1) return 0.0;
+    const aippms::Measurement& m = o.measurements[0];
+    if (m.location != next.agent.location) return 0.0;
+    if ((action == drill) != (m.model == aippms::SensorModel::exact)) return 0.0;
+    // Gaussian density for a spectrometer reading (the belief's model of it), 1/0 for a drill.
+    return aippms::measurement_likelihood(m, next.field[m.location]);
+  }
+
+  int action_count() const override { return rover_action_count; }
+  std::string action_name(Action action) const override {
+    if (action < 0 || action >= rover_action_count) throw aippms::Error(fmt::format("rover: no action {}", action));
+    return action_names[action];
+  }
+  std::string name() const override { return "rover"; }
+
+  // ---- FieldProblem ----
+  void feasible_actions(const aippms::AgentState& agent, std::vector<Action>& out) const override {
+    out.clear();
+    const int here = agent.location;
+    for (int m = 0; m < move_count; ++m) {
+      const int next = next_[here * move_count + m];
+      if (next >= 0 && feasible(agent, cost_of(m), next)) out.push_back(m);
+    }
+    if (feasible(agent, 1.0, here)) out.push_back(wait);
+    if (feasible(agent, drill_cost_, here)) out.push_back(drill);
+  }
+
+  double action_cost(const aippms::AgentState& /*agent*/, Action action) const override { return cost_of(action); }
+
+  aippms::AgentState next_agent(const aippms::AgentState& agent, Action action,
+                                const aippms::FieldObservation& observation) const override {
+    aippms::AgentState next = agent;
+    next.steps += 1;
+    if (action == drill) {
+      next.spent += drill_cost_;
+      if (observation.measurements.empty())
+        throw aippms::Error("rover: a drill observation must carry the drilled value");
+      next.collected.push_back(observation.measurements.front().reading);
+      return next;
+    }
+    next.spent += cost_of(action);
+    next.location = next_location(agent.location, action);
+    if (next.location != start()) next.left_start = true;
+    return next;
+  }
+
+  void observed_locations(const aippms::AgentState& agent, Action action, std::vector<int>& out) const override {
+    out.clear();
+    out.push_back(action == drill ? agent.location : next_location(agent.location, action));
+  }
+
+  std::span<const double> value_support(int /*location*/) const override { return sample_types_; }
+
+  aippms::GaussianProcessSuggestion suggested_gp_prior() const override {
+    return {"squared_exponential", 1.0, 0.0};
+  }
+
+  double belief_reward(const aippms::FieldBelief& before, Action action, const aippms::FieldBelief& after) const override {
+    if (action != drill) return info_weight_ * (before.total_variance() - after.total_variance());
+    const int here = before.agent().location;
+    const double mu = before.mean(here);
+    const double sd = std::sqrt(std::max(before.variance(here), 0.0));
+    const double rounded = round_to_tenth(mu);
+    for (double d : before.agent().collected) {
+      if (mu - 1.4 * sd <= d && d <= mu + 1.4 * sd) return -1.0;
+      if (std::abs(rounded - d) <= value_tolerance) return -1.0;
+    }
+    return 1.0;
+  }
+
+  // Drilling: +1 times the probability that the cell holds a value not drilled yet, -1 times the rest.
+  // A discrete belief gives the probabilities over the sample types; for a GP they are its density at
+  // each sample type, normalised.
+  std::optional<double> expected_reward(const aippms::FieldBelief& belief, Action action) const override {
+    if (action != drill) return std::nullopt;
+    const int here = belief.agent().location;
+    const auto support = value_support(here);
+    std::span<const double> probabilities = belief.probabilities(here);
+    thread_local std::vector<double> weights;
+    if (probabilities.size() != support.size()) {
+      const double mu = belief.mean(here), variance = std::max(belief.variance(here), 1e-12);
+      weights.resize(support.size());
+      for (std::size_t i = 0; i < support.size(); ++i)
+        weights[i] = std::exp(-0.5 * (support[i] - mu) * (support[i] - mu) / variance);
+      probabilities = weights;
+    }
+    double total = 0.0, expected = 0.0;
+    for (std::size_t i = 0; i < support.size(); ++i) {
+      bool drilled = false;
+      for (double d : belief.agent().collected) drilled |= std::abs(d - support[i]) <= value_tolerance;
+      expected += probabilities[i] * (drilled ? -1.0 : 1.0);
+      total += probabilities[i];
+    }
+    return total > 0.0 ? expected / total : 0.0;
+  }
+
+ private:
+  double cost_of(Action action) const {
+    if (action >= up && action <= right) return 1.0;
+    if (action >= north_east && action <= south_west) return std::numbers::sqrt2;  // the graph's diagonal cost
+    if (action == wait) return 1.0;
+    if (action == drill) return drill_cost_;
+    throw aippms::Error(fmt::format("rover: no action {}", action));
+  }
+
+  int next_location(int location, Action action) const {
+    if (action == wait || action == drill) return location;
+    if (action < 0 || action >= move_count) throw aippms::Error(fmt::format("rover: no action {}", action));
+    const int next = next_[location * move_count + action];
+    if (next < 0)
+      throw aippms::Error(fmt::format("rover: action {} leaves the grid at vertex {}", action_names[action], location));
+    return next;
+  }
+
+  // spec/problems.md "field generation": init i.i.d. uniform over the sample types (vertex order); then,
+  // in vertex order, every cell but (1,1) draws a Bernoulli(0.95): on success it becomes the mean of init
+  // over its in-bounds 4-neighbours rounded to 1 decimal, otherwise 0.0; (1,1) is 0.0 and draws nothing.
+  void generate_field(aippms::Rng& rng, std::vector<double>& field) const {
+    const int cells = n_ * n_;
+    std::vector<int> init(cells);
+    for (int v = 0; v < cells; ++v) init[v] = rng.uniform_int(beta_);
+    field.assign(cells, 0.0);
+    for (int v = 0; v < cells; ++v) {
+      if (v == start()) continue;
+      if (!rng.bernoulli(0.95)) continue;
+      int sum = 0, count = 0;
+      for (int m = up; m <= right; ++m) {
+        const int w = next_[v * move_count + m];
+        if (w < 0) continue;
+        sum += init[w];
+        ++count;
+      }
+      // mean = sum / (beta * count); its 1-decimal rounding is r / 10 for the integer r below, and r / 10.0
+      // is the same double as the sample type r / 10 when beta = 10.
+      const double r = std::round(10.0 * sum / (static_cast<double>(beta_) * count));
+      field[v] = r / 10.0;
+    }
+  }
+
+  int n_;
+  int beta_;
+  double sigma_s_;
+  double reading_variance_;
+  double drill_cost_;
+  double info_weight_;
+  std::vector<double> sample_types_;
+  std::vector<int> next_;
+};
+
+aippms::PluginDescriptor describe() {
+  using aippms::ParamSpec;
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::problem;
+  d.name = "rover";
+  d.summary = "Rover Exploration: drill distinct rock types on an n x n grid from (1,1) to (n,n) within a budget";
+  d.parameters = {
+      ParamSpec::integer("size", 10, "grid side n (start (1,1), goal (n,n))").at_least(2).at_most(1000),
+      ParamSpec::integer("sample_types", 10, "number of rock types beta: values 0, 1/beta, ..., 1 - 1/beta")
+          .at_least(1)
+          .at_most(1000),
+      ParamSpec::real("budget", 100.0, "travel budget B; an action is feasible if spent + cost + dist(next, goal) < B")
+          .above(0.0),
+      ParamSpec::real("sigma_s", 0.1, "spectrometer noise standard deviation (the noise is rounded to 0.1)")
+          .at_least(0.0),
+      ParamSpec::real("drill_cost", 3.0, "cost of the drill action (> 0, or drilling at the goal would never end)").above(0.0),
+      ParamSpec::real("info_weight", 0.1,
+                      "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
+          .at_least(0.0),
+      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
+                        "where the planner's simulated observations come from: belief = sampled from the belief "
+                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+  };
+  d.capabilities.field = true;
+  d.capabilities.belief_reward = true;
+  d.capabilities.observation_likelihood = true;
+  d.capabilities.sweep = true;
+  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
+    // The instance is the grid alone (no randomness); the hidden field is drawn by initial_state.
+    RoverSettings s;
+    s.size = static_cast<int>(values.integer("size"));
+    s.sample_types = static_cast<int>(values.integer("sample_types"));
+    s.budget = values.real("budget");
+    s.sigma_s = values.real("sigma_s");
+    s.drill_cost = values.real("drill_cost");
+    s.info_weight = values.real("info_weight");
+    return std::static_pointer_cast<aippms::Problem>(std::make_shared<RoverProblem>(s));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)

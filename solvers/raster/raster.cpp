@@ -1,0 +1,170 @@
+// `raster`: the boustrophedon sweep of spec/problems.md (Rover Exploration, "Raster policy").
+//
+// From (1,1): column x = 1 is at the bottom already, so move right; in an even column move up until the
+// top row, then right; in an odd column move down until the bottom row, then right. The sweep ends at the
+// goal (n,n):
+//   - n even: the last column is even, entered at the bottom, and swept up to (n,n);
+//   - n odd: the last column is odd and is entered at the top, i.e. at (n,n) itself, so the sweep ends on
+//     arrival (it does not sweep column n downwards, which would walk away from the goal). In general, in
+//     the last column the sweep always moves up, towards the goal.
+// Column 1 is only visited at (1,1).
+//
+// Drilling: whenever the cost spent is a multiple of drill_every (fmod within 1e-9 of 0 or of drill_every)
+// and the rover is not at the start, and the previous action was not this very drill (a drill that costs a
+// multiple of drill_every, or nothing, lands on a multiple again at the same cell; the planner remembers
+// the step count and cell of its last drill, so it never drills twice in a row).
+//
+// At the goal with the sweep done but the problem not yet terminal (budget left over), raster stays put:
+// it drills if the drill rule says so, else waits, else (wait unaffordable) drills; the episode ends when
+// nothing is affordable.
+//
+// Raster ignores feasibility when choosing: if its next sweep action (or a due drill) is not feasible, the
+// plan is PlanStatus::mission_failure (it cannot reach the goal within the budget).
+//
+// It reads only the agent part of the belief and finds its actions by name ("up", "down", "right",
+// "drill", optionally "wait"), so it depends on no problem plugin.
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/plugin.hpp"
+
+namespace {
+
+using aippms::Action;
+
+class RasterPlanner final : public aippms::Planner {
+ public:
+  RasterPlanner(std::shared_ptr<const aippms::FieldProblem> problem, double drill_every)
+      : problem_(std::move(problem)), drill_every_(drill_every) {
+    const auto& p = *problem_;
+    const auto& graph = p.graph();
+    if (!graph.is_grid())
+      throw aippms::UsageError(fmt::format("raster: it sweeps a grid, and problem '{}' has no grid", p.name()));
+    n_ = graph.grid_size();
+    if (p.start() != graph.vertex_at(1, 1) || p.goal() != graph.vertex_at(n_, n_))
+      throw aippms::UsageError(fmt::format(
+          "raster: it sweeps from (1,1) to a goal at ({0},{0}), and problem '{1}' does not start and end there", n_,
+          p.name()));
+    for (Action a = 0; a < p.action_count(); ++a) {
+      const std::string name = p.action_name(a);
+      if (name == "up") up_ = a;
+      else if (name == "down") down_ = a;
+      else if (name == "right") right_ = a;
+      else if (name == "drill") drill_ = a;
+      else if (name == "wait") wait_ = a;
+    }
+    std::string missing;
+    for (auto [id, name] : {std::pair{up_, "up"}, {down_, "down"}, {right_, "right"}, {drill_, "drill"}})
+      if (id == aippms::no_action) missing += fmt::format("{}'{}'", missing.empty() ? "" : ", ", name);
+    if (!missing.empty())
+      throw aippms::UsageError(fmt::format(
+          "raster: it needs actions named up, down, right and drill, and problem '{}' has no {}", p.name(), missing));
+  }
+
+  aippms::Plan plan(const aippms::Belief& belief, const aippms::State* /*world*/) override {
+    const auto started = std::chrono::steady_clock::now();
+    const aippms::AgentState& agent = aippms::as_field_belief(belief).agent();
+    problem_->feasible_actions(agent, feasible_);
+    if (feasible_.empty())
+      throw aippms::Error("raster: called on a terminal belief (no feasible action remains)");
+
+    aippms::Plan plan;
+    plan.action = choose(agent);
+    if (!is_feasible(plan.action)) {
+      plan.action = aippms::no_action;
+      plan.status = aippms::PlanStatus::mission_failure;
+    } else if (plan.action == drill_) {
+      last_drill_steps_ = agent.steps;
+      last_drill_location_ = agent.location;
+    }
+    plan.statistics.iterations = 1;
+    plan.statistics.nodes = 0;
+    plan.statistics.max_depth = 0;
+    plan.statistics.wall_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    return plan;
+  }
+
+ private:
+  bool is_feasible(Action a) const {
+    for (Action f : feasible_)
+      if (f == a) return true;
+    return false;
+  }
+
+  bool drill_due(const aippms::AgentState& agent) const {
+    if (agent.location == problem_->start()) return false;
+    // The previous action was a drill here: do not drill again at once.
+    if (last_drill_steps_ >= 0 && agent.steps == last_drill_steps_ + 1 && agent.location == last_drill_location_)
+      return false;
+    const double r = std::fmod(agent.spent, drill_every_);
+    return std::abs(r) <= 1e-9 || std::abs(r - drill_every_) <= 1e-9;
+  }
+
+  Action choose(const aippms::AgentState& agent) const {
+    if (drill_due(agent)) return drill_;
+    if (agent.location == problem_->goal()) {
+      // The sweep is done; stay at the goal until nothing is affordable.
+      if (wait_ != aippms::no_action && is_feasible(wait_)) return wait_;
+      return drill_;
+    }
+    const aippms::Point2 c = problem_->graph().coordinates(agent.location);
+    const int x = static_cast<int>(std::lround(c.x)), y = static_cast<int>(std::lround(c.y));
+    if (x == n_) return up_;  // the last column leads up to the goal
+    if (x % 2 == 1) return y > 1 ? down_ : right_;
+    return y < n_ ? up_ : right_;
+  }
+
+  std::shared_ptr<const aippms::FieldProblem> problem_;
+  double drill_every_;
+  int n_ = 0;
+  Action up_ = aippms::no_action, down_ = aippms::no_action, right_ = aippms::no_action;
+  Action drill_ = aippms::no_action, wait_ = aippms::no_action;
+  int last_drill_steps_ = -1;
+  int last_drill_location_ = -1;
+  std::vector<Action> feasible_;
+};
+
+class RasterSolver final : public aippms::Solver {
+ public:
+  explicit RasterSolver(double drill_every) : drill_every_(drill_every) {}
+  std::unique_ptr<aippms::Planner> planner(const aippms::PlanningContext& context) const override {
+    auto field = std::dynamic_pointer_cast<const aippms::FieldProblem>(context.problem);
+    if (!field)
+      throw aippms::UsageError(fmt::format("raster: it sweeps a grid, and problem '{}' is not a field problem",
+                                           context.problem ? context.problem->name() : std::string("(none)")));
+    return std::make_unique<RasterPlanner>(std::move(field), drill_every_);
+  }
+
+ private:
+  double drill_every_;
+};
+
+aippms::PluginDescriptor describe() {
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::solver;
+  d.name = "raster";
+  d.summary = "boustrophedon sweep from (1,1) to (n,n) that drills at regular spent cost (a baseline)";
+  d.parameters = {
+      aippms::ParamSpec::real("drill_every", 30.0,
+                              "drill whenever the cost spent is a multiple of this (and not at the start)")
+          .above(0.0),
+  };
+  d.requirements.field_problem = true;
+  d.requirements.sweep = true;
+  d.create_solver = [](const aippms::ParamValues& values) {
+    return std::static_pointer_cast<aippms::Solver>(std::make_shared<RasterSolver>(values.real("drill_every")));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)

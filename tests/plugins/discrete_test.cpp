@@ -1,0 +1,209 @@
+// The `discrete` belief plugin: Bayes updates per cell worked out by hand. What every belief must do is in
+// belief_conformance_test.cpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aippms/configuration.hpp"
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "plugins/belief_test_problem.hpp"
+#include "support/plugins.hpp"
+
+namespace aippms {
+namespace {
+
+std::shared_ptr<const FieldBelief> discrete_belief(const std::shared_ptr<const FieldProblem>& problem) {
+  auto model = make_belief_model(test::component("discrete"));
+  return std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem));
+}
+
+// Location 0 is known to be 0 (a single support value), 1 and 2 are ISRS-like rocks over {0, 1}, the rest
+// have the default {0, 0.5, 1}.
+std::shared_ptr<const FieldProblem> mixed_grid() {
+  test::GridTestOptions options;
+  options.supports.assign(9, {0.0, 0.5, 1.0});
+  options.supports[0] = {0.0};
+  options.supports[1] = {0.0, 1.0};
+  options.supports[2] = {0.0, 1.0};
+  return std::make_shared<test::GridTestProblem>(options);
+}
+
+std::vector<double> probabilities(const FieldBelief& b, int v) {
+  auto p = b.probabilities(v);
+  return {p.begin(), p.end()};
+}
+
+std::shared_ptr<const FieldBelief> read(const std::shared_ptr<const FieldBelief>& b, std::vector<Measurement> ms) {
+  return b->conditioned(b->agent(), ms);
+}
+
+TEST(DiscreteBelief, IsABeliefPluginWithoutParameters) {
+  const auto& d = test::plugins().require("discrete", PluginKind::belief).descriptor;
+  EXPECT_EQ(d.kind, PluginKind::belief);
+  EXPECT_TRUE(d.parameters.empty());
+}
+
+TEST(DiscreteBelief, StartsUniform) {
+  auto b = discrete_belief(std::make_shared<test::GridTestProblem>());
+  for (int v = 0; v < 9; ++v) {
+    ASSERT_EQ(probabilities(*b, v).size(), 3u);
+    for (double p : probabilities(*b, v)) EXPECT_DOUBLE_EQ(p, 1.0 / 3.0);
+    EXPECT_DOUBLE_EQ(b->mean(v), 0.5);
+    EXPECT_DOUBLE_EQ(b->variance(v), 1.0 / 6.0);  // (0.25 + 0 + 0.25) / 3
+  }
+  EXPECT_NEAR(b->total_variance(), 1.5, 1e-15);
+}
+
+TEST(DiscreteBelief, GaussianReadingIsABayesUpdate) {
+  auto b = discrete_belief(std::make_shared<test::GridTestProblem>());
+  // Reading 0.4 with variance 0.25 at location 3: weights exp(-(0.4 - v)^2 / 0.5) for v = 0, 0.5, 1 are
+  // exp(-0.32) = 0.7261490370736908, exp(-0.02) = 0.9801986733067554, exp(-0.72) = 0.4867522559599717,
+  // which sum to 2.1931; normalised: 0.3311062186943541, 0.4469466455477602, 0.2219471357578859.
+  auto post = read(b, {{3, 0.4, SensorModel::gaussian, 0.25}});
+  const auto p = probabilities(*post, 3);
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_NEAR(p[0], 0.3311062186943541, 1e-14);
+  EXPECT_NEAR(p[1], 0.4469466455477602, 1e-14);
+  EXPECT_NEAR(p[2], 0.2219471357578859, 1e-14);
+  EXPECT_NEAR(post->mean(3), 0.445420458531766, 1e-14);      // 0.5 p1 + p2
+  EXPECT_NEAR(post->variance(3), 0.13528441226617732, 1e-14);  // sum p (v - mean)^2
+  EXPECT_NEAR(post->total_variance(), 8.0 / 6.0 + 0.13528441226617732, 1e-14);
+  // Only location 3 changed.
+  for (int v = 0; v < 9; ++v)
+    if (v != 3) EXPECT_EQ(probabilities(*post, v), probabilities(*b, v)) << v;
+}
+
+TEST(DiscreteBelief, BinaryFlipReadingsAreBayesUpdates) {
+  auto b = discrete_belief(mixed_grid());
+  EXPECT_DOUBLE_EQ(b->mean(1), 0.5);
+  EXPECT_DOUBLE_EQ(b->variance(1), 0.25);
+  // Read good with p = 0.8: P(good) 0.5 -> 0.5 * 0.8 / (0.5 * 0.8 + 0.5 * 0.2) = 0.8.
+  auto good = read(b, {{1, 1.0, SensorModel::binary_flip, 0.8}});
+  EXPECT_NEAR(probabilities(*good, 1)[1], 0.8, 1e-15);
+  EXPECT_NEAR(probabilities(*good, 1)[0], 0.2, 1e-15);
+  EXPECT_NEAR(good->mean(1), 0.8, 1e-15);
+  EXPECT_NEAR(good->variance(1), 0.16, 1e-15);
+  // Then read bad with p = 0.6: 0.8 * 0.4 / (0.8 * 0.4 + 0.2 * 0.6) = 0.32 / 0.44 = 0.727272...
+  auto bad = read(good, {{1, 0.0, SensorModel::binary_flip, 0.6}});
+  EXPECT_NEAR(bad->mean(1), 0.32 / 0.44, 1e-15);
+  EXPECT_NEAR(bad->variance(1), (0.32 / 0.44) * (0.12 / 0.44), 1e-15);
+  // An ISRS sensing action reads every rock at once: each cell is updated and renormalised on its own
+  // (the reference renormalised the previously updated cell instead).
+  auto both = read(b, {{1, 1.0, SensorModel::binary_flip, 0.8}, {2, 0.0, SensorModel::binary_flip, 0.9}});
+  EXPECT_NEAR(both->mean(1), 0.8, 1e-15);
+  EXPECT_NEAR(both->mean(2), 0.1, 1e-15);
+  for (int v : {1, 2}) EXPECT_NEAR(probabilities(*both, v)[0] + probabilities(*both, v)[1], 1.0, 1e-15);
+  EXPECT_NEAR(both->total_variance(), 0.16 + 0.09 + 6.0 / 6.0, 1e-14);
+}
+
+TEST(DiscreteBelief, ExactReadingCollapsesTheCell) {
+  auto b = discrete_belief(std::make_shared<test::GridTestProblem>());
+  auto drilled = read(b, {{4, 0.5, SensorModel::exact, 0.0}});
+  EXPECT_EQ(probabilities(*drilled, 4), (std::vector<double>{0.0, 1.0, 0.0}));
+  EXPECT_EQ(drilled->mean(4), 0.5);
+  EXPECT_EQ(drilled->variance(4), 0.0);
+  EXPECT_NEAR(drilled->total_variance(), 8.0 / 6.0, 1e-15);
+  // A reading off the support collapses onto the nearest value.
+  auto near = read(b, {{4, 0.93, SensorModel::exact, 0.0}});
+  EXPECT_EQ(near->mean(4), 1.0);
+  EXPECT_EQ(read(b, {{4, -3.0, SensorModel::exact, 0.0}})->mean(4), 0.0);
+  // After a collapse, a later noisy reading cannot move the cell.
+  auto after = read(drilled, {{4, 1.0, SensorModel::gaussian, 0.01}});
+  EXPECT_EQ(after->mean(4), 0.5);
+  EXPECT_EQ(after->variance(4), 0.0);
+  // Entering an ISRS rock: P(good) = 0.
+  auto entered = read(discrete_belief(mixed_grid()), {{2, 0.0, SensorModel::exact, 0.0}});
+  EXPECT_EQ(entered->mean(2), 0.0);
+  EXPECT_EQ(probabilities(*entered, 2), (std::vector<double>{1.0, 0.0}));
+}
+
+TEST(DiscreteBelief, SingleSupportValueIsKnown) {
+  auto b = discrete_belief(mixed_grid());
+  EXPECT_EQ(b->mean(0), 0.0);
+  EXPECT_EQ(b->variance(0), 0.0);
+  EXPECT_EQ(probabilities(*b, 0), std::vector<double>{1.0});
+  EXPECT_NEAR(b->total_variance(), 2 * 0.25 + 6.0 / 6.0, 1e-15);
+  // Readings there change nothing and draw nothing.
+  auto after = read(b, {{0, 1.0, SensorModel::binary_flip, 0.9}, {0, 0.7, SensorModel::exact, 0.0}});
+  EXPECT_EQ(after->mean(0), 0.0);
+  EXPECT_EQ(after->total_variance(), b->total_variance());
+  Rng r1(5), r2(5);
+  std::vector<int> known{0, 0, 0};
+  std::vector<double> out(3);
+  after->sample_field(known, r1, out);
+  EXPECT_EQ(out, (std::vector<double>{0.0, 0.0, 0.0}));
+  EXPECT_EQ(r1.next(), r2.next());
+}
+
+TEST(DiscreteBelief, ImpossibleReadingLeavesTheCellUnchanged) {
+  auto b = discrete_belief(mixed_grid());
+  // The rock at 1 is known bad; a perfect sensor (p = 1) reading good is impossible.
+  auto bad = read(b, {{1, 0.0, SensorModel::exact, 0.0}});
+  auto after = read(bad, {{1, 1.0, SensorModel::binary_flip, 1.0}});
+  EXPECT_EQ(probabilities(*after, 1), probabilities(*bad, 1));
+  EXPECT_EQ(after->total_variance(), bad->total_variance());
+  // A possible perfect reading collapses the cell.
+  auto good = read(b, {{2, 1.0, SensorModel::binary_flip, 1.0}});
+  EXPECT_EQ(probabilities(*good, 2), (std::vector<double>{0.0, 1.0}));
+}
+
+TEST(DiscreteBelief, FarGaussianReadingDoesNotUnderflow) {
+  // exp(-(100 - v)^2 / 0.02) underflows to 0 for every v; the update is relative, so the cell goes to 1.
+  auto b = discrete_belief(std::make_shared<test::GridTestProblem>());
+  auto post = read(b, {{6, 100.0, SensorModel::gaussian, 0.01}});
+  const auto p = probabilities(*post, 6);
+  for (double x : p) EXPECT_TRUE(std::isfinite(x));
+  EXPECT_NEAR(p[2], 1.0, 1e-12);
+  EXPECT_NEAR(post->mean(6), 1.0, 1e-12);
+  // Variance 0 behaves as an exact reading.
+  EXPECT_EQ(read(b, {{6, 0.4, SensorModel::gaussian, 0.0}})->mean(6), 0.5);
+}
+
+TEST(DiscreteBelief, RepeatedReadingsAccumulate) {
+  // Two readings 0.4 (variance 0.25) equal one reading 0.4 with variance 0.125.
+  auto b = discrete_belief(std::make_shared<test::GridTestProblem>());
+  auto twice = read(b, {{5, 0.4, SensorModel::gaussian, 0.25}, {5, 0.4, SensorModel::gaussian, 0.25}});
+  auto once = read(b, {{5, 0.4, SensorModel::gaussian, 0.125}});
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(probabilities(*twice, 5)[j], probabilities(*once, 5)[j], 1e-14);
+}
+
+TEST(DiscreteBelief, SampleFrequenciesMatchTheProbabilities) {
+  auto b = read(discrete_belief(std::make_shared<test::GridTestProblem>()), {{3, 0.4, SensorModel::gaussian, 0.25}});
+  const auto p = probabilities(*b, 3);
+  std::vector<int> counts(3, 0);
+  Rng rng(2024);
+  const std::vector<int> where{3};
+  std::vector<double> out(1);
+  constexpr int draws = 20000;
+  for (int d = 0; d < draws; ++d) {
+    b->sample_field(where, rng, out);
+    counts[static_cast<int>(std::lround(out[0] * 2))]++;
+  }
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(counts[j] / double(draws), p[j], 0.015) << j;
+}
+
+TEST(DiscreteBelief, OnTheRover) {
+  if (!test::plugins().find("rover")) GTEST_SKIP() << "the rover plugin is not built";
+  auto rover = test::make_field_problem("rover");
+  ASSERT_TRUE(rover);
+  auto b = discrete_belief(rover);
+  // Sample types 0, 0.1, ..., 0.9 uniform: mean 0.45, variance (beta^2 - 1) / (12 beta^2) = 0.0825.
+  for (int v = 0; v < rover->graph().size(); ++v) {
+    EXPECT_NEAR(b->mean(v), 0.45, 1e-12);
+    EXPECT_NEAR(b->variance(v), 0.0825, 1e-12);
+    ASSERT_EQ(probabilities(*b, v).size(), 10u);
+  }
+  EXPECT_NEAR(b->total_variance(), 8.25, 1e-10);
+  // A drill at the start collapses it; a spectrometer reading narrows a neighbour.
+  auto post = read(b, {{0, 0.0, SensorModel::exact, 0.0}, {1, 0.31, SensorModel::gaussian, 0.01}});
+  EXPECT_EQ(post->variance(0), 0.0);
+  EXPECT_LT(post->variance(1), 0.01);
+  EXPECT_NEAR(post->mean(1), 0.3, 0.03);
+}
+
+}  // namespace
+}  // namespace aippms

@@ -1,0 +1,378 @@
+// The `mcts_dpw` solver plugin, through the registry and the public interfaces, on the hand-checked
+// fixture of tests/support/field_fixture.hpp (and on rover + gp when those plugins are built).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "../../solvers/mcts_dpw/dpw_planner.hpp"
+#include "aippms/configuration.hpp"
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "support/field_fixture.hpp"
+#include "support/plugins.hpp"
+
+namespace {
+
+using namespace aippms;
+using aippms::test::FixtureBelief;
+using aippms::test::FixtureOptions;
+using aippms::test::FixtureProblem;
+
+std::unique_ptr<Planner> make_planner(std::shared_ptr<const Problem> problem, const std::vector<std::string>& texts,
+                                      std::uint64_t seed) {
+  auto solver = make_solver(test::component("mcts_dpw", texts));
+  PlanningContext context;
+  context.problem = std::move(problem);
+  context.rollout = make_rollout(test::component("random"));
+  context.seed = seed;
+  return solver->planner(context);
+}
+
+bool contains(const std::vector<Action>& actions, Action a) {
+  return std::find(actions.begin(), actions.end(), a) != actions.end();
+}
+
+struct Episode {
+  std::vector<Action> actions;
+  std::vector<PlanStatistics> statistics;
+  AgentState final_agent;
+  bool terminal = false;
+};
+
+// plan -> step the true world -> update the belief, until terminal (or max_steps). Asserts that every
+// planned action is feasible and that the cost spent never exceeds the budget.
+Episode run_episode(const std::shared_ptr<const FieldProblem>& problem, std::shared_ptr<const Belief> belief,
+                    Planner& planner, std::uint64_t world_seed, int max_steps, bool oracle = false) {
+  Episode episode;
+  Rng world_rng(world_seed);
+  auto world = problem->initial_state(world_rng);
+  auto observation = problem->make_observation();
+  std::vector<Action> feasible;
+  for (int step = 0; step < max_steps; ++step) {
+    if (belief->is_terminal()) break;
+    const Plan plan = planner.plan(*belief, oracle ? world.get() : nullptr);
+    belief->actions(feasible);
+    EXPECT_EQ(plan.status, PlanStatus::ok);
+    EXPECT_TRUE(contains(feasible, plan.action))
+        << "step " << step << ": action " << plan.action << " is not feasible (world seed " << world_seed << ")";
+    if (!contains(feasible, plan.action)) break;
+    episode.actions.push_back(plan.action);
+    episode.statistics.push_back(plan.statistics);
+    problem->step(*world, plan.action, world_rng, *observation);
+    belief = belief->update(plan.action, *observation);
+    const AgentState& agent = as_field_belief(*belief).agent();
+    EXPECT_EQ(agent.location, as_field_state(*world).agent.location);
+    EXPECT_LE(agent.spent, problem->budget() + 1e-9) << "world seed " << world_seed;
+  }
+  episode.final_agent = as_field_belief(*belief).agent();
+  episode.terminal = belief->is_terminal();
+  return episode;
+}
+
+double mean_wall_ms(const Episode& episode) {
+  double sum = 0.0;
+  for (const auto& s : episode.statistics) sum += s.wall_ms;
+  return episode.statistics.empty() ? 0.0 : sum / static_cast<double>(episode.statistics.size());
+}
+
+// A longer path (6 locations, budget 8) so that episodes have several decisions.
+FixtureOptions long_fixture() {
+  FixtureOptions o;
+  o.prior_variance = {1.0, 0.2, 3.0, 0.5, 2.0, 1.0};
+  o.budget = 8.0;
+  return o;
+}
+
+TEST(MctsDpw, PicksTheFirstActionThatLooksAhead) {
+  // Default fixture: sensing at once earns 0.5, moving right first then sensing earns 10 (see the fixture).
+  auto problem = test::make_fixture_problem();
+  auto belief = test::make_fixture_belief(problem);
+  for (std::uint64_t seed : {1, 2, 3, 4, 5, 42, 1234}) {
+    auto planner = make_planner(problem, {"iterations=200"}, seed);
+    const Plan plan = planner->plan(*belief, nullptr);
+    EXPECT_EQ(plan.action, FixtureProblem::right) << "seed " << seed;
+  }
+}
+
+TEST(MctsDpw, PicksTheGreedyFirstActionWhenItIsBest) {
+  FixtureOptions options;
+  options.prior_variance = {10.0, 1.0, 1.0};
+  auto problem = test::make_fixture_problem(options);
+  auto belief = test::make_fixture_belief(problem);
+  for (std::uint64_t seed : {1, 2, 3, 99}) {
+    auto planner = make_planner(problem, {"iterations=200"}, seed);
+    EXPECT_EQ(planner->plan(*belief, nullptr).action, FixtureProblem::sense) << "seed " << seed;
+  }
+}
+
+TEST(MctsDpw, DepthOneWithoutRolloutIsGreedy) {
+  // depth = 1 and no rollout: Q(a) is the immediate belief reward only, so sensing (0.5) beats moving (0).
+  auto problem = test::make_fixture_problem();
+  auto belief = test::make_fixture_belief(problem);
+  auto planner = make_planner(problem, {"iterations=50", "depth=1", "rollout_depth=0"}, 3);
+  const Plan plan = planner->plan(*belief, nullptr);
+  EXPECT_EQ(plan.action, FixtureProblem::sense);
+  EXPECT_EQ(plan.statistics.max_depth, 1);
+  // Two levels of tree and still no rollout: revisiting the stored transition of `right` searches the
+  // second step, where sensing earns 10.
+  auto deeper = make_planner(problem, {"iterations=200", "depth=2", "rollout_depth=0"}, 3);
+  const Plan deeper_plan = deeper->plan(*belief, nullptr);
+  EXPECT_EQ(deeper_plan.action, FixtureProblem::right);
+  EXPECT_EQ(deeper_plan.statistics.max_depth, 2);
+}
+
+TEST(MctsDpw, SameSeedGivesTheSameActions) {
+  auto problem = test::make_fixture_problem(long_fixture());
+  auto belief = test::make_fixture_belief(problem);
+  for (std::uint64_t seed : {5, 6}) {
+    auto first = make_planner(problem, {"iterations=30"}, seed);
+    auto second = make_planner(problem, {"iterations=30"}, seed);
+    const Episode a = run_episode(problem, belief, *first, 11, 20);
+    const Episode b = run_episode(problem, belief, *second, 11, 20);
+    EXPECT_EQ(a.actions, b.actions) << "seed " << seed;
+    ASSERT_EQ(a.statistics.size(), b.statistics.size());
+    for (std::size_t i = 0; i < a.statistics.size(); ++i) {
+      EXPECT_EQ(a.statistics[i].nodes, b.statistics[i].nodes) << "seed " << seed << " step " << i;
+      EXPECT_EQ(a.statistics[i].max_depth, b.statistics[i].max_depth) << "seed " << seed << " step " << i;
+    }
+  }
+}
+
+TEST(MctsDpw, NeverReturnsAnInfeasibleAction) {
+  auto problem = test::make_fixture_problem(long_fixture());
+  auto belief = test::make_fixture_belief(problem);
+  // Small budgets and narrow widening make the search noisy; every answer must still be feasible.
+  const std::vector<std::vector<std::string>> configurations = {
+      {"iterations=1"}, {"iterations=5", "k_action=1", "alpha_action=0"}, {"iterations=40", "exploration=0"},
+      {"iterations=40", "k_state=5", "alpha_state=1", "depth=8"}};
+  for (std::size_t c = 0; c < configurations.size(); ++c) {
+    for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+      SCOPED_TRACE("configuration " + std::to_string(c) + ", seed " + std::to_string(seed));
+      auto planner = make_planner(problem, configurations[c], seed);
+      const Episode e = run_episode(problem, belief, *planner, 100 + seed, 50);
+      EXPECT_TRUE(e.terminal);
+    }
+  }
+}
+
+TEST(MctsDpw, EpisodeEndsAtTheGoalWithinTheBudget) {
+  for (const FixtureOptions& options : {FixtureOptions{}, long_fixture()}) {
+    auto problem = test::make_fixture_problem(options);
+    auto belief = test::make_fixture_belief(problem);
+    for (std::uint64_t seed : {1, 2, 3}) {
+      for (bool oracle : {false, true}) {
+        auto planner = make_planner(problem, {"iterations=100"}, seed);
+        const Episode e = run_episode(problem, belief, *planner, seed * 7, 100, oracle);
+        EXPECT_TRUE(e.terminal) << "seed " << seed;
+        EXPECT_EQ(e.final_agent.location, problem->goal()) << "seed " << seed;
+        EXPECT_LE(e.final_agent.spent, problem->budget() + 1e-9) << "seed " << seed;
+      }
+    }
+  }
+  // On the default fixture the optimal episode is right, sense, right (it earns the variance 10 at L1).
+  auto problem = test::make_fixture_problem();
+  auto planner = make_planner(problem, {"iterations=200"}, 8);
+  const Episode e = run_episode(problem, test::make_fixture_belief(problem), *planner, 8, 10);
+  EXPECT_EQ(e.actions, (std::vector<Action>{FixtureProblem::right, FixtureProblem::sense, FixtureProblem::right}));
+  std::cout << "[ timing   ] mcts_dpw on the fixture, 200 iterations, depth 5: " << mean_wall_ms(e)
+            << " ms per planning step\n";
+}
+
+TEST(MctsDpw, TerminalBeliefIsAnError) {
+  auto problem = test::make_fixture_problem();
+  auto prior = test::make_fixture_belief(problem);
+  AgentState at_goal = problem->initial_agent();
+  at_goal.location = problem->goal();
+  at_goal.spent = problem->budget();
+  const FixtureBelief terminal(problem, at_goal, prior->cells());
+  ASSERT_TRUE(terminal.is_terminal());
+  auto planner = make_planner(problem, {}, 1);
+  try {
+    planner->plan(terminal, nullptr);
+    FAIL() << "planning on a terminal belief did not throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("terminal"), std::string::npos) << e.what();
+  }
+  // The planner stays usable after the error.
+  EXPECT_EQ(planner->plan(*prior, nullptr).status, PlanStatus::ok);
+}
+
+TEST(MctsDpw, IterationsStatistic) {
+  auto problem = test::make_fixture_problem(long_fixture());
+  auto belief = test::make_fixture_belief(problem);
+  {
+    auto planner = make_planner(problem, {"iterations=37", "max_time_ms=0"}, 1);
+    const Plan plan = planner->plan(*belief, nullptr);
+    EXPECT_EQ(plan.statistics.iterations, 37);
+    EXPECT_GE(plan.statistics.nodes, 2);
+    EXPECT_LE(plan.statistics.nodes, 1 + 37);  // the root plus at most one new transition per iteration
+    EXPECT_GE(plan.statistics.max_depth, 1);
+    EXPECT_LE(plan.statistics.max_depth, 5);
+    EXPECT_GE(plan.statistics.wall_ms, 0.0);
+  }
+  {
+    auto planner = make_planner(problem, {"iterations=100000000", "max_time_ms=0.000001"}, 1);
+    const Plan plan = planner->plan(*belief, nullptr);
+    EXPECT_GE(plan.statistics.iterations, 1);
+    EXPECT_LT(plan.statistics.iterations, 100000000);
+    EXPECT_TRUE(contains([&] {
+      std::vector<Action> f;
+      belief->actions(f);
+      return f;
+    }(), plan.action));
+  }
+}
+
+TEST(MctsDpw, ParameterValidation) {
+  const PluginRecord* record = test::plugins().find("mcts_dpw");
+  ASSERT_NE(record, nullptr);
+  EXPECT_EQ(record->descriptor.kind, PluginKind::solver);
+  EXPECT_TRUE(record->descriptor.requirements.field_problem);
+  EXPECT_TRUE(record->descriptor.requirements.belief_reward);
+  EXPECT_TRUE(record->descriptor.requirements.rollout);
+  auto spec = [&](const std::string& name) -> const ParamSpec& {
+    for (const auto& s : record->descriptor.parameters)
+      if (s.name == name) return s;
+    throw std::runtime_error("no parameter " + name);
+  };
+  for (const char* name : {"iterations", "depth", "exploration", "k_action", "alpha_action", "k_state",
+                           "alpha_state", "rollout", "rollout_depth", "max_time_ms"})
+    EXPECT_NO_THROW(spec(name)) << name;
+
+  EXPECT_THROW(spec("iterations").parse("mcts_dpw", "0"), UsageError);
+  EXPECT_NO_THROW(spec("iterations").parse("mcts_dpw", "1"));
+  EXPECT_THROW(spec("depth").parse("mcts_dpw", "0"), UsageError);
+  EXPECT_THROW(spec("exploration").parse("mcts_dpw", "-0.1"), UsageError);
+  EXPECT_THROW(spec("k_action").parse("mcts_dpw", "0"), UsageError);
+  EXPECT_THROW(spec("alpha_action").parse("mcts_dpw", "1.5"), UsageError);
+  EXPECT_THROW(spec("k_state").parse("mcts_dpw", "0"), UsageError);
+  EXPECT_THROW(spec("alpha_state").parse("mcts_dpw", "-1"), UsageError);
+  EXPECT_THROW(spec("max_time_ms").parse("mcts_dpw", "-1"), UsageError);
+  EXPECT_EQ(std::get<std::string>(spec("rollout_depth").parse("mcts_dpw", "remaining")), "remaining");
+  EXPECT_EQ(std::get<std::string>(spec("rollout_depth").parse("mcts_dpw", "3")), "3");
+  EXPECT_NO_THROW(spec("rollout_depth").parse("mcts_dpw", "0"));
+  EXPECT_THROW(spec("rollout_depth").parse("mcts_dpw", "-1"), UsageError);
+  EXPECT_THROW(spec("rollout_depth").parse("mcts_dpw", "abc"), UsageError);
+  EXPECT_THROW(test::component("mcts_dpw", {"iterations=0"}), UsageError);
+
+  // Defaults: the paper's settings.
+  const ParamValues defaults(record->descriptor.parameters);
+  EXPECT_EQ(defaults.integer("iterations"), 100);
+  EXPECT_EQ(defaults.integer("depth"), 5);
+  EXPECT_EQ(defaults.real("exploration"), 1.0);
+  EXPECT_EQ(defaults.real("k_action"), 10000.0);
+  EXPECT_EQ(defaults.real("alpha_action"), 0.5);
+  EXPECT_EQ(defaults.real("k_state"), 0.5);
+  EXPECT_EQ(defaults.real("alpha_state"), 0.5);
+  EXPECT_EQ(defaults.text("rollout"), "random");
+  EXPECT_EQ(defaults.text("rollout_depth"), "remaining");
+  EXPECT_EQ(defaults.real("max_time_ms"), 0.0);
+}
+
+TEST(MctsDpw, NeedsARolloutPolicy) {
+  auto solver = make_solver(test::component("mcts_dpw"));
+  PlanningContext context;
+  context.problem = test::make_fixture_problem();
+  EXPECT_THROW(solver->planner(context), UsageError);
+}
+
+TEST(MctsDpw, TreeExport) {
+  // The tree export lives in the planner (dpw_planner.hpp); the framework has no planner-level hook for it
+  // yet, so this test builds the planner class directly.
+  auto problem = test::make_fixture_problem(long_fixture());
+  auto belief = test::make_fixture_belief(problem);
+  auto rollout = make_rollout(test::component("random"));
+  mcts_dpw::Settings settings;
+  settings.iterations = 60;
+  settings.keep_tree = true;
+  mcts_dpw::DpwPlanner planner(settings, problem, rollout, 9);
+  EXPECT_THROW(planner.tree_json(), Error);  // nothing planned yet
+  const Plan plan = planner.plan(*belief, nullptr);
+  const auto tree = nlohmann::json::parse(planner.tree_json());
+  EXPECT_EQ(tree["iterations"], 60);
+  ASSERT_EQ(tree["nodes"].size(), static_cast<std::size_t>(plan.statistics.nodes));
+  const auto& root = tree["nodes"][0];
+  EXPECT_EQ(root["visits"], 60);
+  long sum = 0;
+  for (const auto& a : root["actions"]) sum += a["visits"].get<long>();
+  EXPECT_EQ(sum, 60);
+  int max_depth = 0;
+  for (const auto& n : tree["nodes"]) max_depth = std::max(max_depth, n["depth"].get<int>());
+  EXPECT_EQ(max_depth, plan.statistics.max_depth);
+
+  settings.keep_tree = false;
+  mcts_dpw::DpwPlanner plain(settings, problem, rollout, 9);
+  EXPECT_EQ(plain.plan(*belief, nullptr).action, plan.action);  // same seed, same search
+  EXPECT_THROW(plain.tree_json(), Error);
+}
+
+// How many children progressive widening allows after `visits` visits: one check per visit, before the
+// visit is counted (children <= k * N^alpha), capped by `available`.
+long widened_children(long visits, double k, double alpha, long available) {
+  long children = 0;
+  for (long n = 0; n < visits; ++n)
+    if (children < available && static_cast<double>(children) <= k * std::pow(static_cast<double>(n), alpha))
+      ++children;
+  return children;
+}
+
+TEST(MctsDpw, WideningFollowsTheSpec) {
+  auto problem = test::make_fixture_problem(long_fixture());
+  auto belief = test::make_fixture_belief(problem);
+  auto rollout = make_rollout(test::component("random"));
+  struct Case {
+    double k_action, alpha_action, k_state, alpha_state;
+  };
+  for (const Case& c : {Case{10000, 0.5, 0.5, 0.5}, Case{1, 0.5, 0.5, 0.5}, Case{0.5, 0.3, 2, 0.25},
+                        Case{1, 0, 1, 0}}) {
+    mcts_dpw::Settings settings;
+    settings.iterations = 150;
+    settings.depth = 6;
+    settings.k_action = c.k_action;
+    settings.alpha_action = c.alpha_action;
+    settings.k_state = c.k_state;
+    settings.alpha_state = c.alpha_state;
+    settings.keep_tree = true;
+    mcts_dpw::DpwPlanner planner(settings, problem, rollout, 4);
+    planner.plan(*belief, nullptr);
+    const auto tree = nlohmann::json::parse(planner.tree_json());
+    for (const auto& node : tree["nodes"]) {
+      const long visits = node["visits"].get<long>();
+      long action_visits = 0;
+      for (const auto& a : node["actions"]) {
+        action_visits += a["visits"].get<long>();
+        EXPECT_EQ(static_cast<long>(a["children"].size()),
+                  widened_children(a["visits"].get<long>(), c.k_state, c.alpha_state, 1L << 40))
+            << "node " << node["id"] << " action " << a["name"];
+      }
+      EXPECT_EQ(action_visits, visits) << "node " << node["id"];
+      if (visits == 0 || node["terminal"].get<bool>()) continue;
+      const long expected = widened_children(visits, c.k_action, c.alpha_action, node["feasible"].get<long>());
+      EXPECT_EQ(static_cast<long>(node["actions"].size()), expected) << "node " << node["id"];
+    }
+  }
+}
+
+TEST(MctsDpw, RoverWithGaussianProcessBelief) {
+  if (!test::plugins().find("rover") || !test::plugins().find("gp"))
+    GTEST_SKIP() << "the rover problem or the gp belief plugin is not built";
+  auto problem = test::make_field_problem("rover");
+  ASSERT_NE(problem, nullptr);
+  auto model = make_belief_model(test::component("gp"));
+  auto belief = model->initial_belief(problem);
+  auto planner = make_planner(problem, {}, 2023);  // the paper's settings: 100 iterations, depth 5
+  const Episode e = run_episode(problem, belief, *planner, 7, 8);
+  EXPECT_EQ(e.actions.size(), 8u);
+  for (const auto& s : e.statistics) EXPECT_EQ(s.iterations, 100);
+  std::cout << "[ timing   ] mcts_dpw on rover 10x10 + gp, 100 iterations, depth 5: " << mean_wall_ms(e)
+            << " ms per planning step\n";
+}
+
+}  // namespace
