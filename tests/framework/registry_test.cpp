@@ -24,7 +24,7 @@ TEST(Registry, LoadsGoodPluginsWithTheirDescriptors) {
   EXPECT_EQ(rollout->descriptor.kind, PluginKind::rollout);
   EXPECT_EQ(rollout->descriptor.parameters.size(), 4u);
   EXPECT_EQ(registry.of_kind(PluginKind::solver).size(), 2u);
-  EXPECT_EQ(registry.plugins().size(), 5u);
+  EXPECT_EQ(registry.plugins().size(), 6u);
 }
 
 TEST(Registry, BadFilesBecomeOneDiagnosticEachAndGoodPluginsStillLoad) {

@@ -73,8 +73,10 @@ TEST(DiscreteBelief, GaussianReadingIsABayesUpdate) {
   EXPECT_NEAR(post->variance(3), 0.13528441226617732, 1e-14);  // sum p (v - mean)^2
   EXPECT_NEAR(post->total_variance(), 8.0 / 6.0 + 0.13528441226617732, 1e-14);
   // Only location 3 changed.
-  for (int v = 0; v < 9; ++v)
-    if (v != 3) EXPECT_EQ(probabilities(*post, v), probabilities(*b, v)) << v;
+  for (int v = 0; v < 9; ++v) {
+    if (v == 3) continue;
+    EXPECT_EQ(probabilities(*post, v), probabilities(*b, v)) << v;
+  }
 }
 
 TEST(DiscreteBelief, BinaryFlipReadingsAreBayesUpdates) {

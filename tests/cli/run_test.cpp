@@ -1,0 +1,143 @@
+// `aippms run` end to end: reproducibility across --jobs, the results files, bad input.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "support/command.hpp"
+
+namespace aippms::test {
+namespace {
+
+const std::string small_rover = "run --problem rover --belief gp --solver mcts_dpw --set size=5 --set budget=14 "
+                                "--set iterations=20 --trials 4 --seed 3";
+
+std::vector<nlohmann::json> read_lines(const std::filesystem::path& file) {
+  std::vector<nlohmann::json> lines;
+  std::stringstream in(read_file(file));
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  std::sort(lines.begin(), lines.end(), [](auto& a, auto& b) { return a["trial"] < b["trial"]; });
+  return lines;
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("aippms_run_test_" + name + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+TEST(CliRun, ResultsAreIdenticalWithOneAndTwoJobs) {
+  const auto one = fresh_dir("one"), two = fresh_dir("two");
+  const auto a = run_cli(small_rover + " --jobs 1 --out " + one.string());
+  const auto b = run_cli(small_rover + " --jobs 2 --out " + two.string());
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  auto x = read_lines(one / "trials.jsonl"), y = read_lines(two / "trials.jsonl");
+  ASSERT_EQ(x.size(), 4u);
+  ASSERT_EQ(y.size(), 4u);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    for (const char* key : {"actions", "locations", "rewards", "total_reward", "trace_sigma", "rmse", "seed", "trial"})
+      EXPECT_EQ(x[i][key], y[i][key]) << key << " of trial " << i;
+  }
+  // Different trials are different instances.
+  EXPECT_NE(x[0]["actions"], x[1]["actions"]);
+  // The summary is the same too, but for the planning times.
+  EXPECT_EQ(a.out.substr(0, 40), b.out.substr(0, 40));
+  std::filesystem::remove_all(one);
+  std::filesystem::remove_all(two);
+}
+
+TEST(CliRun, TrialLinesHoldTheConfigurationAndTheTrajectory) {
+  const auto dir = fresh_dir("lines");
+  const auto r = run_cli(small_rover + " --jobs 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = read_lines(dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 4u);
+  const auto& t = lines[0];
+  EXPECT_EQ(t["problem"], "rover");
+  EXPECT_EQ(t["belief"], "gp");
+  EXPECT_EQ(t["solver"], "mcts_dpw");
+  EXPECT_EQ(t["rollout"], "random");
+  EXPECT_EQ(t["params"]["problem"]["budget"], 14.0);
+  EXPECT_EQ(t["params"]["solver"]["iterations"], 20);
+  EXPECT_EQ(t["params"]["solver"]["depth"], 5);  // defaults are recorded, fully resolved
+  EXPECT_EQ(t["planner_model"], "belief");
+  EXPECT_EQ(t["seed"], 3);
+  EXPECT_EQ(t["trial"], 1);
+  EXPECT_EQ(t["status"], "ok");
+  EXPECT_TRUE(t["success"].get<bool>());
+  const std::size_t steps = t["steps"];
+  EXPECT_EQ(t["actions"].size(), steps);
+  EXPECT_EQ(t["locations"].size(), steps);
+  EXPECT_EQ(t["rewards"].size(), steps);
+  EXPECT_EQ(t["planning_ms"].size(), steps);
+  EXPECT_EQ(t["trace_sigma"].size(), steps + 1);
+  EXPECT_EQ(t["rmse"].size(), steps + 1);
+  EXPECT_EQ(t["locations"].back(), 24);  // the goal (5,5) of a 5 x 5 grid
+  double total = 0;
+  for (const auto& reward : t["rewards"]) total += reward.get<double>();
+  EXPECT_DOUBLE_EQ(total, t["total_reward"].get<double>());
+  // The evaluation GP only loses variance as measurements come in.
+  for (std::size_t i = 1; i < t["trace_sigma"].size(); ++i)
+    EXPECT_LE(t["trace_sigma"][i].get<double>(), t["trace_sigma"][i - 1].get<double>() + 1e-9);
+  const auto summary = nlohmann::json::parse(read_file(dir / "summary.json"));
+  ASSERT_EQ(summary.size(), 1u);
+  EXPECT_EQ(summary[0]["trials"], 4);
+  EXPECT_EQ(summary[0]["success_rate"], 1.0);
+  EXPECT_NE(r.out.find("rover+gp+mcts_dpw(random)"), std::string::npos) << r.out;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, RasterFailsTheMissionAtBudget30) {
+  const auto dir = fresh_dir("raster");
+  const auto r = run_cli("run --solver raster --set budget=30 --trials 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = read_lines(dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_FALSE(lines[0]["success"].get<bool>());
+  EXPECT_NE(lines[0]["failure"].get<std::string>().find("mission failure"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, AThrowingTrialIsRecordedAsAnErrorAndTheRunGoesOn) {
+  const auto dir = fresh_dir("error");
+  const auto r = run_cli(small_rover + " --set rollout=fixture_failing_rollout --plugin-path " +
+                         std::string(AIPPMS_TEST_FIXTURE_DIR) + "/good --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  const auto lines = read_lines(dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 4u);
+  for (const auto& t : lines) {
+    EXPECT_EQ(t["status"], "error");
+    EXPECT_NE(t["error"].get<std::string>().find("fixture_failing_rollout: failing as designed"), std::string::npos);
+    EXPECT_NE(t["error"].get<std::string>().find("plugin 'mcts_dpw' failed in plan"), std::string::npos);
+  }
+  EXPECT_NE(r.out.find("4 trials failed with an error"), std::string::npos) << r.out;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, ImpossibleParametersAndBadFlagsAreOneLineWithExitCode2) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--set budget=0", "rover: parameter 'budget' = '0' is not allowed"},
+      {"--set budget=-5", "rover: parameter 'budget' = '-5' is not allowed"},
+      {"--set size=0", "rover: parameter 'size' = '0' is not allowed"},
+      {"--set sigma_s=-0.1", "rover: parameter 'sigma_s' = '-0.1' is not allowed"},
+      {"--set budget=5", "cannot reach the goal"},
+      {"--solver nosuch", "unknown solver 'nosuch'"},
+      {"--set nosuch=1", "unknown parameter 'nosuch'"},
+      {"--set iterations=many", "mcts_dpw: parameter 'iterations' = 'many' is not allowed"},
+      {"--trials 0", "--trials 0 is not allowed"},
+      {"--jobs 0", "--jobs 0 is not allowed"},
+      {"--trials abc", "--trials"},
+      {"--frobnicate", "frobnicate"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = run_cli("run " + args + " --out " + fresh_dir("bad").string());
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
+  }
+  std::filesystem::remove_all(fresh_dir("bad"));
+}
+
+}  // namespace
+}  // namespace aippms::test
