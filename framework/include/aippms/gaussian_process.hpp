@@ -49,7 +49,7 @@ class AIPPMS_API GaussianProcessPrior {
   const Eigen::MatrixXd& covariance() const;
   void covariance_column(int query_index, Eigen::VectorXd& out) const;
   double covariance_at(int i, int j) const;
-  double variance_at(int i) const { return kernel_.signal_variance; }  // stationary kernels: k(x, x)
+  double variance_at(int /*i*/) const { return kernel_.signal_variance; }  // stationary kernels: k(x, x)
 
  private:
   Eigen::MatrixX2d points_;

@@ -1,0 +1,1 @@
+aippms_add_plugin(discrete SOURCES discrete_belief.cpp)

@@ -1,0 +1,1 @@
+aippms_add_plugin(gp SOURCES gp_belief.cpp)

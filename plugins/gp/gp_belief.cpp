@@ -1,0 +1,195 @@
+// `gp`: the Gaussian-process field belief (the paper's belief for MCTS-DPW).
+//
+// The field is a GP over the location graph's vertices: query point i is vertex i at
+// problem.graph().coordinates(i). Every measurement enters as a Gaussian observation of the field at its
+// location, with the noise variance that aippms::gaussian_noise_variance assigns to its sensor model
+// (Gaussian: as is; exact: the 1e-9 jitter; binary flip with probability p: 1 - p, the paper's ISRS mapping).
+//
+// The prior (kernel, length scale, constant mean) is the problem's suggested_gp_prior() unless the
+// parameters override it. It is built once per problem instance and shared by every belief of a trial;
+// a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows, so conditioned()
+// costs one allocation for the belief, the posterior's two n-vectors and one row per measurement.
+#include <charconv>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <variant>
+
+#include <Eigen/Core>
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/gaussian_process.hpp"
+#include "aippms/plugin.hpp"
+
+namespace {
+
+using aippms::AgentState;
+using aippms::FieldBelief;
+using aippms::FieldProblem;
+using aippms::GaussianProcessPosterior;
+using aippms::GaussianProcessPrior;
+using aippms::Measurement;
+
+constexpr const char* plugin_name = "gp";
+constexpr const char* use_problem = "problem";
+
+class GpBelief final : public FieldBelief {
+ public:
+  GpBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, GaussianProcessPosterior posterior)
+      : FieldBelief(std::move(problem), std::move(agent)), posterior_(std::move(posterior)) {}
+
+  const GaussianProcessPosterior& posterior() const { return posterior_; }
+
+  double mean(int location) const override { return posterior_.mean(location); }
+  double variance(int location) const override { return posterior_.variance(location); }
+  double total_variance() const override { return posterior_.trace(); }
+  void sample_field(std::span<const int> locations, aippms::Rng& rng, std::span<double> out) const override {
+    posterior_.sample(locations, rng, out);
+  }
+  std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent,
+                                                 std::span<const Measurement> measurements) const override {
+    // The child starts as a copy of this posterior (shares the rows) and is conditioned in place in its
+    // final storage; this belief is left as it was.
+    auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
+    for (const Measurement& m : measurements)
+      child->posterior_.condition(m.location, m.reading, aippms::gaussian_noise_variance(m));
+    return child;
+  }
+
+ private:
+  GaussianProcessPosterior posterior_;
+};
+
+// The parameters as given: empty optionals mean "what the problem suggests".
+struct GpSettings {
+  std::optional<aippms::KernelKind> kernel;
+  std::optional<double> length_scale;
+  std::optional<double> prior_mean;
+};
+
+aippms::KernelKind kernel_kind(const std::string& name, const std::string& source) {
+  if (name == "squared_exponential") return aippms::KernelKind::squared_exponential;
+  if (name == "matern52") return aippms::KernelKind::matern52;
+  throw aippms::UsageError(fmt::format("{}: kernel '{}' ({}) is not known: expected squared_exponential or matern52",
+                                       plugin_name, name, source));
+}
+
+// "problem" or a number (the ParamSpec has checked the text already; this guards direct construction).
+std::optional<double> number_or_problem(const aippms::ParamValues& values, const std::string& key) {
+  const aippms::ParamValue& value = values.get(key);
+  if (const auto* d = std::get_if<double>(&value)) return *d;
+  if (const auto* i = std::get_if<std::int64_t>(&value)) return static_cast<double>(*i);
+  const std::string& text = values.text(key);
+  if (text == use_problem) return std::nullopt;
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    throw aippms::UsageError(
+        fmt::format("{}: parameter '{}' = '{}' is not allowed: expected problem or a number", plugin_name, key, text));
+  return v;
+}
+
+GpSettings read_settings(const aippms::ParamValues& values) {
+  GpSettings s;
+  const std::string& kernel = values.text("kernel");
+  if (kernel != use_problem) s.kernel = kernel_kind(kernel, "parameter kernel");
+  s.length_scale = number_or_problem(values, "length_scale");
+  s.prior_mean = number_or_problem(values, "prior_mean");
+  return s;
+}
+
+class GpBeliefModel final : public aippms::BeliefModel {
+ public:
+  explicit GpBeliefModel(GpSettings settings) : settings_(settings) {}
+
+  std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem) const override {
+    auto field = aippms::require_field_problem(problem, plugin_name);
+    GaussianProcessPosterior posterior(prior_for(field));
+    return std::make_shared<GpBelief>(field, field->initial_agent(), std::move(posterior));
+  }
+
+ private:
+  // One prior per problem instance. The model is made once per trial and asked for one initial belief,
+  // but a solver may ask again (a root re-initialised per planning step, say); the last prior is kept.
+  std::shared_ptr<const GaussianProcessPrior> prior_for(const std::shared_ptr<const FieldProblem>& problem) const {
+    {
+      std::lock_guard lock(mutex_);
+      // Compare owners, not addresses: a freed problem's address may be reused by a new one.
+      if (!cached_problem_.expired() && !cached_problem_.owner_before(problem) &&
+          !problem.owner_before(cached_problem_))
+        return cached_prior_;
+    }
+    auto prior = build_prior(*problem);
+    std::lock_guard lock(mutex_);
+    cached_problem_ = problem;
+    cached_prior_ = prior;
+    return prior;
+  }
+
+  std::shared_ptr<const GaussianProcessPrior> build_prior(const FieldProblem& problem) const {
+    const aippms::GaussianProcessSuggestion suggestion = problem.suggested_gp_prior();
+    aippms::KernelSpec kernel;
+    kernel.kind = settings_.kernel ? *settings_.kernel
+                                   : kernel_kind(suggestion.kernel, "suggested by problem '" + problem.name() + "'");
+    kernel.length_scale = settings_.length_scale.value_or(suggestion.length_scale);
+    const double prior_mean = settings_.prior_mean.value_or(suggestion.prior_mean);
+
+    const aippms::LocationGraph& graph = problem.graph();
+    Eigen::MatrixX2d points(graph.size(), 2);
+    for (int i = 0; i < graph.size(); ++i) {
+      const aippms::Point2 p = graph.coordinates(i);
+      points(i, 0) = p.x;
+      points(i, 1) = p.y;
+    }
+    try {
+      return std::make_shared<const GaussianProcessPrior>(std::move(points), kernel, prior_mean);
+    } catch (const aippms::UsageError& e) {
+      // A problem may suggest what the parameters would have refused (a length scale of 0, say).
+      throw aippms::UsageError(fmt::format("{} on problem '{}': {}", plugin_name, problem.name(), e.what()));
+    }
+  }
+
+  GpSettings settings_;
+  mutable std::mutex mutex_;
+  mutable std::weak_ptr<const FieldProblem> cached_problem_;
+  mutable std::shared_ptr<const GaussianProcessPrior> cached_prior_;
+};
+
+aippms::ParamSpec problem_or_number(std::string name, std::string help, bool positive) {
+  aippms::ParamSpec spec = aippms::ParamSpec::text(std::move(name), use_problem, std::move(help));
+  spec.words = {use_problem};
+  spec.words_or_integer = false;  // any real number, not only integers
+  if (positive) {
+    spec.min = 0.0;
+    spec.min_exclusive = true;
+  }
+  return spec;
+}
+
+aippms::PluginDescriptor describe() {
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::belief;
+  d.name = plugin_name;
+  d.summary = "Gaussian-process belief over the field at the graph's locations (incremental conditioning)";
+  d.parameters = {
+      aippms::ParamSpec::choice("kernel", use_problem, {use_problem, "squared_exponential", "matern52"},
+                                "GP kernel; problem = the kernel the problem suggests"),
+      problem_or_number("length_scale", "kernel length scale on location coordinates (> 0); problem = the problem's",
+                        true),
+      problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", false),
+  };
+  d.create_belief = [](const aippms::ParamValues& values) {
+    return std::make_shared<GpBeliefModel>(read_settings(values));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)
