@@ -33,7 +33,7 @@ Setup make_setup(const std::string& problem, const std::string& belief, const st
                  const std::vector<std::string>& texts) {
   std::vector<Setting> settings;
   for (const auto& t : texts) settings.push_back(parse_setting(t));
-  Setup s{resolve_configuration(registry(), problem, belief, solver, settings)};
+  Setup s{resolve_configuration(registry(), problem, belief, solver, settings), {}, {}, {}, {}, {}, {}};
   s.problem = make_problem(s.config.problem, 1);
   s.belief_model = make_belief_model(s.config.belief);
   if (s.config.rollout) s.rollout = make_rollout(*s.config.rollout);

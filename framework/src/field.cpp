@@ -11,6 +11,10 @@ double Problem::observation_likelihood(const State&, Action, const State&, const
   throw Error(fmt::format("problem '{}' does not define an observation likelihood", name()));
 }
 
+std::string Planner::tree_json() const {
+  throw Error("this solver does not export its search tree");
+}
+
 double measurement_likelihood(const Measurement& m, double value) {
   switch (m.model) {
     case SensorModel::exact: return std::abs(m.reading - value) <= 1e-9 ? 1.0 : 0.0;

@@ -177,7 +177,7 @@ class DpwPlanner final : public Planner {
   }
 
   // The last search tree as JSON; an Error if keep_tree is off or nothing was planned yet.
-  std::string tree_json() const {
+  std::string tree_json() const override {
     if (!settings_.keep_tree)
       throw Error(fmt::format("{}: no search tree was kept; set keep_tree = true to export it", solver_name));
     if (!has_tree_) throw Error(fmt::format("{}: no planning step has run yet, so there is no tree", solver_name));

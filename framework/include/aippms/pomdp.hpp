@@ -120,6 +120,9 @@ class AIPPMS_API Planner {
   // `world` is the true state when the run says planner_model = oracle (reproducing the reference code,
   // whose planner simulates with the real world); otherwise null and the planner must only use `belief`.
   virtual Plan plan(const Belief& belief, const State* world) = 0;
+  // The search tree of the last plan() as JSON, for solvers that keep it (opt-in by a parameter such
+  // as mcts_dpw's keep_tree). The default, and a request while keeping is off, throws Error.
+  virtual std::string tree_json() const;
 };
 
 struct PlanningContext {
