@@ -1,0 +1,441 @@
+// `isrs`: Information Search RockSample (Ott, Balaban, Kochenderfer, ICRA 2023), as spec/problems.md says.
+//
+// An n x n grid, 4-connected, every edge cost 1; cell (x, y) (1-based, (1,1) bottom-left) is vertex
+// (y-1)*n + (x-1), the numbering of LocationGraph::grid. The agent starts at (1,1) and must return there
+// within the budget (inclusive rule: spent + cost + dist(next, start) <= B). k rocks lie on distinct cells
+// other than (1,1), each good or bad; b beacons lie on distinct cells that hold no rock (a beacon may be
+// at (1,1)). Entering a good rock's cell pays +10 and the rock becomes bad; entering a bad rock's cell
+// pays -10. At a beacon the agent may sense every rock with the near or the far sensor: the reading of
+// rock i is right with probability p_i = 0.5 * (1 + 2^(-4 d_i / efficiency)), d_i the Euclidean distance
+// from the agent's cell to the rock.
+//
+// The field (one value per location) is the rock "goodness": 1 at a good rock, 0 at a bad rock and at
+// every cell without a rock. A state sampled from a belief may also hold 0.5 at a rock cell ("no rock
+// there", see field_from_sample): entering it pays 0, sensing it reads a fair coin.
+//
+// Instance (from the instance seed, Rng(instance_seed)), in this draw order:
+//   rocks:   the candidates are every vertex except the start, in increasing order; a partial Fisher-Yates
+//            shuffle picks k of them (for i = 0..k-1: j = i + below(m - i), swap c[i] and c[j], take c[i]);
+//   beacons: the candidates are every vertex without a rock (the start included), in increasing order;
+//            the same partial shuffle picks b of them.
+// Both lists are then kept in increasing vertex order: initial_state draws the goodness of the rocks in
+// that order (one Bernoulli(good_probability) each), and a sensing observation lists the rocks in that
+// order (one uniform draw each).
+//
+// Actions are ids 0..5: up, down, left, right, sense_near, sense_far.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/plugin.hpp"
+
+namespace {
+
+using aippms::Action;
+
+enum IsrsAction : Action { up, down, left, right, sense_near, sense_far };
+constexpr int move_count = 4;
+constexpr int isrs_action_count = 6;
+constexpr std::array<const char*, isrs_action_count> action_names{"up",   "down",       "left",
+                                                                  "right", "sense_near", "sense_far"};
+constexpr std::array<int, move_count> move_dx{0, 0, -1, 1};
+constexpr std::array<int, move_count> move_dy{1, -1, 0, 0};
+constexpr double move_cost = 1.0;  // every edge of the grid
+constexpr double good_reward = 10.0;
+constexpr double bad_reward = -10.0;
+// A value sampled from a belief between these thresholds means "no rock there" (spec/problems.md).
+constexpr double good_threshold = 0.6;
+constexpr double bad_threshold = 0.4;
+constexpr double no_rock_value = 0.5;
+
+// What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
+// may hold 0.5 (no rock); anything else (NaN: a location nobody sampled) counts as no rock.
+enum class Rock { bad, good, none };
+Rock rock_state(double value) {
+  if (value > 0.75) return Rock::good;
+  if (value < 0.25) return Rock::bad;
+  return Rock::none;
+}
+
+bool is_sense(Action action) { return action == sense_near || action == sense_far; }
+bool is_move(Action action) { return action >= up && action <= right; }
+
+struct IsrsSettings {
+  int size = 10;
+  int rocks = 10;
+  int beacons = 10;
+  double good_probability = 0.5;
+  double budget = 100.0;
+  double info_weight = 0.6;
+  double near_cost = 0.5;
+  double near_efficiency = 2.5;
+  double far_cost = 2.0;
+  double far_efficiency = 10.0;
+};
+
+// Picks `count` of `candidates` (in increasing order) by a partial Fisher-Yates shuffle; returns them sorted.
+std::vector<int> pick(std::vector<int> candidates, int count, aippms::Rng& rng) {
+  const std::size_t m = candidates.size();
+  for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
+    const std::size_t j = i + static_cast<std::size_t>(rng.below(m - i));
+    std::swap(candidates[i], candidates[j]);
+  }
+  candidates.resize(static_cast<std::size_t>(count));
+  std::sort(candidates.begin(), candidates.end());
+  return candidates;
+}
+
+class IsrsProblem final : public aippms::FieldProblem {
+ public:
+  IsrsProblem(const IsrsSettings& s, std::uint64_t instance_seed)
+      : FieldProblem(aippms::LocationGraph::grid(s.size, aippms::GridConnectivity::four), 0, 0, s.budget,
+                     aippms::BudgetRule::inclusive),
+        n_(s.size),
+        good_probability_(s.good_probability),
+        info_weight_(s.info_weight),
+        cost_{s.near_cost, s.far_cost},
+        efficiency_{s.near_efficiency, s.far_efficiency} {
+    const int cells = n_ * n_;  // the create function checked that the rocks and beacons fit
+    next_.assign(static_cast<std::size_t>(cells) * move_count, -1);
+    for (int v = 0; v < cells; ++v) {
+      const int x = v % n_ + 1, y = v / n_ + 1;
+      for (int m = 0; m < move_count; ++m) next_[v * move_count + m] = graph().vertex_at(x + move_dx[m], y + move_dy[m]);
+    }
+    cheapest_start_edge_ = std::numeric_limits<double>::infinity();
+    for (const auto& e : graph().neighbours(start())) cheapest_start_edge_ = std::min(cheapest_start_edge_, e.cost);
+
+    // The instance (see the draw order at the top of this file).
+    aippms::Rng rng(instance_seed);
+    std::vector<int> candidates;
+    candidates.reserve(static_cast<std::size_t>(cells));
+    for (int v = 0; v < cells; ++v)
+      if (v != start()) candidates.push_back(v);
+    rocks_ = pick(std::move(candidates), s.rocks, rng);
+    rock_index_.assign(static_cast<std::size_t>(cells), -1);
+    for (std::size_t i = 0; i < rocks_.size(); ++i) rock_index_[rocks_[i]] = static_cast<int>(i);
+    candidates.clear();
+    for (int v = 0; v < cells; ++v)
+      if (rock_index_[v] < 0) candidates.push_back(v);
+    beacons_ = pick(std::move(candidates), s.beacons, rng);
+    beacon_index_.assign(static_cast<std::size_t>(cells), -1);
+    for (std::size_t b = 0; b < beacons_.size(); ++b) beacon_index_[beacons_[b]] = static_cast<int>(b);
+
+    // Accuracies at the beacons: accuracy_[(beacon * 2 + sensor) * k + rock].
+    const std::size_t k = rocks_.size();
+    accuracy_.resize(beacons_.size() * 2 * k);
+    for (std::size_t b = 0; b < beacons_.size(); ++b)
+      for (int sensor = 0; sensor < 2; ++sensor)
+        for (std::size_t i = 0; i < k; ++i)
+          accuracy_[(b * 2 + sensor) * k + i] = compute_accuracy(beacons_[b], rocks_[i], efficiency_[sensor]);
+  }
+
+  // ---- Problem ----
+  std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
+    auto state = std::make_unique<aippms::FieldState>();
+    state->agent = initial_agent();
+    state->field.assign(static_cast<std::size_t>(graph().size()), 0.0);
+    for (int cell : rocks_) state->field[cell] = rng.bernoulli(good_probability_) ? 1.0 : 0.0;
+    return state;
+  }
+
+  double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
+    auto& s = aippms::as_field_state(state);
+    auto& o = aippms::as_field_observation(observation);
+    auto& agent = s.agent;
+    agent.steps += 1;
+    if (is_sense(action)) {
+      const int sensor = action - sense_near;
+      agent.spent += cost_[sensor];
+      o.location = agent.location;
+      o.measurements.resize(rocks_.size());  // no allocation once the observation has held a sensing reading
+      for (std::size_t i = 0; i < rocks_.size(); ++i) {
+        const int cell = rocks_[i];
+        const double p = accuracy(agent.location, sensor, i);
+        const double u = rng.uniform();
+        double reading;
+        switch (rock_state(s.field[cell])) {
+          case Rock::good: reading = u < p ? 1.0 : 0.0; break;
+          case Rock::bad: reading = u < p ? 0.0 : 1.0; break;
+          default: reading = u < 0.5 ? 1.0 : 0.0; break;  // no rock there: a fair coin
+        }
+        o.measurements[i] = {cell, reading, aippms::SensorModel::binary_flip, p};
+      }
+      return 0.0;
+    }
+    const int next = next_location(agent.location, action);
+    agent.spent += move_cost;
+    agent.location = next;
+    if (next != start()) agent.left_start = true;
+    o.location = next;
+    if (rock_index_[next] < 0) {
+      o.measurements.clear();
+      return 0.0;
+    }
+    // Entering a rock cell: the rock is sampled and is bad from now on, which the observation says.
+    o.measurements.resize(1);
+    o.measurements[0] = {next, 0.0, aippms::SensorModel::exact, 0.0};
+    double& value = s.field[next];
+    const Rock rock = rock_state(value);
+    value = 0.0;
+    return rock == Rock::good ? good_reward : rock == Rock::bad ? bad_reward : 0.0;
+  }
+
+  double observation_likelihood(const aippms::State& state, Action action, const aippms::State& /*next_state*/,
+                                const aippms::Observation& observation) const override {
+    const auto& s = aippms::as_field_state(state);
+    const auto& o = aippms::as_field_observation(observation);
+    const int here = s.agent.location;
+    if (is_sense(action)) {
+      if (o.location != here || o.measurements.size() != rocks_.size()) return 0.0;
+      const int sensor = action - sense_near;
+      double likelihood = 1.0;
+      for (std::size_t i = 0; i < rocks_.size(); ++i) {
+        const aippms::Measurement& m = o.measurements[i];
+        if (m.location != rocks_[i] || m.model != aippms::SensorModel::binary_flip) return 0.0;
+        const double p = accuracy(here, sensor, i);
+        const bool read_good = m.reading > 0.5;
+        switch (rock_state(s.field[rocks_[i]])) {
+          case Rock::good: likelihood *= read_good ? p : 1.0 - p; break;
+          case Rock::bad: likelihood *= read_good ? 1.0 - p : p; break;
+          default: likelihood *= 0.5; break;
+        }
+      }
+      return likelihood;
+    }
+    // A move is deterministic: the new location, and at a rock cell the exact "now bad" reading.
+    if (!is_move(action)) return 0.0;
+    const int next = next_[here * move_count + action];
+    if (next < 0 || o.location != next) return 0.0;
+    if (rock_index_[next] < 0) return o.measurements.empty() ? 1.0 : 0.0;
+    if (o.measurements.size() != 1) return 0.0;
+    const aippms::Measurement& m = o.measurements[0];
+    return m.location == next && m.model == aippms::SensorModel::exact && std::abs(m.reading) <= 1e-9 ? 1.0 : 0.0;
+  }
+
+  int action_count() const override { return isrs_action_count; }
+  std::string action_name(Action action) const override {
+    if (action < 0 || action >= isrs_action_count) throw aippms::Error(fmt::format("isrs: no action {}", action));
+    return action_names[action];
+  }
+  std::string name() const override { return "isrs"; }
+
+  // ---- FieldProblem ----
+  void feasible_actions(const aippms::AgentState& agent, std::vector<Action>& out) const override {
+    out.clear();
+    if (back_home_and_done(agent)) return;
+    const int here = agent.location;
+    for (int m = 0; m < move_count; ++m) {
+      const int next = next_[here * move_count + m];
+      if (next >= 0 && feasible(agent, move_cost, next)) out.push_back(m);
+    }
+    if (beacon_index_[here] >= 0) {
+      if (feasible(agent, cost_[0], here)) out.push_back(sense_near);
+      if (feasible(agent, cost_[1], here)) out.push_back(sense_far);
+    }
+  }
+
+  using FieldProblem::is_terminal;
+  // No feasible action remains, or the agent is back at the start after leaving it with less than twice
+  // the cheapest edge at the start left (1e-9 of slack, as in the feasibility test).
+  bool is_terminal(const aippms::AgentState& agent) const override {
+    return back_home_and_done(agent) || FieldProblem::is_terminal(agent);
+  }
+
+  double action_cost(const aippms::AgentState& /*agent*/, Action action) const override { return cost_of(action); }
+
+  aippms::AgentState next_agent(const aippms::AgentState& agent, Action action,
+                                const aippms::FieldObservation& /*observation*/) const override {
+    aippms::AgentState next = agent;
+    next.steps += 1;
+    next.spent += cost_of(action);
+    if (is_sense(action)) return next;
+    next.location = next_location(agent.location, action);
+    if (next.location != start()) next.left_start = true;
+    return next;
+  }
+
+  void observed_locations(const aippms::AgentState& agent, Action action, std::vector<int>& out) const override {
+    out.clear();
+    if (is_sense(action)) {
+      out.assign(rocks_.begin(), rocks_.end());
+      return;
+    }
+    const int next = next_location(agent.location, action);
+    if (rock_index_[next] >= 0) out.push_back(next);
+  }
+
+  // Rock cells: a sampled goodness above 0.6 is a good rock (1), below 0.4 a bad one (0), in between no
+  // rock there (0.5). Every other cell holds 0.
+  void field_from_sample(std::span<const int> locations, std::span<double> values) const override {
+    for (std::size_t i = 0; i < locations.size(); ++i) {
+      if (rock_index_[locations[i]] < 0) {
+        values[i] = 0.0;
+        continue;
+      }
+      const double v = values[i];
+      values[i] = v > good_threshold ? 1.0 : v < bad_threshold ? 0.0 : no_rock_value;
+    }
+  }
+
+  std::span<const double> value_support(int location) const override {
+    static constexpr std::array<double, 2> rock_support{0.0, 1.0};
+    static constexpr std::array<double, 1> empty_support{0.0};
+    if (rock_index_.at(static_cast<std::size_t>(location)) >= 0) return rock_support;
+    return empty_support;
+  }
+
+  aippms::GaussianProcessSuggestion suggested_gp_prior() const override { return {"squared_exponential", 0.5, 0.0}; }
+
+  double belief_reward(const aippms::FieldBelief& before, Action action, const aippms::FieldBelief& after) const override {
+    if (is_sense(action)) return info_weight_ * (before.total_variance() - after.total_variance());
+    const int next = move_target(before.agent().location, action);
+    if (next < 0 || rock_index_[next] < 0) return 0.0;
+    // The expected value of +10 / -10 under the belief's mean goodness before entering.
+    return 20.0 * before.mean(next) - 10.0;
+  }
+
+  std::optional<double> expected_reward(const aippms::FieldBelief& belief, Action action) const override {
+    const int next = move_target(belief.agent().location, action);
+    if (next < 0 || rock_index_[next] < 0) return std::nullopt;
+    const std::span<const double> probabilities = belief.probabilities(next);
+    double good = std::clamp(belief.mean(next), 0.0, 1.0);
+    if (probabilities.size() == 2) good = probabilities[1];  // over value_support = {0, 1}
+    return 20.0 * good - 10.0;
+  }
+
+ private:
+  double cost_of(Action action) const {
+    if (is_move(action)) return move_cost;
+    if (is_sense(action)) return cost_[action - sense_near];
+    throw aippms::Error(fmt::format("isrs: no action {}", action));
+  }
+
+  // The cell a move reaches, or -1 for a move off the grid and for any other action.
+  int move_target(int location, Action action) const {
+    return is_move(action) ? next_[location * move_count + action] : -1;
+  }
+
+  int next_location(int location, Action action) const {
+    if (is_sense(action)) return location;
+    if (!is_move(action)) throw aippms::Error(fmt::format("isrs: no action {}", action));
+    const int next = next_[location * move_count + action];
+    if (next < 0)
+      throw aippms::Error(fmt::format("isrs: action {} leaves the grid at vertex {}", action_names[action], location));
+    return next;
+  }
+
+  bool back_home_and_done(const aippms::AgentState& agent) const {
+    return agent.left_start && agent.location == start() && budget() - agent.spent < 2.0 * cheapest_start_edge_ - 1e-9;
+  }
+
+  double compute_accuracy(int from, int rock, double efficiency) const {
+    const aippms::Point2 a = graph().coordinates(from), b = graph().coordinates(rock);
+    const double d = std::hypot(a.x - b.x, a.y - b.y);
+    return 0.5 * (1.0 + std::exp2(-4.0 * d / efficiency));
+  }
+
+  // p_i for rock i sensed from `location` with sensor 0 (near) or 1 (far): from the table at a beacon,
+  // computed elsewhere (sensing happens at beacons only, but the physics is defined everywhere).
+  double accuracy(int location, int sensor, std::size_t rock) const {
+    const int b = beacon_index_[location];
+    if (b >= 0) return accuracy_[(static_cast<std::size_t>(b) * 2 + sensor) * rocks_.size() + rock];
+    return compute_accuracy(location, rocks_[rock], efficiency_[sensor]);
+  }
+
+  int n_;
+  double good_probability_;
+  double info_weight_;
+  std::array<double, 2> cost_;        // near, far
+  std::array<double, 2> efficiency_;  // near, far
+  double cheapest_start_edge_ = 1.0;
+  std::vector<int> next_;
+  std::vector<int> rocks_;         // rock cells, increasing
+  std::vector<int> rock_index_;    // per vertex: index into rocks_, or -1
+  std::vector<int> beacons_;       // beacon cells, increasing
+  std::vector<int> beacon_index_;  // per vertex: index into beacons_, or -1
+  std::vector<double> accuracy_;
+};
+
+aippms::PluginDescriptor describe() {
+  using aippms::ParamSpec;
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::problem;
+  d.name = "isrs";
+  d.summary =
+      "Information Search RockSample: sample good rocks on an n x n grid, sensing them from beacons, and return to "
+      "(1,1) within a budget";
+  d.parameters = {
+      ParamSpec::integer("size", 10, "grid side n (start and goal (1,1))").at_least(2).at_most(1000),
+      ParamSpec::integer("rocks", 10, "number of rocks k, on distinct random cells other than (1,1) (k <= n*n - 1)")
+          .at_least(0),
+      ParamSpec::integer("beacons", 10,
+                         "number of beacons b, on distinct random cells holding no rock (rocks + beacons <= n*n)")
+          .at_least(0),
+      ParamSpec::real("good_probability", 0.5, "probability p that a rock is good, independently for every rock")
+          .at_least(0.0)
+          .at_most(1.0),
+      ParamSpec::real("budget", 100.0,
+                      "travel budget B; an action is feasible if spent + cost + dist(next, start) <= B")
+          .above(0.0),
+      ParamSpec::real("info_weight", 0.6,
+                      "weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward of sensing")
+          .at_least(0.0),
+      ParamSpec::real("near_cost", 0.5, "cost of the near sensor (sense_near, at a beacon)").above(0.0),
+      ParamSpec::real("near_efficiency", 2.5,
+                      "efficiency e of the near sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
+          .above(0.0),
+      ParamSpec::real("far_cost", 2.0, "cost of the far sensor (sense_far, at a beacon)").above(0.0),
+      ParamSpec::real("far_efficiency", 10.0,
+                      "efficiency e of the far sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
+          .above(0.0),
+      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
+                        "where the planner's simulated observations come from: belief = sampled from the belief "
+                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+  };
+  d.capabilities.field = true;
+  d.capabilities.belief_reward = true;
+  d.capabilities.observation_likelihood = true;
+  d.capabilities.sweep = false;
+  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
+    // The instance is the rock and beacon layout (from instance_seed); initial_state draws the goodness.
+    IsrsSettings s;
+    s.size = static_cast<int>(values.integer("size"));
+    const std::int64_t rocks = values.integer("rocks"), beacons = values.integer("beacons");
+    const std::int64_t cells = static_cast<std::int64_t>(s.size) * s.size;
+    if (rocks > cells - 1)
+      throw aippms::UsageError(fmt::format("isrs: {} rocks do not fit on a {} x {} board (at most {}: never at (1,1))",
+                                           rocks, s.size, s.size, cells - 1));
+    if (beacons > cells - rocks)
+      throw aippms::UsageError(fmt::format(
+          "isrs: {} rocks and {} beacons do not fit on a {} x {} board (at most {} together: a beacon never shares "
+          "a cell with a rock)",
+          rocks, beacons, s.size, s.size, cells));
+    s.rocks = static_cast<int>(rocks);
+    s.beacons = static_cast<int>(beacons);
+    s.good_probability = values.real("good_probability");
+    s.budget = values.real("budget");
+    s.info_weight = values.real("info_weight");
+    s.near_cost = values.real("near_cost");
+    s.near_efficiency = values.real("near_efficiency");
+    s.far_cost = values.real("far_cost");
+    s.far_efficiency = values.real("far_efficiency");
+    return std::static_pointer_cast<aippms::Problem>(std::make_shared<IsrsProblem>(s, instance_seed));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)
