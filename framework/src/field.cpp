@@ -11,6 +11,12 @@ double Problem::observation_likelihood(const State&, Action, const State&, const
   throw Error(fmt::format("problem '{}' does not define an observation likelihood", name()));
 }
 
+ParamSpec planner_model_parameter() {
+  return ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
+                           "where the planner's simulated observations come from: belief = sampled from the belief "
+                           "(honest); oracle = the true world, as the reference code does (for comparison only)");
+}
+
 std::string Planner::tree_json() const {
   throw Error("this solver does not export its search tree");
 }

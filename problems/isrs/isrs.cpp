@@ -400,9 +400,7 @@ aippms::PluginDescriptor describe() {
       ParamSpec::real("far_efficiency", 10.0,
                       "efficiency e of the far sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
           .above(0.0),
-      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
-                        "where the planner's simulated observations come from: belief = sampled from the belief "
-                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+      aippms::planner_model_parameter(),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;

@@ -288,9 +288,7 @@ aippms::PluginDescriptor describe() {
       ParamSpec::real("info_weight", 0.1,
                       "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
           .at_least(0.0),
-      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
-                        "where the planner's simulated observations come from: belief = sampled from the belief "
-                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+      aippms::planner_model_parameter(),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "aippms/location_graph.hpp"
+#include "aippms/parameters.hpp"
 #include "aippms/pomdp.hpp"
 
 namespace aippms {
@@ -68,6 +69,10 @@ struct GaussianProcessSuggestion {
 };
 
 class FieldBelief;
+
+// The `planner_model` parameter every field problem declares (belief | oracle); the simulator reads it
+// and hands the planner the true world only when it says oracle.
+AIPPMS_API ParamSpec planner_model_parameter();
 
 // A multimodal informative path planning problem on a location graph.
 class AIPPMS_API FieldProblem : public Problem {
