@@ -1,6 +1,8 @@
 // The CLI's list and describe, and its handling of bad input, as a user sees them.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include "support/command.hpp"
 
 namespace aippms::test {
@@ -15,7 +17,8 @@ TEST(CliList, ListsEveryInTreePluginWithItsSummary) {
   EXPECT_NE(r.out.find("rollout  random "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("problem  rover "), std::string::npos) << r.out;
   const auto solvers = run_cli("list --kind solver");
-  EXPECT_EQ(solvers.out.find("rollout"), std::string::npos) << solvers.out;
+  std::stringstream lines(solvers.out);
+  for (std::string line; std::getline(lines, line);) EXPECT_EQ(line.rfind("solver ", 0), 0u) << line;
   EXPECT_NE(solvers.out.find("solver   mcts_dpw"), std::string::npos) << solvers.out;
 }
 
