@@ -1,0 +1,1 @@
+aippms_add_plugin(gcb SOURCES gcb_rollout.cpp)

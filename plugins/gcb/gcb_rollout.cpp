@@ -1,0 +1,31 @@
+// `gcb`: the generalised cost-benefit rollout policy (Choudhury et al. 2020), used by POMCP-GCB and
+// POMCPOW. What it computes is described in gcb_policy.hpp.
+#include <memory>
+
+#include "aippms/plugin.hpp"
+#include "gcb_policy.hpp"
+
+namespace {
+
+aippms::PluginDescriptor describe() {
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::rollout;
+  d.name = "gcb";
+  d.summary =
+      "rollout policy: generalised cost-benefit, a feasible action drawn with probability proportional to "
+      "exp(utility / cost) (expected reward or information gain under the belief carried along the rollout)";
+  d.parameters = {
+      aippms::ParamSpec::real("lambda", 1.0,
+                              "weight of expected reward against information gain; the paper uses 1.0 on ISRS "
+                              "and 0.5 on the rover")
+          .at_least(0.0),
+  };
+  d.create_rollout = [](const aippms::ParamValues& values) {
+    return std::make_shared<aippms::gcb::GcbPolicy>(values.real("lambda"));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)
