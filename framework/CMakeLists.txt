@@ -10,7 +10,7 @@ target_include_directories(aippms_core PUBLIC
 target_compile_features(aippms_core PUBLIC cxx_std_20)
 target_link_libraries(aippms_core
   PUBLIC Eigen3::Eigen Boost::headers fmt::fmt Threads::Threads
-  PRIVATE Boost::filesystem nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  PRIVATE Boost::filesystem nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS})
 target_compile_definitions(aippms_core PRIVATE AIPPMS_BUILDING_CORE
   AIPPMS_BUILD_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}"
   AIPPMS_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${AIPPMS_PLUGIN_INSTALL_DIR}")

@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libboost-dev libboost-graph-dev
-          libboost-program-options-dev libboost-filesystem-dev libfmt-dev nlohmann-json3-dev libgtest-dev
+          libboost-program-options-dev libboost-filesystem-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libgtest-dev
           libgmock-dev libbenchmark-dev ccache gnuplot-nox)
 missing=()
 for p in "${packages[@]}"; do

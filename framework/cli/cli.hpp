@@ -25,5 +25,6 @@ void print_diagnostics(const Registry& registry);
 int list_command(const std::vector<std::string>& args);
 int describe_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);
+int experiment_command(const std::vector<std::string>& args);
 
 }  // namespace aippms::cli

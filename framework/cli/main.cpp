@@ -20,6 +20,8 @@ commands:
   run [--problem P] [--belief B] [--solver S] [--set key=value ...]
       [--trials N] [--seed S] [--jobs J] [--out DIR]
                                                 run trials and print a summary
+  experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]
+                                                a sweep from an experiment file, ending with its table
 
 options for every command:
   --plugin-path DIR   also load plugins from DIR (repeatable; after AIPPMS_PLUGIN_PATH)
@@ -45,7 +47,8 @@ int main(int argc, char** argv) {
     if (command == "list") return aippms::cli::list_command(args);
     if (command == "describe") return aippms::cli::describe_command(args);
     if (command == "run") return aippms::cli::run_command(args);
-    throw aippms::UsageError(fmt::format("unknown command '{}' (commands: list, describe, run; see aippms --help)", command));
+    if (command == "experiment") return aippms::cli::experiment_command(args);
+    throw aippms::UsageError(fmt::format("unknown command '{}' (commands: list, describe, run, experiment; see aippms --help)", command));
   } catch (const aippms::UsageError& e) {
     fmt::print(stderr, "aippms: {}\n", e.what());
     return 2;

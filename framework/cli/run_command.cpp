@@ -63,7 +63,7 @@ int run_command(const std::vector<std::string>& args) {
 
   const std::uint64_t seed = values["seed"].as<std::uint64_t>();
   std::vector<TrialJob> trial_jobs;
-  for (int t = 1; t <= trials; ++t) trial_jobs.push_back({&config, config.label(), seed, t});
+  for (int t = 1; t <= trials; ++t) trial_jobs.push_back({&config, config.label(), "", seed, t});
 
   JsonLinesWriter writer(out / "trials.jsonl", false);
   ProgressDisplay progress(config.label());

@@ -46,9 +46,15 @@ const ParamSpec* find_spec(const Component& component, const std::string& key) {
 
 void apply(Component& component, const ParamSpec& spec, const Setting& setting) {
   const std::string& name = component.name();
-  ParamValue value = setting.from_text ? spec.parse(name, std::get<std::string>(setting.value))
-                                       : spec.check(name, setting.value);
-  component.values.set(spec.name, std::move(value));
+  try {
+    ParamValue value = setting.from_text ? spec.parse(name, std::get<std::string>(setting.value))
+                                         : spec.check(name, setting.value);
+    component.values.set(spec.name, std::move(value));
+  } catch (const UsageError& e) {
+    // A value from a file says where it came from; one from the command line needs no such prefix.
+    if (setting.origin.find(':') == std::string::npos) throw;
+    throw UsageError(fmt::format("{}: {}", setting.origin, e.what()));
+  }
 }
 
 Component select(const Registry& registry, const std::string& name, PluginKind kind) {

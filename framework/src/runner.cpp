@@ -64,6 +64,7 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   const RunConfiguration& config = *job.config;
   nlohmann::json line;
   line["label"] = job.label;
+  if (!job.cell.empty()) line["cell"] = job.cell;
   line["problem"] = config.problem.name();
   line["belief"] = config.belief.name();
   line["solver"] = config.solver.name();
@@ -117,9 +118,9 @@ std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vec
   std::vector<std::vector<std::size_t>> members;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     std::size_t k = 0;
-    while (k < out.size() && out[k].label != jobs[i].label) ++k;
+    while (k < out.size() && (out[k].label != jobs[i].label || out[k].cell != jobs[i].cell)) ++k;
     if (k == out.size()) {
-      out.push_back(Summary{jobs[i].label, jobs[i].config->label()});
+      out.push_back(Summary{jobs[i].label, jobs[i].cell, jobs[i].config->label()});
       members.emplace_back();
     }
     members[k].push_back(i);
@@ -161,6 +162,7 @@ std::string summary_json(const std::vector<Summary>& summaries) {
   nlohmann::json all = nlohmann::json::array();
   for (const auto& s : summaries) {
     all.push_back({{"label", s.label},
+                   {"cell", s.cell},
                    {"configuration", s.configuration},
                    {"trials", s.trials},
                    {"errors", s.errors},

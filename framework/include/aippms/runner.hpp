@@ -17,6 +17,7 @@ namespace aippms {
 struct TrialJob {
   const RunConfiguration* config = nullptr;
   std::string label;  // configuration name in summaries ("MCTS-DPW", or RunConfiguration::label())
+  std::string cell;   // the experiment grid cell ("budget=30 sigma_s=0.1"); empty for a single run
   std::uint64_t seed = 0;
   int trial = 0;
 };
@@ -42,12 +43,13 @@ AIPPMS_API std::string trial_json_line(const TrialJob& job, const TrialResult& r
 
 struct Summary {
   std::string label;
+  std::string cell;
   std::string configuration;  // RunConfiguration::label()
   int trials = 0, errors = 0, failures = 0;
   double reward_mean = 0.0, reward_standard_error = 0.0;
   double success_rate = 0.0, steps_mean = 0.0, planning_ms_mean = 0.0;
 };
-// Summaries per label, in the order labels first appear in `jobs`; only finished trials count.
+// Summaries per (label, cell), in the order they first appear in `jobs`; only finished trials count.
 AIPPMS_API std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vector<TrialResult>& results);
 AIPPMS_API std::string summary_json(const std::vector<Summary>& summaries);
 AIPPMS_API std::string summary_table(const std::vector<Summary>& summaries);

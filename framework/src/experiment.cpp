@@ -1,0 +1,330 @@
+#include "aippms/experiment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <toml++/toml.h>
+
+#include "aippms/error.hpp"
+
+namespace aippms {
+
+namespace {
+
+struct Reader {
+  std::string file;
+
+  [[noreturn]] void fail(const toml::source_region& where, const std::string& what) const {
+    throw UsageError(fmt::format("{}:{}: {}", file, where.begin.line, what));
+  }
+  int line(const toml::node& node) const { return static_cast<int>(node.source().begin.line); }
+
+  void only_keys(const toml::table& table, std::initializer_list<const char*> allowed, const char* where) const {
+    for (auto&& [key, value] : table) {
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key.str() == a; })) {
+        std::string list;
+        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        fail(key.source(), fmt::format("unknown key '{}' in {} (allowed: {})", key.str(), where, list));
+      }
+    }
+  }
+
+  const toml::node& need(const toml::table& table, const char* key, const char* where) const {
+    const toml::node* node = table.get(key);
+    if (!node) fail(table.source(), fmt::format("{} needs '{}'", where, key));
+    return *node;
+  }
+
+  std::string text(const toml::node& node, const char* key) const {
+    if (!node.is_string()) fail(node.source(), fmt::format("'{}' must be a string", key));
+    return std::string(*node.as_string());
+  }
+
+  ParamValue value(const toml::node& node, const std::string& key) const {
+    if (auto* i = node.as_integer()) return std::int64_t{i->get()};
+    if (auto* d = node.as_floating_point()) return d->get();
+    if (auto* b = node.as_boolean()) return b->get();
+    if (auto* s = node.as_string()) return s->get();
+    fail(node.source(), fmt::format("'{}' must be a number, a bool or a string", key));
+  }
+
+  std::vector<Setting> settings(const toml::node& node, const char* where) const {
+    const toml::table* table = node.as_table();
+    if (!table) fail(node.source(), fmt::format("'{}' must be a table of key = value", where));
+    std::vector<Setting> out;
+    for (auto&& [key, value] : *table) {
+      Setting s;
+      std::string name(key.str());
+      if (const auto dot = name.find('.'); dot != std::string::npos) {
+        s.component = name.substr(0, dot);
+        name = name.substr(dot + 1);
+      }
+      s.key = name;
+      s.value = this->value(value, std::string(key.str()));
+      s.from_text = false;
+      s.origin = fmt::format("{}:{}", file, key.source().begin.line);
+      out.push_back(std::move(s));
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+std::vector<std::vector<std::size_t>> Experiment::cells() const {
+  std::vector<std::vector<std::size_t>> out{{}};
+  for (const auto& axis : grid) {
+    std::vector<std::vector<std::size_t>> next;
+    for (const auto& prefix : out)
+      for (std::size_t i = 0; i < axis.values.size(); ++i) {
+        next.push_back(prefix);
+        next.back().push_back(i);
+      }
+    out = std::move(next);
+  }
+  return out;
+}
+
+std::string Experiment::cell_text(const std::vector<std::size_t>& cell) const {
+  std::string out;
+  for (std::size_t a = 0; a < grid.size(); ++a)
+    out += fmt::format("{}{}={}", a ? " " : "", grid[a].key, format_value(grid[a].values[cell[a]]));
+  return out;
+}
+
+Experiment load_experiment(const std::filesystem::path& path) {
+  Reader r{path.string()};
+  toml::table root;
+  try {
+    root = toml::parse_file(path.string());
+  } catch (const toml::parse_error& e) {
+    if (!std::filesystem::exists(path)) throw UsageError(fmt::format("{}: no such file", path.string()));
+    r.fail(e.source(), fmt::format("not valid TOML: {}", e.description()));
+  }
+  r.only_keys(root, {"name", "description", "problem", "trials", "seed", "set", "grid", "configuration"},
+              "the experiment");
+  Experiment x;
+  x.file = path;
+  x.name = root.get("name") ? r.text(*root.get("name"), "name") : path.stem().string();
+  x.problem = r.text(r.need(root, "problem", "the experiment"), "problem");
+  if (const toml::node* trials = root.get("trials")) {
+    auto* i = trials->as_integer();
+    if (!i || i->get() < 1) r.fail(trials->source(), "'trials' must be an integer >= 1");
+    x.trials = static_cast<int>(i->get());
+  }
+  if (const toml::node* seed = root.get("seed")) {
+    auto* i = seed->as_integer();
+    if (!i || i->get() < 0) r.fail(seed->source(), "'seed' must be an integer >= 0");
+    x.seed = static_cast<std::uint64_t>(i->get());
+  }
+  if (const toml::node* set = root.get("set")) x.settings = r.settings(*set, "set");
+
+  if (const toml::node* grid = root.get("grid")) {
+    const toml::array* axes = grid->as_array();
+    if (!axes) r.fail(grid->source(), "'grid' must be a list of [[grid]] tables with key and values");
+    std::set<std::string> seen;
+    for (const toml::node& axis_node : *axes) {
+      const toml::table* axis = axis_node.as_table();
+      if (!axis) r.fail(axis_node.source(), "each [[grid]] entry must be a table with key and values");
+      r.only_keys(*axis, {"key", "values"}, "[[grid]]");
+      GridAxis a;
+      a.key = r.text(r.need(*axis, "key", "[[grid]]"), "key");
+      a.line = r.line(axis_node);
+      if (!seen.insert(a.key).second) r.fail(axis_node.source(), fmt::format("grid key '{}' appears twice", a.key));
+      const toml::node& values = r.need(*axis, "values", "[[grid]]");
+      const toml::array* list = values.as_array();
+      if (!list) r.fail(values.source(), fmt::format("grid '{}': 'values' must be a list", a.key));
+      if (list->empty()) r.fail(values.source(), fmt::format("grid '{}' has no values: give at least one", a.key));
+      for (const toml::node& v : *list) a.values.push_back(r.value(v, a.key));
+      x.grid.push_back(std::move(a));
+    }
+    if (x.grid.empty()) r.fail(grid->source(), "the grid is empty: give at least one [[grid]] axis or leave it out");
+  }
+
+  const toml::node& configurations = r.need(root, "configuration", "the experiment");
+  const toml::array* list = configurations.as_array();
+  if (!list || list->empty())
+    r.fail(configurations.source(), "'configuration' must be one or more [[configuration]] tables");
+  const std::size_t cell_count = x.cells().size();
+  std::set<std::string> names;
+  for (const toml::node& node : *list) {
+    const toml::table* table = node.as_table();
+    if (!table) r.fail(node.source(), "each [[configuration]] must be a table");
+    r.only_keys(*table, {"name", "belief", "solver", "set", "paper"}, "[[configuration]]");
+    ExperimentConfiguration c;
+    c.line = r.line(node);
+    c.name = r.text(r.need(*table, "name", "[[configuration]]"), "name");
+    if (!names.insert(c.name).second) r.fail(node.source(), fmt::format("configuration name '{}' appears twice", c.name));
+    c.belief = r.text(r.need(*table, "belief", "[[configuration]]"), "belief");
+    c.solver = r.text(r.need(*table, "solver", "[[configuration]]"), "solver");
+    if (const toml::node* set = table->get("set")) c.settings = r.settings(*set, "set");
+    if (const toml::node* paper = table->get("paper")) {
+      const toml::array* values = paper->as_array();
+      if (!values || values->size() != cell_count)
+        r.fail(paper->source(), fmt::format("'paper' must list one value per grid cell ({}), in row order", cell_count));
+      for (const toml::node& v : *values) {
+        if (auto* number = v.as_floating_point()) c.paper.push_back({number->get()});
+        else if (auto* integer = v.as_integer()) c.paper.push_back({static_cast<double>(integer->get())});
+        else if (v.is_string() && *v.as_string() == "fails") c.paper.push_back({std::nullopt});
+        else r.fail(v.source(), "a paper value must be a number or \"fails\"");
+      }
+    }
+    x.configurations.push_back(std::move(c));
+  }
+  return x;
+}
+
+ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry) {
+  ExperimentPlan plan;
+  for (const auto& cell : x.cells()) {
+    const std::string cell_text = x.cell_text(cell);
+    for (const auto& c : x.configurations) {
+      std::vector<Setting> settings = x.settings;
+      for (std::size_t a = 0; a < x.grid.size(); ++a) {
+        Setting s;
+        s.key = x.grid[a].key;
+        if (const auto dot = s.key.find('.'); dot != std::string::npos) {
+          s.component = s.key.substr(0, dot);
+          s.key = s.key.substr(dot + 1);
+        }
+        s.value = x.grid[a].values[cell[a]];
+        s.from_text = false;
+        s.origin = fmt::format("{}:{}", x.file.string(), x.grid[a].line);
+        settings.push_back(std::move(s));
+      }
+      settings.insert(settings.end(), c.settings.begin(), c.settings.end());
+      try {
+        auto config = std::make_unique<RunConfiguration>(
+            resolve_configuration(registry, x.problem, c.belief, c.solver, settings));
+        // Create each component once, so that a refusal (a budget that cannot reach the goal) is
+        // reported now, with the line, rather than as failed trials.
+        make_problem(config->problem, 0);
+        make_belief_model(config->belief);
+        make_solver(config->solver);
+        if (config->rollout) make_rollout(*config->rollout);
+        plan.configurations.push_back(std::move(config));
+      } catch (const UsageError& e) {
+        const std::string what = e.what();
+        if (what.rfind(x.file.string() + ":", 0) == 0) throw;
+        throw UsageError(fmt::format("{}:{}: configuration '{}' ({}): {}", x.file.string(), c.line, c.name, cell_text, what));
+      }
+      for (int t = 1; t <= x.trials; ++t)
+        plan.jobs.push_back({plan.configurations.back().get(), c.name, cell_text, x.seed, t});
+    }
+  }
+  return plan;
+}
+
+namespace {
+
+std::string key_of(const std::string& label, const std::string& cell, const std::string& params, std::uint64_t seed,
+                   int trial) {
+  return fmt::format("{}\x1f{}\x1f{}\x1f{}\x1f{}", label, cell, params, seed, trial);
+}
+
+}  // namespace
+
+std::string trial_key(const std::string& line) {
+  const auto j = nlohmann::json::parse(line);
+  return key_of(j.at("label").get<std::string>(), j.value("cell", std::string()), j.at("params").dump(),
+                j.at("seed").get<std::uint64_t>(), j.at("trial").get<int>());
+}
+
+std::string trial_key(const TrialJob& job) {
+  // The same fields trial_json_line writes, so a resumed run recognises its own lines.
+  TrialResult empty;
+  return trial_key(trial_json_line(job, empty));
+}
+
+std::string experiment_table(const Experiment& x, const std::vector<std::string>& lines) {
+  struct Cell {
+    std::vector<double> rewards;
+    int failures = 0;
+    double planning = 0.0;
+  };
+  std::map<std::pair<std::string, std::string>, Cell> results;  // (cell, label)
+  std::set<std::string> seen;
+  for (const auto& line : lines) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception&) {
+      continue;  // a partial last line of an interrupted run
+    }
+    if (j.value("status", std::string()) != "ok") continue;
+    if (!seen.insert(trial_key(line)).second) continue;
+    Cell& c = results[{j.value("cell", std::string()), j.at("label").get<std::string>()}];
+    c.rewards.push_back(j.at("total_reward").is_number() ? j.at("total_reward").get<double>() : 0.0);
+    c.failures += j.at("success").get<bool>() ? 0 : 1;
+    c.planning += j.at("planning_ms_mean").is_number() ? j.at("planning_ms_mean").get<double>() : 0.0;
+  }
+
+  std::string out = "|";
+  for (const auto& axis : x.grid) out += fmt::format(" {} |", axis.key);
+  for (const auto& c : x.configurations) out += fmt::format(" {} |", c.name);
+  out += "\n|";
+  for (std::size_t i = 0; i < x.grid.size() + x.configurations.size(); ++i) out += " --- |";
+  out += "\n";
+  const auto cells = x.cells();
+  std::vector<double> planning_sum(x.configurations.size(), 0.0);
+  std::vector<int> planning_count(x.configurations.size(), 0);
+  for (std::size_t row = 0; row < cells.size(); ++row) {
+    const std::string cell_text = x.cell_text(cells[row]);
+    out += "|";
+    for (std::size_t a = 0; a < x.grid.size(); ++a) out += fmt::format(" {} |", format_value(x.grid[a].values[cells[row][a]]));
+    // The best configuration of the row: the highest mean among those that never failed the mission.
+    std::vector<std::optional<double>> means(x.configurations.size());
+    for (std::size_t k = 0; k < x.configurations.size(); ++k) {
+      auto it = results.find({cell_text, x.configurations[k].name});
+      if (it == results.end() || it->second.rewards.empty() || it->second.failures) continue;
+      double sum = 0;
+      for (double v : it->second.rewards) sum += v;
+      means[k] = sum / static_cast<double>(it->second.rewards.size());
+    }
+    std::optional<std::size_t> best;
+    for (std::size_t k = 0; k < means.size(); ++k)
+      if (means[k] && (!best || *means[k] > *means[*best])) best = k;
+    for (std::size_t k = 0; k < x.configurations.size(); ++k) {
+      const auto& config = x.configurations[k];
+      std::string text;
+      auto it = results.find({cell_text, config.name});
+      if (it == results.end() || it->second.rewards.empty()) {
+        text = "not run";
+      } else {
+        const Cell& c = it->second;
+        const double n = static_cast<double>(c.rewards.size());
+        planning_sum[k] += c.planning / n;
+        ++planning_count[k];
+        if (c.failures) {
+          text = c.failures == static_cast<int>(c.rewards.size()) ? "fails" : fmt::format("fails ({}/{})", c.failures, c.rewards.size());
+        } else {
+          double squares = 0;
+          for (double v : c.rewards) squares += (v - *means[k]) * (v - *means[k]);
+          const double se = n > 1 ? std::sqrt(squares / (n - 1) / n) : 0.0;
+          text = fmt::format("{:.2f} ± {:.2f}", *means[k], se);
+          if (best && *best == k) text = "**" + text + "**";
+        }
+      }
+      if (!config.paper.empty()) {
+        const auto& p = config.paper[row];
+        text += p.value ? fmt::format(" [{:.2f}]", *p.value) : std::string(" [fails]");
+      }
+      out += " " + text + " |";
+    }
+    out += "\n";
+  }
+  out += "\nMean planning time per step (ms):";
+  for (std::size_t k = 0; k < x.configurations.size(); ++k)
+    if (planning_count[k])
+      out += fmt::format(" {} {:.3f};", x.configurations[k].name, planning_sum[k] / planning_count[k]);
+  out.back() = '\n';
+  bool any_paper = false;
+  for (const auto& c : x.configurations) any_paper |= !c.paper.empty();
+  if (any_paper) out += "Cells: mean total reward ± standard error over the trials; [the paper's value]; best of the row in bold.\n";
+  return out;
+}
+
+}  // namespace aippms

@@ -1,0 +1,100 @@
+// `aippms experiment` end to end: the table, --resume after a killed run, refusing to overwrite.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "support/command.hpp"
+
+namespace aippms::test {
+namespace {
+
+const std::string experiment = std::string(AIPPMS_SOURCE_DIR) + "/tests/fixtures/experiments/small_rover.toml";
+
+std::vector<std::string> lines_of(const std::filesystem::path& file) {
+  std::vector<std::string> lines;
+  std::stringstream in(read_file(file));
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// A trial's outcome without the wall-clock fields, keyed by (label, cell, trial).
+std::map<std::string, std::string> outcomes(const std::filesystem::path& file) {
+  std::map<std::string, std::string> out;
+  for (const auto& line : lines_of(file)) {
+    auto j = nlohmann::json::parse(line);
+    const std::string key = j["label"].get<std::string>() + "|" + j["cell"].get<std::string>() + "|" +
+                            std::to_string(j["trial"].get<int>());
+    j.erase("planning_ms");
+    j.erase("planning_ms_mean");
+    EXPECT_TRUE(out.emplace(key, j.dump()).second) << "duplicate trial " << key;
+  }
+  return out;
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("aippms_experiment_test_" + name + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+TEST(CliExperiment, RunsTheSweepAndPrintsThePaperShapedTable) {
+  const auto dir = fresh_dir("table");
+  const auto r = run_cli("experiment " + experiment + " --jobs 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| budget | MCTS-DPW | Random rollouts only |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| 12 | "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" [1.50] |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("**"), std::string::npos) << r.out;
+  EXPECT_EQ(lines_of(dir / "trials.jsonl").size(), 12u);
+  EXPECT_NE(read_file(dir / "table.md").find("| budget | MCTS-DPW |"), std::string::npos);
+  // A second run into the same folder must say what to do rather than overwrite.
+  const auto again = run_cli("experiment " + experiment + " --out " + dir.string());
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("exists: add --resume to continue that run, or --fresh to start over"), std::string::npos)
+      << again.err;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliExperiment, ResumingAKilledSweepEndsWithExactlyTheTrialsOfAnUninterruptedRun) {
+  const auto whole = fresh_dir("whole"), killed = fresh_dir("killed");
+  ASSERT_EQ(run_cli("experiment " + experiment + " --jobs 2 --out " + whole.string()).exit_code, 0);
+  ASSERT_EQ(run_cli("experiment " + experiment + " --jobs 1 --out " + killed.string()).exit_code, 0);
+  // What a kill leaves: the first five finished lines and a line cut in the middle.
+  auto lines = lines_of(killed / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 12u);
+  {
+    std::ofstream out(killed / "trials.jsonl");
+    for (int i = 0; i < 5; ++i) out << lines[i] << "\n";
+    out << lines[5].substr(0, lines[5].size() / 2);
+  }
+  const auto resumed = run_cli("experiment " + experiment + " --jobs 2 --resume --out " + killed.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming: 5 of 12 trials already done"), std::string::npos) << resumed.err;
+  const auto a = outcomes(whole / "trials.jsonl"), b = outcomes(killed / "trials.jsonl");
+  EXPECT_EQ(a.size(), 12u);
+  EXPECT_EQ(a, b);
+  // Resuming a finished run runs nothing and changes nothing.
+  const auto nothing = run_cli("experiment " + experiment + " --resume --out " + killed.string());
+  EXPECT_NE(nothing.err.find("resuming: 12 of 12 trials already done"), std::string::npos) << nothing.err;
+  EXPECT_EQ(outcomes(killed / "trials.jsonl"), a);
+  std::filesystem::remove_all(whole);
+  std::filesystem::remove_all(killed);
+}
+
+TEST(CliExperiment, ABrokenFileIsOneLineWithItsLineNumberAndExitCode2) {
+  const auto file = std::filesystem::temp_directory_path() / "aippms_broken_experiment.toml";
+  std::ofstream(file) << "problem = \"rover\"\n[[configuration]]\nname = \"A\"\nbelief = \"gp\"\nsolver = \"nosuch\"\n";
+  const auto r = run_cli("experiment " + file.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(file.string() + ":2: configuration 'A' (): unknown solver 'nosuch'"), std::string::npos) << r.err;
+  const auto missing = run_cli("experiment /no/such.toml");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("/no/such.toml: no such file"), std::string::npos) << missing.err;
+}
+
+}  // namespace
+}  // namespace aippms::test

@@ -1,0 +1,140 @@
+#include "aippms/experiment.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "aippms/error.hpp"
+#include "support/plugins.hpp"
+
+namespace aippms {
+namespace {
+
+const std::filesystem::path fixture_dir = std::filesystem::path(AIPPMS_SOURCE_DIR) / "tests/fixtures/experiments";
+
+std::filesystem::path write_file(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string error_of(const std::string& text) {
+  const auto path = write_file("aippms_bad_experiment.toml", text);
+  try {
+    const Experiment x = load_experiment(path);
+    plan_experiment(x, test::plugins());
+  } catch (const UsageError& e) {
+    std::string what = e.what();
+    const std::string prefix = path.string() + ":";
+    return what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+  }
+  return "";
+}
+
+const std::string valid = R"(problem = "rover"
+trials = 2
+[[grid]]
+key = "budget"
+values = [20, 30]
+[[configuration]]
+name = "A"
+belief = "gp"
+solver = "mcts_dpw"
+)";
+
+TEST(ExperimentFile, AValidFileGivesTheGridTheConfigurationsAndOneJobPerTrial) {
+  const Experiment x = load_experiment(fixture_dir / "small_rover.toml");
+  EXPECT_EQ(x.name, "small rover");
+  EXPECT_EQ(x.problem, "rover");
+  EXPECT_EQ(x.trials, 3);
+  EXPECT_EQ(x.seed, 4u);
+  ASSERT_EQ(x.grid.size(), 1u);
+  EXPECT_EQ(x.grid[0].key, "budget");
+  ASSERT_EQ(x.configurations.size(), 2u);
+  EXPECT_EQ(x.configurations[0].paper.size(), 2u);
+  EXPECT_FALSE(x.configurations[0].paper[1].value.has_value());
+  EXPECT_EQ(x.cells().size(), 2u);
+  EXPECT_EQ(x.cell_text(x.cells()[1]), "budget=16");
+
+  const ExperimentPlan plan = plan_experiment(x, test::plugins());
+  ASSERT_EQ(plan.jobs.size(), 2u * 2u * 3u);
+  EXPECT_EQ(plan.jobs[0].label, "MCTS-DPW");
+  EXPECT_EQ(plan.jobs[0].cell, "budget=12");
+  const RunConfiguration& first = *plan.jobs[0].config;
+  EXPECT_DOUBLE_EQ(first.problem.values.real("budget"), 12.0);
+  EXPECT_EQ(first.problem.values.integer("size"), 5);
+  EXPECT_EQ(first.solver.values.integer("iterations"), 20);
+  const RunConfiguration& last = *plan.jobs.back().config;
+  EXPECT_DOUBLE_EQ(last.problem.values.real("budget"), 16.0);
+  EXPECT_EQ(last.solver.values.integer("depth"), 1);
+  EXPECT_EQ(last.belief.name(), "discrete");
+}
+
+TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
+  EXPECT_EQ(error_of(valid), "");
+  EXPECT_EQ(error_of("colour = 3\n" + valid),
+            "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, set, grid, "
+            "configuration)");
+  EXPECT_EQ(error_of("trials = \"many\"\nproblem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
+            "1: 'trials' must be an integer >= 1");
+  EXPECT_EQ(error_of("problem = 4\n"), "1: 'problem' must be a string");
+  EXPECT_EQ(error_of("problem = \"rover\"\n[[grid]]\nkey = \"budget\"\nvalues = []\n[[configuration]]\nname=\"A\"\n"
+                     "belief=\"gp\"\nsolver=\"raster\"\n"),
+            "4: grid 'budget' has no values: give at least one");
+  EXPECT_EQ(error_of("problem = \"rover\"\ngrid = []\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
+            "2: the grid is empty: give at least one [[grid]] axis or leave it out");
+  EXPECT_EQ(error_of("problem = \"rover\"\n"), "1: the experiment needs 'configuration'");
+  EXPECT_EQ(error_of("problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"mcts\"\ncolor=1\n"),
+            "6: unknown key 'color' in [[configuration]] (allowed: name, belief, solver, set, paper)");
+  const std::string unknown = error_of("problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"mcts\"\n");
+  EXPECT_EQ(unknown.rfind("2: configuration 'A' (): unknown solver 'mcts'; closest: mcts_dpw", 0), 0u) << unknown;
+  EXPECT_EQ(error_of("problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"
+                     "set = { budget = -3 }\n"),
+            "6: rover: parameter 'budget' = '-3' is not allowed: expected a number in (0, inf)");
+  EXPECT_EQ(error_of("problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"
+                     "set = { nosuch = 1 }\n").substr(0, 30),
+            "6: unknown parameter 'nosuch':");
+  EXPECT_EQ(error_of("problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\npaper=[1]\n"
+                     "[[grid]]\nkey=\"budget\"\nvalues=[20,30]\n"),
+            "6: 'paper' must list one value per grid cell (2), in row order");
+  EXPECT_EQ(error_of("problem = \"rover\n"), error_of("problem = \"rover\n"));
+  EXPECT_EQ(error_of("problem = \"rover\n").rfind("1: not valid TOML: ", 0), 0u);
+  EXPECT_NE(error_of("problem = \"isrs\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n")
+                .find("cannot run on problem 'isrs'"),
+            std::string::npos);
+}
+
+TEST(ExperimentFile, AMissingFileIsAUsageError) {
+  EXPECT_THROW(load_experiment("/no/such/file.toml"), UsageError);
+}
+
+// Three trials per cell with rewards worked out by hand.
+std::string line(const std::string& label, const std::string& cell, int trial, double reward, bool success) {
+  nlohmann::json j{{"label", label}, {"cell", cell}, {"params", {{"problem", {{"budget", 1}}}}},
+                   {"seed", 4},       {"trial", trial}, {"status", "ok"},
+                   {"total_reward", reward}, {"success", success}, {"planning_ms_mean", 2.0}};
+  return j.dump();
+}
+
+TEST(ExperimentTable, CellsEqualAHandComputation) {
+  const Experiment x = load_experiment(fixture_dir / "small_rover.toml");
+  std::vector<std::string> lines{
+      // MCTS-DPW at budget 12: rewards 1, 2, 6 -> mean 3, sd sqrt(((2^2 + 1 + 3^2)) / 2) = sqrt(7), se sqrt(7/3)
+      line("MCTS-DPW", "budget=12", 1, 1.0, true), line("MCTS-DPW", "budget=12", 2, 2.0, true),
+      line("MCTS-DPW", "budget=12", 3, 6.0, true),
+      line("MCTS-DPW", "budget=12", 3, 6.0, true),  // a duplicate line counts once
+      // The other at budget 12: 4, 4, 4 -> 4 ± 0 (the best of the row)
+      line("Random rollouts only", "budget=12", 1, 4.0, true), line("Random rollouts only", "budget=12", 2, 4.0, true),
+      line("Random rollouts only", "budget=12", 3, 4.0, true),
+      // budget 16: MCTS-DPW fails once; the other has one trial
+      line("MCTS-DPW", "budget=16", 1, 1.0, false), line("MCTS-DPW", "budget=16", 2, 1.0, true),
+      line("Random rollouts only", "budget=16", 1, -1.0, true), "{\"truncated", };
+  const std::string table = experiment_table(x, lines);
+  EXPECT_NE(table.find("| budget | MCTS-DPW | Random rollouts only |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| 12 | 3.00 ± 1.53 [1.50] | **4.00 ± 0.00** |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| 16 | fails (1/2) [fails] | **-1.00 ± 0.00** |"), std::string::npos) << table;
+}
+
+}  // namespace
+}  // namespace aippms
