@@ -19,7 +19,7 @@
 //      of that child (POMCPOW.jl's `generated` list) and goes on as in 6.
 //   6. Otherwise pick a child uniformly among the generated ones (each generation counts once), add (s', r)
 //      to its particle set with weight observation_likelihood(s, a, s', o_child), draw one (s'', r'') from
-//      the set by weight (rng.categorical; uniformly if every weight is 0) and return
+//      the set by weight (uniformly if every weight is 0) and return
 //      r'' + discount * simulate(child, s'', d - 1).
 //   7. Update N(h), n(ha) and the running mean V(ha).
 // The planning step returns the root action with the highest V (ties: the first added).
@@ -28,8 +28,11 @@
 // are the clone that becomes s' and, when a rollout starts, the clone the rollout steps in place.
 //
 // The tree: flat vectors of history nodes, action entries (one block of the feasible actions per
-// expanded node, the widened ones first) and particles; the children of an action entry and the
-// particles of a node are singly linked lists in creation order. Everything is indexed by number.
+// expanded node, the widened ones first) and particles, indexed by number; the children of an action
+// entry are a singly linked list in creation order (there are few: about k_o * n^alpha_o). Each node's
+// particle set is a bucket of particle indices with the running sums of their weights, so the weighted
+// draw is a binary search rather than a scan (a node visited n times holds about n particles, and a
+// scan per visit would make large budgets quadratic). Buckets keep their capacity between calls.
 // After a planning call the tree is kept (without beliefs) until the next call, for inspection.
 //
 // Rollouts and beliefs as in POMCP: a belief-reading rollout policy gets the root belief updated along
@@ -38,6 +41,7 @@
 //
 // Statistics: `iterations` queries; `nodes` history nodes (root included); `max_depth` the deepest history
 // node (root = 0); `wall_ms`.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -204,7 +208,8 @@ class PomcpowPlanner final : public Planner {
   void for_each_particle(Visit&& visit) const {
     for (std::size_t n = 1; n < nodes_.size(); ++n) {
       const HistoryNode& node = nodes_[n];
-      for (int p = node.first_particle; p >= 0; p = particles_[p].next)
+      if (node.bucket < 0) continue;
+      for (int p : buckets_[node.bucket].particles)
         visit(ParticleView{static_cast<int>(n), actions_[node.parent_action].action, *node.observation,
                            *particles_[p].state, particles_[p].reward, particles_[p].weight});
     }
@@ -227,6 +232,7 @@ class PomcpowPlanner final : public Planner {
  private:
   struct HistoryNode {
     std::unique_ptr<Observation> observation;  // null at the root
+    std::size_t hash = 0;                      // observation->hash()
     std::shared_ptr<const Belief> belief;      // belief-reading rollouts only, computed lazily
     int parent = -1;
     int parent_action = -1;  // index into actions_
@@ -237,7 +243,7 @@ class PomcpowPlanner final : public Planner {
     long visits = 0;        // N(h)
     int next_sibling = -1;  // the next child of the same action entry
     long generated = 0;     // generations of this observation (entries in POMCPOW.jl's `generated`)
-    int first_particle = -1, last_particle = -1;
+    int bucket = -1;        // its particle set in buckets_ (-1 at the root)
   };
   struct ActionNode {
     Action action = no_action;
@@ -251,7 +257,12 @@ class PomcpowPlanner final : public Planner {
     std::unique_ptr<State> state;
     double reward = 0.0;
     double weight = 0.0;
-    int next = -1;
+  };
+  // The particle set of one history node: indices into particles_ and the running sums of their weights,
+  // so that a weighted draw is a binary search (a node visited n times holds about n particles).
+  struct Bucket {
+    std::vector<int> particles;
+    std::vector<double> cumulative;
   };
 
   static double elapsed_ms(std::chrono::steady_clock::time_point start) {
@@ -262,6 +273,7 @@ class PomcpowPlanner final : public Planner {
     nodes_.clear();
     actions_.clear();
     particles_.clear();
+    buckets_used_ = 0;  // the buckets keep their capacity for the next call
     max_depth_ = 0;
   }
 
@@ -292,34 +304,34 @@ class PomcpowPlanner final : public Planner {
 
   void add_particle(int node, std::unique_ptr<State> state, double reward, double weight) {
     const int index = static_cast<int>(particles_.size());
-    particles_.push_back(Particle{std::move(state), reward, weight, -1});
-    HistoryNode& n = nodes_[node];
-    if (n.last_particle >= 0) particles_[n.last_particle].next = index;
-    else n.first_particle = index;
-    n.last_particle = index;
+    particles_.push_back(Particle{std::move(state), reward, weight});
+    Bucket& b = buckets_[nodes_[node].bucket];
+    b.cumulative.push_back((b.cumulative.empty() ? 0.0 : b.cumulative.back()) + weight);
+    b.particles.push_back(index);
   }
 
-  // One particle of `node` drawn by weight (uniformly if every weight is 0).
+  // One particle of `node` drawn with probability proportional to its weight (uniformly if every weight is
+  // 0): the first whose running weight sum exceeds uniform * total, as Rng::categorical's linear scan.
   int resample(int node) {
-    weights_.clear();
-    indices_.clear();
-    for (int p = nodes_[node].first_particle; p >= 0; p = particles_[p].next) {
-      weights_.push_back(particles_[p].weight);
-      indices_.push_back(p);
+    const Bucket& b = buckets_[nodes_[node].bucket];
+    const int count = static_cast<int>(b.particles.size());
+    if (count == 1) return b.particles[0];
+    const double total = b.cumulative.back();
+    if (!(total > 0.0)) return b.particles[rng_.uniform_int(count)];
+    const double target = rng_.uniform() * total;
+    int k = static_cast<int>(std::upper_bound(b.cumulative.begin(), b.cumulative.end(), target) - b.cumulative.begin());
+    if (k >= count) {  // rounding: the last particle with a positive weight
+      k = count - 1;
+      while (k > 0 && b.cumulative[k] == b.cumulative[k - 1]) --k;
     }
-    if (indices_.size() == 1) return indices_[0];
-    int k = rng_.categorical(weights_);
-    if (k < 0) k = rng_.uniform_int(static_cast<int>(indices_.size()));
-    return indices_[k];
+    return b.particles[k];
   }
 
   // The child of action entry `a` whose observation equals `o`, or -1.
   int find_child(const ActionNode& a, const Observation& o) const {
     const std::size_t hash = o.hash();
-    for (int c = a.first_child; c >= 0; c = nodes_[c].next_sibling) {
-      const Observation& stored = *nodes_[c].observation;
-      if (stored.hash() == hash && stored.equals(o)) return c;
-    }
+    for (int c = a.first_child; c >= 0; c = nodes_[c].next_sibling)
+      if (nodes_[c].hash == hash && nodes_[c].observation->equals(o)) return c;
     return -1;
   }
 
@@ -424,10 +436,15 @@ class PomcpowPlanner final : public Planner {
     const int child = static_cast<int>(nodes_.size());
     HistoryNode& c = nodes_.emplace_back();
     c.observation = std::move(observation);
+    c.hash = c.observation->hash();
     c.parent = parent;
     c.parent_action = action_entry;
     c.depth = depth;
     c.generated = 1;
+    if (buckets_used_ == static_cast<int>(buckets_.size())) buckets_.emplace_back();
+    c.bucket = buckets_used_++;
+    buckets_[c.bucket].particles.clear();
+    buckets_[c.bucket].cumulative.clear();
     if (depth > max_depth_) max_depth_ = depth;
     ActionNode& a = actions_[action_entry];
     if (a.last_child >= 0) nodes_[a.last_child].next_sibling = child;
@@ -482,10 +499,10 @@ class PomcpowPlanner final : public Planner {
   std::vector<HistoryNode> nodes_;
   std::vector<ActionNode> actions_;
   std::vector<Particle> particles_;
+  std::vector<Bucket> buckets_;  // buckets_used_ of them belong to the current tree
+  int buckets_used_ = 0;
   std::vector<std::unique_ptr<Observation>> observations_;
   std::vector<Action> feasible_;
-  std::vector<double> weights_;
-  std::vector<int> indices_;
   int max_depth_ = 0;
 };
 
