@@ -34,7 +34,9 @@ PluginDescriptor describe() {
   d.summary = "POMCP: UCT over action-observation histories with root state sampling (POMCP-GCB with rollout=gcb)";
   d.parameters = pomcp::parameters();
   d.requirements.rollout = true;
-  d.create_solver = [](const ParamValues& values) { return std::make_shared<PomcpSolver>(pomcp::settings_from(values)); };
+  d.create_solver = [](const ParamValues& values) {
+    return std::make_shared<PomcpSolver>(pomcp::settings_from(values));
+  };
   return d;
 }
 

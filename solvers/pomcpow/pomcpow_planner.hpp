@@ -378,7 +378,8 @@ class PomcpowPlanner final : public Planner {
       // Action widening: a feasible action not yet a child, uniformly (a partial Fisher-Yates shuffle).
       if (n.children < n.action_count &&
           n.children <= settings_.k_action * std::pow(static_cast<double>(n.visits), settings_.alpha_action)) {
-        const int j = n.children + (n.action_count - n.children == 1 ? 0 : rng_.uniform_int(n.action_count - n.children));
+        const int untried = n.action_count - n.children;
+        const int j = n.children + (untried == 1 ? 0 : rng_.uniform_int(untried));
         std::swap(actions_[n.first_action + n.children].action, actions_[n.first_action + j].action);
         ++n.children;
       }
@@ -394,7 +395,8 @@ class PomcpowPlanner final : public Planner {
     bool done = false;
     {
       ActionNode& a = actions_[chosen];
-      if (a.child_count <= settings_.k_observation * std::pow(static_cast<double>(a.visits), settings_.alpha_observation)) {
+      const double allowed = settings_.k_observation * std::pow(static_cast<double>(a.visits), settings_.alpha_observation);
+      if (a.child_count <= allowed) {
         const int existing = settings_.check_repeat_obs ? find_child(a, observation) : -1;
         if (existing >= 0) {
           ++nodes_[existing].generated;
