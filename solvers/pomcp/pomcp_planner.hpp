@@ -44,6 +44,7 @@
 #include "aippms/error.hpp"
 #include "aippms/parameters.hpp"
 #include "aippms/pomdp.hpp"
+#include "aippms/rollout.hpp"
 #include "aippms/random.hpp"
 
 namespace aippms::pomcp {
@@ -344,21 +345,7 @@ class PomcpPlanner final : public Planner {
   // The discounted return of the rollout policy from `state` (stepped in place) for at most `steps` steps.
   // `belief` is null unless the policy reads it; it is then updated along the rollout.
   double rollout(State& state, const Belief* belief, int steps) {
-    double value = 0.0, weight = 1.0;
-    Observation& observation = *observations_[settings_.max_depth];
-    std::shared_ptr<const Belief> current;
-    for (int i = 0; i < steps; ++i) {
-      if (problem_->is_terminal(state)) break;
-      const Action action = rollout_->action(RolloutInput{*problem_, &state, belief}, rng_);
-      if (action == no_action) break;
-      value += weight * problem_->step(state, action, rng_, observation);
-      weight *= discount_;
-      if (belief && i + 1 < steps) {  // the last step's belief would never be read
-        current = belief->update(action, observation);
-        belief = current.get();
-      }
-    }
-    return value;
+    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_[settings_.max_depth]);
   }
 
   Action best_root_action() const {
