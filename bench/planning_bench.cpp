@@ -74,6 +74,44 @@ void BM_MctsDpwRoverDiscrete(benchmark::State& state) {
 }
 BENCHMARK(BM_MctsDpwRoverDiscrete)->Unit(benchmark::kMillisecond);
 
+// ISRS at the paper's settings: 10 x 10, 10 rocks, 10 beacons, 100 queries / iterations, depth 5.
+void BM_PomcpIsrs(benchmark::State& state) {
+  Setup s = make_setup("isrs", "discrete", "pomcp", {"rollout=random"});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_PomcpIsrs)->Unit(benchmark::kMillisecond);
+
+void BM_PomcpGcbIsrs(benchmark::State& state) {
+  Setup s = make_setup("isrs", "discrete", "pomcp", {"rollout=gcb", "lambda=1.0"});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_PomcpGcbIsrs)->Unit(benchmark::kMillisecond);
+
+void BM_PomcpowGcbIsrs(benchmark::State& state) {
+  Setup s = make_setup("isrs", "discrete", "pomcpow", {"rollout=gcb", "lambda=1.0"});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_PomcpowGcbIsrs)->Unit(benchmark::kMillisecond);
+
+void BM_PomcpowRandomIsrs(benchmark::State& state) {
+  Setup s = make_setup("isrs", "discrete", "pomcpow", {"rollout=random"});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_PomcpowRandomIsrs)->Unit(benchmark::kMillisecond);
+
+void BM_MctsDpwIsrs(benchmark::State& state) {
+  Setup s = make_setup("isrs", "gp", "mcts_dpw", {});
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwIsrs)->Unit(benchmark::kMillisecond);
+
+void BM_MctsDpwIsrsMidEpisode(benchmark::State& state) {
+  Setup s = make_setup("isrs", "gp", "mcts_dpw", {});
+  advance(s, 20);
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwIsrsMidEpisode)->Unit(benchmark::kMillisecond);
+
 // One GP conditioning step on 100 query points after 30 measurements.
 void BM_GpConditionRover(benchmark::State& state) {
   Eigen::MatrixX2d points(100, 2);
