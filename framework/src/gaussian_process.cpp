@@ -87,6 +87,9 @@ double GaussianProcessPrior::covariance_at(int i, int j) const {
 struct GaussianProcessPosterior::Row {
   Eigen::VectorXd values;  // one row of A = L^{-1} K_{M,Q}
   double alpha = 0.0;      // the matching entry of L^{-1} (y - m0)
+  int location = 0;        // the measurement itself, for compaction
+  double value = 0.0;
+  double noise_variance = 0.0;
   // Mutable only so that the destructor can unlink the chain; see ~Row.
   mutable std::shared_ptr<const Row> parent;
 
@@ -153,6 +156,44 @@ void GaussianProcessPosterior::condition(int query_index, double value, double n
   check_index(query_index);
   check_noise(noise_variance);
   if (!std::isfinite(value)) throw std::invalid_argument("GP measurement value must be finite");
+  append(query_index, value, noise_variance);
+  compact_if_repetitive();
+}
+
+void GaussianProcessPosterior::compact_if_repetitive() {
+  if (measurement_count_ < 8) return;
+  const int n = prior_->size();
+  thread_local std::vector<double> precision, weighted;
+  thread_local std::vector<int> order;
+  precision.assign(n, 0.0);
+  order.clear();
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
+    if (precision[row->location] == 0.0) order.push_back(row->location);
+    precision[row->location] = 1.0;
+  }
+  if (2 * static_cast<int>(order.size()) > measurement_count_) return;
+  // Oldest first, so the rebuilt rows come in the order the locations were first measured.
+  std::vector<const Row*> rows;
+  rows.reserve(measurement_count_);
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) rows.push_back(row);
+  precision.assign(n, 0.0);
+  weighted.assign(n, 0.0);
+  order.clear();
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
+    const Row& row = **it;
+    // A zero noise (allowed) would make the precision infinite; a floor far below the 1e-9 jitter keeps
+    // it an ordinary, dominant weight.
+    const double p = 1.0 / std::max(row.noise_variance, 1e-15);
+    if (precision[row.location] == 0.0) order.push_back(row.location);
+    precision[row.location] += p;
+    weighted[row.location] += p * row.value;
+  }
+  GaussianProcessPosterior rebuilt(prior_);
+  for (int location : order) rebuilt.append(location, weighted[location] / precision[location], 1.0 / precision[location]);
+  *this = std::move(rebuilt);
+}
+
+void GaussianProcessPosterior::append(int query_index, double value, double noise_variance) {
 
   // The new row is computed in place in its final storage: one node, no temporaries.
   auto row = std::make_shared<Row>();
@@ -162,6 +203,9 @@ void GaussianProcessPosterior::condition(int query_index, double value, double n
   const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance));
   row->values /= d;
   row->alpha = (value - prior_->prior_mean() - l_dot_alpha) / d;
+  row->location = query_index;
+  row->value = value;
+  row->noise_variance = noise_variance;
 
   means_.noalias() += row->alpha * row->values;
   variances_ = (variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);

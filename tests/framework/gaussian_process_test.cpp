@@ -79,7 +79,8 @@ TEST_P(GaussianProcessBatch, IncrementalMatchesBatchFormula) {
     posterior.condition(measurement.index, measurement.value, measurement.noise_variance);
 
     const BatchPosterior batch = batch_posterior(*prior, measurements);
-    ASSERT_EQ(posterior.measurement_count(), step + 1);
+    // Repeats at one location may have been merged (compaction); never more rows than measurements.
+    ASSERT_LE(posterior.measurement_count(), step + 1);
     EXPECT_LT((posterior.means() - batch.means).cwiseAbs().maxCoeff(), 1e-9) << "step " << step;
     EXPECT_LT((posterior.covariance() - batch.covariance).cwiseAbs().maxCoeff(), 1e-9) << "step " << step;
     EXPECT_LT((posterior.variances() - batch.covariance.diagonal()).cwiseAbs().maxCoeff(), 1e-9);
@@ -343,6 +344,46 @@ TEST(GaussianProcessLargePrior, ComputesColumnsOnDemandAndMatchesTheBatchFormula
     EXPECT_NEAR(posterior.mean(q), cross.dot(solve.solve(y)), 1e-9) << q;
     EXPECT_NEAR(posterior.variance(q), std::max(1.0 - cross.dot(solve.solve(cross)), 0.0), 1e-9) << q;
   }
+}
+
+}  // namespace
+}  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// ISRS senses every rock each time: 40 rounds of readings at the same 5 locations must stay at (about)
+// 5 rows, and still equal the batch formula over all 200 raw measurements.
+TEST(GaussianProcessCompaction, RepeatedLocationsAreMergedIntoTheSamePosterior) {
+  Eigen::MatrixX2d points(25, 2);
+  for (int i = 0; i < 25; ++i) points.row(i) << 1 + i % 5, 1 + i / 5;
+  const KernelSpec kernel{KernelKind::squared_exponential, 0.5, 1.0};
+  auto prior = std::make_shared<const GaussianProcessPrior>(points, kernel, 0.0);
+  GaussianProcessPosterior posterior(prior);
+  Rng rng(8);
+  const std::vector<int> rocks{3, 7, 12, 18, 24};
+  std::vector<int> where;
+  std::vector<double> values, noises;
+  for (int round = 0; round < 40; ++round)
+    for (int rock : rocks) {
+      const double noise = rng.uniform(0.05, 0.5), value = rng.bernoulli(0.5) ? 1.0 : 0.0;
+      posterior.condition(rock, value, noise);
+      where.push_back(rock), values.push_back(value), noises.push_back(noise);
+    }
+  EXPECT_LE(posterior.measurement_count(), 2 * static_cast<int>(rocks.size()));
+  const Eigen::Index m = static_cast<Eigen::Index>(where.size());
+  Eigen::MatrixXd gram(m, m), cross(25, m);
+  Eigen::VectorXd y(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    y[i] = values[i];
+    for (Eigen::Index j = 0; j < m; ++j) gram(i, j) = prior->covariance()(where[i], where[j]) + (i == j ? noises[i] : 0.0);
+    for (int q = 0; q < 25; ++q) cross(q, i) = prior->covariance()(q, where[i]);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> solve(gram);
+  const Eigen::VectorXd mean = cross * solve.solve(y);
+  const Eigen::MatrixXd covariance = prior->covariance() - cross * solve.solve(cross.transpose());
+  EXPECT_LT((posterior.means() - mean).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((posterior.covariance() - covariance).cwiseAbs().maxCoeff(), 1e-8);
 }
 
 }  // namespace

@@ -83,6 +83,7 @@ class AIPPMS_API GaussianProcessPosterior {
   const Eigen::VectorXd& variances() const { return variances_; }
   // TrSigma, the sum of the variances; kept up to date by condition(), so O(1).
   double trace() const { return trace_; }
+  // Measurements the posterior holds as rows (repeats at one location may have been merged into one).
   int measurement_count() const { return measurement_count_; }
 
   // Joint sample of the field at `indices` from the posterior restricted to them (Cholesky with a small
@@ -97,6 +98,12 @@ class AIPPMS_API GaussianProcessPosterior {
   struct Row;
   // Sigma(q, :) = K(q, :) - l^T A into `out`, with l = A(:, q); also returns |l|^2 and l . alpha.
   void unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const;
+  void append(int query_index, double value, double noise_variance);
+  // Repeated measurements at a few locations (ISRS senses every rock each time) would grow the rows
+  // without bound; when there are at least twice as many measurements as measured locations, the
+  // posterior is rebuilt from one aggregated measurement per location (precision-weighted mean, noise
+  // 1 / total precision), which is the same posterior exactly.
+  void compact_if_repetitive();
   void check_index(int query_index) const;
 
   std::shared_ptr<const GaussianProcessPrior> prior_;
