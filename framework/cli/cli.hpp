@@ -2,6 +2,7 @@
 // Shared pieces of the `aippms` subcommands.
 #include <boost/program_options.hpp>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,5 +27,20 @@ int list_command(const std::vector<std::string>& args);
 int describe_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);
 int experiment_command(const std::vector<std::string>& args);
+int plot_command(const std::vector<std::string>& args);
+
+// The figures of a results folder (plot_command.cpp): data files and gnuplot scripts in dir/figures,
+// rendered to PNG and SVG unless `render` is false. Throws UsageError for a folder or choice that does not
+// work (no trials.jsonl, an unknown cell, label or trial, gnuplot missing), Error when the re-run of the
+// drawn trial does not reproduce its line.
+struct PlotRequest {
+  std::filesystem::path dir;
+  std::optional<std::string> cell;   // default: the last cell in the file's order
+  std::optional<std::string> label;  // the configuration the field figure shows; default: the cell's first
+  std::optional<int> trial;          // the trial the field figure shows; default: its first (1)
+  bool render = true;
+};
+void write_figures(const PlotRequest& request, const Registry& registry);
+bool gnuplot_available();
 
 }  // namespace aippms::cli

@@ -23,6 +23,23 @@ std::vector<std::string> read_lines(const std::filesystem::path& file) {
   return lines;
 }
 
+// The figures of the last cell (`aippms plot OUT`). They are derived from trials.jsonl and can be redrawn at
+// any time, so a problem with them is reported and does not change the sweep's exit code.
+void draw_figures(const Experiment& experiment, const std::filesystem::path& out, const Registry& registry) {
+  PlotRequest request;
+  request.dir = out;
+  if (!experiment.grid.empty()) request.cell = experiment.cell_text(experiment.cells().back());
+  request.render = gnuplot_available();
+  try {
+    write_figures(request, registry);
+    if (!request.render)
+      fmt::print(stderr, "aippms: gnuplot not found: the figures' data and scripts are in {}; install gnuplot and run "
+                         "`aippms plot {}`\n", (out / "figures").string(), out.string());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "aippms: no figures: {} (redraw with `aippms plot {}`)\n", e.what(), out.string());
+  }
+}
+
 }  // namespace
 
 int experiment_command(const std::vector<std::string>& args) {
@@ -37,7 +54,7 @@ int experiment_command(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("file", 1);
   po::variables_map values;
-  if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume]", options, positional, args, values)) return 0;
+  if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]", options, positional, args, values)) return 0;
   if (!values.count("file")) throw UsageError("experiment needs a file (see experiments/*.toml)");
   const int jobs = values["jobs"].as<int>();
   if (jobs < 1) throw UsageError(fmt::format("--jobs {} is not allowed: expected an integer >= 1", jobs));
@@ -104,6 +121,7 @@ int experiment_command(const std::vector<std::string>& args) {
                trials_file.string());
     return 130;
   }
+  if (experiment.figures) draw_figures(experiment, out, registry);
   for (const auto& r : results)
     if (r.status == "error") return 1;
   return 0;

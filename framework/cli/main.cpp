@@ -22,6 +22,9 @@ commands:
                                                 run trials and print a summary
   experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]
                                                 a sweep from an experiment file, ending with its table
+                                                and its figures
+  plot DIR [--cell "key=value ..."] [--label NAME] [--trial N] [--no-render]
+                                                figures of a results folder (gnuplot; PNG and SVG)
 
 options for every command:
   --plugin-path DIR   also load plugins from DIR (repeatable; after AIPPMS_PLUGIN_PATH)
@@ -48,7 +51,9 @@ int main(int argc, char** argv) {
     if (command == "describe") return aippms::cli::describe_command(args);
     if (command == "run") return aippms::cli::run_command(args);
     if (command == "experiment") return aippms::cli::experiment_command(args);
-    throw aippms::UsageError(fmt::format("unknown command '{}' (commands: list, describe, run, experiment; see aippms --help)", command));
+    if (command == "plot") return aippms::cli::plot_command(args);
+    throw aippms::UsageError(
+        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot; see aippms --help)", command));
   } catch (const aippms::UsageError& e) {
     fmt::print(stderr, "aippms: {}\n", e.what());
     return 2;

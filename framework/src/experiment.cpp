@@ -104,7 +104,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     if (!std::filesystem::exists(path)) throw UsageError(fmt::format("{}: no such file", path.string()));
     r.fail(e.source(), fmt::format("not valid TOML: {}", e.description()));
   }
-  r.only_keys(root, {"name", "description", "problem", "trials", "seed", "set", "grid", "configuration"},
+  r.only_keys(root, {"name", "description", "problem", "trials", "seed", "figures", "set", "grid", "configuration"},
               "the experiment");
   Experiment x;
   x.file = path;
@@ -119,6 +119,11 @@ Experiment load_experiment(const std::filesystem::path& path) {
     auto* i = seed->as_integer();
     if (!i || i->get() < 0) r.fail(seed->source(), "'seed' must be an integer >= 0");
     x.seed = static_cast<std::uint64_t>(i->get());
+  }
+  if (const toml::node* figures = root.get("figures")) {
+    auto* b = figures->as_boolean();
+    if (!b) r.fail(figures->source(), "'figures' must be true or false");
+    x.figures = b->get();
   }
   if (const toml::node* set = root.get("set")) x.settings = r.settings(*set, "set");
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <fmt/format.h>
 #include <optional>
 
@@ -22,6 +24,30 @@ namespace {
 bool is_oracle(const RunConfiguration& config) {
   const auto& values = config.problem.values;
   return values.has("planner_model") && values.text("planner_model") == "oracle";
+}
+
+// The fine grid of the evaluation GP: the locations' bounding box at EvaluationGp's default spacing, with
+// the same rounding as its constructor (checked against point_count()).
+void describe_grid(const FieldProblem& problem, const EvaluationGp& evaluation, FinalField& out) {
+  constexpr double spacing = 0.1;
+  const LocationGraph& graph = problem.graph();
+  double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
+  out.coordinates.resize(static_cast<std::size_t>(graph.size()));
+  for (int v = 0; v < graph.size(); ++v) {
+    const Point2 p = graph.coordinates(v);
+    out.coordinates[v] = p;
+    min_x = std::min(min_x, p.x), max_x = std::max(max_x, p.x);
+    min_y = std::min(min_y, p.y), max_y = std::max(max_y, p.y);
+  }
+  out.spacing = spacing;
+  out.origin_x = min_x;
+  out.origin_y = min_y;
+  out.columns = static_cast<int>(std::floor((max_x - min_x) / spacing + 1e-6)) + 1;
+  out.rows = static_cast<int>(std::floor((max_y - min_y) / spacing + 1e-6)) + 1;
+  if (out.columns * out.rows != evaluation.point_count())
+    throw Error(fmt::format("the evaluation grid has {} points, not {} x {}", evaluation.point_count(), out.columns,
+                            out.rows));
+  out.start = problem.start();
 }
 
 void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, const TrialOptions& options,
@@ -49,7 +75,20 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     evaluation.emplace(*field_problem);
     result.initial_trace_sigma = evaluation->trace_sigma();
     result.initial_rmse = evaluation->rmse(as_field_state(*world));
+    if (options.record_final_field) {
+      result.final_field.emplace();
+      describe_grid(*field_problem, *evaluation, *result.final_field);
+      result.final_field->landmarks = call_plugin(problem_name, "landmarks",
+                                                   [&] { return field_problem->landmarks(as_field_state(*world)); });
+    }
   }
+
+  // The final field is recorded however the episode ends (a mission failure ends it early).
+  auto record_final_field = [&] {
+    if (!result.final_field) return;
+    result.final_field->means = evaluation->means();
+    result.final_field->variances = evaluation->variances();
+  };
 
   std::unique_ptr<Observation> observation = problem->make_observation();
   std::vector<Action> feasible;
@@ -62,6 +101,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (plan.status == PlanStatus::mission_failure) {
       result.failure = "mission failure: the policy cannot reach the goal within the budget";
+      record_final_field();
       return;
     }
     problem->actions(*world, feasible);
@@ -86,6 +126,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     }
     result.steps.push_back(std::move(step));
   }
+  record_final_field();
   if (field_problem) {
     const auto& agent = as_field_state(*world).agent;
     const bool within = agent.spent <= field_problem->budget() + 1e-9;

@@ -232,6 +232,16 @@ class IsrsProblem final : public aippms::FieldProblem {
   std::string name() const override { return "isrs"; }
 
   // ---- FieldProblem ----
+  // The rocks as the world holds them (good or bad) and the beacons, for figures.
+  std::vector<std::pair<int, std::string>> landmarks(const aippms::FieldState& world) const override {
+    std::vector<std::pair<int, std::string>> out;
+    for (int cell : rocks_)
+      out.emplace_back(cell, rock_state(world.field.at(static_cast<std::size_t>(cell))) == Rock::good ? "good rock"
+                                                                                                       : "bad rock");
+    for (int cell : beacons_) out.emplace_back(cell, "beacon");
+    return out;
+  }
+
   void feasible_actions(const aippms::AgentState& agent, std::vector<Action>& out) const override {
     out.clear();
     if (back_home_and_done(agent)) return;

@@ -49,6 +49,8 @@ TEST(ExperimentFile, AValidFileGivesTheGridTheConfigurationsAndOneJobPerTrial) {
   EXPECT_EQ(x.problem, "rover");
   EXPECT_EQ(x.trials, 3);
   EXPECT_EQ(x.seed, 4u);
+  EXPECT_TRUE(x.figures);
+  EXPECT_FALSE(load_experiment(write_file("aippms_no_figures.toml", "figures = false\n" + valid)).figures);
   ASSERT_EQ(x.grid.size(), 1u);
   EXPECT_EQ(x.grid[0].key, "budget");
   ASSERT_EQ(x.configurations.size(), 2u);
@@ -74,8 +76,9 @@ TEST(ExperimentFile, AValidFileGivesTheGridTheConfigurationsAndOneJobPerTrial) {
 TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
   EXPECT_EQ(error_of(valid), "");
   EXPECT_EQ(error_of("colour = 3\n" + valid),
-            "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, set, grid, "
-            "configuration)");
+            "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, figures, set, "
+            "grid, configuration)");
+  EXPECT_EQ(error_of("figures = \"no\"\n" + valid), "1: 'figures' must be true or false");
   EXPECT_EQ(error_of("trials = \"many\"\nproblem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
             "1: 'trials' must be an integer >= 1");
   EXPECT_EQ(error_of("problem = 4\n"), "1: 'problem' must be a string");

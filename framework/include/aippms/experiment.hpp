@@ -34,6 +34,7 @@ struct AIPPMS_API Experiment {
   std::string name, problem;
   int trials = 50;
   std::uint64_t seed = 1;
+  bool figures = true;            // `aippms experiment` ends by drawing the figures (`aippms plot`)
   std::vector<Setting> settings;  // [set]: for every run
   std::vector<GridAxis> grid;     // the first axis is the outermost of the rows
   std::vector<ExperimentConfiguration> configurations;

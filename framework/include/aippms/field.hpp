@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aippms/location_graph.hpp"
@@ -115,6 +116,9 @@ class AIPPMS_API FieldProblem : public Problem {
   }
   // The field a trial is scored against (its true value per location) for the evaluation GP's RMSE.
   virtual double evaluation_value(const FieldState& world, int location) const { return world.field[location]; }
+  // Locations worth marking on a figure of `world`, each with a label ("good rock", "beacon"); the same
+  // label for every landmark of one kind. Default: none.
+  virtual std::vector<std::pair<int, std::string>> landmarks(const FieldState& /*world*/) const { return {}; }
 
   // Problem, through the agent part.
   void actions(const State& state, std::vector<Action>& out) const final;

@@ -2,10 +2,13 @@
 // One trial: a seeded instance, the true world, a belief, a planner. Loop plan -> act in the true world
 // -> observe -> update, until the end, recording what the spec's metrics need.
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aippms/configuration.hpp"
+#include "aippms/location_graph.hpp"
 
 namespace aippms {
 
@@ -21,6 +24,19 @@ struct StepRecord {
   PlanStatistics statistics;
 };
 
+// The evaluation GP at the end of an episode, for figures (TrialOptions::record_final_field).
+struct FinalField {
+  // The fine grid: `columns` x `rows` points, point (c, r) at (origin_x + c * spacing, origin_y + r * spacing);
+  // means and variances are row-major from the bottom-left (index r * columns + c).
+  int columns = 0, rows = 0;
+  double origin_x = 0.0, origin_y = 0.0, spacing = 0.1;
+  std::vector<double> means, variances;
+  std::vector<Point2> coordinates;  // of every location (vertex), for drawing the path
+  int start = 0;                    // the start location
+  // FieldProblem::landmarks of the world before the first step (ISRS: the rocks as they were, beacons).
+  std::vector<std::pair<int, std::string>> landmarks;
+};
+
 struct TrialResult {
   std::string status = "ok";  // ok | error
   std::string error;          // the message when status is error
@@ -33,11 +49,13 @@ struct TrialResult {
   double initial_trace_sigma = 0.0;
   double initial_rmse = 0.0;
   std::vector<StepRecord> steps;
+  std::optional<FinalField> final_field;  // field problems, with TrialOptions::record_final_field
   double planning_ms_mean() const;
 };
 
 struct TrialOptions {
   int max_steps = 100000;  // a guard against a planner that never ends an episode
+  bool record_final_field = false;  // field problems: fill TrialResult::final_field (for `aippms plot`)
 };
 
 // Never throws for a failure inside the trial: it is recorded as status "error" with the message
