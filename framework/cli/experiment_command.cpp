@@ -95,11 +95,11 @@ int experiment_command(const std::vector<std::string>& args) {
     JsonLinesWriter rewrite(trials_file, false);
     for (const auto& line : kept) rewrite.write(line);
   }
-  std::vector<TrialJob> todo;
+  std::vector<TrialJob> remaining;
   for (const auto& job : plan.jobs)
-    if (!done.count(trial_key(job))) todo.push_back(job);
+    if (!done.count(trial_key(job))) remaining.push_back(job);
   if (!kept.empty())
-    fmt::print(stderr, "aippms: resuming: {} of {} trials already done\n", plan.jobs.size() - todo.size(), plan.jobs.size());
+    fmt::print(stderr, "aippms: resuming: {} of {} trials already done\n", plan.jobs.size() - remaining.size(), plan.jobs.size());
 
   JsonLinesWriter writer(trials_file, true);
   ProgressDisplay progress(experiment.name);
@@ -108,12 +108,12 @@ int experiment_command(const std::vector<std::string>& args) {
   run.stop = &install_interrupt_handler();
   run.on_result = [&](const TrialJob& job, const TrialResult& result) { writer.write(trial_json_line(job, result)); };
   run.on_progress = [&](const Progress& p) { progress.update(p); };
-  const auto results = run_jobs(todo, run);
+  const auto results = run_jobs(remaining, run);
   progress.finish();
 
   const std::string table = experiment_table(experiment, read_lines(trials_file));
   std::ofstream(out / "table.md") << "# " << experiment.name << "\n\n" << table;
-  std::ofstream(out / "summary.json") << summary_json(summarize(todo, results)) << "\n";
+  std::ofstream(out / "summary.json") << summary_json(summarize(remaining, results)) << "\n";
   fmt::print("{}\n\n{}", experiment.name, table);
   fmt::print("results: {}\n", out.string());
   if (run.stop->load()) {
