@@ -16,6 +16,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "support/field_fixture.hpp"
+#include "support/episode.hpp"
 #include "support/plugins.hpp"
 
 namespace {
@@ -35,52 +36,26 @@ std::unique_ptr<Planner> make_planner(std::shared_ptr<const Problem> problem, co
   return solver->planner(context);
 }
 
-bool contains(const std::vector<Action>& actions, Action a) {
-  return std::find(actions.begin(), actions.end(), a) != actions.end();
-}
+using test::contains;
+using test::Episode;
+using test::mean_wall_ms;
 
-struct Episode {
-  std::vector<Action> actions;
-  std::vector<PlanStatistics> statistics;
-  AgentState final_agent;
-  bool terminal = false;
-};
-
-// plan -> step the true world -> update the belief, until terminal (or max_steps). Asserts that every
-// planned action is feasible and that the cost spent never exceeds the budget.
+// An episode on a field problem from its own initial world, also checking after every step that the
+// belief's agent part follows the world's and that the cost spent never exceeds the budget.
 Episode run_episode(const std::shared_ptr<const FieldProblem>& problem, std::shared_ptr<const Belief> belief,
                     Planner& planner, std::uint64_t world_seed, int max_steps, bool oracle = false) {
-  Episode episode;
-  Rng world_rng(world_seed);
-  auto world = problem->initial_state(world_rng);
-  auto observation = problem->make_observation();
-  std::vector<Action> feasible;
-  for (int step = 0; step < max_steps; ++step) {
-    if (belief->is_terminal()) break;
-    const Plan plan = planner.plan(*belief, oracle ? world.get() : nullptr);
-    belief->actions(feasible);
-    EXPECT_EQ(plan.status, PlanStatus::ok);
-    EXPECT_TRUE(contains(feasible, plan.action))
-        << "step " << step << ": action " << plan.action << " is not feasible (world seed " << world_seed << ")";
-    if (!contains(feasible, plan.action)) break;
-    episode.actions.push_back(plan.action);
-    episode.statistics.push_back(plan.statistics);
-    problem->step(*world, plan.action, world_rng, *observation);
-    belief = belief->update(plan.action, *observation);
-    const AgentState& agent = as_field_belief(*belief).agent();
-    EXPECT_EQ(agent.location, as_field_state(*world).agent.location);
+  test::EpisodeOptions options;
+  options.world_from_problem = true;
+  options.oracle = oracle;
+  options.after_step = [&](const Belief& b, const State& world) {
+    const AgentState& agent = as_field_belief(b).agent();
+    EXPECT_EQ(agent.location, as_field_state(world).agent.location);
     EXPECT_LE(agent.spent, problem->budget() + 1e-9) << "world seed " << world_seed;
-  }
-  episode.final_agent = as_field_belief(*belief).agent();
-  episode.terminal = belief->is_terminal();
-  return episode;
+  };
+  return test::run_episode(*problem, std::move(belief), planner, world_seed, max_steps, options);
 }
 
-double mean_wall_ms(const Episode& episode) {
-  double sum = 0.0;
-  for (const auto& s : episode.statistics) sum += s.wall_ms;
-  return episode.statistics.empty() ? 0.0 : sum / static_cast<double>(episode.statistics.size());
-}
+const AgentState& final_agent(const Episode& episode) { return as_field_belief(*episode.final_belief).agent(); }
 
 // A longer path (6 locations, budget 8) so that episodes have several decisions.
 FixtureOptions long_fixture() {
@@ -171,8 +146,8 @@ TEST(MctsDpw, EpisodeEndsAtTheGoalWithinTheBudget) {
         auto planner = make_planner(problem, {"iterations=100"}, seed);
         const Episode e = run_episode(problem, belief, *planner, seed * 7, 100, oracle);
         EXPECT_TRUE(e.terminal) << "seed " << seed;
-        EXPECT_EQ(e.final_agent.location, problem->goal()) << "seed " << seed;
-        EXPECT_LE(e.final_agent.spent, problem->budget() + 1e-9) << "seed " << seed;
+        EXPECT_EQ(final_agent(e).location, problem->goal()) << "seed " << seed;
+        EXPECT_LE(final_agent(e).spent, problem->budget() + 1e-9) << "seed " << seed;
       }
     }
   }

@@ -12,6 +12,7 @@
 #include "../../solvers/pomcp/pomcp_planner.hpp"
 #include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
+#include "support/episode.hpp"
 #include "support/plugins.hpp"
 #include "support/tiger.hpp"
 
@@ -33,46 +34,10 @@ std::unique_ptr<Planner> make_planner(std::shared_ptr<const Problem> problem, co
   return solver->planner(PlanningContext{std::move(problem), nullptr, rollout ? rollout : random_rollout(), seed});
 }
 
-bool contains(const std::vector<Action>& actions, Action a) {
-  return std::find(actions.begin(), actions.end(), a) != actions.end();
-}
-
-struct Episode {
-  std::vector<Action> actions;
-  std::vector<PlanStatistics> statistics;
-  bool terminal = false;
-};
-
-// plan -> step the true world -> update the belief, until the belief is terminal or max_steps. Every
-// planned action must be feasible.
-Episode run_episode(const Problem& problem, std::shared_ptr<const Belief> belief, Planner& planner,
-                    std::uint64_t world_seed, int max_steps) {
-  Episode episode;
-  Rng world_rng(world_seed);
-  auto world = belief->sample(world_rng);
-  auto observation = problem.make_observation();
-  std::vector<Action> feasible;
-  for (int step = 0; step < max_steps && !belief->is_terminal(); ++step) {
-    const Plan plan = planner.plan(*belief, nullptr);
-    belief->actions(feasible);
-    EXPECT_EQ(plan.status, PlanStatus::ok);
-    EXPECT_TRUE(contains(feasible, plan.action))
-        << "step " << step << ": action " << plan.action << " is not feasible (world seed " << world_seed << ")";
-    if (!contains(feasible, plan.action)) break;
-    episode.actions.push_back(plan.action);
-    episode.statistics.push_back(plan.statistics);
-    problem.step(*world, plan.action, world_rng, *observation);
-    belief = belief->update(plan.action, *observation);
-  }
-  episode.terminal = belief->is_terminal();
-  return episode;
-}
-
-double mean_wall_ms(const Episode& episode) {
-  double sum = 0.0;
-  for (const auto& s : episode.statistics) sum += s.wall_ms;
-  return episode.statistics.empty() ? 0.0 : sum / static_cast<double>(episode.statistics.size());
-}
+using test::contains;
+using test::Episode;
+using test::mean_wall_ms;
+using test::run_episode;
 
 // A rollout policy for the tests: uniformly random through the state, and it checks what it is given.
 class CheckingRollout final : public RolloutPolicy {
