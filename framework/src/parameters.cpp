@@ -74,8 +74,8 @@ std::string ParamSpec::allowed() const {
     case ParamType::boolean: return "true or false";
     case ParamType::text: {
       if (words.empty()) return "a string";
-      std::string s = "one of ";
-      for (std::size_t i = 0; i < words.size(); ++i) s += (i ? "|" : "") + words[i];
+      std::string s = words.size() == 1 ? words[0] : "one of ";
+      for (std::size_t i = 0; words.size() > 1 && i < words.size(); ++i) s += (i ? "|" : "") + words[i];
       return s + (words_or_integer ? " or an integer" : " or a number") + range;
     }
     case ParamType::choice: {

@@ -44,6 +44,7 @@ TEST(Parameters, TextWithWordsTakesAWordOrABoundedInteger) {
   depth.words = {"remaining"};
   EXPECT_EQ(std::get<std::string>(depth.parse("c", "remaining")), "remaining");
   EXPECT_EQ(std::get<std::string>(depth.parse("c", "50")), "50");
+  EXPECT_EQ(depth.allowed(), "remaining or an integer in [0, inf)");
   EXPECT_NE(error_of(depth, "-1"), "");
   EXPECT_NE(error_of(depth, "soon"), "");
 }
