@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "aippms/configuration.hpp"
 #include "aippms/registry.hpp"
 
 namespace aippms::cli {
@@ -20,6 +21,11 @@ bool parse(const std::string& usage, const po::options_description& options,
            const po::positional_options_description& positional, const std::vector<std::string>& args,
            po::variables_map& values);
 Registry load_registry(const po::variables_map& values);
+// --problem, --belief, --solver, --set, --max-steps, --planner-model (run and describe).
+void add_configuration_options(po::options_description& options, const std::string& default_problem,
+                               const std::string& default_solver);
+// The configuration those options select; UsageError for anything the registry refuses.
+RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry);
 // Prints the registry's diagnostics on stderr, one line each.
 void print_diagnostics(const Registry& registry);
 

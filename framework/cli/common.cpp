@@ -34,6 +34,39 @@ Registry load_registry(const po::variables_map& values) {
   return Registry(Registry::default_search_path(extra));
 }
 
+void add_configuration_options(po::options_description& options, const std::string& default_problem,
+                               const std::string& default_solver) {
+  options.add_options()
+      ("problem", po::value<std::string>()->default_value(default_problem), "problem plugin")
+      ("belief", po::value<std::string>(),
+       "belief model plugin (default: gp for a field problem, particles for any other)")
+      ("solver", po::value<std::string>()->default_value(default_solver), "solver plugin")
+      ("set", po::value<std::vector<std::string>>()->composing(),
+       "key=value, component.key=value or role.key=value (role: problem, belief, solver, rollout, run); "
+       "repeatable; see aippms describe NAME")
+      ("max-steps", po::value<long>(), "episode cap (same as --set run.max_steps=N; default: the problem's "
+                                       "suggestion, else 100000)")
+      ("planner-model", po::value<std::string>(),
+       "belief (default: the planner samples observations from its belief) or oracle (from the true world; "
+       "same as --set run.planner_model=...)");
+}
+
+RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry) {
+  std::vector<Setting> settings;
+  if (values.count("set"))
+    for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
+  if (values.count("max-steps")) {
+    const long steps = values["max-steps"].as<long>();
+    if (steps < 1) throw UsageError(fmt::format("--max-steps {} is not allowed: expected an integer >= 1", steps));
+    settings.push_back(parse_setting(fmt::format("run.max_steps={}", steps), "--max-steps"));
+  }
+  if (values.count("planner-model"))
+    settings.push_back(parse_setting("run.planner_model=" + values["planner-model"].as<std::string>(), "--planner-model"));
+  const std::string belief = values.count("belief") ? values["belief"].as<std::string>() : std::string();
+  return resolve_configuration(registry, values["problem"].as<std::string>(), belief,
+                               values["solver"].as<std::string>(), settings);
+}
+
 void print_diagnostics(const Registry& registry) {
   for (const auto& d : registry.diagnostics()) fmt::print(stderr, "aippms: plugin {}\n", d.line());
 }

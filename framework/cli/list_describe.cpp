@@ -1,7 +1,10 @@
 // `aippms list` and `aippms describe`.
 #include <algorithm>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <optional>
 
+#include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
 #include "cli.hpp"
 
@@ -33,28 +36,119 @@ int list_command(const std::vector<std::string>& args) {
   return 0;
 }
 
+namespace {
+
+std::string requirement_text(const Requirements& r) {
+  std::vector<std::string> needs;
+  if (r.field_problem) needs.push_back("a field problem");
+  if (r.field_belief) needs.push_back("a field belief");
+  if (r.belief_reward) needs.push_back("the problem's belief reward");
+  if (r.observation_likelihood) needs.push_back("the problem's observation likelihood");
+  if (r.observation_model) needs.push_back("an observation likelihood or observation equality");
+  if (r.sweep) needs.push_back("the problem's sweep actions");
+  if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
+  return needs.empty() ? std::string("nothing beyond a problem") : fmt::format("{}", fmt::join(needs, ", "));
+}
+
+std::string capability_text(const ProblemCapabilities& c) {
+  std::vector<std::string> has;
+  if (c.field) has.push_back("field");
+  if (c.belief_reward) has.push_back("belief_reward");
+  if (c.observation_likelihood) has.push_back("observation_likelihood");
+  if (c.observation_equality) has.push_back("observation_equality");
+  if (c.preferred_actions) has.push_back("preferred_actions");
+  if (c.sweep) has.push_back("sweep");
+  return has.empty() ? std::string("none") : fmt::format("{}", fmt::join(has, ", "));
+}
+
+void print_parameters(const std::vector<ParamSpec>& parameters, const Component* effective) {
+  if (parameters.empty()) {
+    fmt::print("parameters: none\n");
+    return;
+  }
+  fmt::print("parameters:\n");
+  for (const auto& p : parameters) {
+    fmt::print("  {:<16} {:<8} default {:<12} {}\n  {:<16} {:<8} allowed: {}\n", p.name, to_string(p.type),
+               format_value(p.default_value), p.help, "", "", p.allowed());
+    if (effective)
+      fmt::print("  {:<16} {:<8} effective: {} ({})\n", "", "", format_value(effective->values.get(p.name)),
+                 effective->origin(p.name));
+  }
+}
+
+}  // namespace
+
 int describe_command(const std::vector<std::string>& args) {
   po::options_description options("describe options");
-  options.add_options()("name", po::value<std::string>(), "the component to describe");
+  options.add_options()("name", po::value<std::string>(), "the component to describe (or run: the simulator's settings)")
+      ("problem", po::value<std::string>(), "show effective values in a run of this problem")
+      ("belief", po::value<std::string>(), "... with this belief")
+      ("solver", po::value<std::string>(), "... with this solver")
+      ("set", po::value<std::vector<std::string>>()->composing(), "... with these settings");
   add_common_options(options);
   po::positional_options_description positional;
   positional.add("name", 1);
   po::variables_map values;
-  if (!parse("aippms describe NAME", options, positional, args, values)) return 0;
+  if (!parse("aippms describe NAME [--problem P] [--belief B] [--solver S] [--set key=value ...]", options, positional,
+             args, values))
+    return 0;
   if (!values.count("name")) throw UsageError("describe needs a component name (see: aippms list)");
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
-  const PluginRecord& record = registry.require(values["name"].as<std::string>());
-  const auto& d = record.descriptor;
-  fmt::print("{} ({}): {}\nfile: {}\n", d.name, to_string(d.kind), d.summary, record.file.string());
-  if (d.parameters.empty()) {
-    fmt::print("parameters: none\n");
+  const std::string name = values["name"].as<std::string>();
+
+  // With a configuration: resolve it (NAME takes its own role), and show every effective value's origin.
+  std::optional<RunConfiguration> config;
+  const bool configured = values.count("problem") || values.count("belief") || values.count("solver") ||
+                          values.count("set");
+  if (configured) {
+    std::string problem = values.count("problem") ? values["problem"].as<std::string>() : "rover";
+    std::string belief = values.count("belief") ? values["belief"].as<std::string>() : "";
+    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : "mcts_dpw";
+    if (const PluginRecord* record = registry.find(name)) {
+      if (record->descriptor.kind == PluginKind::problem) problem = name;
+      if (record->descriptor.kind == PluginKind::belief) belief = name;
+      if (record->descriptor.kind == PluginKind::solver) solver = name;
+    }
+    std::vector<Setting> settings;
+    if (values.count("set"))
+      for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
+    config = resolve_configuration(registry, problem, belief, solver, settings);
+  }
+
+  if (name == "run") {
+    fmt::print("run: the simulator's own settings (--set run.KEY=VALUE, or --max-steps / --planner-model)\n");
+    print_parameters(run_parameters(), nullptr);
+    if (config)
+      fmt::print("effective in {}: planner_model {} ({}), max_steps {} ({})\n", config->label(),
+                 config->run.oracle ? "oracle" : "belief", config->run.planner_model_origin, config->run.max_steps,
+                 config->run.max_steps_origin);
     return 0;
   }
-  fmt::print("parameters:\n");
-  for (const auto& p : d.parameters)
-    fmt::print("  {:<16} {:<8} default {:<12} {}\n  {:<16} {:<8} allowed: {}\n", p.name, to_string(p.type),
-               format_value(p.default_value), p.help, "", "", p.allowed());
+  const PluginRecord& record = registry.require(name);
+  const auto& d = record.descriptor;
+  fmt::print("{} ({}): {}\nfile: {}\n", d.name, to_string(d.kind), d.summary, record.file.string());
+  if (d.kind == PluginKind::problem) {
+    fmt::print("capabilities: {}\n", capability_text(d.capabilities));
+    if (d.suggest) {
+      const ProblemSuggestions suggested = d.suggest(ParamValues(d.parameters));
+      std::vector<std::string> items;
+      for (const auto& [key, value] : suggested.settings) items.push_back(key + "=" + format_value(value));
+      if (suggested.max_steps) items.push_back(fmt::format("max_steps={}", *suggested.max_steps));
+      fmt::print("suggests (at its defaults, for keys nobody set): {}\n",
+                 items.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(items, ", ")));
+    }
+  } else {
+    fmt::print("needs: {}\n", requirement_text(d.requirements));
+    if (d.kind == PluginKind::belief) fmt::print("makes field beliefs: {}\n", d.field_belief ? "yes" : "no");
+  }
+  const Component* effective = nullptr;
+  if (config) {
+    for (const Component* c : config->selected())
+      if (c->plugin == &record) effective = c;
+    fmt::print("in {}{}\n", config->label(), effective ? "" : ": not selected");
+  }
+  print_parameters(d.parameters, effective);
   return 0;
 }
 

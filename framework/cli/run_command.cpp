@@ -14,12 +14,8 @@ namespace aippms::cli {
 
 int run_command(const std::vector<std::string>& args) {
   po::options_description options("run options");
+  add_configuration_options(options, "rover", "mcts_dpw");
   options.add_options()
-      ("problem", po::value<std::string>()->default_value("rover"), "problem plugin")
-      ("belief", po::value<std::string>()->default_value("gp"), "belief model plugin")
-      ("solver", po::value<std::string>()->default_value("mcts_dpw"), "solver plugin")
-      ("set", po::value<std::vector<std::string>>()->composing(),
-       "key=value or component.key=value (repeatable); see aippms describe NAME")
       ("trials", po::value<int>()->default_value(50), "number of trials")
       ("seed", po::value<std::uint64_t>()->default_value(1), "root seed; trial t uses a seed derived from (seed, t)")
       ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
@@ -35,12 +31,7 @@ int run_command(const std::vector<std::string>& args) {
 
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
-  std::vector<Setting> settings;
-  if (values.count("set"))
-    for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
-  const RunConfiguration config =
-      resolve_configuration(registry, values["problem"].as<std::string>(), values["belief"].as<std::string>(),
-                            values["solver"].as<std::string>(), settings);
+  const RunConfiguration config = configuration_from(values, registry);
   // Create the components once up front, so that a parameter combination a plugin refuses (a budget
   // that cannot reach the goal, say) is one usage error rather than fifty failed trials.
   make_problem(config.problem, 0);
@@ -78,6 +69,13 @@ int run_command(const std::vector<std::string>& args) {
   const auto summaries = summarize(trial_jobs, results);
   std::ofstream(out / "summary.json") << summary_json(summaries) << "\n";
   fmt::print("{}", summary_table(summaries));
+  if (!summaries.empty() && summaries.front().trials > 0) {
+    const double discount = summaries.front().discount;
+    fmt::print("score: {}{}\n", score_description(default_score(discount), discount),
+               discount < 1.0 ? fmt::format(" (sum of rewards: {:.2f} ± {:.2f})", summaries.front().reward_mean,
+                                            summaries.front().reward_standard_error)
+                              : std::string());
+  }
   fmt::print("results: {}\n", (out / "trials.jsonl").string());
   if (run.stop->load()) {
     fmt::print(stderr, "aippms: interrupted; the finished trials are in {}\n", (out / "trials.jsonl").string());

@@ -24,6 +24,25 @@ Setting parse_setting(const std::string& text, const std::string& origin) {
   return setting;
 }
 
+const std::string& Component::origin(const std::string& key) const {
+  static const std::string fallback = "default";
+  const auto it = origins.find(key);
+  return it == origins.end() ? fallback : it->second;
+}
+
+const std::vector<ParamSpec>& run_parameters() {
+  static const std::vector<ParamSpec> specs = {
+      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
+                        "where the planner's simulated observations come from: belief = sampled from the belief "
+                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+      ParamSpec::integer("max_steps", 100000,
+                         "episode cap: a trial stops after this many steps and is recorded as truncated "
+                         "(a problem with a horizon suggests its own)")
+          .at_least(1),
+  };
+  return specs;
+}
+
 std::vector<const Component*> RunConfiguration::selected() const {
   std::vector<const Component*> out{&problem, &belief, &solver};
   if (rollout) out.push_back(&*rollout);
@@ -36,7 +55,24 @@ std::string RunConfiguration::label() const {
   return s;
 }
 
+std::string default_belief(const PluginRecord& problem) {
+  return problem.descriptor.capabilities.field ? "gp" : "particles";
+}
+
 namespace {
+
+constexpr const char* run_role = "run";
+
+const PluginRecord& run_record() {
+  static const PluginRecord record = [] {
+    PluginRecord r;
+    r.descriptor.name = run_role;
+    r.descriptor.summary = "the simulator's own settings";
+    r.descriptor.parameters = run_parameters();
+    return r;
+  }();
+  return record;
+}
 
 const ParamSpec* find_spec(const Component& component, const std::string& key) {
   for (const auto& spec : component.plugin->descriptor.parameters)
@@ -50,6 +86,7 @@ void apply(Component& component, const ParamSpec& spec, const Setting& setting) 
     ParamValue value = setting.from_text ? spec.parse(name, std::get<std::string>(setting.value))
                                          : spec.check(name, setting.value);
     component.values.set(spec.name, std::move(value));
+    component.origins[spec.name] = setting.origin;
   } catch (const UsageError& e) {
     // A value from a file says where it came from; one from the command line needs no such prefix.
     if (setting.origin.find(':') == std::string::npos) throw;
@@ -57,24 +94,99 @@ void apply(Component& component, const ParamSpec& spec, const Setting& setting) 
   }
 }
 
+Component select(const PluginRecord& record) {
+  Component c{&record, ParamValues(record.descriptor.parameters), {}};
+  for (const auto& spec : record.descriptor.parameters) c.origins[spec.name] = "default";
+  return c;
+}
 Component select(const Registry& registry, const std::string& name, PluginKind kind) {
-  const PluginRecord& record = registry.require(name, kind);
-  return Component{&record, ParamValues(record.descriptor.parameters)};
+  return select(registry.require(name, kind));
 }
 
-void check_requirements(const RunConfiguration& config) {
-  const auto& needs = config.solver.plugin->descriptor.requirements;
-  const auto& has = config.problem.plugin->descriptor.capabilities;
-  const std::string& solver = config.solver.name();
-  const std::string& problem = config.problem.name();
-  auto refuse = [&](const char* why) {
-    throw UsageError(fmt::format("solver '{}' cannot run on problem '{}': {}", solver, problem, why));
+// The components a setting may address, each with its role.
+struct Target {
+  Component* component;
+  const char* role;
+};
+
+bool names(const Setting& s, const Target& t) { return s.component == t.component->name() || s.component == t.role; }
+
+// Applies one setting to the one target it addresses; throws UsageError if it addresses none or two.
+void apply_setting(const std::vector<Target>& targets, const Setting& s) {
+  std::vector<std::string> selected;
+  for (const auto& t : targets) selected.push_back(t.component->name());
+  if (!s.component.empty()) {
+    const Target* target = nullptr;
+    for (const auto& t : targets)
+      if (names(s, t)) target = &t;
+    if (!target)
+      throw UsageError(fmt::format("{}: '{}.{}' names component '{}', which is not selected (selected: {}; or a role: "
+                                   "problem, belief, solver, rollout, run)",
+                                   s.origin, s.component, s.key, s.component, fmt::join(selected, ", ")));
+    const ParamSpec* spec = find_spec(*target->component, s.key);
+    if (!spec) {
+      std::vector<std::string> keys;
+      for (const auto& p : target->component->plugin->descriptor.parameters) keys.push_back(p.name);
+      throw UsageError(fmt::format("{}: {} has no parameter '{}' (it has: {})", s.origin, target->component->name(),
+                                   s.key, keys.empty() ? std::string("none") : fmt::format("{}", fmt::join(keys, ", "))));
+    }
+    apply(*target->component, *spec, s);
+    return;
+  }
+  std::vector<std::pair<Component*, const ParamSpec*>> owners;
+  for (const auto& t : targets)
+    if (const ParamSpec* spec = find_spec(*t.component, s.key)) owners.emplace_back(t.component, spec);
+  if (owners.empty())
+    throw UsageError(fmt::format("{}: unknown parameter '{}': no selected component ({}) declares it", s.origin, s.key,
+                                 fmt::join(selected, ", ")));
+  if (owners.size() > 1)
+    throw UsageError(fmt::format("{}: parameter '{}' is declared by both {} and {}; write {}.{} or {}.{}", s.origin,
+                                 s.key, owners[0].first->name(), owners[1].first->name(), owners[0].first->name(),
+                                 s.key, owners[1].first->name(), s.key));
+  apply(*owners[0].first, *owners[0].second, s);
+}
+
+// The problem's suggestions, for its values as set so far.
+ProblemSuggestions suggestions_of(const Component& problem) {
+  const auto& suggest = problem.plugin->descriptor.suggest;
+  if (!suggest) return {};
+  return call_plugin(problem.name(), "suggest", [&] { return suggest(problem.values); });
+}
+
+// Applies a suggestion to every other target that declares the key and still holds its default.
+void apply_suggestion(const std::vector<Target>& targets, const Component& problem, const std::string& key,
+                      const ParamValue& value) {
+  Setting s;
+  s.key = key;
+  s.value = value;
+  s.from_text = false;
+  s.origin = "suggested by " + problem.name();
+  for (const auto& t : targets) {
+    if (t.component == &problem) continue;
+    const ParamSpec* spec = find_spec(*t.component, key);
+    if (spec && t.component->origin(key) == "default") apply(*t.component, *spec, s);
+  }
+}
+
+// Refuses a component whose requirements the problem or the belief does not meet.
+void check_requirements(const Component& component, const char* role, const Component& problem,
+                        const Component& belief) {
+  const Requirements& needs = component.plugin->descriptor.requirements;
+  const ProblemCapabilities& has = problem.plugin->descriptor.capabilities;
+  auto refuse = [&](const std::string& why) {
+    throw UsageError(fmt::format("{} '{}' cannot run on problem '{}' with belief '{}': {}", role, component.name(),
+                                 problem.name(), belief.name(), why));
   };
   if (needs.field_problem && !has.field) refuse("it needs a field problem (location graph + hidden field)");
+  if (needs.field_belief && !belief.plugin->descriptor.field_belief)
+    refuse(fmt::format("it needs a field belief (gp or discrete), and '{}' is not one", belief.name()));
   if (needs.belief_reward && !has.belief_reward) refuse("the problem defines no belief-dependent reward");
   if (needs.observation_likelihood && !has.observation_likelihood) refuse("the problem defines no observation likelihood");
+  if (needs.observation_model && !has.observation_likelihood && !has.observation_equality)
+    refuse("the problem defines neither an observation likelihood nor observation equality (capabilities "
+           "observation_likelihood, observation_equality)");
   if (needs.sweep && !has.sweep)
-    refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem has no such sweep");
+    refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions");
 }
 
 }  // namespace
@@ -82,59 +194,52 @@ void check_requirements(const RunConfiguration& config) {
 RunConfiguration resolve_configuration(const Registry& registry, const std::string& problem,
                                        const std::string& belief, const std::string& solver,
                                        const std::vector<Setting>& settings) {
-  RunConfiguration config{select(registry, problem, PluginKind::problem), select(registry, belief, PluginKind::belief),
-                          select(registry, solver, PluginKind::solver), std::nullopt};
-  check_requirements(config);
+  const PluginRecord& problem_record = registry.require(problem, PluginKind::problem);
+  const std::string belief_name = belief.empty() ? default_belief(problem_record) : belief;
+  RunConfiguration config{select(problem_record), select(registry, belief_name, PluginKind::belief),
+                          select(registry, solver, PluginKind::solver), std::nullopt, {}};
+  Component run = select(run_record());
 
-  // The solver's `rollout` parameter names a plugin, so apply it first: it decides which rollout is selected.
+  // The problem's suggestions depend on its parameters, so those come first; the solver's `rollout`
+  // names a plugin and decides which rollout is selected, so it comes next.
+  std::vector<Target> base{{&config.problem, "problem"}, {&config.belief, "belief"}, {&config.solver, "solver"},
+                           {&run, run_role}};
   std::vector<bool> applied(settings.size(), false);
-  if (const ParamSpec* rollout_spec = find_spec(config.solver, "rollout")) {
-    for (std::size_t i = 0; i < settings.size(); ++i) {
-      const auto& s = settings[i];
-      if (s.key == "rollout" && (s.component.empty() || s.component == solver)) {
-        apply(config.solver, *rollout_spec, s);
-        applied[i] = true;
-      }
+  for (std::size_t i = 0; i < settings.size(); ++i) {
+    const auto& s = settings[i];
+    const bool for_problem = s.component.empty() ? find_spec(config.problem, s.key) != nullptr
+                                                 : names(s, Target{&config.problem, "problem"});
+    const bool for_rollout_choice =
+        s.key == "rollout" && (s.component.empty() || names(s, Target{&config.solver, "solver"}));
+    if (for_problem || for_rollout_choice) {
+      apply_setting(base, s);
+      applied[i] = true;
     }
+  }
+  const ProblemSuggestions suggestions = suggestions_of(config.problem);
+  if (find_spec(config.solver, "rollout")) {
+    for (const auto& [key, value] : suggestions.settings)
+      if (key == "rollout") apply_suggestion(base, config.problem, key, value);
     config.rollout = select(registry, config.solver.values.text("rollout"), PluginKind::rollout);
   }
 
-  for (std::size_t i = 0; i < settings.size(); ++i) {
-    if (applied[i]) continue;
-    const auto& s = settings[i];
-    std::vector<Component*> components{&config.problem, &config.belief, &config.solver};
-    if (config.rollout) components.push_back(&*config.rollout);
-    std::vector<std::string> names;
-    for (auto* c : components) names.push_back(c->name());
-    if (!s.component.empty()) {
-      Component* target = nullptr;
-      for (auto* c : components)
-        if (c->name() == s.component) target = c;
-      if (!target)
-        throw UsageError(fmt::format("{}: '{}.{}' names component '{}', which is not selected (selected: {})", s.origin,
-                                     s.component, s.key, s.component, fmt::join(names, ", ")));
-      const ParamSpec* spec = find_spec(*target, s.key);
-      if (!spec) {
-        std::vector<std::string> keys;
-        for (const auto& p : target->plugin->descriptor.parameters) keys.push_back(p.name);
-        throw UsageError(fmt::format("{}: {} has no parameter '{}' (it has: {})", s.origin, s.component, s.key,
-                                     keys.empty() ? std::string("none") : fmt::format("{}", fmt::join(keys, ", "))));
-      }
-      apply(*target, *spec, s);
-      continue;
-    }
-    std::vector<std::pair<Component*, const ParamSpec*>> owners;
-    for (auto* c : components)
-      if (const ParamSpec* spec = find_spec(*c, s.key)) owners.emplace_back(c, spec);
-    if (owners.empty())
-      throw UsageError(fmt::format("{}: unknown parameter '{}': no selected component ({}) declares it", s.origin, s.key,
-                                   fmt::join(names, ", ")));
-    if (owners.size() > 1)
-      throw UsageError(fmt::format("{}: parameter '{}' is declared by both {} and {}; write {}.{} or {}.{}", s.origin,
-                                   s.key, owners[0].first->name(), owners[1].first->name(), owners[0].first->name(),
-                                   s.key, owners[1].first->name(), s.key));
-    apply(*owners[0].first, *owners[0].second, s);
-  }
+  std::vector<Target> targets = base;
+  if (config.rollout) targets.push_back({&*config.rollout, "rollout"});
+  for (std::size_t i = 0; i < settings.size(); ++i)
+    if (!applied[i]) apply_setting(targets, settings[i]);
+  for (const auto& [key, value] : suggestions.settings)
+    if (key != "rollout") apply_suggestion(targets, config.problem, key, value);
+  if (suggestions.max_steps && run.origin("max_steps") == "default")
+    apply_suggestion(targets, config.problem, "max_steps", static_cast<std::int64_t>(*suggestions.max_steps));
+
+  config.run.oracle = run.values.text("planner_model") == "oracle";
+  config.run.planner_model_origin = run.origin("planner_model");
+  config.run.max_steps = static_cast<int>(run.values.integer("max_steps"));
+  config.run.max_steps_origin = run.origin("max_steps");
+
+  check_requirements(config.solver, "solver", config.problem, config.belief);
+  check_requirements(config.belief, "belief", config.problem, config.belief);
+  if (config.rollout) check_requirements(*config.rollout, "rollout", config.problem, config.belief);
   return config;
 }
 

@@ -76,8 +76,12 @@ EvaluationGp::~EvaluationGp() = default;
 EvaluationGp::EvaluationGp(EvaluationGp&&) noexcept = default;
 
 void EvaluationGp::add(std::span<const Measurement> measurements) {
-  for (const auto& m : measurements)
-    posterior_->condition(point_of_location_.at(m.location), m.reading, gaussian_noise_variance(m));
+  thread_local std::vector<LinearTerm> terms;
+  for (const auto& m : measurements) {
+    terms.clear();
+    for (const auto& t : m.terms) terms.push_back({point_of_location_.at(static_cast<std::size_t>(t.location)), t.weight});
+    posterior_->condition(terms, m.reading, m.noise.gaussian_variance());
+  }
 }
 
 double EvaluationGp::trace_sigma() const { return posterior_->trace(); }

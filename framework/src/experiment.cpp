@@ -104,7 +104,8 @@ Experiment load_experiment(const std::filesystem::path& path) {
     if (!std::filesystem::exists(path)) throw UsageError(fmt::format("{}: no such file", path.string()));
     r.fail(e.source(), fmt::format("not valid TOML: {}", e.description()));
   }
-  r.only_keys(root, {"name", "description", "problem", "trials", "seed", "figures", "set", "grid", "configuration"},
+  r.only_keys(root,
+              {"name", "description", "problem", "trials", "seed", "figures", "score", "set", "grid", "configuration"},
               "the experiment");
   Experiment x;
   x.file = path;
@@ -124,6 +125,12 @@ Experiment load_experiment(const std::filesystem::path& path) {
     auto* b = figures->as_boolean();
     if (!b) r.fail(figures->source(), "'figures' must be true or false");
     x.figures = b->get();
+  }
+  if (const toml::node* score = root.get("score")) {
+    const std::string text = r.text(*score, "score");
+    if (text == "total") x.score = Score::total;
+    else if (text == "discounted") x.score = Score::discounted;
+    else r.fail(score->source(), fmt::format("'score' = \"{}\" is not allowed: expected \"total\" or \"discounted\"", text));
   }
   if (const toml::node* set = root.get("set")) x.settings = r.settings(*set, "set");
 
@@ -163,7 +170,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     c.line = r.line(node);
     c.name = r.text(r.need(*table, "name", "[[configuration]]"), "name");
     if (!names.insert(c.name).second) r.fail(node.source(), fmt::format("configuration name '{}' appears twice", c.name));
-    c.belief = r.text(r.need(*table, "belief", "[[configuration]]"), "belief");
+    if (const toml::node* belief = table->get("belief")) c.belief = r.text(*belief, "belief");
     c.solver = r.text(r.need(*table, "solver", "[[configuration]]"), "solver");
     if (const toml::node* set = table->get("set")) c.settings = r.settings(*set, "set");
     if (const toml::node* paper = table->get("paper")) {
@@ -252,6 +259,9 @@ std::string experiment_table(const Experiment& x, const std::vector<std::string>
   };
   std::map<std::pair<std::string, std::string>, Cell> results;  // (cell, label)
   std::set<std::string> seen;
+  // The score: as the file says, else by the problem's discount (from the first finished trial).
+  std::optional<Score> score = x.score;
+  double discount = 1.0;
   for (const auto& line : lines) {
     nlohmann::json j;
     try {
@@ -261,8 +271,15 @@ std::string experiment_table(const Experiment& x, const std::vector<std::string>
     }
     if (j.value("status", std::string()) != "ok") continue;
     if (!seen.insert(trial_key(line)).second) continue;
+    if (!score) {
+      discount = j.value("discount", 1.0);
+      score = default_score(discount);
+    } else if (j.contains("discount") && j.at("discount").is_number()) {
+      discount = j.at("discount").get<double>();
+    }
+    const char* key = *score == Score::discounted ? "discounted_reward" : "total_reward";
     Cell& c = results[{j.value("cell", std::string()), j.at("label").get<std::string>()}];
-    c.rewards.push_back(j.at("total_reward").is_number() ? j.at("total_reward").get<double>() : 0.0);
+    c.rewards.push_back(j.contains(key) && j.at(key).is_number() ? j.at(key).get<double>() : 0.0);
     c.failures += j.at("success").get<bool>() ? 0 : 1;
     c.planning += j.at("planning_ms_mean").is_number() ? j.at("planning_ms_mean").get<double>() : 0.0;
   }
@@ -328,7 +345,9 @@ std::string experiment_table(const Experiment& x, const std::vector<std::string>
   out.back() = '\n';
   bool any_paper = false;
   for (const auto& c : x.configurations) any_paper |= !c.paper.empty();
-  if (any_paper) out += "Cells: mean total reward ± standard error over the trials; [the paper's value]; best of the row in bold.\n";
+  out += fmt::format("Cells: mean {} ± standard error over the trials{}; best of the row in bold.\n",
+                     score_description(score.value_or(Score::total), discount),
+                     any_paper ? "; [the paper's value]" : "");
   return out;
 }
 

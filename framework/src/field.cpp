@@ -1,5 +1,6 @@
 #include "aippms/field.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -11,42 +12,89 @@ double Problem::observation_likelihood(const State&, Action, const State&, const
   throw Error(fmt::format("problem '{}' does not define an observation likelihood", name()));
 }
 
-ParamSpec planner_model_parameter() {
-  return ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
-                           "where the planner's simulated observations come from: belief = sampled from the belief "
-                           "(honest); oracle = the true world, as the reference code does (for comparison only)");
-}
-
 std::string Planner::tree_json() const {
   throw Error("this solver does not export its search tree");
 }
 
-double measurement_likelihood(const Measurement& m, double value) {
-  switch (m.model) {
-    case SensorModel::exact: return std::abs(m.reading - value) <= 1e-9 ? 1.0 : 0.0;
-    case SensorModel::gaussian: {
-      const double d = m.reading - value;
-      return std::exp(-0.5 * d * d / m.parameter) / std::sqrt(2.0 * M_PI * m.parameter);
-    }
-    case SensorModel::binary_flip: return (m.reading > 0.5) == (value > 0.5) ? m.parameter : 1.0 - m.parameter;
-  }
-  return 0.0;
+// ---- MeasurementTerms ----
+
+MeasurementTerms::MeasurementTerms(std::initializer_list<MeasurementTerm> terms) {
+  for (const auto& t : terms) push_back(t);
 }
 
-double gaussian_noise_variance(const Measurement& m) {
-  switch (m.model) {
-    case SensorModel::exact: return exact_noise_variance;
-    case SensorModel::gaussian: return m.parameter;
-    case SensorModel::binary_flip: return std::max(1.0 - m.parameter, exact_noise_variance);
+MeasurementTerms& MeasurementTerms::operator=(const MeasurementTerms& other) {
+  if (this == &other) return *this;
+  size_ = 0;
+  heap_.clear();
+  for (const auto& t : other) push_back(t);
+  return *this;
+}
+
+MeasurementTerms& MeasurementTerms::operator=(MeasurementTerms&& other) noexcept {
+  if (this == &other) return *this;
+  if (!other.heap_.empty()) {
+    heap_ = std::move(other.heap_);
+  } else {
+    heap_.clear();
+    std::copy(other.inline_, other.inline_ + other.size_, inline_);
+  }
+  size_ = other.size_;
+  other.size_ = 0;
+  other.heap_.clear();
+  return *this;
+}
+
+void MeasurementTerms::push_back(MeasurementTerm term) {
+  if (heap_.empty() && size_ < inline_capacity) {
+    inline_[size_++] = term;
+    return;
+  }
+  if (heap_.empty()) heap_.assign(inline_, inline_ + size_);
+  heap_.push_back(term);
+  ++size_;
+}
+
+bool MeasurementTerms::operator==(const MeasurementTerms& other) const {
+  return size_ == other.size_ && std::equal(begin(), end(), other.begin());
+}
+
+// ---- Measurements ----
+
+double SensorNoise::gaussian_variance() const {
+  switch (kind) {
+    case NoiseKind::exact: return exact_noise_variance;
+    case NoiseKind::gaussian: return variance;
+    case NoiseKind::problem: return std::max(variance, exact_noise_variance);
   }
   return exact_noise_variance;
+}
+
+double Measurement::value_of(std::span<const double> field) const {
+  double value = 0.0;
+  for (const auto& t : terms) value += t.weight * field[static_cast<std::size_t>(t.location)];
+  return value;
+}
+
+void check_measurement(const Measurement& m, int location_count, const std::string& plugin) {
+  if (m.terms.empty()) throw Error(fmt::format("{}: a measurement must have at least one (location, weight) term", plugin));
+  for (const auto& t : m.terms) {
+    if (t.location < 0 || t.location >= location_count)
+      throw Error(fmt::format("{}: a measurement term reads location {}, outside [0, {})", plugin, t.location,
+                              location_count));
+    if (!std::isfinite(t.weight))
+      throw Error(fmt::format("{}: a measurement term at location {} has a weight that is not finite", plugin, t.location));
+  }
+  if (!std::isfinite(m.reading)) throw Error(fmt::format("{}: a measurement reading is not finite", plugin));
+  if (!(m.noise.variance >= 0.0) || !std::isfinite(m.noise.variance))
+    throw Error(fmt::format("{}: a measurement's noise variance must be a finite number >= 0, got {}", plugin,
+                            m.noise.variance));
 }
 
 std::size_t FieldObservation::hash() const {
   std::size_t h = std::hash<int>{}(location);
   auto mix = [&h](std::size_t v) { h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2); };
   for (const auto& m : measurements) {
-    mix(std::hash<int>{}(m.location));
+    mix(std::hash<int>{}(m.location()));
     mix(std::hash<double>{}(m.reading));
   }
   return h;
@@ -54,14 +102,7 @@ std::size_t FieldObservation::hash() const {
 
 bool FieldObservation::equals(const Observation& other) const {
   const auto* o = dynamic_cast<const FieldObservation*>(&other);
-  if (!o || o->location != location || o->measurements.size() != measurements.size()) return false;
-  for (std::size_t i = 0; i < measurements.size(); ++i) {
-    const auto& a = measurements[i];
-    const auto& b = o->measurements[i];
-    if (a.location != b.location || a.reading != b.reading || a.model != b.model || a.parameter != b.parameter)
-      return false;
-  }
-  return true;
+  return o && o->location == location && o->measurements == measurements;
 }
 
 FieldProblem::FieldProblem(LocationGraph graph, int start, int goal, double budget, BudgetRule rule)
@@ -69,6 +110,31 @@ FieldProblem::FieldProblem(LocationGraph graph, int start, int goal, double budg
   if (start < 0 || start >= graph_.size() || goal < 0 || goal >= graph_.size())
     throw UsageError("the start and goal must be locations of the graph");
   goal_distances_ = graph_.distances_to(goal_);
+}
+
+double FieldProblem::sensor_likelihood(const Measurement& measurement, double) const {
+  throw Error(fmt::format("problem '{}' has a measurement of its own noise model (sensor {}) but defines no "
+                          "sensor_likelihood", name(), measurement.sensor));
+}
+
+double FieldProblem::reading_likelihood(const Measurement& m, double value) const {
+  switch (m.noise.kind) {
+    case NoiseKind::exact: return std::abs(m.reading - value) <= 1e-9 ? 1.0 : 0.0;
+    case NoiseKind::gaussian: {
+      const double d = m.reading - value;
+      if (!(m.noise.variance > 0.0)) return std::abs(d) <= 1e-9 ? 1.0 : 0.0;
+      return std::exp(-0.5 * d * d / m.noise.variance) / std::sqrt(2.0 * M_PI * m.noise.variance);
+    }
+    case NoiseKind::problem: return sensor_likelihood(m, value);
+  }
+  return 0.0;
+}
+
+double FieldProblem::measurements_likelihood(std::span<const Measurement> measurements,
+                                             std::span<const double> field) const {
+  double likelihood = 1.0;
+  for (const auto& m : measurements) likelihood *= reading_likelihood(m, m.value_of(field));
+  return likelihood;
 }
 
 AgentState FieldProblem::initial_agent() const {
@@ -119,9 +185,11 @@ std::unique_ptr<State> FieldBelief::sample(Rng& rng) const {
   return state;
 }
 
-std::shared_ptr<const Belief> FieldBelief::update(Action action, const Observation& observation) const {
+std::shared_ptr<const Belief> FieldBelief::update(Action action, const Observation& observation, Rng&) const {
   const auto& field_observation = as_field_observation(observation);
-  return conditioned(problem_->next_agent(agent_, action, field_observation), field_observation.measurements);
+  AgentState next = agent_;
+  problem_->advance(next, action, field_observation);
+  return conditioned(std::move(next), field_observation.measurements);
 }
 
 std::shared_ptr<const FieldProblem> require_field_problem(const std::shared_ptr<const Problem>& problem,

@@ -87,7 +87,8 @@ double GaussianProcessPrior::covariance_at(int i, int j) const {
 struct GaussianProcessPosterior::Row {
   Eigen::VectorXd values;  // one row of A = L^{-1} K_{M,Q}
   double alpha = 0.0;      // the matching entry of L^{-1} (y - m0)
-  int location = 0;        // the measurement itself, for compaction
+  int location = 0;        // the measurement itself, for compaction: a point reading's location, or
+  std::vector<LinearTerm> terms;  // the functional's terms (empty for a point reading)
   double value = 0.0;
   double noise_variance = 0.0;
   // Mutable only so that the destructor can unlink the chain; see ~Row.
@@ -111,9 +112,11 @@ constexpr double min_pivot_ratio = 1e-12;
 
 // d^2 = K(q,q) + s2 - |l|^2, with the posterior variance clamped at 0 first: rounding can make it slightly
 // negative after repeated exact measurements, and then the noise alone must carry the pivot.
-double pivot_squared(double prior_variance, double l_norm_sq, double noise_variance) {
+// `scale` is the kernel's signal variance: a functional's prior variance may be ~0 (the difference of
+// two nearly identical points), and the floor must not vanish with it.
+double pivot_squared(double prior_variance, double l_norm_sq, double noise_variance, double scale) {
   const double d_sq = std::max(prior_variance - l_norm_sq, 0.0) + noise_variance;
-  return std::max(d_sq, min_pivot_ratio * prior_variance);
+  return std::max(d_sq, min_pivot_ratio * std::max(prior_variance, scale));
 }
 
 void check_noise(double noise_variance) {
@@ -153,57 +156,132 @@ void GaussianProcessPosterior::unscaled_row(int query_index, Eigen::VectorXd& ou
 }
 
 void GaussianProcessPosterior::condition(int query_index, double value, double noise_variance) {
-  check_index(query_index);
+  const LinearTerm term{query_index, 1.0};
+  condition(std::span<const LinearTerm>(&term, 1), value, noise_variance);
+}
+
+void GaussianProcessPosterior::condition(std::span<const LinearTerm> terms, double value, double noise_variance) {
+  check_terms(terms);
   check_noise(noise_variance);
   if (!std::isfinite(value)) throw std::invalid_argument("GP measurement value must be finite");
-  append(query_index, value, noise_variance);
+  append(terms, value, noise_variance);
   compact_if_repetitive();
+}
+
+void GaussianProcessPosterior::check_terms(std::span<const LinearTerm> terms) const {
+  if (terms.empty()) throw std::invalid_argument("GP measurement needs at least one term");
+  for (const auto& t : terms) {
+    check_index(t.index);
+    if (!std::isfinite(t.weight)) throw std::invalid_argument("GP measurement weights must be finite");
+  }
+}
+
+namespace {
+bool is_point(std::span<const LinearTerm> terms) { return terms.size() == 1 && terms[0].weight == 1.0; }
+}  // namespace
+
+double GaussianProcessPosterior::unscaled_row(std::span<const LinearTerm> terms, Eigen::VectorXd& out,
+                                              double& l_norm_sq, double& l_dot_alpha) const {
+  if (is_point(terms)) {
+    // A point reading: exactly the arithmetic of the one-location row.
+    unscaled_row(terms[0].index, out, l_norm_sq, l_dot_alpha);
+    return prior_->variance_at(terms[0].index);
+  }
+  thread_local Eigen::VectorXd column;
+  out.setZero(prior_->size());
+  double prior_variance = 0.0;
+  for (const auto& a : terms) {
+    prior_->covariance_column(a.index, column);
+    out.noalias() += a.weight * column;
+    for (const auto& b : terms) prior_variance += a.weight * b.weight * column[b.index];
+  }
+  l_norm_sq = 0.0;
+  l_dot_alpha = 0.0;
+  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
+    double l = 0.0;
+    for (const auto& t : terms) l += t.weight * row->values[t.index];
+    out.noalias() -= l * row->values;
+    l_norm_sq += l * l;
+    l_dot_alpha += l * row->alpha;
+  }
+  return prior_variance;
 }
 
 void GaussianProcessPosterior::compact_if_repetitive() {
   if (measurement_count_ < 8) return;
   const int n = prior_->size();
+  // A functional's key: a point reading's location (>= 0), or -(k + 1) for the k-th distinct multi-term
+  // functional (compared term by term; footprints are few and short).
   thread_local std::vector<double> precision, weighted;
-  thread_local std::vector<int> order;
-  precision.assign(n, 0.0);
-  order.clear();
+  thread_local std::vector<int> order, seen;
+  thread_local std::vector<const Row*> functionals;  // the k-th distinct multi-term functional's first row
+  auto key_of = [&](const Row& row) {
+    if (row.terms.empty()) return row.location;
+    for (std::size_t k = 0; k < functionals.size(); ++k)
+      if (functionals[k]->terms == row.terms) return -static_cast<int>(k) - 1;
+    functionals.push_back(&row);
+    return -static_cast<int>(functionals.size());
+  };
+  auto slot = [n](int key) { return key >= 0 ? key : n - key - 1; };
+  functionals.clear();
+  seen.assign(n, 0);
+  int distinct = 0;
   for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
-    if (precision[row->location] == 0.0) order.push_back(row->location);
-    precision[row->location] = 1.0;
+    const int key = key_of(*row);
+    if (key >= 0) {
+      if (!seen[key]) ++distinct;
+      seen[key] = 1;
+    }
   }
-  if (2 * static_cast<int>(order.size()) > measurement_count_) return;
-  // Oldest first, so the rebuilt rows come in the order the locations were first measured.
+  distinct += static_cast<int>(functionals.size());
+  if (2 * distinct > measurement_count_) return;
+  // Oldest first, so the rebuilt rows come in the order the functionals were first measured.
   std::vector<const Row*> rows;
   rows.reserve(measurement_count_);
   for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) rows.push_back(row);
-  precision.assign(n, 0.0);
-  weighted.assign(n, 0.0);
+  functionals.clear();
+  precision.assign(n + rows.size(), 0.0);
+  weighted.assign(n + rows.size(), 0.0);
   order.clear();
+  std::vector<const Row*> first_row(n + rows.size(), nullptr);
   for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
     const Row& row = **it;
+    const int s = slot(key_of(row));
     // A zero noise (allowed) would make the precision infinite; a floor far below the 1e-9 jitter keeps
     // it an ordinary, dominant weight.
     const double p = 1.0 / std::max(row.noise_variance, 1e-15);
-    if (precision[row.location] == 0.0) order.push_back(row.location);
-    precision[row.location] += p;
-    weighted[row.location] += p * row.value;
+    if (precision[s] == 0.0) {
+      order.push_back(s);
+      first_row[s] = &row;
+    }
+    precision[s] += p;
+    weighted[s] += p * row.value;
   }
   GaussianProcessPosterior rebuilt(prior_);
-  for (int location : order) rebuilt.append(location, weighted[location] / precision[location], 1.0 / precision[location]);
+  for (int s : order) {
+    const Row& row = *first_row[s];
+    const LinearTerm point{row.location, 1.0};
+    const std::span<const LinearTerm> terms =
+        row.terms.empty() ? std::span<const LinearTerm>(&point, 1) : std::span<const LinearTerm>(row.terms);
+    rebuilt.append(terms, weighted[s] / precision[s], 1.0 / precision[s]);
+  }
   *this = std::move(rebuilt);
 }
 
-void GaussianProcessPosterior::append(int query_index, double value, double noise_variance) {
-
+void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double value, double noise_variance) {
   // The new row is computed in place in its final storage: one node, no temporaries.
   auto row = std::make_shared<Row>();
   double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  unscaled_row(query_index, row->values, l_norm_sq, l_dot_alpha);
-  const double prior_variance = prior_->variance_at(query_index);
-  const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance));
+  const double prior_variance = unscaled_row(terms, row->values, l_norm_sq, l_dot_alpha);
+  double weight_sum = 0.0;
+  for (const auto& t : terms) weight_sum += t.weight;
+  const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance));
   row->values /= d;
-  row->alpha = (value - prior_->prior_mean() - l_dot_alpha) / d;
-  row->location = query_index;
+  // The prior mean of the functional is m0 * sum(w) (a constant prior mean).
+  const double prior_mean = is_point(terms) ? prior_->prior_mean() : prior_->prior_mean() * weight_sum;
+  row->alpha = (value - prior_mean - l_dot_alpha) / d;
+  row->location = terms[0].index;
+  if (!is_point(terms)) row->terms.assign(terms.begin(), terms.end());
   row->value = value;
   row->noise_variance = noise_variance;
 
@@ -225,15 +303,19 @@ GaussianProcessPosterior GaussianProcessPosterior::conditioned(int query_index, 
 }
 
 double GaussianProcessPosterior::trace_reduction(int query_index, double noise_variance) const {
-  check_index(query_index);
+  const LinearTerm term{query_index, 1.0};
+  return trace_reduction(std::span<const LinearTerm>(&term, 1), noise_variance);
+}
+
+double GaussianProcessPosterior::trace_reduction(std::span<const LinearTerm> terms, double noise_variance) const {
+  check_terms(terms);
   check_noise(noise_variance);
   // Per-thread scratch: planners call this for every candidate action, and a const posterior may be
   // shared between threads.
   thread_local Eigen::VectorXd scratch;
   double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  unscaled_row(query_index, scratch, l_norm_sq, l_dot_alpha);
-  const double prior_variance = prior_->variance_at(query_index);
-  const double d_sq = pivot_squared(prior_variance, l_norm_sq, noise_variance);
+  const double prior_variance = unscaled_row(terms, scratch, l_norm_sq, l_dot_alpha);
+  const double d_sq = pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance);
   // The same clamped update condition() applies, so the two agree to rounding.
   return (variances_ - (variances_ - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
 }

@@ -14,7 +14,7 @@ double rollout_return(const Problem& problem, const RolloutPolicy& policy, State
     value += weight * problem.step(state, action, rng, observation);
     weight *= discount;
     if (belief && i + 1 < steps) {  // the last step's belief would never be read
-      current = belief->update(action, observation);
+      current = belief->update(action, observation, rng);
       belief = current.get();
     }
   }

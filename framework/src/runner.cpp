@@ -7,6 +7,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <tuple>
 
 #include "aippms/error.hpp"
 #include "aippms/plugin.hpp"
@@ -75,42 +76,80 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   params["solver"] = to_json(config.solver);
   if (config.rollout) params["rollout"] = to_json(*config.rollout);
   line["params"] = params;
+  nlohmann::json origins;  // where each resolved value came from, when not the default
+  for (const Component* c : config.selected())
+    for (const auto& [key, origin] : c->origins)
+      if (origin != "default") origins[c->name() + "." + key] = origin;
+  if (!origins.is_null()) line["origins"] = origins;
   line["planner_model"] = result.oracle ? "oracle" : "belief";
   line["seed"] = job.seed;
   line["trial"] = job.trial;
   line["status"] = result.status;
   if (result.status != "ok") line["error"] = result.error;
+  line["max_steps"] = config.run.max_steps;
   line["total_reward"] = number(result.total_reward);
+  line["discounted_reward"] = number(result.discounted_reward);
+  line["discount"] = number(result.discount);
   line["success"] = result.success;
+  if (result.truncated) line["truncated"] = true;
   if (!result.failure.empty()) line["failure"] = result.failure;
   line["steps"] = result.steps.size();
   line["planning_ms_mean"] = number(result.planning_ms_mean());
-  nlohmann::json actions = nlohmann::json::array(), locations = nlohmann::json::array(),
-                 rewards = nlohmann::json::array(), planning = nlohmann::json::array(),
-                 spent = nlohmann::json::array(), trace = nlohmann::json::array({number(result.initial_trace_sigma)}),
-                 rmse = nlohmann::json::array({number(result.initial_rmse)}), iterations = nlohmann::json::array();
+  nlohmann::json actions = nlohmann::json::array(), rewards = nlohmann::json::array(),
+                 planning = nlohmann::json::array(), iterations = nlohmann::json::array();
   for (const auto& s : result.steps) {
     actions.push_back(s.action_name);
-    locations.push_back(s.location);
     rewards.push_back(number(s.reward));
     planning.push_back(number(s.planning_ms));
-    spent.push_back(number(s.spent));
-    trace.push_back(number(s.trace_sigma));
-    rmse.push_back(number(s.rmse));
     iterations.push_back(s.statistics.iterations);
   }
   line["actions"] = actions;
-  line["locations"] = locations;
   line["rewards"] = rewards;
-  line["spent"] = spent;
   line["planning_ms"] = planning;
   line["iterations"] = iterations;
-  // trace_sigma and rmse have one more entry than the steps: the value before the first step.
-  line["trace_sigma"] = trace;
-  line["rmse"] = rmse;
+  if (result.field) {
+    // Field problems only: where the agent went, what it spent, and the evaluation GP along the way.
+    nlohmann::json locations = nlohmann::json::array(), spent = nlohmann::json::array(),
+                   trace = nlohmann::json::array({number(result.initial_trace_sigma)}),
+                   rmse = nlohmann::json::array({number(result.initial_rmse)});
+    for (const auto& s : result.steps) {
+      locations.push_back(s.location);
+      spent.push_back(number(s.spent));
+      trace.push_back(number(s.trace_sigma));
+      rmse.push_back(number(s.rmse));
+    }
+    line["locations"] = locations;
+    line["spent"] = spent;
+    // trace_sigma and rmse have one more entry than the steps: the value before the first step.
+    line["trace_sigma"] = trace;
+    line["rmse"] = rmse;
+  }
   line["version"] = AIPPMS_VERSION_STRING;
   line["abi"] = AIPPMS_ABI_TAG;
   return line.dump();
+}
+
+namespace {
+std::pair<double, double> mean_and_standard_error(const std::vector<double>& values) {
+  const double n = static_cast<double>(values.size());
+  if (values.empty()) return {0.0, 0.0};
+  double sum = 0;
+  for (double v : values) sum += v;
+  const double mean = sum / n;
+  double squares = 0;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  return {mean, values.size() > 1 ? std::sqrt(squares / (n - 1)) / std::sqrt(n) : 0.0};
+}
+}  // namespace
+
+Score default_score(double discount) { return discount < 1.0 ? Score::discounted : Score::total; }
+const char* to_string(Score score) { return score == Score::discounted ? "discounted" : "total"; }
+std::string score_description(Score score, double discount) {
+  return score == Score::discounted ? fmt::format("discounted return (gamma {:g})", discount) : "sum of rewards";
+}
+std::pair<double, double> score_of(const Summary& s, Score score) {
+  if (score == Score::discounted) return {s.discounted_mean, s.discounted_standard_error};
+  return {s.reward_mean, s.reward_standard_error};
 }
 
 std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vector<TrialResult>& results) {
@@ -127,7 +166,7 @@ std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vec
   }
   for (std::size_t k = 0; k < out.size(); ++k) {
     Summary& s = out[k];
-    std::vector<double> rewards;
+    std::vector<double> rewards, discounted;
     double successes = 0, steps = 0, planning = 0;
     for (std::size_t i : members[k]) {
       const auto& r = results[i];
@@ -136,8 +175,10 @@ std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vec
         ++s.errors;
         continue;
       }
+      if (s.trials == 0) s.discount = r.discount;
       ++s.trials;
       rewards.push_back(r.total_reward);
+      discounted.push_back(r.discounted_reward);
       successes += r.success ? 1 : 0;
       s.failures += r.success ? 0 : 1;
       steps += static_cast<double>(r.steps.size());
@@ -145,12 +186,8 @@ std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vec
     }
     if (s.trials == 0) continue;
     const double n = s.trials;
-    double sum = 0;
-    for (double r : rewards) sum += r;
-    s.reward_mean = sum / n;
-    double squares = 0;
-    for (double r : rewards) squares += (r - s.reward_mean) * (r - s.reward_mean);
-    s.reward_standard_error = s.trials > 1 ? std::sqrt(squares / (n - 1)) / std::sqrt(n) : 0.0;
+    std::tie(s.reward_mean, s.reward_standard_error) = mean_and_standard_error(rewards);
+    std::tie(s.discounted_mean, s.discounted_standard_error) = mean_and_standard_error(discounted);
     s.success_rate = successes / n;
     s.steps_mean = steps / n;
     s.planning_ms_mean = planning / n;
@@ -169,6 +206,9 @@ std::string summary_json(const std::vector<Summary>& summaries) {
                    {"mission_failures", s.failures},
                    {"total_reward_mean", s.reward_mean},
                    {"total_reward_standard_error", s.reward_standard_error},
+                   {"discounted_reward_mean", s.discounted_mean},
+                   {"discounted_reward_standard_error", s.discounted_standard_error},
+                   {"discount", s.discount},
                    {"success_rate", s.success_rate},
                    {"steps_mean", s.steps_mean},
                    {"planning_ms_mean", s.planning_ms_mean}});
@@ -176,13 +216,17 @@ std::string summary_json(const std::vector<Summary>& summaries) {
   return all.dump(2);
 }
 
-std::string summary_table(const std::vector<Summary>& summaries) {
-  std::string out = fmt::format("{:<36} {:>6} {:>18} {:>8} {:>7} {:>11}\n", "configuration", "trials", "reward (± s.e.)",
-                                "success", "steps", "ms/step");
+std::string summary_table(const std::vector<Summary>& summaries, std::optional<Score> score) {
+  const double discount = summaries.empty() ? 1.0 : summaries.front().discount;
+  const Score shown = score.value_or(default_score(discount));
+  std::string out = fmt::format("{:<36} {:>6} {:>18} {:>8} {:>7} {:>11}\n", "configuration", "trials",
+                                shown == Score::discounted ? "discounted (± s.e.)" : "reward (± s.e.)", "success",
+                                "steps", "ms/step");
   for (const auto& s : summaries) {
+    const auto [mean, standard_error] = score_of(s, shown);
     out += fmt::format("{:<36} {:>6} {:>18} {:>7.0f}% {:>7.1f} {:>11.3f}", s.label, s.trials,
-                       fmt::format("{:.2f} ± {:.2f}", s.reward_mean, s.reward_standard_error), 100.0 * s.success_rate,
-                       s.steps_mean, s.planning_ms_mean);
+                       fmt::format("{:.2f} ± {:.2f}", mean, standard_error), 100.0 * s.success_rate, s.steps_mean,
+                       s.planning_ms_mean);
     if (s.errors) out += fmt::format("   ({} trials failed with an error; see trials.jsonl)", s.errors);
     out += "\n";
   }

@@ -21,11 +21,6 @@ double TrialResult::planning_ms_mean() const {
 
 namespace {
 
-bool is_oracle(const RunConfiguration& config) {
-  const auto& values = config.problem.values;
-  return values.has("planner_model") && values.text("planner_model") == "oracle";
-}
-
 // The fine grid of the evaluation GP: the locations' bounding box at EvaluationGp's default spacing, with
 // the same rounding as its constructor (checked against point_count()).
 void describe_grid(const FieldProblem& problem, const EvaluationGp& evaluation, FinalField& out) {
@@ -62,14 +57,17 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
   auto solver = make_solver(config.solver);
 
   Rng world_rng(derive_seed(root_seed, trial, SeedStream::world));
+  Rng belief_rng(derive_seed(root_seed, trial, SeedStream::belief));
   std::unique_ptr<State> world =
       call_plugin(problem_name, "initial_state", [&] { return problem->initial_state(world_rng); });
   std::shared_ptr<const Belief> belief =
-      call_plugin(belief_name, "initial_belief", [&] { return belief_model->initial_belief(problem); });
+      call_plugin(belief_name, "initial_belief", [&] { return belief_model->initial_belief(problem, belief_rng); });
+  result.discount = problem->discount();
   PlanningContext context{problem, belief_model, rollout, derive_seed(root_seed, trial, SeedStream::planner)};
   std::unique_ptr<Planner> planner = call_plugin(solver_name, "planner", [&] { return solver->planner(context); });
 
   const auto* field_problem = dynamic_cast<const FieldProblem*>(problem.get());
+  result.field = field_problem != nullptr;
   std::optional<EvaluationGp> evaluation;
   if (field_problem) {
     evaluation.emplace(*field_problem);
@@ -80,6 +78,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       describe_grid(*field_problem, *evaluation, *result.final_field);
       result.final_field->landmarks = call_plugin(problem_name, "landmarks",
                                                    [&] { return field_problem->landmarks(as_field_state(*world)); });
+      result.final_field->shows_mean = field_problem->figure_shows_mean();
     }
   }
 
@@ -93,9 +92,12 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
   std::unique_ptr<Observation> observation = problem->make_observation();
   std::vector<Action> feasible;
   const State* oracle_world = result.oracle ? world.get() : nullptr;
+  double weight = 1.0;  // discount^t
   while (!problem->is_terminal(*world)) {
-    if (static_cast<int>(result.steps.size()) >= options.max_steps)
-      throw Error(fmt::format("the episode did not end within {} steps", options.max_steps));
+    if (static_cast<int>(result.steps.size()) >= config.run.max_steps) {
+      result.truncated = true;
+      break;
+    }
     const auto start = std::chrono::steady_clock::now();
     const Plan plan = call_plugin(solver_name, "plan", [&] { return planner->plan(*belief, oracle_world); });
     const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -114,11 +116,25 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     step.planning_ms = planning_ms;
     step.statistics = plan.statistics;
     step.reward = call_plugin(problem_name, "step", [&] { return problem->step(*world, plan.action, world_rng, *observation); });
-    belief = call_plugin(belief_name, "update", [&] { return belief->update(plan.action, *observation); });
+    if (field_problem) {
+      // The core checks what it can of the problem's readings before any belief sees them.
+      for (const auto& m : as_field_observation(*observation).measurements)
+        check_measurement(m, field_problem->graph().size(), problem_name);
+    }
+    belief = call_plugin(belief_name, "update", [&] { return belief->update(plan.action, *observation, belief_rng); });
     result.total_reward += step.reward;
+    result.discounted_reward += weight * step.reward;
+    weight *= result.discount;
     if (field_problem) {
       const auto& state = as_field_state(*world);
       evaluation->add(as_field_observation(*observation).measurements);
+      if (result.final_field) {
+        if (auto mark = field_problem->action_mark(plan.action)) {
+          const std::pair<int, std::string> entry{state.agent.location, *mark};
+          auto& marks = result.final_field->action_marks;
+          if (std::find(marks.begin(), marks.end(), entry) == marks.end()) marks.push_back(entry);
+        }
+      }
       step.location = state.agent.location;
       step.spent = state.agent.spent;
       step.trace_sigma = evaluation->trace_sigma();
@@ -134,8 +150,10 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     if (!result.success)
       result.failure = agent.location != field_problem->goal() ? "ended away from the goal" : "over budget";
   } else {
-    result.success = true;
+    result.success = true;  // a generic POMDP has no mission to fail; its score is its return
   }
+  if (result.truncated && result.failure.empty() && field_problem) result.failure = "stopped at max_steps";
+  if (result.truncated && field_problem) result.success = false;
 }
 
 }  // namespace
@@ -144,7 +162,7 @@ TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, i
   TrialResult result;
   result.seed = root_seed;
   result.trial = trial;
-  result.oracle = is_oracle(config);
+  result.oracle = config.run.oracle;
   try {
     play(config, root_seed, trial, options, result);
   } catch (const std::exception& e) {

@@ -1,13 +1,20 @@
 // `discrete`: the discrete-per-cell field belief (Choudhury-style; what POMCP and POMCP-GCB use).
 //
 // Every location holds an independent probability vector over problem.value_support(location), uniform at
-// the start; a location whose support has a single value is known and holds no vector. A measurement at
-// location c updates c alone:
-//   exact        collapses c onto the support value nearest the reading (the nearest one even when none
-//                is within 1e-6 of it: the reading is the truth, the support only rounds it);
-//   gaussian,    multiplies c's weights by the likelihood of the reading under each support value and
-//   binary_flip  renormalises c. (The reference code renormalised the previously updated cell instead of
-//                c, a quirk we fix: here the cell that was multiplied is the cell that is renormalised.)
+// the start; a location whose support has a single value is known and holds no vector. A point reading
+// of location c (one term, weight w) updates c alone, by the reading's noise model:
+//   exact        collapses c onto the support value v whose w v is nearest the reading (the nearest one
+//                even when none is within 1e-6 of it: the reading is the truth, the support only rounds it);
+//   gaussian     multiplies c's weights by the Gaussian likelihood of the reading under each w v and
+//                renormalises c;
+//   problem      the same with the problem's own likelihood, FieldProblem::reading_likelihood (ISRS's
+//                binary reading). (The reference code renormalised the previously updated cell instead
+//                of c, a quirk we fix: here the cell that was multiplied is the cell that is renormalised.)
+// A footprint (several terms) couples its cells, which an independent-per-cell belief cannot hold; each
+// cell c it covers gets its exact marginal posterior under a Gaussian view of the rest of the footprint:
+// the reading given c = v is  w_c v + sum_{j != c} w_j mean_j  with the noise variance plus
+// sum_{j != c} w_j^2 var_j (for a problem-defined likelihood: evaluated at that mean). All covered cells are
+// updated from the weights before the reading (assumed density filtering, one reading at a time).
 // A reading that every value of c's support makes impossible (all weights 0 after the product, e.g. a
 // binary flip with p = 1 contradicting a known rock) leaves c unchanged: it says nothing this belief
 // can represent, and collapsing onto an arbitrary value would be worse than ignoring it. Gaussian
@@ -19,6 +26,7 @@
 // incrementally (the updated cells' old variance out, the new one in). The layout (which location's
 // weights live where, the support values) is built once per problem and shared by every belief.
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -70,14 +78,30 @@ double cell_variance(const double* w, const double* v, int k) {
   return variance;
 }
 
-// Applies one measurement to one cell's weights (w, over values v, k of them) in place.
-void update_cell(const Measurement& m, double* w, const double* v, int k) {
-  const bool exact = m.model == aippms::SensorModel::exact ||
-                     (m.model == aippms::SensorModel::gaussian && !(m.parameter > 0.0));  // variance 0: exact
+// How a reading weighs a cell's values. A point reading of the cell (one term) is exact Bayes; a term of
+// a footprint sees the rest of the footprint through its mean and variance (see the header comment).
+struct CellEvidence {
+  const Measurement* measurement;
+  const FieldProblem* problem;
+  double weight;         // the cell's total weight in the functional
+  double rest_mean;      // sum of the other terms' weight * mean
+  double rest_variance;  // sum of the other terms' weight^2 * variance
+};
+
+// Applies one reading to one cell's weights (w, over values v, k of them) in place.
+void update_cell(const CellEvidence& e, double* w, const double* v, int k) {
+  const Measurement& m = *e.measurement;
+  const aippms::NoiseKind kind = m.noise.kind;
+  const double gaussian_variance =
+      kind == aippms::NoiseKind::gaussian ? m.noise.variance + e.rest_variance : e.rest_variance;
+  const bool exact = (kind == aippms::NoiseKind::exact || kind == aippms::NoiseKind::gaussian) &&
+                     !(gaussian_variance > 0.0);  // variance 0: exact
   if (exact) {
+    // The value nearest the reading (the reading is the truth, the support only rounds it).
     int nearest = 0;
+    auto predicted = [&](int j) { return e.weight * v[j] + e.rest_mean; };
     for (int j = 1; j < k; ++j)
-      if (std::abs(v[j] - m.reading) < std::abs(v[nearest] - m.reading)) nearest = j;
+      if (std::abs(predicted(j) - m.reading) < std::abs(predicted(nearest) - m.reading)) nearest = j;
     std::fill(w, w + k, 0.0);
     w[nearest] = 1.0;
     return;
@@ -90,17 +114,20 @@ void update_cell(const Measurement& m, double* w, const double* v, int k) {
     heap.resize(static_cast<std::size_t>(k));
     p = heap.data();
   }
-  if (m.model == aippms::SensorModel::gaussian) {
-    // exp(-(o - v)^2 / (2 s2)) relative to its largest value over the values still possible.
+  if (kind != aippms::NoiseKind::problem) {
+    // exp(-(o - x_j)^2 / (2 s2)) relative to its largest value over the values still possible (the
+    // normalisation cancels the factor, and a reading far from every value cannot underflow to zero).
     double closest = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < k; ++j)
-      if (w[j] > 0.0) closest = std::min(closest, (m.reading - v[j]) * (m.reading - v[j]));
     for (int j = 0; j < k; ++j) {
-      const double d2 = (m.reading - v[j]) * (m.reading - v[j]);
-      p[j] = w[j] * std::exp(-0.5 * (d2 - closest) / m.parameter);
+      const double d = m.reading - (e.weight * v[j] + e.rest_mean);
+      if (w[j] > 0.0) closest = std::min(closest, d * d);
+    }
+    for (int j = 0; j < k; ++j) {
+      const double d = m.reading - (e.weight * v[j] + e.rest_mean);
+      p[j] = w[j] * std::exp(-0.5 * (d * d - closest) / gaussian_variance);
     }
   } else {
-    for (int j = 0; j < k; ++j) p[j] = w[j] * aippms::measurement_likelihood(m, v[j]);
+    for (int j = 0; j < k; ++j) p[j] = w[j] * e.problem->reading_likelihood(m, e.weight * v[j] + e.rest_mean);
   }
   double total = 0.0;
   for (int j = 0; j < k; ++j) total += p[j];
@@ -169,13 +196,64 @@ class DiscreteBelief final : public FieldBelief {
   void apply(const Measurement& m) {
     if (!std::isfinite(m.reading))
       throw std::invalid_argument(fmt::format("{}: measurement reading must be finite", plugin_name));
-    const Layout::Cell& c = cell(m.location);
-    if (c.offset < 0) return;  // known: nothing to learn
+    if (m.terms.size() == 1) {
+      const Layout::Cell& c = cell(m.terms[0].location);
+      if (c.offset < 0) return;  // known: nothing to learn
+      update(c, CellEvidence{&m, &problem(), m.terms[0].weight, 0.0, 0.0});
+      return;
+    }
+    // A footprint: every uncertain cell it covers is updated from the weights before this reading.
+    thread_local std::vector<std::pair<int, double>> cells;  // (location, total weight), distinct
+    cells.clear();
+    for (const auto& t : m.terms) {
+      auto it = std::find_if(cells.begin(), cells.end(), [&](const auto& c) { return c.first == t.location; });
+      if (it == cells.end()) cells.emplace_back(t.location, t.weight);
+      else it->second += t.weight;
+    }
+    thread_local std::vector<double> means, variances;
+    means.resize(cells.size());
+    variances.resize(cells.size());
+    double total_mean = 0.0, total_variance = 0.0;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      means[i] = cells[i].second * mean(cells[i].first);
+      variances[i] = cells[i].second * cells[i].second * variance(cells[i].first);
+      total_mean += means[i];
+      total_variance += variances[i];
+    }
+    thread_local std::vector<double> updated;
+    updated.clear();
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const Layout::Cell& c = cell(cells[i].first);
+      if (c.offset < 0) continue;
+      const std::size_t first = updated.size();
+      updated.insert(updated.end(), &weights_[c.offset], &weights_[c.offset] + c.size);
+      update_cell(CellEvidence{&m, &problem(), cells[i].second, total_mean - means[i],
+                               std::max(total_variance - variances[i], 0.0)},
+                  &updated[first], &layout_->values[c.offset], c.size);
+    }
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const Layout::Cell& c = cell(cells[i].first);
+      if (c.offset < 0) continue;
+      replace(c, &updated[next]);
+      next += static_cast<std::size_t>(c.size);
+    }
+  }
+
+  void update(const Layout::Cell& c, const CellEvidence& evidence) {
     double* w = &weights_[c.offset];
     const double* v = &layout_->values[c.offset];
     const double before = cell_variance(w, v, c.size);
-    update_cell(m, w, v, c.size);
+    update_cell(evidence, w, v, c.size);
     // Rounding could take the running sum a hair below 0 once every cell is known.
+    total_ = std::max(total_ + cell_variance(w, v, c.size) - before, 0.0);
+  }
+
+  void replace(const Layout::Cell& c, const double* weights) {
+    double* w = &weights_[c.offset];
+    const double* v = &layout_->values[c.offset];
+    const double before = cell_variance(w, v, c.size);
+    std::copy(weights, weights + c.size, w);
     total_ = std::max(total_ + cell_variance(w, v, c.size) - before, 0.0);
   }
 
@@ -213,7 +291,8 @@ std::shared_ptr<const Layout> build_layout(const FieldProblem& problem) {
 
 class DiscreteBeliefModel final : public aippms::BeliefModel {
  public:
-  std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem) const override {
+  std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
+                                                      aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
     auto layout = layout_for(field);
     return std::make_shared<DiscreteBelief>(field, field->initial_agent(), layout, layout->initial,
@@ -247,6 +326,8 @@ aippms::PluginDescriptor describe() {
   d.kind = aippms::PluginKind::belief;
   d.name = plugin_name;
   d.summary = "discrete belief: an independent distribution over each location's value support (Bayes per cell)";
+  d.field_belief = true;
+  d.requirements.field_problem = true;
   d.create_belief = [](const aippms::ParamValues&) { return std::make_shared<DiscreteBeliefModel>(); };
   return d;
 }

@@ -180,7 +180,7 @@ inline double information_gain(const FieldProblem& problem, const FieldBelief& b
   state.field.assign(static_cast<std::size_t>(n), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < k; ++i) state.field[static_cast<std::size_t>(scratch.locations[i])] = scratch.values[i];
   problem.step(state, action, rng, scratch.observation);
-  const std::shared_ptr<const Belief> next_pointer = belief.update(action, scratch.observation);
+  const std::shared_ptr<const Belief> next_pointer = belief.update(action, scratch.observation, rng);
   const FieldBelief& next = as_field_belief(*next_pointer);
 
   if (!summary.discrete) return average_max_probability(problem, next) - summary.average_max;

@@ -1,9 +1,10 @@
 // `gp`: the Gaussian-process field belief (the paper's belief for MCTS-DPW).
 //
 // The field is a GP over the location graph's vertices: query point i is vertex i at
-// problem.graph().coordinates(i). Every measurement enters as a Gaussian observation of the field at its
-// location, with the noise variance that aippms::gaussian_noise_variance assigns to its sensor model
-// (Gaussian: as is; exact: the 1e-9 jitter; binary flip with probability p: 1 - p, the paper's ISRS mapping).
+// problem.graph().coordinates(i). Every measurement is a linear functional of the field (a point reading,
+// or a footprint's weighted average) and enters exactly, with the noise variance its SensorNoise gives
+// a GP (Gaussian: as is; exact: the 1e-9 jitter; a problem's own sensor: the Gaussian approximation the
+// problem declares, such as ISRS's 1 - p for a binary reading that is right with probability p).
 //
 // The prior (kernel, length scale, constant mean) is the problem's suggested_gp_prior() unless the
 // parameters override it. It is built once per problem instance and shared by every belief of a trial;
@@ -17,6 +18,7 @@
 #include <span>
 #include <string>
 #include <utility>
+#include <vector>
 #include <variant>
 
 #include <Eigen/Core>
@@ -57,8 +59,12 @@ class GpBelief final : public FieldBelief {
     // The child starts as a copy of this posterior (shares the rows) and is conditioned in place in its
     // final storage; this belief is left as it was.
     auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
-    for (const Measurement& m : measurements)
-      child->posterior_.condition(m.location, m.reading, aippms::gaussian_noise_variance(m));
+    thread_local std::vector<aippms::LinearTerm> terms;
+    for (const Measurement& m : measurements) {
+      terms.clear();
+      for (const auto& t : m.terms) terms.push_back({t.location, t.weight});
+      child->posterior_.condition(terms, m.reading, m.noise.gaussian_variance());
+    }
     return child;
   }
 
@@ -108,7 +114,8 @@ class GpBeliefModel final : public aippms::BeliefModel {
  public:
   explicit GpBeliefModel(GpSettings settings) : settings_(settings) {}
 
-  std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem) const override {
+  std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
+                                                      aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
     GaussianProcessPosterior posterior(prior_for(field));
     return std::make_shared<GpBelief>(field, field->initial_agent(), std::move(posterior));
@@ -184,6 +191,8 @@ aippms::PluginDescriptor describe() {
                         true),
       problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", false),
   };
+  d.field_belief = true;
+  d.requirements.field_problem = true;
   d.create_belief = [](const aippms::ParamValues& values) {
     return std::make_shared<GpBeliefModel>(read_settings(values));
   };

@@ -58,6 +58,8 @@ constexpr double bad_reward = -10.0;
 // A value sampled from a belief between these thresholds means "no rock there" (spec/problems.md).
 constexpr double good_threshold = 0.6;
 constexpr double bad_threshold = 0.4;
+// Sensor ids (Measurement::sensor): the near and far sensors are 0 and 1; entering a rock cell reads it.
+constexpr int entry_sensor = 2;
 constexpr double no_rock_value = 0.5;
 
 // What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
@@ -153,16 +155,14 @@ class IsrsProblem final : public aippms::FieldProblem {
   double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
     auto& s = aippms::as_field_state(state);
     auto& o = aippms::as_field_observation(observation);
-    auto& agent = s.agent;
-    agent.steps += 1;
+    const int here = s.agent.location;
     if (is_sense(action)) {
       const int sensor = action - sense_near;
-      agent.spent += cost_[sensor];
-      o.location = agent.location;
+      o.location = here;
       o.measurements.resize(rocks_.size());  // no allocation once the observation has held a sensing reading
       for (std::size_t i = 0; i < rocks_.size(); ++i) {
         const int cell = rocks_[i];
-        const double p = accuracy(agent.location, sensor, i);
+        const double p = accuracy(here, sensor, i);
         const double u = rng.uniform();
         double reading;
         switch (rock_state(s.field[cell])) {
@@ -170,26 +170,34 @@ class IsrsProblem final : public aippms::FieldProblem {
           case Rock::bad: reading = u < p ? 0.0 : 1.0; break;
           default: reading = u < 0.5 ? 1.0 : 0.0; break;  // no rock there: a fair coin
         }
-        o.measurements[i] = {cell, reading, aippms::SensorModel::binary_flip, p};
+        o.measurements[i] = aippms::Measurement::point(cell, reading, binary_noise(p), sensor);
       }
+      advance(s.agent, action, o);
       return 0.0;
     }
-    const int next = next_location(agent.location, action);
-    agent.spent += move_cost;
-    agent.location = next;
-    if (next != start()) agent.left_start = true;
+    const int next = next_location(here, action);
     o.location = next;
+    double reward = 0.0;
     if (rock_index_[next] < 0) {
       o.measurements.clear();
-      return 0.0;
+    } else {
+      // Entering a rock cell: the rock is sampled and is bad from now on, which the observation says.
+      o.measurements.resize(1);
+      o.measurements[0] = aippms::Measurement::point(next, 0.0, aippms::SensorNoise::exact(), entry_sensor);
+      double& value = s.field[next];
+      const Rock rock = rock_state(value);
+      value = 0.0;
+      reward = rock == Rock::good ? good_reward : rock == Rock::bad ? bad_reward : 0.0;
     }
-    // Entering a rock cell: the rock is sampled and is bad from now on, which the observation says.
-    o.measurements.resize(1);
-    o.measurements[0] = {next, 0.0, aippms::SensorModel::exact, 0.0};
-    double& value = s.field[next];
-    const Rock rock = rock_state(value);
-    value = 0.0;
-    return rock == Rock::good ? good_reward : rock == Rock::bad ? bad_reward : 0.0;
+    advance(s.agent, action, o);
+    return reward;
+  }
+
+  // The binary sensors' likelihood: a reading is right (1 for a good rock, 0 for a bad one) with the
+  // probability the measurement carries.
+  double sensor_likelihood(const aippms::Measurement& m, double value) const override {
+    const double p = m.noise.parameter;
+    return (m.reading > 0.5) == (value > 0.5) ? p : 1.0 - p;
   }
 
   double observation_likelihood(const aippms::State& state, Action action, const aippms::State& /*next_state*/,
@@ -203,7 +211,7 @@ class IsrsProblem final : public aippms::FieldProblem {
       double likelihood = 1.0;
       for (std::size_t i = 0; i < rocks_.size(); ++i) {
         const aippms::Measurement& m = o.measurements[i];
-        if (m.location != rocks_[i] || m.model != aippms::SensorModel::binary_flip) return 0.0;
+        if (m.location() != rocks_[i] || m.noise.kind != aippms::NoiseKind::problem) return 0.0;
         const double p = accuracy(here, sensor, i);
         const bool read_good = m.reading > 0.5;
         switch (rock_state(s.field[rocks_[i]])) {
@@ -221,7 +229,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     if (rock_index_[next] < 0) return o.measurements.empty() ? 1.0 : 0.0;
     if (o.measurements.size() != 1) return 0.0;
     const aippms::Measurement& m = o.measurements[0];
-    return m.location == next && m.model == aippms::SensorModel::exact && std::abs(m.reading) <= 1e-9 ? 1.0 : 0.0;
+    return m.location() == next && m.noise.kind == aippms::NoiseKind::exact && std::abs(m.reading) <= 1e-9 ? 1.0 : 0.0;
   }
 
   int action_count() const override { return isrs_action_count; }
@@ -265,16 +273,15 @@ class IsrsProblem final : public aippms::FieldProblem {
 
   double action_cost(const aippms::AgentState& /*agent*/, Action action) const override { return cost_of(action); }
 
-  aippms::AgentState next_agent(const aippms::AgentState& agent, Action action,
-                                const aippms::FieldObservation& /*observation*/) const override {
-    aippms::AgentState next = agent;
-    next.steps += 1;
-    next.spent += cost_of(action);
-    if (is_sense(action)) return next;
-    next.location = next_location(agent.location, action);
-    if (next.location != start()) next.left_start = true;
-    return next;
+  void advance(aippms::AgentState& agent, Action action, const aippms::FieldObservation& /*observation*/) const override {
+    agent.steps += 1;
+    agent.spent += cost_of(action);
+    if (is_sense(action)) return;
+    agent.location = next_location(agent.location, action);
+    if (agent.location != start()) agent.problem_part = left_start_;
   }
+
+  bool figure_shows_mean() const override { return false; }
 
   void observed_locations(const aippms::AgentState& agent, Action action, std::vector<int>& out) const override {
     out.clear();
@@ -347,7 +354,7 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   bool back_home_and_done(const aippms::AgentState& agent) const {
-    return agent.left_start && agent.location == start() && budget() - agent.spent < 2.0 * cheapest_start_edge_ - 1e-9;
+    return agent.problem_part != nullptr && agent.location == start() && budget() - agent.spent < 2.0 * cheapest_start_edge_ - 1e-9;
   }
 
   double compute_accuracy(int from, int rock, double efficiency) const {
@@ -364,6 +371,13 @@ class IsrsProblem final : public aippms::FieldProblem {
     return compute_accuracy(location, rocks_[rock], efficiency_[sensor]);
   }
 
+  // How a binary reading right with probability p enters a GP: as Gaussian noise of variance 1 - p (the
+  // paper's mapping), declared with the problem's own likelihood (sensor_likelihood).
+  static aippms::SensorNoise binary_noise(double p) { return aippms::SensorNoise::problem_defined(p, 1.0 - p); }
+
+  // ISRS's bookkeeping in AgentState::problem_part: set (to this marker) once the agent has left the
+  // start, null before. One marker per instance, so trials on different threads share no counter.
+  std::shared_ptr<const void> left_start_ = std::make_shared<const bool>(true);
   int n_;
   double good_probability_;
   double info_weight_;
@@ -410,7 +424,6 @@ aippms::PluginDescriptor describe() {
       ParamSpec::real("far_efficiency", 10.0,
                       "efficiency e of the far sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
           .above(0.0),
-      aippms::planner_model_parameter(),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;

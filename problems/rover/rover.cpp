@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,9 +39,13 @@ constexpr std::array<int, move_count> move_dy{1, -1, 0, 0, 1, 1, -1, -1};
 // but a belief MDP may hand us values that went through arithmetic).
 constexpr double value_tolerance = 1e-9;
 
+// Sensor ids of the rover's readings (Measurement::sensor).
+constexpr int spectrometer_sensor = 0;
+constexpr int drill_sensor = 1;
+
 double round_to_tenth(double x) { return std::round(10.0 * x) / 10.0; }
 
-bool contains_value(const std::vector<double>& values, double v) {
+bool contains_value(std::span<const double> values, double v) {
   for (double d : values)
     if (std::abs(d - v) <= value_tolerance) return true;
   return false;
@@ -91,29 +96,26 @@ class RoverProblem final : public aippms::FieldProblem {
 
   double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
     auto& s = aippms::as_field_state(state);
-    auto& o = static_cast<aippms::FieldObservation&>(observation);
-    auto& agent = s.agent;
+    auto& o = aippms::as_field_observation(observation);
     o.measurements.resize(1);
     aippms::Measurement& m = o.measurements[0];
-    agent.steps += 1;
+    double reward = 0.0;
     if (action == drill) {
-      const double value = s.field[agent.location];
-      agent.spent += drill_cost_;
-      o.location = agent.location;
-      m = {agent.location, value, aippms::SensorModel::exact, 0.0};
-      const double reward = contains_value(agent.collected, value) ? -1.0 : 1.0;
-      agent.collected.push_back(value);
-      return reward;
+      const int here = s.agent.location;
+      const double value = s.field[here];
+      o.location = here;
+      m = aippms::Measurement::point(here, value, aippms::SensorNoise::exact(), drill_sensor);
+      reward = contains_value(drilled(s.agent), value) ? -1.0 : 1.0;
+    } else {
+      const int next = next_location(s.agent.location, action);
+      // The noise is rounded to 0.1, not the sum (the reference's spectrometer).
+      const double noise = sigma_s_ > 0.0 ? round_to_tenth(rng.normal(0.0, sigma_s_)) : 0.0;
+      o.location = next;
+      m = aippms::Measurement::point(next, s.field[next] + noise, aippms::SensorNoise::gaussian(reading_variance_),
+                                     spectrometer_sensor);
     }
-    const int next = next_location(agent.location, action);
-    agent.spent += cost_of(action);
-    agent.location = next;
-    if (next != start()) agent.left_start = true;
-    // The noise is rounded to 0.1, not the sum (the reference's spectrometer).
-    const double noise = sigma_s_ > 0.0 ? round_to_tenth(rng.normal(0.0, sigma_s_)) : 0.0;
-    o.location = next;
-    m = {next, s.field[next] + noise, aippms::SensorModel::gaussian, reading_variance_};
-    return 0.0;
+    advance(s.agent, action, o);
+    return reward;
   }
 
   double observation_likelihood(const aippms::State& /*state*/, Action action, const aippms::State& next_state,
@@ -122,10 +124,10 @@ class RoverProblem final : public aippms::FieldProblem {
     const auto& o = aippms::as_field_observation(observation);
     if (o.location != next.agent.location || o.measurements.size() != 1) return 0.0;
     const aippms::Measurement& m = o.measurements[0];
-    if (m.location != next.agent.location) return 0.0;
-    if ((action == drill) != (m.model == aippms::SensorModel::exact)) return 0.0;
+    if (m.location() != next.agent.location) return 0.0;
+    if ((action == drill) != (m.noise.kind == aippms::NoiseKind::exact) || m.terms.size() != 1) return 0.0;
     // Gaussian density for a spectrometer reading (the belief's model of it), 1/0 for a drill.
-    return aippms::measurement_likelihood(m, next.field[m.location]);
+    return reading_likelihood(m, next.field[m.location()]);
   }
 
   int action_count() const override { return rover_action_count; }
@@ -149,21 +151,20 @@ class RoverProblem final : public aippms::FieldProblem {
 
   double action_cost(const aippms::AgentState& /*agent*/, Action action) const override { return cost_of(action); }
 
-  aippms::AgentState next_agent(const aippms::AgentState& agent, Action action,
-                                const aippms::FieldObservation& observation) const override {
-    aippms::AgentState next = agent;
-    next.steps += 1;
+  void advance(aippms::AgentState& agent, Action action, const aippms::FieldObservation& observation) const override {
+    agent.steps += 1;
+    agent.spent += cost_of(action);
     if (action == drill) {
-      next.spent += drill_cost_;
       if (observation.measurements.empty())
         throw aippms::Error("rover: a drill observation must carry the drilled value");
-      next.collected.push_back(observation.measurements.front().reading);
-      return next;
+      // The record is shared and immutable: a drill makes a new one with the value appended.
+      auto record = std::make_shared<DrillRecord>();
+      if (const auto* before = record_of(agent)) record->values = before->values;
+      record->values.push_back(observation.measurements.front().reading);
+      agent.problem_part = std::move(record);
+      return;
     }
-    next.spent += cost_of(action);
-    next.location = next_location(agent.location, action);
-    if (next.location != start()) next.left_start = true;
-    return next;
+    agent.location = next_location(agent.location, action);
   }
 
   void observed_locations(const aippms::AgentState& agent, Action action, std::vector<int>& out) const override {
@@ -183,7 +184,7 @@ class RoverProblem final : public aippms::FieldProblem {
     const double mu = before.mean(here);
     const double sd = std::sqrt(std::max(before.variance(here), 0.0));
     const double rounded = round_to_tenth(mu);
-    for (double d : before.agent().collected) {
+    for (double d : drilled(before.agent())) {
       if (mu - 1.4 * sd <= d && d <= mu + 1.4 * sd) return -1.0;
       if (std::abs(rounded - d) <= value_tolerance) return -1.0;
     }
@@ -208,15 +209,36 @@ class RoverProblem final : public aippms::FieldProblem {
     }
     double total = 0.0, expected = 0.0;
     for (std::size_t i = 0; i < support.size(); ++i) {
-      bool drilled = false;
-      for (double d : belief.agent().collected) drilled |= std::abs(d - support[i]) <= value_tolerance;
-      expected += probabilities[i] * (drilled ? -1.0 : 1.0);
+      bool repeat = false;
+      for (double d : drilled(belief.agent())) repeat |= std::abs(d - support[i]) <= value_tolerance;
+      expected += probabilities[i] * (repeat ? -1.0 : 1.0);
       total += probabilities[i];
     }
     return total > 0.0 ? expected / total : 0.0;
   }
 
+  std::optional<std::string> action_mark(Action action) const override {
+    if (action == drill) return "drill site";
+    return std::nullopt;
+  }
+
+  std::optional<aippms::SweepActions> sweep_actions() const override {
+    return aippms::SweepActions{up, down, right, drill, wait};
+  }
+
  private:
+  // The rover's own bookkeeping in AgentState::problem_part: the values drilled so far, in order.
+  struct DrillRecord {
+    std::vector<double> values;
+  };
+  static const DrillRecord* record_of(const aippms::AgentState& agent) {
+    return static_cast<const DrillRecord*>(agent.problem_part.get());
+  }
+  static std::span<const double> drilled(const aippms::AgentState& agent) {
+    const DrillRecord* record = record_of(agent);
+    return record ? std::span<const double>(record->values) : std::span<const double>();
+  }
+
   double cost_of(Action action) const {
     if (action >= up && action <= right) return 1.0;
     if (action >= north_east && action <= south_west) return std::numbers::sqrt2;  // the graph's diagonal cost
@@ -288,7 +310,6 @@ aippms::PluginDescriptor describe() {
       ParamSpec::real("info_weight", 0.1,
                       "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
           .at_least(0.0),
-      aippms::planner_model_parameter(),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;

@@ -40,6 +40,7 @@ PluginDescriptor describe() {
   d.parameters = mcts_dpw::parameters();
   d.requirements.field_problem = true;
   d.requirements.belief_reward = true;
+  d.requirements.field_belief = true;
   d.requirements.rollout = true;
   d.create_solver = [](const ParamValues& values) {
     return std::make_shared<DpwSolver>(mcts_dpw::settings_from(values));

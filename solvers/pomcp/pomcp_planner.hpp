@@ -273,7 +273,7 @@ class PomcpPlanner final : public Planner {
       const int parent = nodes_[node].parent;
       const Belief* before = belief_of(parent);
       const HistoryNode& n = nodes_[node];
-      auto after = before->update(actions_[n.parent_action].action, *n.observation);
+      auto after = before->update(actions_[n.parent_action].action, *n.observation, rng_);
       nodes_[node].belief = std::move(after);
     }
     return nodes_[node].belief.get();

@@ -297,7 +297,7 @@ class PomcpowPlanner final : public Planner {
     if (!nodes_[node].belief) {
       const Belief* before = belief_of(nodes_[node].parent);
       const HistoryNode& n = nodes_[node];
-      auto after = before->update(actions_[n.parent_action].action, *n.observation);
+      auto after = before->update(actions_[n.parent_action].action, *n.observation, rng_);
       nodes_[node].belief = std::move(after);
     }
     return nodes_[node].belief.get();

@@ -1,4 +1,4 @@
-// `raster`: the boustrophedon sweep of spec/problems.md (Rover Exploration, "Raster policy").
+// `raster`: the boustrophedon sweep baseline of the rover paper (Rover Exploration's raster policy).
 //
 // From (1,1): column x = 1 is at the bottom already, so move right; in an even column move up until the
 // top row, then right; in an odd column move down until the bottom row, then right. The sweep ends at the
@@ -21,12 +21,14 @@
 // Raster ignores feasibility when choosing: if its next sweep action (or a due drill) is not feasible, the
 // plan is PlanStatus::mission_failure (it cannot reach the goal within the budget).
 //
-// It reads only the agent part of the belief and finds its actions by name ("up", "down", "right",
-// "drill", optionally "wait"), so it depends on no problem plugin.
+// It reads only the agent part of the belief and takes its actions from the sweep the problem declares
+// (FieldProblem::sweep_actions: up, down, right, the sampling action, optionally wait), so it depends on
+// no problem plugin. "Drill" below is that sampling action.
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include <fmt/format.h>
@@ -52,20 +54,16 @@ class RasterPlanner final : public aippms::Planner {
       throw aippms::UsageError(fmt::format(
           "raster: it sweeps from (1,1) to a goal at ({0},{0}), and problem '{1}' does not start and end there", n_,
           p.name()));
-    for (Action a = 0; a < p.action_count(); ++a) {
-      const std::string name = p.action_name(a);
-      if (name == "up") up_ = a;
-      else if (name == "down") down_ = a;
-      else if (name == "right") right_ = a;
-      else if (name == "drill") drill_ = a;
-      else if (name == "wait") wait_ = a;
-    }
-    std::string missing;
-    for (auto [id, name] : {std::pair{up_, "up"}, {down_, "down"}, {right_, "right"}, {drill_, "drill"}})
-      if (id == aippms::no_action) missing += fmt::format("{}'{}'", missing.empty() ? "" : ", ", name);
-    if (!missing.empty())
+    const std::optional<aippms::SweepActions> sweep = p.sweep_actions();
+    if (!sweep || sweep->up == aippms::no_action || sweep->down == aippms::no_action ||
+        sweep->right == aippms::no_action || sweep->sample == aippms::no_action)
       throw aippms::UsageError(fmt::format(
-          "raster: it needs actions named up, down, right and drill, and problem '{}' has no {}", p.name(), missing));
+          "raster: problem '{}' declares no sweep actions (up, down, right and a sampling action)", p.name()));
+    up_ = sweep->up;
+    down_ = sweep->down;
+    right_ = sweep->right;
+    drill_ = sweep->sample;
+    wait_ = sweep->wait;
   }
 
   aippms::Plan plan(const aippms::Belief& belief, const aippms::State* /*world*/) override {

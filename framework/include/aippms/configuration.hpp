@@ -1,6 +1,7 @@
 #pragma once
 // Resolving a run's components and parameters: which plugins are selected (problem, belief, solver and,
 // if the solver takes one, its rollout policy) and the value of every declared parameter.
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,23 +21,42 @@ struct Setting {
 // Parses "key=value" or "component.key=value"; throws UsageError for a malformed setting.
 AIPPMS_API Setting parse_setting(const std::string& text, const std::string& origin = "--set");
 
-struct Component {
+struct AIPPMS_API Component {
   const PluginRecord* plugin = nullptr;
   ParamValues values;
+  // Where each value came from: "default", "suggested by <problem>", "--set", "file.toml:12".
+  std::map<std::string, std::string> origins;
   const std::string& name() const { return plugin->descriptor.name; }
+  const std::string& origin(const std::string& key) const;
 };
+
+// The simulator's own settings, set like a component's (`--set planner_model=oracle`, `run.max_steps=`).
+struct RunSettings {
+  bool oracle = false;      // planner_model = oracle: the planner is handed the true world
+  int max_steps = 100000;   // episode cap: a trial that has not ended by then is recorded as an error
+  std::string planner_model_origin = "default", max_steps_origin = "default";
+};
+// The run's parameter schema (planner_model, max_steps), for --set, `aippms describe run` and errors.
+AIPPMS_API const std::vector<ParamSpec>& run_parameters();
 
 struct AIPPMS_API RunConfiguration {
   Component problem, belief, solver;
   std::optional<Component> rollout;
+  RunSettings run;
   std::vector<const Component*> selected() const;
   // "rover+gp+mcts_dpw(random)", for summaries.
   std::string label() const;
 };
 
-// Selects the plugins and applies the settings. A key declared by no selected component, or by two
-// without qualification, a malformed value, a value out of range: UsageError naming component and key.
-// Also refuses a solver whose requirements the problem does not meet.
+// The belief a problem gets when none is named: gp for a field problem, particles for any other.
+AIPPMS_API std::string default_belief(const PluginRecord& problem);
+
+// Selects the plugins and applies the settings, then the problem's suggestions for keys nobody set.
+// A setting's component may be a plugin's name or its role (problem, belief, solver, rollout, run).
+// A key declared by no selected component, or by two without qualification, a malformed value, a value
+// out of range: UsageError naming component and key. Also refuses, before any trial, a combination
+// whose requirements are not met (a solver's, the belief's, the rollout's), naming what is missing.
+// `belief` empty: default_belief(problem).
 AIPPMS_API RunConfiguration resolve_configuration(const Registry& registry, const std::string& problem,
                                                   const std::string& belief, const std::string& solver,
                                                   const std::vector<Setting>& settings);

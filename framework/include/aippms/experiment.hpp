@@ -23,7 +23,8 @@ struct PaperValue {
 
 struct ExperimentConfiguration {
   std::string name;  // the column title, e.g. "POMCP-GCB"
-  std::string belief, solver;
+  std::string belief;  // empty: the problem's default belief (gp for field problems, particles otherwise)
+  std::string solver;
   std::vector<Setting> settings;
   std::vector<PaperValue> paper;  // one per grid cell in row order, or empty
   int line = 0;
@@ -35,6 +36,7 @@ struct AIPPMS_API Experiment {
   int trials = 50;
   std::uint64_t seed = 1;
   bool figures = true;            // `aippms experiment` ends by drawing the figures (`aippms plot`)
+  std::optional<Score> score;     // what the table shows; default: default_score(the problem's discount)
   std::vector<Setting> settings;  // [set]: for every run
   std::vector<GridAxis> grid;     // the first axis is the outermost of the rows
   std::vector<ExperimentConfiguration> configurations;

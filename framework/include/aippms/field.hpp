@@ -1,8 +1,10 @@
 #pragma once
 // The AIPPMS layer: what both problems share, so that any belief model works with any problem.
 // A state is the fully observed agent part plus the hidden field (one value per location); an
-// observation is the new location plus measurements (location, reading, sensor model).
+// observation is the new location plus measurements, each a linear functional of the field plus noise
+// whose model the problem owns (docs/architecture.md, "Sensing").
 #include <cmath>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <span>
@@ -21,8 +23,10 @@ struct AgentState {
   int location = 0;
   double spent = 0.0;
   int steps = 0;
-  bool left_start = false;
-  std::vector<double> collected;  // problem bookkeeping: the rover's drilled sample values, in order
+  // The problem's own bookkeeping (the rover: the values drilled so far; ISRS: whether the agent has left
+  // the start). Opaque to the core and to beliefs: only the problem reads it, and only the problem's
+  // advance() replaces it. Immutable and shared, so copying an agent state copies a pointer.
+  std::shared_ptr<const void> problem_part;
 };
 
 class AIPPMS_API FieldState final : public State {
@@ -34,24 +38,96 @@ class AIPPMS_API FieldState final : public State {
   std::unique_ptr<State> clone() const override { return std::make_unique<FieldState>(*this); }
 };
 
-enum class SensorModel : unsigned char {
-  exact,        // the true value (a GP treats it as noise variance 1e-9, a jitter)
-  gaussian,     // true value + noise of variance `parameter`
-  binary_flip,  // a 0/1 reading, correct with probability `parameter`
-};
-struct Measurement {
+// ---- Sensing: a measurement is a linear functional of the field plus noise ----
+
+// One term of a measurement: `weight` times the field's value at `location`.
+struct MeasurementTerm {
   int location = 0;
-  double reading = 0.0;
-  SensorModel model = SensorModel::exact;
-  double parameter = 0.0;  // gaussian: variance; binary_flip: probability of a correct reading
+  double weight = 1.0;
+  bool operator==(const MeasurementTerm&) const = default;
+};
+
+// The terms of one measurement: a point reading has one, a footprint several. Up to two terms live
+// inline (no allocation: point readings and differences of two cells are the common case).
+class AIPPMS_API MeasurementTerms {
+ public:
+  MeasurementTerms() = default;
+  MeasurementTerms(std::initializer_list<MeasurementTerm> terms);
+  MeasurementTerms(const MeasurementTerms& other) { *this = other; }
+  MeasurementTerms& operator=(const MeasurementTerms& other);
+  MeasurementTerms(MeasurementTerms&& other) noexcept { *this = std::move(other); }
+  MeasurementTerms& operator=(MeasurementTerms&& other) noexcept;
+
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const MeasurementTerm* begin() const { return data(); }
+  const MeasurementTerm* end() const { return data() + size_; }
+  const MeasurementTerm& operator[](std::size_t i) const { return data()[i]; }
+  void clear() { size_ = 0; }
+  void push_back(MeasurementTerm term);
+  bool operator==(const MeasurementTerms& other) const;
+
+ private:
+  static constexpr std::size_t inline_capacity = 2;
+  const MeasurementTerm* data() const { return size_ <= inline_capacity && heap_.empty() ? inline_ : heap_.data(); }
+  MeasurementTerm inline_[inline_capacity];
+  std::vector<MeasurementTerm> heap_;  // used once there are more terms than fit inline
+  std::size_t size_ = 0;
+};
+
+// How a reading relates to the functional's value. The core knows two noise models; anything else is the
+// problem's own (NoiseKind::problem): the problem's FieldProblem::sensor_likelihood gives p(reading | value)
+// and the measurement carries the variance of the Gaussian approximation a GP uses for it.
+enum class NoiseKind : unsigned char {
+  exact,     // the reading is the value (a GP treats it as noise variance 1e-9, a jitter)
+  gaussian,  // value + Gaussian noise of `variance`
+  problem,   // p(reading | value) from the problem; `variance` is its Gaussian approximation for a GP
 };
 // Noise variance used when exact measurements enter a Gaussian process.
 constexpr double exact_noise_variance = 1e-9;
-// p(reading | true value) for one measurement; exact readings match within 1e-9.
-AIPPMS_API double measurement_likelihood(const Measurement& measurement, double value);
-// How a measurement enters a Gaussian process: Gaussian noise as is, exact as 1e-9, a binary flip with
-// probability p of being right as noise variance 1 - p (the paper's mapping for ISRS).
-AIPPMS_API double gaussian_noise_variance(const Measurement& measurement);
+
+struct AIPPMS_API SensorNoise {
+  NoiseKind kind = NoiseKind::exact;
+  double variance = 0.0;   // gaussian: the noise variance; problem: the GP's Gaussian approximation
+  double parameter = 0.0;  // problem: what the problem's likelihood reads (ISRS: P(the reading is right))
+  static SensorNoise exact() { return {}; }
+  static SensorNoise gaussian(double variance) { return {NoiseKind::gaussian, variance, 0.0}; }
+  static SensorNoise problem_defined(double parameter, double gaussian_variance) {
+    return {NoiseKind::problem, gaussian_variance, parameter};
+  }
+  // The variance a GP conditions with: exact -> 1e-9; gaussian and problem -> `variance` (at least 1e-9
+  // for problem noise, whose approximation may be 0).
+  double gaussian_variance() const;
+  bool operator==(const SensorNoise&) const = default;
+};
+
+struct AIPPMS_API Measurement {
+  MeasurementTerms terms;
+  double reading = 0.0;
+  SensorNoise noise;
+  int sensor = 0;  // the problem's sensor id (its likelihood may depend on it); 0 if it has one sensor
+
+  // A reading of one location with weight 1.
+  static Measurement point(int location, double reading, SensorNoise noise, int sensor = 0) {
+    Measurement m;
+    m.terms.push_back({location, 1.0});
+    m.reading = reading;
+    m.noise = noise;
+    m.sensor = sensor;
+    return m;
+  }
+  // The first term's location (a point reading's location).
+  int location() const { return terms.empty() ? -1 : terms[0].location; }
+  // sum_i weight_i * field[location_i]: the noiseless reading of `field`.
+  double value_of(std::span<const double> field) const;
+  bool operator==(const Measurement& other) const {
+    return reading == other.reading && sensor == other.sensor && noise == other.noise && terms == other.terms;
+  }
+};
+
+// Checks what the core can check of a problem's measurement (terms present, locations in [0, n), finite
+// weights and reading, a valid noise); throws Error naming `plugin`.
+AIPPMS_API void check_measurement(const Measurement& measurement, int location_count, const std::string& plugin);
 
 class AIPPMS_API FieldObservation final : public Observation {
  public:
@@ -71,11 +147,20 @@ struct GaussianProcessSuggestion {
 
 class FieldBelief;
 
-// The `planner_model` parameter every field problem declares (belief | oracle); the simulator reads it
-// and hands the planner the true world only when it says oracle.
-AIPPMS_API ParamSpec planner_model_parameter();
+// Raster's capability: the problem's grid can be swept from the bottom-left (1,1) to the goal at the
+// top-right (n,n) with these actions (FieldProblem::sweep_actions).
+struct SweepActions {
+  Action up = no_action, down = no_action, right = no_action;
+  Action sample = no_action;  // the sampling action a sweep takes at regular spent cost (the rover's drill)
+  Action wait = no_action;    // optional: an action that stays put (no_action if there is none)
+};
 
 // A multimodal informative path planning problem on a location graph.
+//
+// What a problem must write: Problem's initial_state, step, action_count, action_name and name, plus
+// feasible_actions, action_cost, advance, observed_locations, value_support and belief_reward. The
+// agent's transition is advance() alone: step() calls it for the true world and FieldBelief::update for
+// beliefs, so the two can never disagree.
 class AIPPMS_API FieldProblem : public Problem {
  public:
   FieldProblem(LocationGraph graph, int start, int goal, double budget, BudgetRule rule);
@@ -96,16 +181,19 @@ class AIPPMS_API FieldProblem : public Problem {
   // Default: no feasible action remains.
   virtual bool is_terminal(const AgentState& agent) const;
   virtual double action_cost(const AgentState& agent, Action action) const = 0;
-  // The agent part after `action` produced `observation` (beliefs call this in update()).
-  virtual AgentState next_agent(const AgentState& agent, Action action, const FieldObservation& observation) const = 0;
-  // The locations whose hidden value step() reads for this action; the belief MDP samples only those.
+  // The agent's transition, in place: `agent` after `action` produced `observation` (the rover's drill
+  // records the drilled value from it). The only place a problem moves its agent.
+  virtual void advance(AgentState& agent, Action action, const FieldObservation& observation) const = 0;
+  // The locations whose hidden value step() reads for this action (every term of every measurement it
+  // takes, and any value its reward reads); the belief MDP samples only those.
   virtual void observed_locations(const AgentState& agent, Action action, std::vector<int>& out) const = 0;
   // Maps values sampled from a belief at `locations` onto this problem's field values (ISRS thresholds
   // goodness). Default: the identity.
   virtual void field_from_sample(std::span<const int> /*locations*/, std::span<double> /*values*/) const {}
   // The values a location can hold, for discrete beliefs.
   virtual std::span<const double> value_support(int location) const = 0;
-  virtual GaussianProcessSuggestion suggested_gp_prior() const = 0;
+  // Default: squared exponential, length scale 1, prior mean 0.
+  virtual GaussianProcessSuggestion suggested_gp_prior() const { return {}; }
   // The belief-dependent reward that MCTS-DPW maximises on the belief MDP.
   virtual double belief_reward(const FieldBelief& before, Action action, const FieldBelief& after) const = 0;
   // The expected true reward of `action` under the belief, for actions that collect reward (drilling,
@@ -114,11 +202,30 @@ class AIPPMS_API FieldProblem : public Problem {
   virtual std::optional<double> expected_reward(const FieldBelief& /*belief*/, Action /*action*/) const {
     return std::nullopt;
   }
+  // p(reading | value) for this problem's own sensors (measurements with NoiseKind::problem), where
+  // `value` is the measurement's functional of the field. Default: throws Error (the problem has none).
+  virtual double sensor_likelihood(const Measurement& measurement, double value) const;
   // The field a trial is scored against (its true value per location) for the evaluation GP's RMSE.
   virtual double evaluation_value(const FieldState& world, int location) const { return world.field[location]; }
   // Locations worth marking on a figure of `world`, each with a label ("good rock", "beacon"); the same
   // label for every landmark of one kind. Default: none.
   virtual std::vector<std::pair<int, std::string>> landmarks(const FieldState& /*world*/) const { return {}; }
+  // A label for the place where `action` was taken, if figures should mark it ("drill site"); the
+  // same label for every mark of one kind. Default: none.
+  virtual std::optional<std::string> action_mark(Action /*action*/) const { return std::nullopt; }
+  // Whether figures should show the posterior mean beside its variance (false for a field of labels,
+  // such as ISRS's rock goodness, whose mean says little). Default: true.
+  virtual bool figure_shows_mean() const { return true; }
+  // Raster's sweep (see SweepActions); a problem that declares the `sweep` capability returns it.
+  // Default: nullopt.
+  virtual std::optional<SweepActions> sweep_actions() const { return std::nullopt; }
+
+  // p(reading | value) for any measurement: exact (1 within 1e-9 of the value, else 0), Gaussian (the
+  // density), or the problem's own sensor_likelihood.
+  double reading_likelihood(const Measurement& measurement, double value) const;
+  // The product of reading_likelihood over the measurements, each at its functional of `field`: the
+  // observation likelihood of a problem whose readings depend on the field alone.
+  double measurements_likelihood(std::span<const Measurement> measurements, std::span<const double> field) const;
 
   // Problem, through the agent part.
   void actions(const State& state, std::vector<Action>& out) const final;
@@ -160,9 +267,10 @@ class AIPPMS_API FieldBelief : public Belief {
   // For beliefs with a per-location distribution over problem().value_support(location); empty otherwise.
   virtual std::span<const double> probabilities(int /*location*/) const { return {}; }
 
-  // Belief, implemented once for every field belief.
+  // Belief, implemented once for every field belief: update() advances the agent part with the
+  // problem's advance() and conditions on the observation's measurements.
   std::unique_ptr<State> sample(Rng& rng) const override;
-  std::shared_ptr<const Belief> update(Action action, const Observation& observation) const override;
+  std::shared_ptr<const Belief> update(Action action, const Observation& observation, Rng& rng) const override;
   void actions(std::vector<Action>& out) const override { problem_->feasible_actions(agent_, out); }
   bool is_terminal() const override { return problem_->is_terminal(agent_); }
 

@@ -7,6 +7,7 @@
 // branch thousands of beliefs from one parent without touching it.
 #include <memory>
 #include <span>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -58,7 +59,15 @@ class AIPPMS_API GaussianProcessPrior {
   Eigen::MatrixXd covariance_;
 };
 
-// The posterior at the prior's query points after measurements taken at query points (by index).
+// One term of a linear functional of the field: `weight` times the value at query point `index`.
+struct LinearTerm {
+  int index = 0;
+  double weight = 1.0;
+  bool operator==(const LinearTerm&) const = default;
+};
+
+// The posterior at the prior's query points after measurements of linear functionals of the field at
+// the query points (a point reading is the one-term functional with weight 1).
 // A value type: a copy shares the immutable parts and is independent of the original afterwards.
 // Query indices outside [0, size()) throw std::out_of_range.
 class AIPPMS_API GaussianProcessPosterior {
@@ -72,10 +81,15 @@ class AIPPMS_API GaussianProcessPosterior {
   // point are stable: the variance there goes to ~0, never negative or NaN.
   void condition(int query_index, double value, double noise_variance);
   GaussianProcessPosterior conditioned(int query_index, double value, double noise_variance) const;
+  // Condition on `value` = sum_i weight_i f(x_{index_i}) + Gaussian noise (a footprint reading is an
+  // average over its cells). Exact, and one row of A like a point reading: O(n (m + t)) for t terms.
+  // Repeated indices are allowed; the terms must not be empty and their weights must be finite.
+  void condition(std::span<const LinearTerm> terms, double value, double noise_variance);
 
   // How much trace() would drop if we conditioned at `query_index` with that noise, without doing it.
   // The drop does not depend on the measured value. O(m n).
   double trace_reduction(int query_index, double noise_variance) const;
+  double trace_reduction(std::span<const LinearTerm> terms, double noise_variance) const;
 
   double mean(int query_index) const;
   double variance(int query_index) const;  // >= 0
@@ -98,11 +112,15 @@ class AIPPMS_API GaussianProcessPosterior {
   struct Row;
   // Sigma(q, :) = K(q, :) - l^T A into `out`, with l = A(:, q); also returns |l|^2 and l . alpha.
   void unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const;
-  void append(int query_index, double value, double noise_variance);
+  // The same for the functional w^T f: Cov(w^T f, f) into `out`, l = A w; returns the prior variance w^T K w.
+  double unscaled_row(std::span<const LinearTerm> terms, Eigen::VectorXd& out, double& l_norm_sq,
+                      double& l_dot_alpha) const;
+  void append(std::span<const LinearTerm> terms, double value, double noise_variance);
+  void check_terms(std::span<const LinearTerm> terms) const;
   // Repeated measurements at a few locations (ISRS senses every rock each time) would grow the rows
-  // without bound; when there are at least twice as many measurements as measured locations, the
-  // posterior is rebuilt from one aggregated measurement per location (precision-weighted mean, noise
-  // 1 / total precision), which is the same posterior exactly.
+  // without bound; when there are at least twice as many measurements as distinct functionals measured,
+  // the posterior is rebuilt from one aggregated measurement per functional (precision-weighted mean,
+  // noise 1 / total precision), which is the same posterior exactly.
   void compact_if_repetitive();
   void check_index(int query_index) const;
 

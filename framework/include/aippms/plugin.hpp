@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -30,13 +32,24 @@ namespace aippms {
 enum class PluginKind { problem, belief, solver, rollout };
 AIPPMS_API const char* to_string(PluginKind kind);
 
-// Capabilities a solver needs from the problem and the belief, checked before a run starts.
-struct SolverRequirements {
+// What a solver, a belief model or a rollout policy needs from the problem and the belief, checked
+// before a run starts (resolve_configuration), so that an impossible combination is one clear line.
+struct Requirements {
   bool field_problem = false;           // an AIPPMS FieldProblem
+  bool field_belief = false;            // a belief model that makes FieldBeliefs (gp, discrete)
   bool belief_reward = false;           // the problem's belief-dependent reward (belief MDP)
-  bool observation_likelihood = false;  // POMCPOW
-  bool sweep = false;                   // raster
-  bool rollout = false;                 // takes a rollout policy (named by its `rollout` parameter)
+  bool observation_likelihood = false;  // the problem's observation_likelihood (POMCPOW)
+  bool observation_model = false;       // an observation likelihood or observation equality (particle filters)
+  bool sweep = false;                   // the problem's sweep actions (raster)
+  bool rollout = false;                 // solvers: takes a rollout policy (named by its `rollout` parameter)
+};
+using SolverRequirements = Requirements;
+
+// What a problem suggests for the planning of a run, given its resolved parameters: settings for any
+// other selected component that declares the key (applied unless the user set it), and an episode cap.
+struct ProblemSuggestions {
+  std::vector<std::pair<std::string, ParamValue>> settings;  // {"max_depth", 10}, {"rollout", "random"}
+  std::optional<int> max_steps;                              // the episode cap the problem's horizon implies
 };
 
 struct PluginDescriptor {
@@ -45,7 +58,10 @@ struct PluginDescriptor {
   std::string summary;
   std::vector<ParamSpec> parameters;
   ProblemCapabilities capabilities;  // problems only
-  SolverRequirements requirements;   // solvers only
+  Requirements requirements;         // solvers, beliefs and rollouts
+  bool field_belief = false;         // beliefs only: the model makes FieldBeliefs
+  // Problems only, optional: planning settings the problem suggests (see ProblemSuggestions).
+  std::function<ProblemSuggestions(const ParamValues&)> suggest;
   // Exactly the one matching `kind` is set.
   std::function<std::shared_ptr<Problem>(const ParamValues&, std::uint64_t instance_seed)> create_problem;
   std::function<std::shared_ptr<BeliefModel>(const ParamValues&)> create_belief;

@@ -36,8 +36,12 @@ class AIPPMS_API Observation {
 struct ProblemCapabilities {
   bool field = false;                   // an AIPPMS FieldProblem (location graph + hidden field)
   bool belief_reward = false;           // defines the belief-dependent reward (MCTS-DPW on the belief MDP)
-  bool observation_likelihood = false;  // POMCPOW's particle weights
-  bool sweep = false;                   // a grid from the bottom-left to the top-right with up/down/right moves and a sampling action (raster)
+  bool observation_likelihood = false;  // defines observation_likelihood (POMCPOW's and the particle filter's weights)
+  bool observation_equality = false;    // observations are discrete: a simulated observation can equal the real one
+                                        // (a particle filter without a likelihood keeps the particles that match)
+  bool preferred_actions = false;       // defines preferred_actions (domain knowledge for POMCP and POMCPOW)
+  bool sweep = false;                   // FieldProblem::sweep_actions: a grid sweep from the bottom-left to the
+                                        // top-right with up/down/right moves and a sampling action (raster)
 };
 
 // A generative POMDP.
@@ -58,16 +62,22 @@ class AIPPMS_API Problem {
                                         const Observation& observation) const;
   virtual int action_count() const = 0;
   virtual std::string action_name(Action action) const = 0;
+  // Domain knowledge in the manner of Silver and Veness (2010): the actions worth trying first in
+  // `state` (a subset of actions(state)). POMCP and POMCPOW give them a prior count and value when their
+  // `preferred_actions` parameter is on; the `preferred` rollout follows them. Default: none.
+  virtual void preferred_actions(const State& /*state*/, std::vector<Action>& out) const { out.clear(); }
   // A short name used in messages ("rover", "isrs").
   virtual std::string name() const = 0;
 };
 
 // An immutable belief. update() returns a new belief and leaves this one valid (tree search keeps both).
+// Randomness reaches a belief only through the Rng it is given (a particle filter propagates and
+// resamples with it; the GP and discrete beliefs ignore it).
 class AIPPMS_API Belief {
  public:
   virtual ~Belief() = default;
   virtual std::unique_ptr<State> sample(Rng& rng) const = 0;
-  virtual std::shared_ptr<const Belief> update(Action action, const Observation& observation) const = 0;
+  virtual std::shared_ptr<const Belief> update(Action action, const Observation& observation, Rng& rng) const = 0;
   // The feasible actions, through the fully observed part of the state.
   virtual void actions(std::vector<Action>& out) const = 0;
   virtual bool is_terminal() const = 0;
@@ -77,8 +87,9 @@ class AIPPMS_API Belief {
 class AIPPMS_API BeliefModel {
  public:
   virtual ~BeliefModel() = default;
-  // Throws UsageError if the model cannot represent this problem's beliefs.
-  virtual std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem) const = 0;
+  // Throws UsageError if the model cannot represent this problem's beliefs. `rng` is the trial's belief
+  // stream (derive_seed(seed, trial, SeedStream::belief)), so results do not depend on --jobs.
+  virtual std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem, Rng& rng) const = 0;
 };
 
 // Plugin kind `rollout`: estimates leaf values. A rollout is given the sampled state (POMCP) or the
@@ -129,7 +140,7 @@ struct PlanningContext {
   std::shared_ptr<const Problem> problem;
   std::shared_ptr<const BeliefModel> belief_model;
   std::shared_ptr<const RolloutPolicy> rollout;  // null if the solver takes none
-  std::uint64_t seed = 0;
+  std::uint64_t seed = 0;  // the planner's stream; it also seeds the beliefs the planner updates
 };
 
 // Plugin kind `solver`: configured by its parameters, makes one planner per trial.

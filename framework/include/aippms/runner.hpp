@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -46,13 +48,25 @@ struct Summary {
   std::string cell;
   std::string configuration;  // RunConfiguration::label()
   int trials = 0, errors = 0, failures = 0;
-  double reward_mean = 0.0, reward_standard_error = 0.0;
+  double reward_mean = 0.0, reward_standard_error = 0.0;          // the plain sum of rewards
+  double discounted_mean = 0.0, discounted_standard_error = 0.0;  // sum_t discount^t r_t
+  double discount = 1.0;                                          // the problem's (of the first finished trial)
   double success_rate = 0.0, steps_mean = 0.0, planning_ms_mean = 0.0;
 };
 // Summaries per (label, cell), in the order they first appear in `jobs`; only finished trials count.
 AIPPMS_API std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vector<TrialResult>& results);
 AIPPMS_API std::string summary_json(const std::vector<Summary>& summaries);
-AIPPMS_API std::string summary_table(const std::vector<Summary>& summaries);
+
+// Which return a table shows: the plain sum, or the discounted return. By default a problem with a
+// discount below 1 is scored by its discounted return, any other by the sum.
+enum class Score { total, discounted };
+AIPPMS_API Score default_score(double discount);
+AIPPMS_API const char* to_string(Score score);
+// "sum of rewards" or "discounted return (gamma 0.95)", for table headers.
+AIPPMS_API std::string score_description(Score score, double discount);
+// The score's mean and standard error from a summary.
+AIPPMS_API std::pair<double, double> score_of(const Summary& summary, Score score);
+AIPPMS_API std::string summary_table(const std::vector<Summary>& summaries, std::optional<Score> score = std::nullopt);
 
 // Appends lines to a file, flushing each one (thread-safe through RunOptions::on_result's lock).
 class AIPPMS_API JsonLinesWriter {

@@ -35,6 +35,10 @@ struct FinalField {
   int start = 0;                    // the start location
   // FieldProblem::landmarks of the world before the first step (ISRS: the rocks as they were, beacons).
   std::vector<std::pair<int, std::string>> landmarks;
+  // The places where actions the problem marks were taken (FieldProblem::action_mark), in path order, once
+  // per (location, label).
+  std::vector<std::pair<int, std::string>> action_marks;
+  bool shows_mean = true;  // FieldProblem::figure_shows_mean
 };
 
 struct TrialResult {
@@ -43,8 +47,12 @@ struct TrialResult {
   std::uint64_t seed = 0;     // the root seed of the run
   int trial = 0;
   bool oracle = false;        // planner_model = oracle
-  double total_reward = 0.0;
+  bool field = false;         // a field problem: the steps' location, spent, trace_sigma and rmse mean something
+  double total_reward = 0.0;       // the plain sum of the rewards
+  double discounted_reward = 0.0;  // sum_t discount^t r_t, t from 0
+  double discount = 1.0;           // the problem's discount
   bool success = false;       // reached the goal within the budget (field problems) / reached the end
+  bool truncated = false;     // stopped by the run's max_steps before the problem ended
   std::string failure;        // why success is false, when it is
   double initial_trace_sigma = 0.0;
   double initial_rmse = 0.0;
@@ -54,9 +62,10 @@ struct TrialResult {
 };
 
 struct TrialOptions {
-  int max_steps = 100000;  // a guard against a planner that never ends an episode
   bool record_final_field = false;  // field problems: fill TrialResult::final_field (for `aippms plot`)
 };
+// The episode cap is the run's max_steps (RunConfiguration::run): a trial that reaches it stops there and
+// is recorded as truncated (a field problem's mission then counts as failed).
 
 // Never throws for a failure inside the trial: it is recorded as status "error" with the message
 // (naming the plugin that threw).
