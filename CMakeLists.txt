@@ -18,6 +18,10 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+# The main job: what `aippms run` runs with no --problem / --solver (the paper's rover with MCTS-DPW).
+set(AIPPMS_DEFAULT_PROBLEM rover CACHE STRING "problem plugin of `aippms run` without --problem")
+set(AIPPMS_DEFAULT_SOLVER mcts_dpw CACHE STRING "solver plugin of `aippms run` without --solver")
+
 option(AIPPMS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(AIPPMS_BUILD_BENCH "Build the Google Benchmark programs" ON)
 

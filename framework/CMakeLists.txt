@@ -22,6 +22,8 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in ${CMAKE_CURRENT_BINARY
 file(GLOB AIPPMS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(aippms ${AIPPMS_CLI_SOURCES})
 target_link_libraries(aippms PRIVATE aippms_core Boost::program_options nlohmann_json::nlohmann_json)
+target_compile_definitions(aippms PRIVATE AIPPMS_DEFAULT_PROBLEM="${AIPPMS_DEFAULT_PROBLEM}"
+                                          AIPPMS_DEFAULT_SOLVER="${AIPPMS_DEFAULT_SOLVER}")
 set_target_properties(aippms PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # Installation and the CMake package for out-of-tree plugins.

@@ -102,9 +102,9 @@ int describe_command(const std::vector<std::string>& args) {
   const bool configured = values.count("problem") || values.count("belief") || values.count("solver") ||
                           values.count("set");
   if (configured) {
-    std::string problem = values.count("problem") ? values["problem"].as<std::string>() : "rover";
+    std::string problem = values.count("problem") ? values["problem"].as<std::string>() : AIPPMS_DEFAULT_PROBLEM;
     std::string belief = values.count("belief") ? values["belief"].as<std::string>() : "";
-    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : "mcts_dpw";
+    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : AIPPMS_DEFAULT_SOLVER;
     if (const PluginRecord* record = registry.find(name)) {
       if (record->descriptor.kind == PluginKind::problem) problem = name;
       if (record->descriptor.kind == PluginKind::belief) belief = name;

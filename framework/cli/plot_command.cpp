@@ -6,7 +6,8 @@
 //                         mean +- one standard deviation over the trials, one line per configuration;
 //   field.dat, path.dat, markers.dat, field.gp -> field.png/.svg: the evaluation GP after one trial's
 //                         episode (re-run deterministically from its line), with the path and the
-//                         landmarks (rover: mean and variance, drill sites; ISRS: variance, rocks, beacons).
+//                         landmarks and marked actions, as the problem declares them (the rover: mean and variance,
+//                         drill sites; ISRS: variance, rocks, beacons).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -262,8 +263,7 @@ struct Marker {
   std::string label;
 };
 
-void write_field(const fs::path& figures, const TrialLine& line, const FinalField& field, const TrialResult& result,
-                 const std::string& problem) {
+void write_field(const fs::path& figures, const TrialLine& line, const FinalField& field, const TrialResult& result) {
   const std::string trial_text =
       fmt::format("{}{}, trial {}: total reward {}", line.label, cell_title(line.cell), result.trial,
                   number(result.total_reward));
@@ -294,20 +294,21 @@ void write_field(const fs::path& figures, const TrialLine& line, const FinalFiel
       dat << number(p.x) << ' ' << number(p.y) << ' ' << i + 1 << ' ' << result.steps[i].action_name << '\n';
     }
   }
-  // Markers: the problem's landmarks of the initial world, and the rover's drill sites (from the path).
+  // Markers: the problem's landmarks of the initial world, and the places of the actions it marks
+  // (the rover's drill sites), both as the problem declares them.
   std::vector<Marker> markers;
   std::set<std::pair<int, std::string>> seen;
   for (const auto& [location, label] : field.landmarks)
     if (seen.insert({location, label}).second) markers.push_back({field.coordinates.at(location), label});
-  for (const auto& step : result.steps)
-    if (step.action_name == "drill" && seen.insert({step.location, "drill site"}).second)
-      markers.push_back({field.coordinates.at(static_cast<std::size_t>(step.location)), "drill site"});
+  for (const auto& [location, label] : field.action_marks)
+    if (seen.insert({location, label}).second)
+      markers.push_back({field.coordinates.at(static_cast<std::size_t>(location)), label});
   std::vector<std::string> kinds;  // in first-appearance order
   for (const auto& m : markers)
     if (std::find(kinds.begin(), kinds.end(), m.label) == kinds.end()) kinds.push_back(m.label);
   {
     std::ofstream dat(figures / "markers.dat");
-    dat << "# aippms plot: the landmarks of the initial world and the drill sites of " << trial_text << "\n"
+    dat << "# aippms plot: the landmarks of the initial world and the marked actions of " << trial_text << "\n"
         << "# columns: x y label (quoted)\n";
     for (const auto& m : markers) dat << number(m.at.x) << ' ' << number(m.at.y) << " \"" << m.label << "\"\n";
   }
@@ -345,13 +346,14 @@ void write_field(const fs::path& figures, const TrialLine& line, const FinalFiel
       // A light line on a dark outline shows on either end of the palette; the key shows the outline.
       ", \\\n       'path.dat' using 1:2 with lines lw path_width + 2 lc rgb path_outline title \"path\""
       ", \\\n       'path.dat' using 1:2 with linespoints lw path_width pt 7 ps 0.5 lc rgb path_colour notitle";
-  const bool rover = problem == "rover";
+  // Mean and variance side by side, unless the problem says its mean says little (ISRS's goodness).
+  const bool both = field.shows_mean;
   std::string body =
       "  set size ratio -1\n"
       "  set xrange [x_min:x_max]; set yrange [y_min:y_max]\n"
       "  set xtics 1 out nomirror; set ytics 1 out nomirror\n"
       "  set palette defined (0 \"#440154\", 1 \"#3b528b\", 2 \"#21918c\", 3 \"#5ec962\", 4 \"#fde725\")\n";
-  if (rover) {
+  if (both) {
     // Fixed margins, with the key right of both colour boxes, so that both maps have the same size.
     body += "  set multiplot layout 1, 2 title figure_title margins 0.04, 0.80, 0.08, 0.88 spacing 0.11\n"
             "  set title \"posterior mean\"\n"
@@ -380,7 +382,7 @@ void write_field(const fs::path& figures, const TrialLine& line, const FinalFiel
         "# and the landmarks (markers.dat: x y label).\n"
         "# Restyle freely, then rerun in this folder:  gnuplot field.gp\n"
         "set encoding utf8\n"
-     << (rover ? "width = 900; height = 400" : "width = 640; height = 420") << "; font_name = \"Sans,10\"\n"
+     << (both ? "width = 900; height = 400" : "width = 640; height = 420") << "; font_name = \"Sans,10\"\n"
      << "path_width = 1.5; path_colour = \"#ffffff\"; path_outline = \"#000000\"\n"
      << ranges << styles << "figure_title = " << gp_string(trial_text) << "\n\n"
      << render_both("field", body);
@@ -463,7 +465,7 @@ void write_figures(const PlotRequest& request, const Registry& registry) {
         "were made by another version of aippms or its plugins (the line says version {})",
         file.string(), chosen->number, trial, label, number(result.total_reward), result.steps.size(),
         recorded.dump(), recorded_steps, chosen->json.value("version", std::string("unknown"))));
-  write_field(figures, *chosen, *result.final_field, result, config.problem.name());
+  write_field(figures, *chosen, *result.final_field, result);
 
   fmt::print("figures: {} ({}field: {}, trial {})\n", figures.string(), cell.empty() ? "" : "cell '" + cell + "'; ",
              label, trial);

@@ -20,6 +20,8 @@ aippms::PluginDescriptor describe() {
                               "and 0.5 on the rover")
           .at_least(0.0),
   };
+  d.requirements.field_problem = true;
+  d.requirements.field_belief = true;
   d.create_rollout = [](const aippms::ParamValues& values) {
     return std::make_shared<aippms::gcb::GcbPolicy>(values.real("lambda"));
   };

@@ -58,6 +58,7 @@ struct Settings {
   int max_depth = 5;  // depth of tree plus rollout
   double exploration = 1.0;
   double max_time_ms = 0.0;  // 0: no time limit
+  PreferredActionPrior preferred;
 };
 
 inline std::vector<ParamSpec> parameters() {
@@ -76,6 +77,7 @@ inline std::vector<ParamSpec> parameters() {
                               "wall-clock limit per planning step in milliseconds, checked after each query (at "
                               "least one runs); 0 = off")
                   .at_least(0));
+  for (auto& spec : preferred_action_parameters()) p.push_back(std::move(spec));
   return p;
 }
 
@@ -85,6 +87,7 @@ inline Settings settings_from(const ParamValues& values) {
   s.max_depth = static_cast<int>(values.integer("max_depth"));
   s.exploration = values.real("exploration");
   s.max_time_ms = values.real("max_time_ms");
+  s.preferred = preferred_action_prior(values);
   return s;
 }
 
@@ -137,6 +140,8 @@ class PomcpPlanner final : public Planner {
         continue;
       }
       terminal_in_a_row = 0;
+      // The root's actions came from the belief; the first query's state gives them their prior.
+      if (iterations == 0) apply_preferences(0, *state);
       simulate(0, *state, settings_.max_depth);
       ++iterations;
       if (settings_.max_time_ms > 0.0 && elapsed_ms(start) >= settings_.max_time_ms) break;
@@ -267,6 +272,22 @@ class PomcpPlanner final : public Planner {
     for (Action a : feasible_) actions_.push_back(ActionNode{a});
   }
 
+  // The preferred-action prior for the block of `node`, first expanded with `state` (a no-op when off).
+  void apply_preferences(int node, const State& state) {
+    if (!settings_.preferred.enabled) return;
+    HistoryNode& n = nodes_[node];
+    block_.clear();
+    for (int i = 0; i < n.action_count; ++i) block_.push_back(actions_[n.first_action + i].action);
+    mark_preferred(*problem_, state, block_, preferred_scratch_, preferred_);
+    for (int i = 0; i < n.action_count; ++i) {
+      if (!preferred_[static_cast<std::size_t>(i)]) continue;
+      ActionNode& a = actions_[n.first_action + i];
+      a.visits = settings_.preferred.count;
+      a.value = settings_.preferred.value;
+      n.visits += settings_.preferred.count;
+    }
+  }
+
   // The root belief updated with the actions and observations from the root to `node` (cached).
   const Belief* belief_of(int node) {
     if (!nodes_[node].belief) {
@@ -311,6 +332,7 @@ class PomcpPlanner final : public Planner {
     if (nodes_[node].first_action < 0) {
       problem_->actions(state, feasible_);
       add_actions(node);
+      apply_preferences(node, state);
     }
     if (nodes_[node].action_count == 0) return 0.0;
     const int chosen = select(nodes_[node]);
@@ -377,6 +399,8 @@ class PomcpPlanner final : public Planner {
   ChildTable children_;
   std::vector<std::unique_ptr<Observation>> observations_;
   std::vector<Action> feasible_;
+  std::vector<Action> block_, preferred_scratch_;
+  std::vector<char> preferred_;
   int max_depth_ = 0;
 };
 

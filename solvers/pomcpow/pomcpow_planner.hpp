@@ -74,6 +74,7 @@ struct Settings {
   double alpha_observation = 0.5;
   bool check_repeat_obs = true;
   double max_time_ms = 0.0;
+  PreferredActionPrior preferred;
 };
 
 inline std::vector<ParamSpec> parameters() {
@@ -104,6 +105,7 @@ inline std::vector<ParamSpec> parameters() {
                               "wall-clock limit per planning step in milliseconds, checked after each query (at "
                               "least one runs); 0 = off")
                   .at_least(0));
+  for (auto& spec : preferred_action_parameters()) p.push_back(std::move(spec));
   return p;
 }
 
@@ -118,6 +120,7 @@ inline Settings settings_from(const ParamValues& values) {
   s.alpha_observation = values.real("alpha_observation");
   s.check_repeat_obs = values.boolean("check_repeat_obs");
   s.max_time_ms = values.real("max_time_ms");
+  s.preferred = preferred_action_prior(values);
   return s;
 }
 
@@ -188,6 +191,8 @@ class PomcpowPlanner final : public Planner {
         continue;
       }
       terminal_in_a_row = 0;
+      // The root's actions came from the belief; the first query's state gives them their prior.
+      if (iterations == 0) apply_preferences(0, *state);
       simulate(0, *state, settings_.max_depth);
       ++iterations;
       if (settings_.max_time_ms > 0.0 && elapsed_ms(start) >= settings_.max_time_ms) break;
@@ -293,6 +298,27 @@ class PomcpowPlanner final : public Planner {
     for (Action a : feasible_) actions_.push_back(ActionNode{a});
   }
 
+  // The preferred-action prior for the block of `node`, first expanded with `state` (a no-op when off):
+  // the preferred actions move to the front of the block, already widened, with their prior.
+  void apply_preferences(int node, const State& state) {
+    if (!settings_.preferred.enabled) return;
+    HistoryNode& n = nodes_[node];
+    block_.clear();
+    for (int i = 0; i < n.action_count; ++i) block_.push_back(actions_[n.first_action + i].action);
+    mark_preferred(*problem_, state, block_, preferred_scratch_, preferred_);
+    int front = n.children;
+    for (int i = n.children; i < n.action_count; ++i) {
+      if (!preferred_[static_cast<std::size_t>(i)]) continue;
+      std::swap(actions_[n.first_action + front], actions_[n.first_action + i]);
+      ActionNode& a = actions_[n.first_action + front];
+      a.visits = settings_.preferred.count;
+      a.value = settings_.preferred.value;
+      n.visits += settings_.preferred.count;
+      ++front;
+    }
+    n.children = front;
+  }
+
   const Belief* belief_of(int node) {
     if (!nodes_[node].belief) {
       const Belief* before = belief_of(nodes_[node].parent);
@@ -372,6 +398,7 @@ class PomcpowPlanner final : public Planner {
     if (nodes_[node].first_action < 0) {
       problem_->actions(state, feasible_);
       add_actions(node);
+      apply_preferences(node, state);
     }
     {
       HistoryNode& n = nodes_[node];
@@ -492,6 +519,8 @@ class PomcpowPlanner final : public Planner {
   int buckets_used_ = 0;
   std::vector<std::unique_ptr<Observation>> observations_;
   std::vector<Action> feasible_;
+  std::vector<Action> block_, preferred_scratch_;
+  std::vector<char> preferred_;
   int max_depth_ = 0;
 };
 

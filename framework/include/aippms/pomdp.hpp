@@ -66,7 +66,7 @@ class AIPPMS_API Problem {
   // `state` (a subset of actions(state)). POMCP and POMCPOW give them a prior count and value when their
   // `preferred_actions` parameter is on; the `preferred` rollout follows them. Default: none.
   virtual void preferred_actions(const State& /*state*/, std::vector<Action>& out) const { out.clear(); }
-  // A short name used in messages ("rover", "isrs").
+  // A short name used in messages (the plugin's name).
   virtual std::string name() const = 0;
 };
 
