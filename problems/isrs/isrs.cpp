@@ -1,4 +1,4 @@
-// `isrs`: Information Search RockSample (Ott, Balaban, Kochenderfer, ICRA 2023), as spec/problems.md says.
+// `isrs`: Information Search RockSample (Ott, Balaban, Kochenderfer, ICRA 2023), as this header says.
 //
 // An n x n grid, 4-connected, every edge cost 1; cell (x, y) (1-based, (1,1) bottom-left) is vertex
 // (y-1)*n + (x-1), the numbering of LocationGraph::grid. The agent starts at (1,1) and must return there
@@ -55,7 +55,7 @@ constexpr std::array<int, move_count> move_dy{1, -1, 0, 0};
 constexpr double move_cost = 1.0;  // every edge of the grid
 constexpr double good_reward = 10.0;
 constexpr double bad_reward = -10.0;
-// A value sampled from a belief between these thresholds means "no rock there" (spec/problems.md).
+// A value sampled from a belief between these thresholds means "no rock there".
 constexpr double good_threshold = 0.6;
 constexpr double bad_threshold = 0.4;
 // Sensor ids (Measurement::sensor): the near and far sensors are 0 and 1; entering a rock cell reads it.

@@ -1,4 +1,4 @@
-// `rover`: Rover Exploration (Ott, Balaban, Kochenderfer, ICRA 2023), exactly as spec/problems.md says.
+// `rover`: Rover Exploration (Ott, Balaban, Kochenderfer, ICRA 2023), exactly as this header says.
 //
 // An n x n grid, 8-connected; cell (x, y) (1-based, (1,1) bottom-left) is vertex (y-1)*n + (x-1), the
 // numbering of LocationGraph::grid. The rover starts at (1,1) and must end at (n,n) within the budget
@@ -256,7 +256,7 @@ class RoverProblem final : public aippms::FieldProblem {
     return next;
   }
 
-  // spec/problems.md "field generation": init i.i.d. uniform over the sample types (vertex order); then,
+  // Field generation: init i.i.d. uniform over the sample types (vertex order); then,
   // in vertex order, every cell but (1,1) draws a Bernoulli(0.95): on success it becomes the mean of init
   // over its in-bounds 4-neighbours rounded to 1 decimal, otherwise 0.0; (1,1) is 0.0 and draws nothing.
   void generate_field(aippms::Rng& rng, std::vector<double>& field) const {

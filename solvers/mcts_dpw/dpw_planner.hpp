@@ -1,5 +1,5 @@
 #pragma once
-// MCTS with double progressive widening on the belief MDP (spec/solvers.md, "mcts_dpw"; Algorithm 1 of
+// MCTS with double progressive widening on the belief MDP (as this header describes; Algorithm 1 of
 // the paper). Header-only so that the plugin and the tests (tree export) compile the same code.
 //
 // The tree lives in two flat vectors that keep their capacity from one planning call to the next:

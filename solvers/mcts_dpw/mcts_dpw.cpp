@@ -1,5 +1,5 @@
 // `mcts_dpw`: MCTS with double progressive widening on the belief MDP, the paper's method
-// (spec/solvers.md; the algorithm itself is in dpw_planner.hpp).
+// (the algorithm and its exact semantics are in dpw_planner.hpp).
 #include <memory>
 
 #include <fmt/format.h>

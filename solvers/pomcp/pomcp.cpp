@@ -1,5 +1,5 @@
 // `pomcp`: Partially Observable Monte Carlo Planning (Silver and Veness, 2010) on any generative problem
-// (spec/solvers.md; the algorithm itself is in pomcp_planner.hpp). With the `gcb` rollout this is POMCP-GCB.
+// (the algorithm and its exact semantics are in pomcp_planner.hpp). With the `gcb` rollout this is POMCP-GCB.
 #include <memory>
 
 #include <fmt/format.h>

@@ -1,5 +1,5 @@
 #pragma once
-// POMCP: Partially Observable Monte Carlo Planning (Silver and Veness, 2010), exactly as spec/solvers.md
+// POMCP: Partially Observable Monte Carlo Planning (Silver and Veness, 2010), exactly as this header
 // ("pomcp") says. Header-only so that the plugin and the tests compile the same code. Generic over
 // aippms::Problem: nothing here knows about fields, grids or rocks.
 //

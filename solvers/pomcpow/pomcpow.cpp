@@ -1,5 +1,5 @@
 // `pomcpow`: POMCP with observation widening and weighted particles (Sunberg and Kochenderfer, 2018) on any
-// generative problem with an observation likelihood (spec/solvers.md; the algorithm is in pomcpow_planner.hpp).
+// generative problem with an observation likelihood (the algorithm is in pomcpow_planner.hpp).
 #include <memory>
 
 #include <fmt/format.h>

@@ -1,6 +1,6 @@
 #pragma once
 // POMCPOW: POMCP with observation widening and weighted particles (Sunberg and Kochenderfer, 2018), as
-// spec/solvers.md ("pomcpow") says and POMCPOW.jl does. Header-only so that the plugin and the tests
+// this header says and POMCPOW.jl does. Header-only so that the plugin and the tests
 // compile the same code. Generic over aippms::Problem; needs its observation_likelihood.
 //
 // One query samples a root state from the belief (terminal samples skipped; 1000 in a row is an error)

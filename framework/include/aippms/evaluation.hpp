@@ -1,5 +1,5 @@
 #pragma once
-// The evaluation GP of spec/problems.md: the same for every solver whatever belief it planned with. The
+// The evaluation GP: the same for every solver whatever belief it planned with. The
 // problem's kernel, conditioned on every measurement the agent received, evaluated on a fine grid with
 // spacing 0.1 over the locations' bounding box; the truth at a grid point is the value of the location
 // it lies in (the nearest location).

@@ -1,6 +1,6 @@
 #pragma once
 // The locations an agent moves between: a weighted undirected graph with 2-D coordinates, shortest-path
-// distances to a target, and the feasibility test of spec/problems.md ("action pruning").
+// distances to a target, and the feasibility test ("action pruning").
 //
 // The graph is kept twice: as a Boost.Graph adjacency_list (behind a pimpl, so that this header does not
 // pull Boost.Graph into every translation unit) for Dijkstra, and as plain adjacency vectors for
@@ -95,7 +95,7 @@ class AIPPMS_API LocationGraph {
   std::unique_ptr<Impl> impl_;
 };
 
-// The feasibility test of spec/problems.md: spent + action_cost + distance_to_goal against budget.
+// The feasibility test: spent + action_cost + distance_to_goal against budget.
 // Costs are sums of 1, sqrt(2), 0.5, ... that can equal the budget mathematically yet differ from it by
 // rounding, so the comparison allows 1e-9: strict means total < budget - 1e-9, inclusive
 // total <= budget + 1e-9. An infinite distance (goal unreachable) is never within a finite budget.
