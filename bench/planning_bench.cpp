@@ -27,20 +27,21 @@ struct Setup {
   std::unique_ptr<Planner> planner;
   std::unique_ptr<State> world;
   std::shared_ptr<const Belief> belief;
+  Rng belief_rng;  // the belief's own stream (initial_belief and update; the GP and discrete beliefs ignore it)
 };
 
 Setup make_setup(const std::string& problem, const std::string& belief, const std::string& solver,
                  const std::vector<std::string>& texts) {
   std::vector<Setting> settings;
   for (const auto& t : texts) settings.push_back(parse_setting(t));
-  Setup s{resolve_configuration(registry(), problem, belief, solver, settings), {}, {}, {}, {}, {}, {}};
+  Setup s{resolve_configuration(registry(), problem, belief, solver, settings), {}, {}, {}, {}, {}, {}, Rng(13)};
   s.problem = make_problem(s.config.problem, 1);
   s.belief_model = make_belief_model(s.config.belief);
   if (s.config.rollout) s.rollout = make_rollout(*s.config.rollout);
   s.planner = make_solver(s.config.solver)->planner({s.problem, s.belief_model, s.rollout, 7});
   Rng rng(11);
   s.world = s.problem->initial_state(rng);
-  s.belief = s.belief_model->initial_belief(s.problem);
+  s.belief = s.belief_model->initial_belief(s.problem, s.belief_rng);
   return s;
 }
 
@@ -51,7 +52,7 @@ void advance(Setup& s, int steps) {
   for (int i = 0; i < steps && !s.problem->is_terminal(*s.world); ++i) {
     const Plan plan = s.planner->plan(*s.belief, nullptr);
     s.problem->step(*s.world, plan.action, rng, *observation);
-    s.belief = s.belief->update(plan.action, *observation);
+    s.belief = s.belief->update(plan.action, *observation, s.belief_rng);
   }
 }
 

@@ -1,17 +1,106 @@
 #!/usr/bin/env bash
-# Installs this build into a temporary prefix, builds examples/cheapest_rollout against the installed
-# package (find_package(aippms CONFIG), aippms_add_plugin) and checks that the installed CLI lists it.
+# Installs this build into a temporary prefix and builds the two out-of-tree examples against the
+# installed package (find_package(aippms CONFIG), aippms_add_plugin):
+#   examples/cheapest_rollout  a rollout policy: the installed CLI lists and describes it;
+#   examples/baby_problem      a problem (the crying baby POMDP): the installed CLI lists and describes it
+#                              (capabilities, suggestions, where effective values come from) and runs it
+#                              with pomcp and pomcpow on the installed `particles` belief, with no flag
+#                              beyond --problem and --solver, checking every line of trials.jsonl.
+# Usage: out_of_tree_plugin.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build_dir=$1 source_dir=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+
+fail() {
+  echo "out-of-tree plugin: FAILED: $*" >&2
+  exit 1
+}
+# expect TEXT PATTERN WHAT: TEXT must contain a line matching the extended regular expression PATTERN.
+expect() {
+  grep -Eq -- "$2" <<<"$1" || fail "$3 (no line matches '$2')"
+}
+
 cmake --install "$build_dir" --prefix "$work/prefix" >/dev/null
+aippms=$work/prefix/bin/aippms
+
+# ---- the rollout example ----
 cmake -S "$source_dir/examples/cheapest_rollout" -B "$work/plugin" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
 cmake --build "$work/plugin" >/dev/null
-listing=$("$work/prefix/bin/aippms" list --plugin-path "$work/plugin/plugins" 2>&1)
+listing=$("$aippms" list --plugin-path "$work/plugin/plugins" 2>&1)
 echo "$listing"
-grep -q '^rollout  cheapest ' <<<"$listing"
+expect "$listing" '^rollout  cheapest ' "aippms list does not show the cheapest rollout"
 # The installed plugins are found next to the installed library, without any path given.
-grep -q '^rollout  random ' <<<"$listing"
-"$work/prefix/bin/aippms" describe cheapest --plugin-path "$work/plugin/plugins" | grep -q 'tolerance'
+expect "$listing" '^rollout  random ' "aippms list does not show the installed random rollout"
+expect "$("$aippms" describe cheapest --plugin-path "$work/plugin/plugins")" 'tolerance' \
+  "aippms describe cheapest does not show its parameter"
+
+# ---- the problem example ----
+cmake -S "$source_dir/examples/baby_problem" -B "$work/baby" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake --build "$work/baby" >/dev/null
+path=(--plugin-path "$work/baby/plugins")
+listing=$("$aippms" list --kind problem "${path[@]}" 2>&1)
+echo "$listing"
+expect "$listing" '^problem  baby ' "aippms list does not show the baby problem"
+beliefs=$("$aippms" list --kind belief 2>&1)
+expect "$beliefs" '^belief   particles ' "the installed package has no particles belief"
+
+description=$("$aippms" describe baby "${path[@]}")
+echo "$description"
+expect "$description" '^capabilities: observation_likelihood, observation_equality$' "describe baby: capabilities"
+expect "$description" '^suggests .*: max_depth=20, rollout=random, exploration=131\.76[0-9]*, max_steps=20$' \
+  "describe baby: suggestions"
+expect "$description" '^  horizon ' "describe baby: the horizon parameter"
+
+# Where each effective value comes from: the problem's suggestion, a default, a role-qualified --set.
+effective=$("$aippms" describe pomcp --problem baby --set problem.horizon=7 --set solver.tree_queries=50 "${path[@]}")
+echo "$effective"
+expect "$effective" '^in baby\+particles\+pomcp\(random\)$' "describe pomcp --problem baby: the configuration"
+expect "$effective" 'effective: 7 \(suggested by baby\)' "describe pomcp --problem baby: max_depth from the suggestion"
+expect "$effective" 'effective: 50 \(--set\)' "describe pomcp --problem baby: tree_queries from --set"
+expect "$effective" 'effective: 0 \(default\)' "describe pomcp --problem baby: max_time_ms from the default"
+# horizon 7: the exploration constant is 15 x (1 - 0.9^7) / (1 - 0.9).
+expect "$effective" 'effective: 78\.255[0-9]* \(suggested by baby\)' "describe pomcp --problem baby: exploration from the suggestion"
+run_settings=$("$aippms" describe run --problem baby --solver pomcpow "${path[@]}")
+expect "$run_settings" 'max_steps 20 \(suggested by baby\)' "describe run --problem baby: max_steps from the suggestion"
+
+# check_trials DIR SOLVER: trials.jsonl has 3 lines, each finished ("status":"ok") with the particles belief,
+# the random rollout, 20 steps (the suggested cap, which is the horizon) and a discounted return.
+check_trials() {
+  local file=$1/trials.jsonl solver=$2
+  [[ -f $file ]] || fail "$solver: no $file"
+  local key
+  [[ $(wc -l <"$file") -eq 3 ]] || fail "$solver: $file has $(wc -l <"$file") lines, not 3"
+  for key in '"status":"ok"' '"discounted_reward":' '"belief":"particles"' '"problem":"baby"' "\"solver\":\"$solver\"" \
+             '"rollout":"random"' '"steps":20,' '"max_steps":20,' '"discount":0.9,'; do
+    [[ $(grep -c -- "$key" "$file") -eq 3 ]] || fail "$solver: not every line of $file has $key"
+  done
+  if command -v python3 >/dev/null; then
+    # The discounted return is sum_t 0.9^t r_t with each r_t in [-15, 0] (hungry -10, feed -5), and the
+    # plain sum of the rewards is recorded next to it.
+    python3 - "$file" <<'EOF' || fail "$solver: the returns in $file are not what the rewards give"
+import json, sys
+for line in open(sys.argv[1]):
+    t = json.loads(line)
+    rewards = t["rewards"]
+    assert len(rewards) == 20 and all(-15.0 <= r <= 0.0 for r in rewards), rewards
+    assert abs(t["total_reward"] - sum(rewards)) < 1e-9
+    assert abs(t["discounted_reward"] - sum(0.9 ** i * r for i, r in enumerate(rewards))) < 1e-9
+    assert set(t["actions"]) <= {"feed", "ignore"}, t["actions"]
+EOF
+  fi
+}
+
+for solver in pomcp pomcpow; do
+  out=$work/run-$solver
+  "$aippms" run "${path[@]}" --problem baby --solver "$solver" --trials 3 --jobs 1 --out "$out" \
+    || fail "aippms run --problem baby --solver $solver exited with $?"
+  check_trials "$out" "$solver"
+done
+
+# --max-steps caps an episode below the horizon: the trial is recorded as truncated.
+"$aippms" run "${path[@]}" --problem baby --solver pomcp --trials 1 --jobs 1 --max-steps 5 --out "$work/capped" >/dev/null \
+  || fail "aippms run --problem baby --max-steps 5 failed"
+grep -q '"steps":5,' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial did not stop after 5 steps"
+grep -q '"truncated":true' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial is not marked truncated"
 echo "out-of-tree plugin: ok"
