@@ -22,8 +22,10 @@ bool parse(const std::string& usage, const po::options_description& options,
            po::variables_map& values);
 Registry load_registry(const po::variables_map& values);
 // --problem, --belief, --solver, --set, --max-steps, --planner-model (run and describe).
-void add_configuration_options(po::options_description& options, const std::string& default_problem,
-                               const std::string& default_solver);
+void add_configuration_options(po::options_description& options);
+// The solver when none is named: the build's default (AIPPMS_DEFAULT_SOLVER) for a field problem,
+// pomcp for any other.
+std::string default_solver(const Registry& registry, const std::string& problem);
 // The configuration those options select; UsageError for anything the registry refuses.
 RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry);
 // Prints the registry's diagnostics on stderr, one line each.

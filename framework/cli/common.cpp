@@ -34,13 +34,13 @@ Registry load_registry(const po::variables_map& values) {
   return Registry(Registry::default_search_path(extra));
 }
 
-void add_configuration_options(po::options_description& options, const std::string& default_problem,
-                               const std::string& default_solver) {
+void add_configuration_options(po::options_description& options) {
   options.add_options()
-      ("problem", po::value<std::string>()->default_value(default_problem), "problem plugin")
+      ("problem", po::value<std::string>()->default_value(AIPPMS_DEFAULT_PROBLEM), "problem plugin")
       ("belief", po::value<std::string>(),
        "belief model plugin (default: gp for a field problem, particles for any other)")
-      ("solver", po::value<std::string>()->default_value(default_solver), "solver plugin")
+      ("solver", po::value<std::string>(),
+       "solver plugin (default: " AIPPMS_DEFAULT_SOLVER " for a field problem, pomcp for any other)")
       ("set", po::value<std::vector<std::string>>()->composing(),
        "key=value, component.key=value or role.key=value (role: problem, belief, solver, rollout, run); "
        "repeatable; see aippms describe NAME")
@@ -49,6 +49,11 @@ void add_configuration_options(po::options_description& options, const std::stri
       ("planner-model", po::value<std::string>(),
        "belief (default: the planner samples observations from its belief) or oracle (from the true world; "
        "same as --set run.planner_model=...)");
+}
+
+std::string default_solver(const Registry& registry, const std::string& problem) {
+  // The main job's solver plans on the belief MDP of a field problem; any other POMDP gets POMCP.
+  return registry.require(problem, PluginKind::problem).descriptor.capabilities.field ? AIPPMS_DEFAULT_SOLVER : "pomcp";
 }
 
 RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry) {
@@ -62,9 +67,11 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   }
   if (values.count("planner-model"))
     settings.push_back(parse_setting("run.planner_model=" + values["planner-model"].as<std::string>(), "--planner-model"));
+  const std::string problem = values["problem"].as<std::string>();
   const std::string belief = values.count("belief") ? values["belief"].as<std::string>() : std::string();
-  return resolve_configuration(registry, values["problem"].as<std::string>(), belief,
-                               values["solver"].as<std::string>(), settings);
+  const std::string solver =
+      values.count("solver") ? values["solver"].as<std::string>() : default_solver(registry, problem);
+  return resolve_configuration(registry, problem, belief, solver, settings);
 }
 
 void print_diagnostics(const Registry& registry) {

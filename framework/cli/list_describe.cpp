@@ -104,12 +104,13 @@ int describe_command(const std::vector<std::string>& args) {
   if (configured) {
     std::string problem = values.count("problem") ? values["problem"].as<std::string>() : AIPPMS_DEFAULT_PROBLEM;
     std::string belief = values.count("belief") ? values["belief"].as<std::string>() : "";
-    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : AIPPMS_DEFAULT_SOLVER;
+    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : "";
     if (const PluginRecord* record = registry.find(name)) {
       if (record->descriptor.kind == PluginKind::problem) problem = name;
       if (record->descriptor.kind == PluginKind::belief) belief = name;
       if (record->descriptor.kind == PluginKind::solver) solver = name;
     }
+    if (solver.empty()) solver = default_solver(registry, problem);
     std::vector<Setting> settings;
     if (values.count("set"))
       for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));

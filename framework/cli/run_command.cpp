@@ -14,7 +14,7 @@ namespace aippms::cli {
 
 int run_command(const std::vector<std::string>& args) {
   po::options_description options("run options");
-  add_configuration_options(options, AIPPMS_DEFAULT_PROBLEM, AIPPMS_DEFAULT_SOLVER);
+  add_configuration_options(options);
   options.add_options()
       ("trials", po::value<int>()->default_value(50), "number of trials")
       ("seed", po::value<std::uint64_t>()->default_value(1), "root seed; trial t uses a seed derived from (seed, t)")

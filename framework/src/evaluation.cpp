@@ -62,8 +62,10 @@ EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : proble
   point_of_location_.resize(n);
   for (int v = 0; v < n; ++v) {
     const Point2 p = graph.coordinates(v);
-    const int c = static_cast<int>(std::lround((p.x - min_x) / spacing));
-    const int r = static_cast<int>(std::lround((p.y - min_y) / spacing));
+    // Rounding may land a location on the extreme coordinate one column or row past the grid, whose
+    // count was floored: clamp it onto the last one.
+    const int c = std::min(columns - 1, static_cast<int>(std::lround((p.x - min_x) / spacing)));
+    const int r = std::min(rows - 1, static_cast<int>(std::lround((p.y - min_y) / spacing)));
     point_of_location_[v] = r * columns + c;
   }
   const auto suggestion = problem.suggested_gp_prior();
