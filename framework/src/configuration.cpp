@@ -174,6 +174,8 @@ void check_requirements(const Component& component, const char* role, const Comp
   const Requirements& needs = component.plugin->descriptor.requirements;
   const ProblemCapabilities& has = problem.plugin->descriptor.capabilities;
   auto refuse = [&](const std::string& why) {
+    if (&component == &belief)
+      throw UsageError(fmt::format("belief '{}' cannot run on problem '{}': {}", belief.name(), problem.name(), why));
     throw UsageError(fmt::format("{} '{}' cannot run on problem '{}' with belief '{}': {}", role, component.name(),
                                  problem.name(), belief.name(), why));
   };
@@ -223,8 +225,10 @@ RunConfiguration resolve_configuration(const Registry& registry, const std::stri
     config.rollout = select(registry, config.solver.values.text("rollout"), PluginKind::rollout);
   }
 
-  std::vector<Target> targets = base;
+  // The plugins in role order, then the run's own settings.
+  std::vector<Target> targets(base.begin(), base.end() - 1);
   if (config.rollout) targets.push_back({&*config.rollout, "rollout"});
+  targets.push_back(base.back());
   for (std::size_t i = 0; i < settings.size(); ++i)
     if (!applied[i]) apply_setting(targets, settings[i]);
   for (const auto& [key, value] : suggestions.settings)

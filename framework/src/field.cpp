@@ -18,42 +18,6 @@ std::string Planner::tree_json() const {
 
 // ---- MeasurementTerms ----
 
-MeasurementTerms::MeasurementTerms(std::initializer_list<MeasurementTerm> terms) {
-  for (const auto& t : terms) push_back(t);
-}
-
-MeasurementTerms& MeasurementTerms::operator=(const MeasurementTerms& other) {
-  if (this == &other) return *this;
-  size_ = 0;
-  heap_.clear();
-  for (const auto& t : other) push_back(t);
-  return *this;
-}
-
-MeasurementTerms& MeasurementTerms::operator=(MeasurementTerms&& other) noexcept {
-  if (this == &other) return *this;
-  if (!other.heap_.empty()) {
-    heap_ = std::move(other.heap_);
-  } else {
-    heap_.clear();
-    std::copy(other.inline_, other.inline_ + other.size_, inline_);
-  }
-  size_ = other.size_;
-  other.size_ = 0;
-  other.heap_.clear();
-  return *this;
-}
-
-void MeasurementTerms::push_back(MeasurementTerm term) {
-  if (heap_.empty() && size_ < inline_capacity) {
-    inline_[size_++] = term;
-    return;
-  }
-  if (heap_.empty()) heap_.assign(inline_, inline_ + size_);
-  heap_.push_back(term);
-  ++size_;
-}
-
 bool MeasurementTerms::operator==(const MeasurementTerms& other) const {
   return size_ == other.size_ && std::equal(begin(), end(), other.begin());
 }

@@ -67,7 +67,9 @@ TEST(CliUsage, BadFlagsAndCommandsAreOneLineWithExitCode2) {
   for (const char* args : {"list --bogus", "frobnicate", "list --kind planet", "describe", ""}) {
     const auto r = run_cli(args);
     EXPECT_EQ(r.exit_code, 2) << args;
-    if (*args) EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
+    if (*args) {
+      EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
+    }
   }
 }
 
@@ -79,7 +81,7 @@ TEST(CliUsage, HelpAndVersionOnEverySubcommand) {
   }
   const auto v = run_cli("--version");
   EXPECT_EQ(v.exit_code, 0);
-  EXPECT_EQ(v.out.rfind("aippms 0.1.0\nplugin ABI aippms-0.1|", 0), 0u) << v.out;
+  EXPECT_EQ(v.out.rfind("aippms 0.2.0\nplugin ABI aippms-0.2|", 0), 0u) << v.out;
 }
 
 }  // namespace

@@ -139,5 +139,87 @@ TEST(CliRun, ImpossibleParametersAndBadFlagsAreOneLineWithExitCode2) {
   std::filesystem::remove_all(fresh_dir("bad"));
 }
 
+
+// Any POMDP runs with no flag beyond its name: the belief (particles), the solver (pomcp) and the
+// planning settings follow the problem, and the records carry the discounted return but no field columns.
+TEST(CliRun, TigerRunsWithNoOtherFlag) {
+  const auto dir = fresh_dir("tiger");
+  const auto r = run_cli("run --problem tiger --trials 3 --jobs 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("discounted"), std::string::npos) << r.out;
+  const auto lines = read_lines(dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 3u);
+  for (const auto& t : lines) {
+    EXPECT_EQ(t["status"], "ok");
+    EXPECT_EQ(t["belief"], "particles");
+    EXPECT_EQ(t["solver"], "pomcp");
+    EXPECT_EQ(t["rollout"], "preferred");
+    EXPECT_EQ(t["steps"], 10);  // the horizon, suggested as the episode cap
+    EXPECT_EQ(t["discount"], 0.95);
+    EXPECT_EQ(t["origins"]["pomcp.max_depth"], "suggested by tiger");
+    double discounted = 0.0, weight = 1.0, total = 0.0;
+    for (const auto& reward : t["rewards"]) {
+      discounted += weight * reward.get<double>();
+      total += reward.get<double>();
+      weight *= 0.95;
+    }
+    EXPECT_NEAR(t["discounted_reward"].get<double>(), discounted, 1e-9);
+    EXPECT_NEAR(t["total_reward"].get<double>(), total, 1e-9);
+    for (const char* field_only : {"locations", "spent", "trace_sigma", "rmse"}) EXPECT_FALSE(t.contains(field_only)) << field_only;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, MaxStepsCapsTheEpisodeAsTruncated) {
+  const auto dir = fresh_dir("cap");
+  const auto r = run_cli("run --problem tiger --set horizon=0 --max-steps 4 --trials 2 --jobs 1 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& t : read_lines(dir / "trials.jsonl")) {
+    EXPECT_EQ(t["steps"], 4);
+    EXPECT_EQ(t["truncated"], true);
+    EXPECT_EQ(t["max_steps"], 4);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, ImpossibleCombinationsAreRefusedBeforeAnyTrial) {
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"run --problem tiger --solver mcts_dpw", "needs a field problem"},
+      {"run --problem tiger --belief gp", "belief 'gp' cannot run on problem 'tiger'"},
+      {"run --problem tiger --solver pomcpow --set rollout=gcb", "rollout 'gcb'"},
+      {"run --problem rover --belief particles --solver mcts_dpw", "needs a field belief"},
+      {"run --problem survey --solver raster", "sweep"},
+      {"run --problem tiger --max-steps 0", "--max-steps 0"},
+      {"run --problem tiger --max-steps -3", "--max-steps -3"},
+      {"run --problem tiger --set problem.horizon=-1", "horizon"},
+  };
+  for (const auto& [args, says] : cases) {
+    const auto dir = fresh_dir("refused");
+    const auto r = run_cli(args + " --trials 2 --out " + dir.string());
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(says), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl")) << args;
+    std::filesystem::remove_all(dir);
+  }
+}
+
+TEST(CliRun, RoleQualifiersWorkBesideThePluginName) {
+  const auto a = fresh_dir("role"), b = fresh_dir("name");
+  const auto x = run_cli("run --problem tiger --set problem.horizon=3 --set solver.tree_queries=50 --trials 2 --out " +
+                         a.string());
+  const auto y = run_cli("run --problem tiger --set tiger.horizon=3 --set pomcp.tree_queries=50 --trials 2 --out " +
+                         b.string());
+  ASSERT_EQ(x.exit_code, 0) << x.err;
+  ASSERT_EQ(y.exit_code, 0) << y.err;
+  const auto p = read_lines(a / "trials.jsonl"), q = read_lines(b / "trials.jsonl");
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0]["params"]["problem"]["horizon"], 3);
+  EXPECT_EQ(p[0]["steps"], 3);
+  for (std::size_t i = 0; i < p.size(); ++i) EXPECT_EQ(p[i]["actions"], q[i]["actions"]);
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
 }  // namespace
 }  // namespace aippms::test

@@ -60,7 +60,7 @@ TEST(Configuration, KeyDeclaredByTwoComponentsMustBeQualified) {
 TEST(Configuration, BadSettingsAreOneLineErrorsNamingComponentAndKey) {
   EXPECT_EQ(error_of({"nosuch=1"}),
             "--set: unknown parameter 'nosuch': no selected component (fixture_problem, fixture_belief, "
-            "fixture_solver, fixture_rollout) declares it");
+            "fixture_solver, fixture_rollout, run) declares it");
   EXPECT_EQ(error_of({"horizon=many"}),
             "fixture_problem: parameter 'horizon' = 'many' is not allowed: expected an integer in [1, inf)");
   EXPECT_EQ(error_of({"horizon=0"}),

@@ -76,8 +76,8 @@ TEST(ExperimentFile, AValidFileGivesTheGridTheConfigurationsAndOneJobPerTrial) {
 TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
   EXPECT_EQ(error_of(valid), "");
   EXPECT_EQ(error_of("colour = 3\n" + valid),
-            "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, figures, set, "
-            "grid, configuration)");
+            "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, figures, "
+            "score, set, grid, configuration)");
   EXPECT_EQ(error_of("figures = \"no\"\n" + valid), "1: 'figures' must be true or false");
   EXPECT_EQ(error_of("trials = \"many\"\nproblem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
             "1: 'trials' must be an integer >= 1");

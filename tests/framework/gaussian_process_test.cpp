@@ -2,15 +2,24 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
 
 #include "aippms/error.hpp"
 #include "aippms/random.hpp"
+
+namespace aippms {
+// Readable parameter values in ctest's listing (found by argument-dependent lookup).
+inline void PrintTo(KernelKind kind, std::ostream* out) {
+  *out << (kind == KernelKind::squared_exponential ? "squared_exponential" : "matern52");
+}
+}  // namespace aippms
 
 namespace aippms {
 namespace {
@@ -384,6 +393,203 @@ TEST(GaussianProcessCompaction, RepeatedLocationsAreMergedIntoTheSamePosterior) 
   const Eigen::MatrixXd covariance = prior->covariance() - cross * solve.solve(cross.transpose());
   EXPECT_LT((posterior.means() - mean).cwiseAbs().maxCoeff(), 1e-8);
   EXPECT_LT((posterior.covariance() - covariance).cwiseAbs().maxCoeff(), 1e-8);
+}
+
+}  // namespace
+}  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// ---- Linear functionals (footprints): the batch formula with a weight matrix ----
+//
+// n_obs measurements y = H f + noise, H the n_obs x n matrix of weights (a point reading is a row with a
+// single 1): mean m0 + K H^T (H K H^T + N)^-1 (y - H m0), covariance K - K H^T (H K H^T + N)^-1 H K.
+
+struct FunctionalMeasurement {
+  std::vector<LinearTerm> terms;
+  double value;
+  double noise_variance;
+};
+
+BatchPosterior functional_batch_posterior(const GaussianProcessPrior& prior,
+                                          const std::vector<FunctionalMeasurement>& measurements) {
+  const Eigen::MatrixXd& k = prior.covariance();
+  const int n = prior.size();
+  const int m = static_cast<int>(measurements.size());
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m, n);
+  Eigen::VectorXd noise(m), y(m);
+  for (int a = 0; a < m; ++a) {
+    for (const auto& t : measurements[a].terms) h(a, t.index) += t.weight;
+    noise[a] = measurements[a].noise_variance;
+    y[a] = measurements[a].value;
+  }
+  const Eigen::VectorXd m0 = Eigen::VectorXd::Constant(n, prior.prior_mean());
+  const Eigen::MatrixXd k_ht = k * h.transpose();
+  const Eigen::MatrixXd s = h * k_ht + Eigen::MatrixXd(noise.asDiagonal());
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(s);
+  BatchPosterior result;
+  result.means = m0 + k_ht * ldlt.solve(y - h * m0);
+  result.covariance = k - k_ht * ldlt.solve(Eigen::MatrixXd(k_ht.transpose()));
+  return result;
+}
+
+// The average of `indices` (weights 1/count).
+std::vector<LinearTerm> average_of(const std::vector<int>& indices) {
+  std::vector<LinearTerm> terms;
+  for (int i : indices) terms.push_back({i, 1.0 / static_cast<double>(indices.size())});
+  return terms;
+}
+std::vector<LinearTerm> difference_of(int a, int b) { return {{a, 1.0}, {b, -1.0}}; }
+
+void expect_batch(const GaussianProcessPosterior& posterior, const std::vector<FunctionalMeasurement>& measurements,
+                  double tolerance, const std::string& what) {
+  SCOPED_TRACE(what);
+  const BatchPosterior batch = functional_batch_posterior(*posterior.prior(), measurements);
+  EXPECT_LT((posterior.means() - batch.means).cwiseAbs().maxCoeff(), tolerance);
+  EXPECT_LT((posterior.covariance() - batch.covariance).cwiseAbs().maxCoeff(), tolerance);
+  EXPECT_LT((posterior.variances() - batch.covariance.diagonal()).cwiseAbs().maxCoeff(), tolerance);
+  EXPECT_NEAR(posterior.trace(), batch.covariance.trace(), tolerance);
+}
+
+class GaussianProcessFootprint : public ::testing::TestWithParam<KernelKind> {};
+
+TEST_P(GaussianProcessFootprint, AveragesAndDifferencesMatchTheBatchFormula) {
+  const auto prior = grid_prior(5, GetParam());  // prior mean 0.3: the functional's prior mean is 0.3 sum(w)
+  GaussianProcessPosterior posterior(prior);
+  Rng rng(77);
+  std::vector<FunctionalMeasurement> measurements;
+  auto take = [&](std::vector<LinearTerm> terms, double noise) {
+    const FunctionalMeasurement m{std::move(terms), rng.normal(0.3, 1.0), noise};
+    posterior.condition(m.terms, m.value, m.noise_variance);
+    measurements.push_back(m);
+  };
+  take(average_of({6, 7, 8}), 0.05);                 // a 3-point footprint
+  expect_batch(posterior, measurements, 1e-9, "one 3-point average");
+  take(average_of({0, 1, 5, 6, 10}), 0.1);           // a 5-point footprint, overlapping the first
+  expect_batch(posterior, measurements, 1e-9, "and a 5-point average");
+  take(difference_of(12, 13), 0.02);                 // a difference of two neighbours
+  expect_batch(posterior, measurements, 1e-9, "and a difference");
+  take(difference_of(24, 0), 1e-9);                  // an exact difference of two far points
+  expect_batch(posterior, measurements, 1e-9, "and an exact difference");
+  take({{18, 1.0}}, 0.3);                            // a point reading among them
+  take(average_of({16, 17, 21, 22}), 1e-9);         // an exact 4-point average
+  take({{3, 0.25}, {3, 0.25}, {4, 0.5}}, 0.2);       // a repeated index: 0.5 f(3) + 0.5 f(4)
+  expect_batch(posterior, measurements, 1e-9, "seven functionals");
+  for (int step = 0; step < 10; ++step) {            // random footprints of 2 to 5 distinct points
+    std::vector<int> indices;
+    const int count = 2 + rng.uniform_int(4);
+    while (static_cast<int>(indices.size()) < count) {
+      const int i = rng.uniform_int(prior->size());
+      if (std::find(indices.begin(), indices.end(), i) == indices.end()) indices.push_back(i);
+    }
+    take(step % 2 ? average_of(indices) : difference_of(indices[0], indices[1]), rng.uniform(0.01, 1.0));
+    expect_batch(posterior, measurements, 1e-9, "random footprint " + std::to_string(step));
+  }
+  EXPECT_GE(posterior.variances().minCoeff(), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(GaussianProcess, GaussianProcessFootprint,
+                         ::testing::Values(KernelKind::squared_exponential, KernelKind::matern52),
+                         [](const auto& info) {
+                           return info.param == KernelKind::squared_exponential ? "SquaredExponential"
+                                                                                : "Matern52";
+                         });
+
+TEST(GaussianProcessFootprint, AOneTermFunctionalIsAPointReading) {
+  const auto prior = grid_prior(4, KernelKind::matern52);
+  GaussianProcessPosterior point(prior), functional(prior);
+  point.condition(5, 0.9, 0.1);
+  const std::vector<LinearTerm> one{{5, 1.0}};
+  functional.condition(one, 0.9, 0.1);
+  EXPECT_EQ(point.means(), functional.means());
+  EXPECT_EQ(point.variances(), functional.variances());
+  EXPECT_EQ(point.trace_reduction(9, 0.2), functional.trace_reduction(std::vector<LinearTerm>{{9, 1.0}}, 0.2));
+  // A weighted single term is a scaled reading: 2 f(5) = 1.8 is f(5) = 0.9 with a quarter of the noise.
+  GaussianProcessPosterior scaled(prior), quarter(prior);
+  scaled.condition(std::vector<LinearTerm>{{5, 2.0}}, 1.8, 0.4);
+  quarter.condition(5, 0.9, 0.1);
+  EXPECT_LT((scaled.means() - quarter.means()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((scaled.variances() - quarter.variances()).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(GaussianProcessFootprint, TraceReductionOfAFunctionalIsTheTraceDropOfConditioningOnIt) {
+  for (const KernelKind kind : {KernelKind::squared_exponential, KernelKind::matern52}) {
+    const auto prior = grid_prior(5, kind);
+    GaussianProcessPosterior posterior(prior);
+    Rng rng(23);
+    for (int step = 0; step < 20; ++step) {
+      std::vector<LinearTerm> terms;
+      switch (step % 4) {
+        case 0: terms = average_of({rng.uniform_int(25), rng.uniform_int(25), rng.uniform_int(25)}); break;
+        case 1: terms = average_of({0, 1, 2, 3, 4}); break;  // the same footprint again and again
+        case 2: {
+          const int a = rng.uniform_int(25);
+          terms = difference_of(a, (a + 1 + rng.uniform_int(24)) % 25);
+          break;
+        }
+        default: terms = {{rng.uniform_int(25), 1.0}}; break;
+      }
+      const double noise = step % 3 == 0 ? 1e-9 : rng.uniform(0.01, 1.0);
+      const double predicted = posterior.trace_reduction(terms, noise);
+      GaussianProcessPosterior child = posterior;
+      child.condition(terms, rng.normal(), noise);
+      EXPECT_NEAR(predicted, posterior.trace() - child.trace(), 1e-9) << "step " << step;
+      EXPECT_GE(predicted, 0.0) << "step " << step;
+      // It does not depend on the reading, and it changed nothing.
+      GaussianProcessPosterior other = posterior;
+      other.condition(terms, 5.0, noise);
+      EXPECT_NEAR(child.trace(), other.trace(), 1e-9);
+      posterior = child;
+    }
+  }
+}
+
+TEST(GaussianProcessFootprint, RepeatedIdenticalFootprintsAreMergedExactly) {
+  // 20 readings of one 4-point average (and, interleaved, of a difference and a point), as a sensor that
+  // sweeps the same footprint does: the posterior keeps a few rows, and still equals the batch formula
+  // over every raw measurement.
+  Eigen::MatrixX2d points(25, 2);
+  for (int i = 0; i < 25; ++i) points.row(i) << 1 + i % 5, 1 + i / 5;
+  const KernelSpec kernel{KernelKind::squared_exponential, 0.8, 1.0};
+  auto prior = std::make_shared<const GaussianProcessPrior>(points, kernel, 0.2);
+  GaussianProcessPosterior posterior(prior);
+  Rng rng(31);
+  const std::vector<LinearTerm> footprint = average_of({6, 7, 11, 12});
+  const std::vector<LinearTerm> difference = difference_of(20, 24);
+  std::vector<FunctionalMeasurement> measurements;
+  for (int repeat = 0; repeat < 20; ++repeat) {
+    const FunctionalMeasurement m{footprint, rng.normal(0.5, 0.3), rng.uniform(0.05, 0.5)};
+    posterior.condition(m.terms, m.value, m.noise_variance);
+    measurements.push_back(m);
+    if (repeat % 4 == 0) {
+      const FunctionalMeasurement d{difference, rng.normal(), rng.uniform(0.05, 0.5)};
+      posterior.condition(d.terms, d.value, d.noise_variance);
+      measurements.push_back(d);
+      const FunctionalMeasurement p{{{20, 1.0}}, rng.normal(), 0.1};
+      posterior.condition(p.terms, p.value, p.noise_variance);
+      measurements.push_back(p);
+    }
+    ASSERT_LE(posterior.measurement_count(), static_cast<int>(measurements.size()));
+  }
+  ASSERT_EQ(measurements.size(), 30u);
+  // Three distinct functionals: once there are 8 rows (at least twice as many), compaction rebuilds them
+  // as one aggregated row per functional, so there are never 8 after a conditioning.
+  EXPECT_LT(posterior.measurement_count(), 8);
+  expect_batch(posterior, measurements, 1e-9, "after 20 repeats");
+
+  // The footprint alone, 20 times with one noise: the same as one reading of the mean with noise / 20.
+  GaussianProcessPosterior repeated(prior), once(prior);
+  double sum = 0.0;
+  for (int repeat = 0; repeat < 20; ++repeat) {
+    const double value = rng.normal(0.5, 0.3);
+    repeated.condition(footprint, value, 0.2);
+    sum += value;
+  }
+  once.condition(footprint, sum / 20.0, 0.2 / 20.0);
+  EXPECT_LT(repeated.measurement_count(), 8);
+  EXPECT_LT((repeated.means() - once.means()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((repeated.covariance() - once.covariance()).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 }  // namespace

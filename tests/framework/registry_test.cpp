@@ -86,7 +86,7 @@ TEST(Registry, ClosestNamesByEditDistance) {
 TEST(Registry, ExceptionInsidePluginBecomesACoreErrorNamingThePlugin) {
   Registry registry({fixtures / "good"});
   const PluginRecord& record = registry.require("fixture_throwing");
-  Component component{&record, ParamValues(record.descriptor.parameters)};
+  Component component{&record, ParamValues(record.descriptor.parameters), {}};
   try {
     make_solver(component);
     FAIL() << "expected PluginError";

@@ -1,11 +1,14 @@
-// What every field belief plugin must do, checked for each of them (gp, discrete) on the small grid problem of
-// belief_test_problem.hpp and, when its plugin is built, on a 3 x 3 rover: updates leave the parent as it
-// was, siblings are independent, one-at-a-time conditioning equals all-at-once, samples follow the
-// marginals, TrSigma is the sum of the variances and the child carries the agent part it was given.
+// What every field belief plugin must do, checked for each belief plugin in the registry on the small grid
+// problem of belief_test_problem.hpp and, when its plugin is built, on a 3 x 3 rover: updates leave the
+// parent as it was, siblings are independent, one-at-a-time conditioning equals all-at-once, samples
+// follow the marginals, TrSigma is the sum of the variances and the child carries the agent part it was
+// given. A belief plugin that makes no FieldBeliefs (descriptor.field_belief false, such as a particle
+// filter) is skipped, as is a combination the registry's requirement check refuses (with its refusal).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -24,7 +27,8 @@ namespace {
 std::shared_ptr<const FieldBelief> initial_belief(const std::string& belief,
                                                   const std::shared_ptr<const FieldProblem>& problem) {
   auto model = make_belief_model(test::component(belief));
-  auto b = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem));
+  Rng rng(1);
+  auto b = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem, rng));
   EXPECT_TRUE(b) << belief << " did not make a FieldBelief";
   return b;
 }
@@ -60,14 +64,45 @@ void expect_same(const Snapshot& a, const Snapshot& b, double tolerance, const s
   EXPECT_NEAR(a.total, b.total, tolerance) << "total variance";
 }
 
+// An agent part with some history, including the problem's own bookkeeping (opaque to beliefs, which
+// must carry it as it is).
+struct Bookkeeping {
+  std::vector<double> values{0.3, 0.7};
+};
 AgentState some_agent() {
   AgentState agent;
   agent.location = 4;
   agent.spent = 2.5;
   agent.steps = 3;
-  agent.left_start = true;
-  agent.collected = {0.3, 0.7};
+  static const auto part = std::make_shared<const Bookkeeping>();
+  agent.problem_part = part;
   return agent;
+}
+
+// Whether the problem has a sensor of its own (FieldProblem::sensor_likelihood; the default throws).
+bool has_own_sensor(const FieldProblem& problem) {
+  try {
+    (void)problem.sensor_likelihood(Measurement::point(0, 1.0, test::binary_flip(0.8)), 1.0);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+// The skip reason for `belief` on `problem`, if any: it makes no FieldBeliefs, or (for a registry problem)
+// the registry refuses the combination with every solver.
+std::optional<std::string> not_applicable(const std::string& belief, const std::string& problem,
+                                          const std::vector<std::string>& settings) {
+  if (!test::plugins().require(belief, PluginKind::belief).descriptor.field_belief)
+    return "belief '" + belief + "' makes no FieldBeliefs (descriptor.field_belief is false): this suite is "
+           "about field beliefs";
+  if (problem == "grid3") return std::nullopt;
+  std::optional<std::string> why;
+  for (const PluginRecord* solver : test::plugins().of_kind(PluginKind::solver)) {
+    why = test::refusal(problem, belief, solver->descriptor.name, settings);
+    if (!why) return std::nullopt;
+  }
+  return why;
 }
 
 class BeliefConformance : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {
@@ -75,10 +110,12 @@ class BeliefConformance : public ::testing::TestWithParam<std::tuple<std::string
   void SetUp() override {
     const auto& [belief, problem] = GetParam();
     belief_name = belief;
+    if (problem != "grid3" && !test::plugins().find(problem))
+      GTEST_SKIP() << "problem plugin '" << problem << "' is not built";
+    if (auto why = not_applicable(belief, problem, {"size=3"})) GTEST_SKIP() << *why;
     if (problem == "grid3") {
       this->problem = std::make_shared<test::GridTestProblem>();
     } else {
-      if (!test::plugins().find(problem)) GTEST_SKIP() << "problem plugin '" << problem << "' is not built";
       this->problem = test::make_field_problem(problem, {"size=3"});
       ASSERT_TRUE(this->problem) << problem << " is not a field problem";
     }
@@ -92,14 +129,17 @@ class BeliefConformance : public ::testing::TestWithParam<std::tuple<std::string
     return s[std::min(j, s.size() - 1)];
   }
 
-  // A mix of sensors, a repeated location and an exact reading.
+  // A mix of sensors, a repeated location and an exact reading. The binary reading is the problem's own
+  // sensor (grid3's sensor_likelihood); a problem without one (the rover) gets the Gaussian reading a GP
+  // would see it as instead.
   std::vector<Measurement> measurements() const {
+    const SensorNoise binary = has_own_sensor(*problem) ? test::binary_flip(0.8) : SensorNoise::gaussian(0.2);
     return {
-        {0, 0.3, SensorModel::gaussian, 0.25},
-        {4, 0.8, SensorModel::gaussian, 0.1},
-        {0, 0.5, SensorModel::gaussian, 0.25},
-        {2, 1.0, SensorModel::binary_flip, 0.8},
-        {8, support_value(8), SensorModel::exact, 0.0},
+        Measurement::point(0, 0.3, SensorNoise::gaussian(0.25)),
+        Measurement::point(4, 0.8, SensorNoise::gaussian(0.1)),
+        Measurement::point(0, 0.5, SensorNoise::gaussian(0.25)),
+        Measurement::point(2, 1.0, binary),
+        Measurement::point(8, support_value(8), SensorNoise::exact()),
     };
   }
 
@@ -125,8 +165,8 @@ TEST_P(BeliefConformance, UpdateNeverMutatesTheParent) {
 }
 
 TEST_P(BeliefConformance, SiblingsAreIndependent) {
-  const std::vector<Measurement> a_ms{{0, 0.9, SensorModel::gaussian, 0.1}};
-  const std::vector<Measurement> b_ms{{8, 0.1, SensorModel::gaussian, 0.1}, {4, support_value(4), SensorModel::exact, 0}};
+  const std::vector<Measurement> a_ms{Measurement::point(0, 0.9, SensorNoise::gaussian(0.1))};
+  const std::vector<Measurement> b_ms{Measurement::point(8, 0.1, SensorNoise::gaussian(0.1)), Measurement::point(4, support_value(4), SensorNoise::exact())};
   auto a = prior->conditioned(prior->agent(), a_ms);
   const Snapshot a_alone = snapshot(*a);
   auto b = prior->conditioned(prior->agent(), b_ms);
@@ -175,18 +215,19 @@ TEST_P(BeliefConformance, ChildCarriesTheAgentItWasGiven) {
   EXPECT_EQ(child->agent().location, agent.location);
   EXPECT_EQ(child->agent().spent, agent.spent);
   EXPECT_EQ(child->agent().steps, agent.steps);
-  EXPECT_EQ(child->agent().left_start, agent.left_start);
-  EXPECT_EQ(child->agent().collected, agent.collected);
+  EXPECT_EQ(child->agent().problem_part, agent.problem_part);  // the problem's bookkeeping, carried as it is
+  EXPECT_EQ(static_cast<const Bookkeeping*>(child->agent().problem_part.get())->values, (std::vector<double>{0.3, 0.7}));
   EXPECT_EQ(&child->problem(), problem.get());
   // The prior sits at the problem's start, untouched.
   EXPECT_EQ(prior->agent().location, problem->start());
   EXPECT_EQ(prior->agent().spent, 0.0);
-  EXPECT_TRUE(prior->agent().collected.empty());
-  // Belief::update goes through the problem's next_agent.
+  EXPECT_EQ(prior->agent().problem_part, problem->initial_agent().problem_part);
+  // Belief::update goes through the problem's advance.
   FieldObservation o;
   o.location = problem->start();
   o.measurements = {ms[0]};
-  auto updated = std::dynamic_pointer_cast<const FieldBelief>(prior->update(0, o));
+  Rng rng(2);
+  auto updated = std::dynamic_pointer_cast<const FieldBelief>(prior->update(0, o, rng));
   ASSERT_TRUE(updated);
   EXPECT_EQ(updated->agent().steps, 1);
   expect_same(snapshot(*prior->conditioned(updated->agent(), o.measurements)), snapshot(*updated), 0.0, "update");
@@ -241,7 +282,8 @@ TEST_P(BeliefConformance, SameSeedSameSample) {
 TEST_P(BeliefConformance, RejectsANonFieldProblem) {
   auto model = make_belief_model(test::component(belief_name));
   try {
-    model->initial_belief(std::make_shared<test::NotAFieldProblem>());
+    Rng rng(1);
+    model->initial_belief(std::make_shared<test::NotAFieldProblem>(), rng);
     FAIL() << "no error";
   } catch (const UsageError& e) {
     EXPECT_NE(std::string(e.what()).find("'" + belief_name + "'"), std::string::npos) << e.what();
@@ -251,8 +293,14 @@ TEST_P(BeliefConformance, RejectsANonFieldProblem) {
 std::string case_name(const ::testing::TestParamInfo<BeliefConformance::ParamType>& info) {
   return std::get<0>(info.param) + "_" + std::get<1>(info.param);
 }
+// Every belief plugin in the registry (read when the tests are registered).
+std::vector<std::string> belief_plugins() {
+  std::vector<std::string> out;
+  for (const PluginRecord* record : test::plugins().of_kind(PluginKind::belief)) out.push_back(record->descriptor.name);
+  return out;
+}
 INSTANTIATE_TEST_SUITE_P(BeliefConformance, BeliefConformance,
-                         ::testing::Combine(::testing::Values("gp", "discrete"), ::testing::Values("grid3", "rover")),
+                         ::testing::Combine(::testing::ValuesIn(belief_plugins()), ::testing::Values("grid3", "rover")),
                          case_name);
 
 // The GP's posterior against the textbook batch formula, on both problems.
@@ -270,9 +318,9 @@ TEST_P(BeliefConformanceGpBatch, IncrementalEqualsTheBatchFormula) {
   ASSERT_EQ(suggestion.kernel, "squared_exponential");
   auto prior = initial_belief("gp", problem);
   const std::vector<Measurement> ms{
-      {0, 0.3, SensorModel::gaussian, 0.25}, {4, 0.8, SensorModel::gaussian, 0.1},
-      {0, 0.5, SensorModel::gaussian, 0.25}, {2, 1.0, SensorModel::binary_flip, 0.8},
-      {8, 0.6, SensorModel::exact, 0.0},
+      Measurement::point(0, 0.3, SensorNoise::gaussian(0.25)), Measurement::point(4, 0.8, SensorNoise::gaussian(0.1)),
+      Measurement::point(0, 0.5, SensorNoise::gaussian(0.25)), Measurement::point(2, 1.0, test::binary_flip(0.8)),
+      Measurement::point(8, 0.6, SensorNoise::exact()),
   };
   auto b = prior->conditioned(prior->agent(), ms);
 
@@ -287,9 +335,9 @@ TEST_P(BeliefConformanceGpBatch, IncrementalEqualsTheBatchFormula) {
   Eigen::VectorXd y(m);
   for (int a = 0; a < m; ++a) {
     y[a] = ms[a].reading - suggestion.prior_mean;
-    for (int c = 0; c < m; ++c) kmm(a, c) = k(ms[a].location, ms[c].location);
-    kmm(a, a) += gaussian_noise_variance(ms[a]);
-    for (int q = 0; q < n; ++q) kqm(q, a) = k(q, ms[a].location);
+    for (int c = 0; c < m; ++c) kmm(a, c) = k(ms[a].location(), ms[c].location());
+    kmm(a, a) += ms[a].noise.gaussian_variance();
+    for (int q = 0; q < n; ++q) kqm(q, a) = k(q, ms[a].location());
   }
   for (int q = 0; q < n; ++q)
     for (int r = 0; r < n; ++r) kqq(q, r) = k(q, r);

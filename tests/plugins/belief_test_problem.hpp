@@ -5,7 +5,9 @@
 // GridTestProblem: a 3 x 3 four-connected grid (LocationGraph::grid; cell (x, y) is vertex (y-1)*3 + (x-1)),
 // start (1,1), goal (3,3), inclusive budget 100. One action, `stay` (cost 1), which reads the current cell
 // with Gaussian noise of variance 0.25. Value support {0, 0.5, 1} everywhere unless the options say
-// otherwise; suggested GP prior: squared exponential, length scale 1, mean 0.
+// otherwise; suggested GP prior: squared exponential, length scale 1, mean 0. Its own sensor (for tests that
+// take ISRS-like readings, NoiseKind::problem): the old binary flip, a 0/1 reading that is right with
+// probability noise.parameter (binary_flip(p) below builds one, with the GP approximation 1 - p).
 //
 // NotAFieldProblem: a Problem that is not a FieldProblem, for the "belief needs a field problem" errors.
 #include <cmath>
@@ -51,9 +53,9 @@ class GridTestProblem final : public FieldProblem {
     auto& o = static_cast<FieldObservation&>(observation);
     const int here = s.agent.location;
     o.location = here;
-    o.measurements = {Measurement{here, s.field[here] + rng.normal(0.0, std::sqrt(options_.reading_variance)),
-                                  SensorModel::gaussian, options_.reading_variance}};
-    s.agent = next_agent(s.agent, action, o);
+    o.measurements = {Measurement::point(here, s.field[here] + rng.normal(0.0, std::sqrt(options_.reading_variance)),
+                                         SensorNoise::gaussian(options_.reading_variance))};
+    advance(s.agent, action, o);
     return 0.0;
   }
   int action_count() const override { return 1; }
@@ -65,11 +67,9 @@ class GridTestProblem final : public FieldProblem {
     if (feasible(agent, 1.0, agent.location)) out.push_back(stay);
   }
   double action_cost(const AgentState&, Action) const override { return 1.0; }
-  AgentState next_agent(const AgentState& agent, Action, const FieldObservation&) const override {
-    AgentState next = agent;
-    next.spent += 1.0;
-    next.steps += 1;
-    return next;
+  void advance(AgentState& agent, Action, const FieldObservation&) const override {
+    agent.spent += 1.0;
+    agent.steps += 1;
   }
   void observed_locations(const AgentState& agent, Action, std::vector<int>& out) const override {
     out.assign(1, agent.location);
@@ -79,10 +79,18 @@ class GridTestProblem final : public FieldProblem {
   double belief_reward(const FieldBelief& before, Action, const FieldBelief& after) const override {
     return before.total_variance() - after.total_variance();
   }
+  // The binary flip: right with probability m.noise.parameter.
+  double sensor_likelihood(const Measurement& m, double value) const override {
+    return (m.reading > 0.5) == (value > 0.5) ? m.noise.parameter : 1.0 - m.noise.parameter;
+  }
 
  private:
   GridTestOptions options_;
 };
+
+// The noise of a binary reading that is right with probability p (GridTestProblem::sensor_likelihood);
+// a GP sees it as Gaussian noise of variance 1 - p, the paper's mapping for ISRS.
+inline SensorNoise binary_flip(double p) { return SensorNoise::problem_defined(p, 1.0 - p); }
 
 class NotAFieldProblem final : public Problem {
  public:

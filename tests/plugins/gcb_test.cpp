@@ -20,6 +20,7 @@
 #include "plugins/belief_test_problem.hpp"
 #include "support/field_fixture.hpp"
 #include "support/plugins.hpp"
+#include "support/rover.hpp"
 
 namespace aippms {
 namespace {
@@ -47,7 +48,7 @@ class TinyProblem final : public FieldProblem {
     auto& o = as_field_observation(observation);
     o.location = 0;
     o.measurements.clear();
-    s.agent = next_agent(s.agent, action, o);
+    advance(s.agent, action, o);
     return 0.0;
   }
   int action_count() const override { return static_cast<int>(actions_.size()); }
@@ -59,11 +60,9 @@ class TinyProblem final : public FieldProblem {
     for (int a = 0; a < action_count(); ++a) out.push_back(a);
   }
   double action_cost(const AgentState&, Action a) const override { return actions_.at(a).cost; }
-  AgentState next_agent(const AgentState& agent, Action a, const FieldObservation&) const override {
-    AgentState next = agent;
-    next.spent += actions_.at(a).cost;
-    next.steps += 1;
-    return next;
+  void advance(AgentState& agent, Action a, const FieldObservation&) const override {
+    agent.spent += actions_.at(a).cost;
+    agent.steps += 1;
   }
   void observed_locations(const AgentState&, Action, std::vector<int>& out) const override { out.clear(); }
   std::span<const double> value_support(int) const override { return support_; }
@@ -91,7 +90,8 @@ std::shared_ptr<RolloutPolicy> gcb(const std::vector<std::string>& texts = {}) {
 }
 
 std::shared_ptr<const FieldBelief> initial_belief(const std::string& model, const std::shared_ptr<const FieldProblem>& problem) {
-  return std::dynamic_pointer_cast<const FieldBelief>(make_belief_model(test::component(model))->initial_belief(problem));
+  Rng rng(1);  // the gp and discrete beliefs draw nothing from it
+  return std::dynamic_pointer_cast<const FieldBelief>(make_belief_model(test::component(model))->initial_belief(problem, rng));
 }
 
 // How often each action id is drawn in `draws` calls.
@@ -250,13 +250,14 @@ TEST(GcbRollout, MoveGainOnTheDiscreteRoverIsExact) {
   // A cell already certain has nothing left to give: move right, then the reading of (2,1) again by waiting.
   FieldObservation o;
   o.location = 1;
-  o.measurements = {Measurement{1, 0.3, SensorModel::gaussian, 1e-6}};
-  auto moved = std::dynamic_pointer_cast<const FieldBelief>(belief->update(right, o));
+  o.measurements = {Measurement::point(1, 0.3, SensorNoise::gaussian(1e-6))};
+  Rng belief_rng(6);  // the discrete belief draws nothing from it
+  auto moved = std::dynamic_pointer_cast<const FieldBelief>(belief->update(right, o, belief_rng));
   ASSERT_TRUE(moved);
   EXPECT_EQ(gcb::information_gain(*problem, *moved, wait, rng, summary), 0.0);
   // Drilling a type once drilled is a repeat (expected reward -1) when the cell is certain to hold it.
-  AgentState agent = moved->agent();
-  agent.collected = {0.3};
+  // (The rover records a drilled value in its own part of the agent state, through its advance().)
+  const AgentState agent = test::with_drilled(*problem, moved->agent(), {0.3});
   auto drilled_before = moved->conditioned(agent, {});
   EXPECT_NEAR(gcb::exponent(*problem, *drilled_before, drill, 1.0, rng, summary), -1.0 / 3.0, 1e-12);
 }
@@ -290,7 +291,7 @@ TEST(GcbRollout, GaussianMaxProbabilityOnTheGpRover) {
 
   // A near-exact reading of a type makes that cell almost certain (the GP keeps ~1e-6 of variance there, so
   // the neighbouring type 0.1 away keeps weight exp(-5000) = 0): maxprob there goes from 1 / sum to 1.
-  auto read = belief->conditioned(belief->agent(), std::vector<Measurement>{{1, 0.3, SensorModel::gaussian, 1e-6}});
+  auto read = belief->conditioned(belief->agent(), std::vector<Measurement>{Measurement::point(1, 0.3, SensorNoise::gaussian(1e-6))});
   EXPECT_NEAR(gcb::max_probability(*problem, *read, 1), 1.0, 1e-12);
   // The neighbours move too (their mean towards the reading, where the normalised peak can be lower), so
   // the gain of a move is positive here but not simply that cell's rise (1 - 1/sum) / 9 = 0.0984.
@@ -395,7 +396,6 @@ TEST(GcbRollout, NeverChoosesAnInfeasibleActionNearTheBudget) {
     AgentState agent = prior->agent();
     agent.location = 4;
     agent.spent = 2.5;
-    agent.left_start = true;
     auto belief = prior->conditioned(agent, {});
     std::vector<Action> feasible;
     problem->feasible_actions(belief->agent(), feasible);
@@ -421,7 +421,7 @@ TEST(GcbRollout, RolloutsAlongTheBeliefStayFeasible) {
   auto problem = test::make_field_problem("rover", {"size=3", "budget=9", "sigma_s=0.1"});
   auto policy = gcb({"lambda=0.5"});
   for (const char* model : {"discrete", "gp"}) {
-    Rng rng(31);
+    Rng rng(31), belief_rng(32);
     for (int trial = 0; trial < 20; ++trial) {
       std::shared_ptr<const Belief> belief = initial_belief(model, problem);
       auto world = problem->initial_state(rng);
@@ -438,7 +438,7 @@ TEST(GcbRollout, RolloutsAlongTheBeliefStayFeasible) {
         }
         ASSERT_TRUE(contains(feasible, a)) << model << " step " << steps << " action " << a;
         problem->step(*world, a, rng, *observation);
-        belief = belief->update(a, *observation);
+        belief = belief->update(a, *observation, belief_rng);
       }
       EXPECT_GT(steps, 0);
       EXPECT_LT(as_field_belief(*belief).agent().spent, 9.0);
@@ -469,10 +469,20 @@ TEST(GcbRollout, IsrsPrefersARockKnownToBeGood) {
   }
   ASSERT_GE(rock, 0);
   AgentState agent = prior->agent();
+  if (from != problem->start()) {
+    // ISRS records that the agent has left the start in its own part of the agent state: let its
+    // advance() move the agent away from the start, then put it at `from`.
+    std::vector<Action> moves;
+    problem->feasible_actions(agent, moves);
+    ASSERT_FALSE(moves.empty());
+    problem->advance(agent, moves.front(), FieldObservation{});
+    ASSERT_NE(agent.location, problem->start());
+    agent.spent = prior->agent().spent;
+    agent.steps = prior->agent().steps;
+  }
   agent.location = from;
-  agent.left_start = from != problem->start();
   // A reading with p = 1 that says good: P(good) = 1.
-  auto belief = prior->conditioned(agent, std::vector<Measurement>{{rock, 1.0, SensorModel::binary_flip, 1.0}});
+  auto belief = prior->conditioned(agent, std::vector<Measurement>{Measurement::point(rock, 1.0, test::binary_flip(1.0))});
   ASSERT_EQ(belief->probabilities(rock)[1], 1.0);
 
   std::vector<Action> actions;
@@ -494,7 +504,7 @@ TEST(GcbRollout, IsrsPrefersARockKnownToBeGood) {
   EXPECT_GT(f[enter], 0.99);
 
   // The same rock known to be bad (P(good) = 0, expected reward -10) is all but never entered.
-  auto bad = prior->conditioned(agent, std::vector<Measurement>{{rock, 0.0, SensorModel::binary_flip, 1.0}});
+  auto bad = prior->conditioned(agent, std::vector<Measurement>{Measurement::point(rock, 0.0, test::binary_flip(1.0))});
   const auto g = frequencies(*gcb(), *problem, *bad, 5000, 14);
   EXPECT_LT(g[enter], 0.001);
 }

@@ -27,7 +27,8 @@ namespace {
 std::shared_ptr<const FieldBelief> gp_belief(const std::shared_ptr<const FieldProblem>& problem,
                                              const std::vector<std::string>& texts = {}) {
   auto model = make_belief_model(test::component("gp", texts));
-  return std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem));
+  Rng rng(1);  // the gp belief draws nothing from it
+  return std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem, rng));
 }
 
 std::shared_ptr<const FieldProblem> grid(GaussianProcessSuggestion prior = {"squared_exponential", 1.0, 0.0}) {
@@ -39,7 +40,7 @@ std::shared_ptr<const FieldProblem> grid(GaussianProcessSuggestion prior = {"squ
 // k(a, b) recovered from a reading of m0 + 2 with noise variance 1 at `a` (see the top of the file).
 double covariance_from_posterior(const FieldBelief& prior, int a, int b) {
   const double m0 = prior.mean(a);
-  const std::vector<Measurement> ms{{a, m0 + 2.0, SensorModel::gaussian, 1.0}};
+  const std::vector<Measurement> ms{Measurement::point(a, m0 + 2.0, SensorNoise::gaussian(1.0))};
   auto post = prior.conditioned(prior.agent(), ms);
   return post->mean(b) - m0;
 }
@@ -78,7 +79,7 @@ TEST(GpBelief, DefaultsAreTheProblemsSuggestion) {
   EXPECT_NEAR(covariance_from_posterior(*b, 0, 4), std::exp(-1.0), 1e-12);
   EXPECT_NEAR(covariance_from_posterior(*b, 0, 8), std::exp(-4.0), 1e-12);
   // Variance after that reading: 1 - k^2 / 2.
-  const std::vector<Measurement> ms{{0, 2.0, SensorModel::gaussian, 1.0}};
+  const std::vector<Measurement> ms{Measurement::point(0, 2.0, SensorNoise::gaussian(1.0))};
   EXPECT_NEAR(b->conditioned(b->agent(), ms)->variance(1), 1.0 - std::exp(-1.0) / 2.0, 1e-12);
   EXPECT_NEAR(b->conditioned(b->agent(), ms)->variance(0), 0.5, 1e-12);
 }
@@ -150,7 +151,7 @@ TEST(GpBelief, RejectsAnImpossibleSuggestion) {
 
 TEST(GpBelief, RepeatedDrillingStaysFinite) {
   auto b = gp_belief(grid());
-  const std::vector<Measurement> drill{{4, 0.7, SensorModel::exact, 0.0}};
+  const std::vector<Measurement> drill{Measurement::point(4, 0.7, SensorNoise::exact())};
   for (int i = 0; i < 10; ++i) b = b->conditioned(b->agent(), drill);
   EXPECT_NEAR(b->mean(4), 0.7, 1e-6);
   EXPECT_GE(b->variance(4), 0.0);
@@ -164,7 +165,7 @@ TEST(GpBelief, RepeatedDrillingStaysFinite) {
   }
   EXPECT_NEAR(b->total_variance(), sum, 1e-12);
   // Drilling a neighbour and reading with noise afterwards is still fine.
-  const std::vector<Measurement> more{{1, 0.2, SensorModel::exact, 0.0}, {4, 0.9, SensorModel::gaussian, 0.01}};
+  const std::vector<Measurement> more{Measurement::point(1, 0.2, SensorNoise::exact()), Measurement::point(4, 0.9, SensorNoise::gaussian(0.01))};
   b = b->conditioned(b->agent(), more);
   EXPECT_NEAR(b->mean(4), 0.7, 1e-5);  // a noisy reading cannot move an exactly known value
   EXPECT_NEAR(b->mean(1), 0.2, 1e-5);
@@ -181,8 +182,8 @@ TEST(GpBelief, RepeatedDrillingStaysFinite) {
 TEST(GpBelief, BinaryFlipEntersWithNoiseOneMinusP) {
   // ISRS's mapping: a reading correct with probability 0.8 is a Gaussian reading with variance 0.2.
   auto b = gp_belief(grid());
-  const std::vector<Measurement> flip{{2, 1.0, SensorModel::binary_flip, 0.8}};
-  const std::vector<Measurement> gauss{{2, 1.0, SensorModel::gaussian, 0.2}};
+  const std::vector<Measurement> flip{Measurement::point(2, 1.0, test::binary_flip(0.8))};
+  const std::vector<Measurement> gauss{Measurement::point(2, 1.0, SensorNoise::gaussian(0.2))};
   auto x = b->conditioned(b->agent(), flip), y = b->conditioned(b->agent(), gauss);
   for (int v = 0; v < 9; ++v) {
     EXPECT_DOUBLE_EQ(x->mean(v), y->mean(v));
@@ -193,7 +194,7 @@ TEST(GpBelief, BinaryFlipEntersWithNoiseOneMinusP) {
 
 TEST(GpBelief, JointSamplesHaveThePosteriorCovariance) {
   auto b = gp_belief(grid());
-  const std::vector<Measurement> ms{{4, 0.5, SensorModel::gaussian, 0.1}};
+  const std::vector<Measurement> ms{Measurement::point(4, 0.5, SensorNoise::gaussian(0.1))};
   b = b->conditioned(b->agent(), ms);
   // Posterior covariance of (0, 1): k01 - k04 k14 / (1 + 0.1).
   const double expected = std::exp(-0.5) - std::exp(-1.0) * std::exp(-0.5) / 1.1;
@@ -228,7 +229,7 @@ TEST(GpBelief, OnTheRover) {
   EXPECT_NEAR(covariance_from_posterior(*b, 0, 1), std::exp(-0.5), 1e-12);
   EXPECT_NEAR(covariance_from_posterior(*b, 0, 11), std::exp(-1.0), 1e-12);
   // A rover drill is exact: the variance there goes to ~0.
-  const std::vector<Measurement> drill{{0, 0.0, SensorModel::exact, 0.0}};
+  const std::vector<Measurement> drill{Measurement::point(0, 0.0, SensorNoise::exact())};
   EXPECT_LT(b->conditioned(b->agent(), drill)->variance(0), 1e-8);
 }
 

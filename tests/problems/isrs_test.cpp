@@ -55,13 +55,38 @@ bool has(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-AgentState agent_at(int v, double spent = 0.0, bool left_start = false) {
+// ISRS records that the agent has left the start in AgentState::problem_part (the end rule at the start
+// reads it). That part is the problem's own, so the tests take it from the problem's advance(): the part
+// of an agent that has made one move away from the start.
+std::shared_ptr<const void> left_start(const FieldProblem& problem) {
+  const AgentState start = problem.initial_agent();
+  std::vector<Action> actions;
+  problem.feasible_actions(start, actions);
+  for (Action a : actions) {
+    AgentState moved = start;
+    problem.advance(moved, a, FieldObservation{});
+    if (moved.location != problem.start()) return moved.problem_part;
+  }
+  ADD_FAILURE() << "no move leaves the start";
+  return nullptr;
+}
+bool has_left_start(const FieldProblem& problem, const AgentState& agent) {
+  return agent.problem_part != nullptr && agent.problem_part == left_start(problem);
+}
+
+// `bookkeeping`: the problem's part of the agent state (left_start(problem) once the agent has left the
+// start, null before).
+AgentState agent_at(int v, double spent = 0.0, std::shared_ptr<const void> bookkeeping = nullptr) {
   AgentState agent;
   agent.location = v;
   agent.spent = spent;
-  agent.left_start = left_start;
+  agent.problem_part = std::move(bookkeeping);
   return agent;
 }
+
+// An ISRS reading that is right with probability p: the problem's own noise (its sensor_likelihood), which
+// a GP sees as Gaussian noise of variance 1 - p.
+SensorNoise binary(double p) { return SensorNoise::problem_defined(p, 1.0 - p); }
 
 std::vector<int> rock_cells(const FieldProblem& problem) {
   std::vector<int> out;
@@ -154,17 +179,11 @@ TEST(IsrsProblem, DescriptorDeclaresParametersAndCapabilities) {
   EXPECT_DOUBLE_EQ(defaults.real("near_efficiency"), 2.5);
   EXPECT_DOUBLE_EQ(defaults.real("far_cost"), 2.0);
   EXPECT_DOUBLE_EQ(defaults.real("far_efficiency"), 10.0);
-  EXPECT_EQ(defaults.text("planner_model"), "belief");
   for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
-  // The same planner_model as the rover's, word for word.
-  if (const auto* rover = test::plugins().find("rover")) {
-    auto help_of = [](const PluginDescriptor& descriptor) {
-      for (const auto& s : descriptor.parameters)
-        if (s.name == "planner_model") return s.help;
-      return std::string();
-    };
-    EXPECT_EQ(help_of(d), help_of(rover->descriptor));
-  }
+  // planner_model is no longer a problem's parameter: the run declares it once for every problem, with
+  // the same default.
+  EXPECT_FALSE(defaults.has("planner_model"));
+  EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
 }
 
 TEST(IsrsProblem, InstanceShape) {
@@ -191,7 +210,7 @@ TEST(IsrsProblem, InstanceShape) {
   const AgentState start = problem->initial_agent();
   EXPECT_EQ(start.location, cell(1, 1));
   EXPECT_EQ(start.spent, 0.0);
-  EXPECT_FALSE(start.left_start);
+  EXPECT_FALSE(has_left_start(*problem, start));
   // Costs: moves 1, near 0.5, far 2.
   EXPECT_DOUBLE_EQ(problem->action_cost(start, action_named(*problem, "up")), 1.0);
   EXPECT_DOUBLE_EQ(problem->action_cost(start, action_named(*problem, "left")), 1.0);
@@ -276,7 +295,7 @@ TEST(IsrsProblem, InitialStateDrawsEachRockGoodWithTheGoodProbability) {
     const auto& s = as_field_state(*state);
     EXPECT_EQ(s.agent.location, cell(1, 1));
     EXPECT_EQ(s.agent.spent, 0.0);
-    EXPECT_FALSE(s.agent.left_start);
+    EXPECT_FALSE(has_left_start(p, s.agent));
     return s.field;
   };
   EXPECT_EQ(field_of(*problem, 42), field_of(*problem, 42));
@@ -329,16 +348,17 @@ TEST(IsrsProblem, SensingAccuracyAtDistanceZeroOneAndFive) {
   Rng rng(17);
   auto obs = problem->make_observation();
   for (const auto& c : cases) {
-    FieldState world = world_of(*problem, agent_at(c.location, 10.0, true), 1.0);
+    FieldState world = world_of(*problem, agent_at(c.location, 10.0, left_start(*problem)), 1.0);
     const auto before = world.field;
     EXPECT_EQ(problem->step(world, action_named(*problem, c.sensor), rng, *obs), 0.0);
     const auto& o = as_field_observation(*obs);
     EXPECT_EQ(o.location, c.location);
     ASSERT_EQ(o.measurements.size(), 1u);
     const Measurement& m = o.measurements[0];
-    EXPECT_EQ(m.location, rock);
-    EXPECT_EQ(m.model, SensorModel::binary_flip);
-    EXPECT_NEAR(m.parameter, c.p, 1e-15) << c.sensor << " at " << c.location;
+    EXPECT_EQ(m.location(), rock);
+    EXPECT_EQ(m.noise.kind, NoiseKind::problem);
+    EXPECT_NEAR(m.noise.parameter, c.p, 1e-15) << c.sensor << " at " << c.location;
+    EXPECT_NEAR(m.noise.variance, 1.0 - c.p, 1e-15);  // the GP's view: Gaussian noise of variance 1 - p
     EXPECT_TRUE(m.reading == 0.0 || m.reading == 1.0);
     if (c.p == 1.0) {
       EXPECT_EQ(m.reading, 1.0);  // a perfect reading of a good rock
@@ -353,7 +373,7 @@ TEST(IsrsProblem, SensingAccuracyAtDistanceZeroOneAndFive) {
   ASSERT_EQ(rock_cells(*tuned), rock_cells(*problem));  // the layout does not depend on the sensors
   FieldState world = world_of(*tuned, agent_at(at5), 0.0);
   tuned->step(world, action_named(*tuned, "sense_near"), rng, *obs);
-  EXPECT_DOUBLE_EQ(as_field_observation(*obs).measurements.at(0).parameter, 0.53125);
+  EXPECT_DOUBLE_EQ(as_field_observation(*obs).measurements.at(0).noise.parameter, 0.53125);
 }
 
 TEST(IsrsProblem, SensingReadsEveryRockAtABeacon) {
@@ -367,11 +387,11 @@ TEST(IsrsProblem, SensingReadsEveryRockAtABeacon) {
     problem->step(world, action_named(*problem, sensor), rng, *obs);
     const auto& o = as_field_observation(*obs);
     ASSERT_EQ(o.measurements.size(), 2u);
-    EXPECT_EQ(o.measurements[0].location, cell(2, 1, 2));
-    EXPECT_EQ(o.measurements[1].location, cell(2, 2, 2));
+    EXPECT_EQ(o.measurements[0].location(), cell(2, 1, 2));
+    EXPECT_EQ(o.measurements[1].location(), cell(2, 2, 2));
     const bool near = std::string(sensor) == "sense_near";
-    EXPECT_NEAR(o.measurements[0].parameter, near ? near_d1 : far_d1, 1e-15);
-    EXPECT_NEAR(o.measurements[1].parameter, near ? near_sqrt2 : far_sqrt2, 1e-15);
+    EXPECT_NEAR(o.measurements[0].noise.parameter, near ? near_d1 : far_d1, 1e-15);
+    EXPECT_NEAR(o.measurements[1].noise.parameter, near ? near_sqrt2 : far_sqrt2, 1e-15);
   }
 }
 
@@ -381,7 +401,7 @@ TEST(IsrsProblem, SensingActionsOnlyAtBeacons) {
   ASSERT_EQ(beacons.size(), 10u);
   int checked = 0;
   for (int v = 0; v < 100; ++v) {
-    const auto names = feasible_names(*problem, agent_at(v, 0.0, v != 0));
+    const auto names = feasible_names(*problem, agent_at(v, 0.0, v != 0 ? left_start(*problem) : nullptr));
     const bool beacon = std::binary_search(beacons.begin(), beacons.end(), v);
     EXPECT_EQ(has(names, "sense_near"), beacon) << v;
     EXPECT_EQ(has(names, "sense_far"), beacon) << v;
@@ -391,7 +411,7 @@ TEST(IsrsProblem, SensingActionsOnlyAtBeacons) {
   // Moves stay on the grid: at (1,1) only up and right; at (10,10) only down and left; inside all four.
   auto moves = [&](int v) {
     std::vector<std::string> out;
-    for (const auto& name : feasible_names(*problem, agent_at(v, 0.0, true)))
+    for (const auto& name : feasible_names(*problem, agent_at(v, 0.0, left_start(*problem))))
       if (name != "sense_near" && name != "sense_far") out.push_back(name);
     return out;
   };
@@ -405,7 +425,7 @@ TEST(IsrsProblem, SensingActionsOnlyAtBeacons) {
   const int b = beacons.back() != cell(1, 1) ? beacons.back() : beacons.front();
   ASSERT_NE(b, cell(1, 1));
   const double dist = problem->distance_to_goal(b);
-  const auto tight = feasible_names(*problem, agent_at(b, 100.0 - dist - 1.0, true));
+  const auto tight = feasible_names(*problem, agent_at(b, 100.0 - dist - 1.0, left_start(*problem)));
   EXPECT_TRUE(has(tight, "sense_near"));
   EXPECT_FALSE(has(tight, "sense_far"));
 }
@@ -426,7 +446,7 @@ TEST(IsrsProblem, RockRewardsGoodThenBadAndBad) {
   Rng rng(1);
   auto obs = problem->make_observation();
 
-  FieldState world = world_of(*problem, agent_at(below, 4.0, true), 0.0);
+  FieldState world = world_of(*problem, agent_at(below, 4.0, left_start(*problem)), 0.0);
   world.field[rock] = 1.0;  // good
   EXPECT_EQ(problem->step(world, up, rng, *obs), 10.0);
   EXPECT_EQ(world.field[rock], 0.0);  // sampled: bad from now on
@@ -435,9 +455,9 @@ TEST(IsrsProblem, RockRewardsGoodThenBadAndBad) {
   const auto& o = as_field_observation(*obs);
   EXPECT_EQ(o.location, rock);
   ASSERT_EQ(o.measurements.size(), 1u);  // "the rock is now bad"
-  EXPECT_EQ(o.measurements[0].location, rock);
+  EXPECT_EQ(o.measurements[0].location(), rock);
   EXPECT_EQ(o.measurements[0].reading, 0.0);
-  EXPECT_EQ(o.measurements[0].model, SensorModel::exact);
+  EXPECT_EQ(o.measurements[0].noise.kind, NoiseKind::exact);
   // Leave and come back: -10.
   const double leave = problem->step(world, down, rng, *obs);
   EXPECT_EQ(leave, std::binary_search(rocks.begin(), rocks.end(), below) ? -10.0 : 0.0);
@@ -445,7 +465,7 @@ TEST(IsrsProblem, RockRewardsGoodThenBadAndBad) {
   EXPECT_EQ(world.agent.steps, 3);
 
   // A bad rock: -10, and it stays bad.
-  FieldState bad = world_of(*problem, agent_at(below, 0.0, true), 0.0);
+  FieldState bad = world_of(*problem, agent_at(below, 0.0, left_start(*problem)), 0.0);
   EXPECT_EQ(problem->step(bad, up, rng, *obs), -10.0);
   EXPECT_EQ(bad.field[rock], 0.0);
   ASSERT_EQ(as_field_observation(*obs).measurements.size(), 1u);
@@ -458,7 +478,7 @@ TEST(IsrsProblem, RockRewardsGoodThenBadAndBad) {
       break;
     }
   ASSERT_GE(empty, 0);
-  FieldState plain = world_of(*problem, agent_at(empty - 10, 0.0, true), 1.0);
+  FieldState plain = world_of(*problem, agent_at(empty - 10, 0.0, left_start(*problem)), 1.0);
   EXPECT_EQ(problem->step(plain, up, rng, *obs), 0.0);
   EXPECT_EQ(as_field_observation(*obs).location, empty);
   EXPECT_TRUE(as_field_observation(*obs).measurements.empty());
@@ -469,12 +489,12 @@ TEST(IsrsProblem, LeavingTheStartIsRecorded) {
   FieldState world = world_of(*problem, problem->initial_agent(), 0.0);
   Rng rng(1);
   auto obs = problem->make_observation();
-  EXPECT_FALSE(world.agent.left_start);
+  EXPECT_FALSE(has_left_start(*problem, world.agent));
   problem->step(world, action_named(*problem, "up"), rng, *obs);
-  EXPECT_TRUE(world.agent.left_start);
+  EXPECT_TRUE(has_left_start(*problem, world.agent));
   problem->step(world, action_named(*problem, "down"), rng, *obs);
   EXPECT_EQ(world.agent.location, cell(1, 1));
-  EXPECT_TRUE(world.agent.left_start);  // stays set back at the start
+  EXPECT_TRUE(has_left_start(*problem, world.agent));  // stays set back at the start
   EXPECT_DOUBLE_EQ(world.agent.spent, 2.0);
 }
 
@@ -486,22 +506,22 @@ TEST(IsrsProblem, EndRuleAtTheStart) {
   using V = std::vector<std::string>;
   // Back at the start after leaving, 1.5 left (< 2 x the edge cost 1): terminal, no action offered, even
   // though sense_near (0.5) would fit the budget.
-  EXPECT_TRUE(problem->is_terminal(agent_at(start, 8.5, true)));
-  EXPECT_TRUE(feasible_names(*problem, agent_at(start, 8.5, true)).empty());
+  EXPECT_TRUE(problem->is_terminal(agent_at(start, 8.5, left_start(*problem))));
+  EXPECT_TRUE(feasible_names(*problem, agent_at(start, 8.5, left_start(*problem))).empty());
   // Before leaving the rule does not apply: sense_near fits (8.5 + 0.5 + 0 <= 10); moves do not
   // (8.5 + 1 + 1 = 10.5), nor sense_far (8.5 + 2 = 10.5).
-  EXPECT_FALSE(problem->is_terminal(agent_at(start, 8.5, false)));
-  EXPECT_EQ(feasible_names(*problem, agent_at(start, 8.5, false)), (V{"sense_near"}));
+  EXPECT_FALSE(problem->is_terminal(agent_at(start, 8.5, nullptr)));
+  EXPECT_EQ(feasible_names(*problem, agent_at(start, 8.5, nullptr)), (V{"sense_near"}));
   // 2.5 left after leaving: not terminal; moves (7.5 + 1 + 1 = 9.5) and both sensors fit.
-  EXPECT_FALSE(problem->is_terminal(agent_at(start, 7.5, true)));
-  EXPECT_EQ(feasible_names(*problem, agent_at(start, 7.5, true)), (V{"up", "right", "sense_near", "sense_far"}));
+  EXPECT_FALSE(problem->is_terminal(agent_at(start, 7.5, left_start(*problem))));
+  EXPECT_EQ(feasible_names(*problem, agent_at(start, 7.5, left_start(*problem))), (V{"up", "right", "sense_near", "sense_far"}));
   // Exactly 2 left is not less than 2: not terminal, and the moves fit exactly (8 + 1 + 1 = 10).
-  EXPECT_FALSE(problem->is_terminal(agent_at(start, 8.0, true)));
-  EXPECT_EQ(feasible_names(*problem, agent_at(start, 8.0, true)), (V{"up", "right", "sense_near", "sense_far"}));
-  EXPECT_TRUE(problem->is_terminal(agent_at(start, 8.01, true)));
+  EXPECT_FALSE(problem->is_terminal(agent_at(start, 8.0, left_start(*problem))));
+  EXPECT_EQ(feasible_names(*problem, agent_at(start, 8.0, left_start(*problem))), (V{"up", "right", "sense_near", "sense_far"}));
+  EXPECT_TRUE(problem->is_terminal(agent_at(start, 8.01, left_start(*problem))));
   // Through the State interface and through a belief, the same.
   FieldState state;
-  state.agent = agent_at(start, 8.5, true);
+  state.agent = agent_at(start, 8.5, left_start(*problem));
   state.field.assign(9, 0.0);
   EXPECT_TRUE(static_cast<const Problem&>(*problem).is_terminal(state));
   std::vector<Action> actions;
@@ -510,36 +530,36 @@ TEST(IsrsProblem, EndRuleAtTheStart) {
 
   // Without a beacon at the start, 1.5 left before leaving: terminal only because nothing is feasible.
   const auto plain = make_isrs({"rocks=1", "beacons=0", "budget=10"});
-  EXPECT_TRUE(feasible_names(*plain, agent_at(cell(1, 1), 8.5, false)).empty());
-  EXPECT_TRUE(plain->is_terminal(agent_at(cell(1, 1), 8.5, false)));
-  EXPECT_FALSE(plain->is_terminal(agent_at(cell(1, 1), 7.5, false)));
+  EXPECT_TRUE(feasible_names(*plain, agent_at(cell(1, 1), 8.5, nullptr)).empty());
+  EXPECT_TRUE(plain->is_terminal(agent_at(cell(1, 1), 8.5, nullptr)));
+  EXPECT_FALSE(plain->is_terminal(agent_at(cell(1, 1), 7.5, nullptr)));
   // Away from the start with little left: terminal only when nothing is feasible.
-  EXPECT_FALSE(plain->is_terminal(agent_at(cell(2, 1), 9.0, true)));  // left: 9 + 1 + 0 = 10
-  EXPECT_TRUE(plain->is_terminal(agent_at(cell(2, 1), 9.5, true)));
+  EXPECT_FALSE(plain->is_terminal(agent_at(cell(2, 1), 9.0, left_start(*plain))));  // left: 9 + 1 + 0 = 10
+  EXPECT_TRUE(plain->is_terminal(agent_at(cell(2, 1), 9.5, left_start(*plain))));
 }
 
 TEST(IsrsProblem, FeasibilityIsInclusiveAtTheBoundary) {
   const auto problem = make_isrs({"rocks=0", "beacons=0", "budget=100"});
   using V = std::vector<std::string>;
   // At (3,1) (2 from the start): left reaches (2,1): spent + 1 + 1 = 100 when spent = 98: feasible.
-  EXPECT_EQ(feasible_names(*problem, agent_at(cell(3, 1), 98.0, true)), (V{"left"}));
+  EXPECT_EQ(feasible_names(*problem, agent_at(cell(3, 1), 98.0, left_start(*problem))), (V{"left"}));
   // right: 98 + 1 + 3 = 102, up: 98 + 1 + 3 = 102: not. With 0.01 more even left is out: terminal.
-  EXPECT_TRUE(feasible_names(*problem, agent_at(cell(3, 1), 98.01, true)).empty());
-  EXPECT_TRUE(problem->is_terminal(agent_at(cell(3, 1), 98.01, true)));
-  EXPECT_FALSE(problem->is_terminal(agent_at(cell(3, 1), 98.0, true)));
+  EXPECT_TRUE(feasible_names(*problem, agent_at(cell(3, 1), 98.01, left_start(*problem))).empty());
+  EXPECT_TRUE(problem->is_terminal(agent_at(cell(3, 1), 98.01, left_start(*problem))));
+  EXPECT_FALSE(problem->is_terminal(agent_at(cell(3, 1), 98.0, left_start(*problem))));
   // A sum that is 98 only up to rounding (0.2 added 490 times: 98.00000000000085) is still feasible
   // (1e-9 of slack).
   double spent = 0.0;
   for (int i = 0; i < 490; ++i) spent += 0.2;
   EXPECT_GT(spent, 98.0);
-  EXPECT_EQ(feasible_names(*problem, agent_at(cell(3, 1), spent, true)), (V{"left"}));
+  EXPECT_EQ(feasible_names(*problem, agent_at(cell(3, 1), spent, left_start(*problem))), (V{"left"}));
   // Sensing at a beacon: spent + cost + dist <= B.
   const auto beaconed = make_isrs({"rocks=0", "beacons=100", "budget=100"});
   const double d = beaconed->distance_to_goal(cell(5, 5));  // 8
-  EXPECT_TRUE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 2.0, true)), "sense_far"));
-  EXPECT_FALSE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 1.99, true)), "sense_far"));
-  EXPECT_TRUE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 0.5, true)), "sense_near"));
-  EXPECT_FALSE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 0.49, true)), "sense_near"));
+  EXPECT_TRUE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 2.0, left_start(*beaconed))), "sense_far"));
+  EXPECT_FALSE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 1.99, left_start(*beaconed))), "sense_far"));
+  EXPECT_TRUE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 0.5, left_start(*beaconed))), "sense_near"));
+  EXPECT_FALSE(has(feasible_names(*beaconed, agent_at(cell(5, 5), 100.0 - d - 0.49, left_start(*beaconed))), "sense_near"));
 }
 
 TEST(IsrsProblem, ObservationLikelihoodOfKnownReadings) {
@@ -547,7 +567,7 @@ TEST(IsrsProblem, ObservationLikelihoodOfKnownReadings) {
   const auto problem = two_rock_board();
   ASSERT_TRUE(problem);
   const int a = cell(2, 1, 2), b = cell(2, 2, 2);
-  FieldState s = world_of(*problem, agent_at(cell(1, 1, 2), 3.0, true), 0.0);
+  FieldState s = world_of(*problem, agent_at(cell(1, 1, 2), 3.0, left_start(*problem)), 0.0);
   s.field[a] = 1.0;  // A good, B bad
   FieldState next = s;
   const Action near = action_named(*problem, "sense_near"), far = action_named(*problem, "sense_far");
@@ -556,18 +576,18 @@ TEST(IsrsProblem, ObservationLikelihoodOfKnownReadings) {
   // Near: A reads good (right, p_A = 0.66494), B reads good (wrong, 1 - p_B = 1 - 0.60419):
   // 0.6649384888466118 * 0.3958121969846452 = 0.2631907641300274.
   next.agent.spent += 0.5;
-  o.measurements = {{a, 1.0, SensorModel::binary_flip, near_d1}, {b, 1.0, SensorModel::binary_flip, near_sqrt2}};
+  o.measurements = {Measurement::point(a, 1.0, binary(near_d1)), Measurement::point(b, 1.0, binary(near_sqrt2))};
   EXPECT_NEAR(problem->observation_likelihood(s, near, next, o), 0.2631907641300274, 1e-15);
   // Far: A reads bad (wrong, 1 - 0.87893), B reads bad (right, 0.83782):
   // 0.1210708583724005 * 0.8378171730606174 = 0.10143524430158697.
   next.agent.spent = s.agent.spent + 2.0;
-  o.measurements = {{a, 0.0, SensorModel::binary_flip, far_d1}, {b, 0.0, SensorModel::binary_flip, far_sqrt2}};
+  o.measurements = {Measurement::point(a, 0.0, binary(far_d1)), Measurement::point(b, 0.0, binary(far_sqrt2))};
   EXPECT_NEAR(problem->observation_likelihood(s, far, next, o), 0.10143524430158697, 1e-15);
   // All four reading vectors of one sensing action sum to 1.
   double total = 0.0;
   for (double ra : {0.0, 1.0})
     for (double rb : {0.0, 1.0}) {
-      o.measurements = {{a, ra, SensorModel::binary_flip, near_d1}, {b, rb, SensorModel::binary_flip, near_sqrt2}};
+      o.measurements = {Measurement::point(a, ra, binary(near_d1)), Measurement::point(b, rb, binary(near_sqrt2))};
       total += problem->observation_likelihood(s, near, next, o);
     }
   EXPECT_NEAR(total, 1.0, 1e-15);
@@ -575,14 +595,14 @@ TEST(IsrsProblem, ObservationLikelihoodOfKnownReadings) {
   // 0.5 * 0.3958121969846452 = 0.1979060984923226.
   FieldState sampled = s;
   sampled.field[a] = 0.5;
-  o.measurements = {{a, 0.0, SensorModel::binary_flip, near_d1}, {b, 1.0, SensorModel::binary_flip, near_sqrt2}};
+  o.measurements = {Measurement::point(a, 0.0, binary(near_d1)), Measurement::point(b, 1.0, binary(near_sqrt2))};
   EXPECT_NEAR(problem->observation_likelihood(sampled, near, next, o), 0.1979060984923226, 1e-15);
   // The wrong rocks, the wrong number of readings or the wrong location: impossible.
-  o.measurements = {{b, 0.0, SensorModel::binary_flip, near_d1}, {a, 1.0, SensorModel::binary_flip, near_sqrt2}};
+  o.measurements = {Measurement::point(b, 0.0, binary(near_d1)), Measurement::point(a, 1.0, binary(near_sqrt2))};
   EXPECT_EQ(problem->observation_likelihood(s, near, next, o), 0.0);
-  o.measurements = {{a, 0.0, SensorModel::binary_flip, near_d1}};
+  o.measurements = {Measurement::point(a, 0.0, binary(near_d1))};
   EXPECT_EQ(problem->observation_likelihood(s, near, next, o), 0.0);
-  o.measurements = {{a, 0.0, SensorModel::binary_flip, near_d1}, {b, 1.0, SensorModel::binary_flip, near_sqrt2}};
+  o.measurements = {Measurement::point(a, 0.0, binary(near_d1)), Measurement::point(b, 1.0, binary(near_sqrt2))};
   o.location = cell(1, 2, 2);
   EXPECT_EQ(problem->observation_likelihood(s, near, next, o), 0.0);
   // And what step() produces has the likelihood the product says.
@@ -622,7 +642,7 @@ TEST(IsrsProblem, MoveObservationLikelihoodIsDeterministic) {
   EXPECT_TRUE(as_field_observation(*obs).measurements.empty());
   EXPECT_EQ(problem->observation_likelihood(s, up, after_up, *obs), 1.0);
   o = as_field_observation(*obs);
-  o.measurements = {{cell(1, 2, 2), 0.0, SensorModel::exact, 0.0}};
+  o.measurements = {Measurement::point(cell(1, 2, 2), 0.0, SensorNoise::exact())};
   EXPECT_EQ(problem->observation_likelihood(s, up, after_up, o), 0.0);
   o.measurements.clear();
   o.location = a;
@@ -652,7 +672,7 @@ TEST(IsrsProblem, EmpiricalReadingAccuracyMatchesTheModel) {
       ASSERT_EQ(ms.size(), 3u);
       for (int i = 0; i < 3; ++i) {
         right[i] += ms[i].reading == world.field[rocks[i]];
-        p[i] = ms[i].parameter;
+        p[i] = ms[i].noise.parameter;
       }
     }
     for (int i = 0; i < 3; ++i) {
@@ -709,15 +729,18 @@ TEST(IsrsProblem, NextAgentAndObservedLocationsFollowStep) {
     const AgentState before = world.agent;
     problem->step(world, a, rng, *obs);
     const auto& o = as_field_observation(*obs);
-    const AgentState next = problem->next_agent(before, a, o);
+    AgentState next = before;
+    problem->advance(next, a, o);
     EXPECT_EQ(next.location, world.agent.location);
     EXPECT_DOUBLE_EQ(next.spent, world.agent.spent);
     EXPECT_EQ(next.steps, world.agent.steps);
-    EXPECT_EQ(next.left_start, world.agent.left_start);
+    EXPECT_EQ(has_left_start(*problem, next), has_left_start(*problem, world.agent));
+    EXPECT_EQ(next.problem_part, world.agent.problem_part);
     EXPECT_EQ(o.location, world.agent.location);
     // The cells step() read are exactly the cells its measurements are about.
     std::vector<int> measured;
-    for (const auto& m : o.measurements) measured.push_back(m.location);
+    for (const auto& m : o.measurements)
+      for (const auto& t : m.terms) measured.push_back(t.location);
     EXPECT_EQ(observed, measured) << problem->action_name(a);
     if (a >= 4) {
       EXPECT_EQ(observed, rocks);
@@ -745,7 +768,7 @@ TEST(IsrsProblem, StepReusesTheObservationsStorage) {
 TEST(IsrsBelief, BeliefRewardForRocksMovesAndSensing) {
   const auto problem = two_rock_board();
   ASSERT_TRUE(problem);
-  const AgentState at_start = agent_at(cell(1, 1, 2), 1.0, true);
+  const AgentState at_start = agent_at(cell(1, 1, 2), 1.0, left_start(*problem));
   const FixedBelief before(problem, at_start, 0.7, 2.0);
   const FixedBelief after(problem, at_start, 0.7, 1.5);
   // Into rock (2,1): 20 * 0.7 - 10 = 4, from the belief before.
@@ -758,8 +781,8 @@ TEST(IsrsBelief, BeliefRewardForRocksMovesAndSensing) {
   EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "sense_near"), after), 0.3, 1e-12);
   EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "sense_far"), after), 0.3, 1e-12);
   const auto weighted = make_isrs({"info_weight=0.25"});
-  const FixedBelief b2(weighted, agent_at(cell(3, 3), 1.0, true), 0.0, 10.0);
-  const FixedBelief a2(weighted, agent_at(cell(3, 3), 1.0, true), 0.0, 9.5);
+  const FixedBelief b2(weighted, agent_at(cell(3, 3), 1.0, left_start(*weighted)), 0.0, 10.0);
+  const FixedBelief a2(weighted, agent_at(cell(3, 3), 1.0, left_start(*weighted)), 0.0, 9.5);
   EXPECT_NEAR(weighted->belief_reward(b2, action_named(*weighted, "sense_far"), a2), 0.125, 1e-12);
 }
 
@@ -788,7 +811,8 @@ TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
   ASSERT_TRUE(problem);
   const int a = cell(2, 1, 2), b = cell(2, 2, 2);
   auto model = make_belief_model(test::component("discrete"));
-  std::shared_ptr<const Belief> belief = model->initial_belief(problem);
+  Rng belief_rng(1);  // the discrete belief draws nothing
+  std::shared_ptr<const Belief> belief = model->initial_belief(problem, belief_rng);
   auto field = [&] { return &as_field_belief(*belief); };
   auto p_good = [&](int v) { return field()->probabilities(v)[1]; };
   // P(good) = 0.5 at both rocks; TrSigma = 2 * 0.25; the cells without a rock are known.
@@ -803,9 +827,9 @@ TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
   const Action near = action_named(*problem, "sense_near");
   FieldObservation o;
   o.location = cell(1, 1, 2);
-  o.measurements = {{a, 1.0, SensorModel::binary_flip, near_d1}, {b, 0.0, SensorModel::binary_flip, near_sqrt2}};
+  o.measurements = {Measurement::point(a, 1.0, binary(near_d1)), Measurement::point(b, 0.0, binary(near_sqrt2))};
   const auto prior = belief;
-  belief = belief->update(near, o);
+  belief = belief->update(near, o, belief_rng);
   EXPECT_NEAR(p_good(a), 0.6649384888466118, 1e-15);
   EXPECT_NEAR(p_good(b), 0.3958121969846452, 1e-15);
   EXPECT_DOUBLE_EQ(field()->agent().spent, 0.5);
@@ -818,17 +842,17 @@ TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
   EXPECT_NEAR(*problem->expected_reward(*field(), action_named(*problem, "right")), 3.298769776932236, 1e-13);
 
   // A second good reading of A: p^2 / (p^2 + (1 - p)^2) = 0.7975030470448253.
-  belief = belief->update(near, o);
+  belief = belief->update(near, o, belief_rng);
   EXPECT_NEAR(p_good(a), 0.7975030470448253, 1e-14);
 
   // Entering A: P(A good) = 0, and the agent moved.
   FieldObservation enter;
   enter.location = a;
-  enter.measurements = {{a, 0.0, SensorModel::exact, 0.0}};
-  belief = belief->update(action_named(*problem, "right"), enter);
+  enter.measurements = {Measurement::point(a, 0.0, SensorNoise::exact())};
+  belief = belief->update(action_named(*problem, "right"), enter, belief_rng);
   EXPECT_EQ(p_good(a), 0.0);
   EXPECT_EQ(field()->agent().location, a);
-  EXPECT_TRUE(field()->agent().left_start);
+  EXPECT_TRUE(has_left_start(*problem, field()->agent()));
   EXPECT_DOUBLE_EQ(field()->agent().spent, 2.0);
 
   // A sample of the belief thresholds nothing away: rocks hold 0 or 1, other cells 0; A is 0 now.
@@ -850,7 +874,8 @@ TEST(IsrsBelief, GpBeliefMdpSensesAndEntersRocks) {
   ASSERT_TRUE(problem);
   const int a = cell(2, 1, 2), b = cell(2, 2, 2);
   auto model = make_belief_model(test::component("gp"));
-  const auto prior = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem));
+  Rng belief_rng(1);  // the GP belief draws nothing
+  const auto prior = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem, belief_rng));
   ASSERT_TRUE(prior);
   BeliefMDP mdp(problem);
   Rng rng(21);
@@ -870,7 +895,7 @@ TEST(IsrsBelief, GpBeliefMdpSensesAndEntersRocks) {
   EXPECT_NEAR(entered.next->mean(a), 0.0, 1e-6);
   EXPECT_LT(entered.next->variance(a), 1e-6);
   EXPECT_EQ(entered.next->agent().location, a);
-  EXPECT_TRUE(entered.next->agent().left_start);
+  EXPECT_TRUE(has_left_start(*problem, entered.next->agent()));
   // Samples of the belief hold 0, 0.5 or 1 at rocks and 0 elsewhere.
   for (int i = 0; i < 50; ++i) {
     const auto sample = entered.next->sample(rng);
@@ -904,8 +929,14 @@ TEST(IsrsProblem, BadParametersAreRejected) {
     EXPECT_THROW(spec(name).parse("isrs", "0"), UsageError) << name;
     EXPECT_NO_THROW(spec(name).parse("isrs", "0.1")) << name;
   }
-  EXPECT_THROW(spec("planner_model").parse("isrs", "cheat"), UsageError);
-  EXPECT_NO_THROW(spec("planner_model").parse("isrs", "oracle"));
+  // planner_model is the run's (run_parameters()), checked the same way.
+  auto run_spec = [](const std::string& name) -> const ParamSpec& {
+    for (const auto& s : run_parameters())
+      if (s.name == name) return s;
+    throw std::runtime_error("no run parameter " + name);
+  };
+  EXPECT_THROW(run_spec("planner_model").parse("run", "cheat"), UsageError);
+  EXPECT_NO_THROW(run_spec("planner_model").parse("run", "oracle"));
   EXPECT_THROW(test::make_problem("isrs", {"budget=0"}), UsageError);
   EXPECT_THROW(test::make_problem("isrs", {"good_probability=1.5"}), UsageError);
 

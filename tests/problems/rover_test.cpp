@@ -10,9 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "support/plugins.hpp"
+#include "support/rover.hpp"
 
 namespace aippms {
 namespace {
@@ -70,6 +72,16 @@ class FixedBelief final : public FieldBelief {
   double mean_, variance_;
 };
 
+using test::drilled_values;
+using test::with_drilled;
+
+// A run-level parameter (planner_model and max_steps belong to the run, not to a problem).
+const ParamSpec& run_spec(const std::string& name) {
+  for (const auto& s : run_parameters())
+    if (s.name == name) return s;
+  throw std::runtime_error("no run parameter " + name);
+}
+
 std::string usage_error_of_creation(const std::vector<std::string>& settings) {
   try {
     test::make_problem("rover", settings);
@@ -93,7 +105,9 @@ TEST(RoverProblem, DescriptorDeclaresParametersAndCapabilities) {
   EXPECT_DOUBLE_EQ(defaults.real("sigma_s"), 0.1);
   EXPECT_DOUBLE_EQ(defaults.real("drill_cost"), 3.0);
   EXPECT_DOUBLE_EQ(defaults.real("info_weight"), 0.1);
-  EXPECT_EQ(defaults.text("planner_model"), "belief");
+  // planner_model is the run's setting now (RunConfiguration::run), with the same default.
+  EXPECT_FALSE(defaults.has("planner_model"));
+  EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
   for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
@@ -161,7 +175,6 @@ TEST(RoverProblem, CostsAndTheirEffectOnSpent) {
   cheap->step(world, action_named(*cheap, "drill"), rng, *obs);
   EXPECT_NEAR(world.agent.spent, sqrt2 + 1.0 + 2.5, 1e-12);
   EXPECT_EQ(world.agent.steps, 3);
-  EXPECT_TRUE(world.agent.left_start);
 }
 
 TEST(RoverProblem, FeasibilityIsStrictAtTheBoundary) {
@@ -197,9 +210,11 @@ TEST(RoverProblem, SpectrometerNoiseIsRoundedToATenth) {
     ASSERT_EQ(o.location, cell(5, 5));
     ASSERT_EQ(o.measurements.size(), 1u);
     const Measurement& m = o.measurements[0];
-    ASSERT_EQ(m.location, cell(5, 5));
-    ASSERT_EQ(m.model, SensorModel::gaussian);
-    ASSERT_DOUBLE_EQ(m.parameter, 0.25);
+    ASSERT_EQ(m.location(), cell(5, 5));
+    ASSERT_EQ(m.terms.size(), 1u);
+    ASSERT_EQ(m.terms[0].weight, 1.0);
+    ASSERT_EQ(m.noise.kind, NoiseKind::gaussian);
+    ASSERT_DOUBLE_EQ(m.noise.variance, 0.25);
     const double noise = m.reading - 0.3;
     ASSERT_NEAR(10 * noise, std::round(10 * noise), 1e-9) << noise;
     sum += noise;
@@ -220,8 +235,8 @@ TEST(RoverProblem, NoiselessSpectrometerReadsTheValue) {
   problem->step(world, action_named(*problem, "up"), rng, *obs);
   const auto& m = as_field_observation(*obs).measurements.at(0);
   EXPECT_EQ(m.reading, 0.7);
-  EXPECT_EQ(m.model, SensorModel::gaussian);
-  EXPECT_DOUBLE_EQ(m.parameter, 1e-9);  // the variance floor
+  EXPECT_EQ(m.noise.kind, NoiseKind::gaussian);
+  EXPECT_DOUBLE_EQ(m.noise.variance, 1e-9);  // the variance floor
 }
 
 TEST(RoverProblem, DrillRewardsNewTypesAndPenalisesRepeats) {
@@ -236,17 +251,17 @@ TEST(RoverProblem, DrillRewardsNewTypesAndPenalisesRepeats) {
   const auto& o = as_field_observation(*obs);
   EXPECT_EQ(o.location, cell(1, 1));
   ASSERT_EQ(o.measurements.size(), 1u);
-  EXPECT_EQ(o.measurements[0].location, cell(1, 1));
+  EXPECT_EQ(o.measurements[0].location(), cell(1, 1));
   EXPECT_EQ(o.measurements[0].reading, 0.3);
-  EXPECT_EQ(o.measurements[0].model, SensorModel::exact);
-  EXPECT_EQ(world.agent.collected, (std::vector<double>{0.3}));
+  EXPECT_EQ(o.measurements[0].noise.kind, NoiseKind::exact);
+  EXPECT_EQ(drilled_values(problem, world.agent), (std::vector<double>{0.3}));
   EXPECT_EQ(problem->step(world, drill, rng, *obs), -1.0);  // 0.3 again
-  EXPECT_EQ(world.agent.collected, (std::vector<double>{0.3, 0.3}));
+  EXPECT_EQ(drilled_values(problem, world.agent), (std::vector<double>{0.3}));
   EXPECT_EQ(problem->step(world, right, rng, *obs), 0.0);
   EXPECT_EQ(problem->step(world, drill, rng, *obs), 1.0);  // 0.5 at (2,1) is new
   EXPECT_EQ(problem->step(world, right, rng, *obs), 0.0);
   EXPECT_EQ(problem->step(world, drill, rng, *obs), -1.0);  // 0.3 at (3,1) was drilled before
-  EXPECT_EQ(world.agent.collected, (std::vector<double>{0.3, 0.3, 0.5, 0.3}));
+  EXPECT_EQ(drilled_values(problem, world.agent), (std::vector<double>{0.3, 0.5}));
   EXPECT_DOUBLE_EQ(world.agent.spent, 4 * 3.0 + 2 * 1.0);
   EXPECT_EQ(world.agent.steps, 6);
 }
@@ -263,18 +278,18 @@ TEST(RoverProblem, NextAgentMatchesStepAndObservedLocations) {
     problem->observed_locations(world.agent, a, observed);
     const AgentState before = world.agent;
     problem->step(world, a, rng, *obs);
-    const AgentState next = problem->next_agent(before, a, as_field_observation(*obs));
+    AgentState next = before;
+    problem->advance(next, a, as_field_observation(*obs));
     EXPECT_EQ(next.location, world.agent.location) << name;
     EXPECT_DOUBLE_EQ(next.spent, world.agent.spent) << name;
     EXPECT_EQ(next.steps, world.agent.steps) << name;
-    EXPECT_EQ(next.left_start, world.agent.left_start) << name;
-    EXPECT_EQ(next.collected, world.agent.collected) << name;
+    EXPECT_EQ(drilled_values(problem, next), drilled_values(problem, world.agent)) << name;
     // The cell step() read: the new cell for a move or wait, the current one for a drill (same here).
     EXPECT_EQ(observed, (std::vector<int>{world.agent.location})) << name;
-    EXPECT_EQ(as_field_observation(*obs).measurements.at(0).location, world.agent.location) << name;
+    EXPECT_EQ(as_field_observation(*obs).measurements.at(0).location(), world.agent.location) << name;
   }
   // (1,1) -NE-> (2,2) drill 0.8 -up-> (2,3) wait drill 0.2 -SE-> (3,2) -left-> (2,2) drill 0.8 -down-> (2,1).
-  EXPECT_EQ(world.agent.collected, (std::vector<double>{0.8, 0.2, 0.8}));
+  EXPECT_EQ(drilled_values(problem, world.agent), (std::vector<double>{0.2, 0.8}));
   EXPECT_EQ(world.agent.location, cell(2, 1));
   problem->observed_locations(agent_at(4, 4), action_named(*problem, "NW"), observed);
   EXPECT_EQ(observed, (std::vector<int>{cell(3, 5)}));
@@ -289,14 +304,14 @@ TEST(RoverProblem, ObservationLikelihood) {
   after.agent.location = cell(5, 6);
   FieldObservation o;
   o.location = cell(5, 6);
-  o.measurements = {{cell(5, 6), 0.9, SensorModel::gaussian, 0.25}};
+  o.measurements = {Measurement::point(cell(5, 6), 0.9, SensorNoise::gaussian(0.25))};
   // N(0.9; 0.4, 0.5) = exp(-0.5 * 0.25 / 0.25) / sqrt(2 pi 0.25) = exp(-0.5) / (0.5 sqrt(2 pi)).
   EXPECT_NEAR(problem->observation_likelihood(before, action_named(*problem, "up"), after, o),
               std::exp(-0.5) / (0.5 * std::sqrt(2 * std::numbers::pi)), 1e-12);
   // A drill reads exactly: 1 for the true value, 0 otherwise.
   FieldObservation d;
   d.location = cell(5, 5);
-  d.measurements = {{cell(5, 5), 0.4, SensorModel::exact, 0.0}};
+  d.measurements = {Measurement::point(cell(5, 5), 0.4, SensorNoise::exact())};
   EXPECT_EQ(problem->observation_likelihood(before, action_named(*problem, "drill"), before, d), 1.0);
   d.measurements[0].reading = 0.5;
   EXPECT_EQ(problem->observation_likelihood(before, action_named(*problem, "drill"), before, d), 0.0);
@@ -313,7 +328,7 @@ TEST(RoverProblem, FieldGenerationIsDeterministicPerSeedAndOnTheSampleTypes) {
     const auto& s = as_field_state(*state);
     EXPECT_EQ(s.agent.location, cell(1, 1));
     EXPECT_EQ(s.agent.spent, 0.0);
-    EXPECT_TRUE(s.agent.collected.empty());
+    EXPECT_TRUE(drilled_values(problem, s.agent).empty());
     return s.field;
   };
   EXPECT_EQ(field_of(42), field_of(42));
@@ -409,9 +424,9 @@ TEST(RoverProblem, BadParametersAreRejected) {
   EXPECT_THROW(spec("sigma_s").parse("rover", "-0.1"), UsageError);
   EXPECT_THROW(spec("sample_types").parse("rover", "0"), UsageError);
   EXPECT_THROW(spec("drill_cost").parse("rover", "-1"), UsageError);
-  EXPECT_THROW(spec("planner_model").parse("rover", "cheat"), UsageError);
+  EXPECT_THROW(run_spec("planner_model").parse("run", "cheat"), UsageError);
   EXPECT_NO_THROW(spec("sigma_s").parse("rover", "0"));
-  EXPECT_NO_THROW(spec("planner_model").parse("rover", "oracle"));
+  EXPECT_NO_THROW(run_spec("planner_model").parse("run", "oracle"));
   EXPECT_THROW(test::make_problem("rover", {"budget=0"}), UsageError);
 
   // 10 x 10: the shortest path from (1,1) to (10,10) costs 9 sqrt(2) = 12.73.
@@ -425,8 +440,7 @@ TEST(RoverBelief, DrillRewardFromTheBeliefBeforeDrilling) {
   const auto problem = test::make_field_problem("rover");
   const Action drill = action_named(*problem, "drill");
   auto reward = [&](double mu, double variance, std::vector<double> drilled) {
-    AgentState agent = agent_at(4, 4, 20.0);
-    agent.collected = std::move(drilled);
+    const AgentState agent = with_drilled(*problem, agent_at(4, 4, 20.0), drilled);
     const FixedBelief before(problem, agent, mu, variance);
     const FixedBelief after(problem, agent, mu, variance);
     return problem->belief_reward(before, drill, after);
@@ -460,17 +474,17 @@ TEST(RoverBelief, UpdateThroughTheFrameworkKeepsTheAgentPart) {
   const auto problem = test::make_field_problem("rover");
   std::shared_ptr<const Belief> belief = std::make_shared<FixedBelief>(problem, problem->initial_agent(), 0.0, 1.0);
   FieldState world = uniform_world(*problem, problem->initial_agent(), 0.6);
-  Rng rng(4);
+  Rng rng(4), belief_rng(5);
   auto obs = problem->make_observation();
   for (const char* name : {"right", "drill", "NE"}) {
     const Action a = action_named(*problem, name);
     problem->step(world, a, rng, *obs);
-    belief = belief->update(a, *obs);
+    belief = belief->update(a, *obs, belief_rng);
   }
   const auto& agent = as_field_belief(*belief).agent();
   EXPECT_EQ(agent.location, world.agent.location);
   EXPECT_DOUBLE_EQ(agent.spent, world.agent.spent);
-  EXPECT_EQ(agent.collected, (std::vector<double>{0.6}));
+  EXPECT_EQ(drilled_values(problem, agent), (std::vector<double>{0.6}));
 }
 
 }  // namespace

@@ -341,7 +341,8 @@ TEST(MctsDpw, RoverWithGaussianProcessBelief) {
   auto problem = test::make_field_problem("rover");
   ASSERT_NE(problem, nullptr);
   auto model = make_belief_model(test::component("gp"));
-  auto belief = model->initial_belief(problem);
+  Rng belief_rng(1);  // the belief draws nothing from it
+  auto belief = model->initial_belief(problem, belief_rng);
   auto planner = make_planner(problem, {}, 2023);  // the paper's settings: 100 iterations, depth 5
   const Episode e = run_episode(problem, belief, *planner, 7, 8);
   EXPECT_EQ(e.actions.size(), 8u);

@@ -159,7 +159,8 @@ TEST(Pomcp, NeverReturnsAnInfeasibleActionOnFieldProblems) {
   for (const auto& [name, texts] : problems) {
     if (!test::plugins().find(name)) continue;
     auto problem = test::make_problem(name, texts);
-    auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem);
+    Rng belief_rng(1);  // the belief draws nothing from it
+    auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem, belief_rng);
     for (const auto& [rollout_name, rollout] : field_rollouts()) {
       for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         for (const std::vector<std::string>& solver_texts :
@@ -233,7 +234,8 @@ TEST(Pomcp, NoFeasibleActionIsAnError) {
     GTEST_SKIP() << "the rover problem or the discrete belief plugin is not built";
   // A rover belief at the goal with the budget spent: terminal, so an error rather than a crash.
   auto problem = test::make_field_problem("rover", {"size=3", "budget=5"});
-  auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem);
+  Rng belief_rng(1);  // the belief draws nothing from it
+  auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem, belief_rng);
   const auto& field = as_field_belief(*belief);
   AgentState done = field.agent();
   done.location = problem->goal();
@@ -349,7 +351,8 @@ TEST(Pomcp, Timing) {
   for (const char* name : {"rover", "isrs"}) {
     if (!test::plugins().find(name)) continue;
     auto field = test::make_problem(name);
-    auto belief = make_belief_model(test::component("discrete"))->initial_belief(field);
+    Rng belief_rng(1);  // the belief draws nothing from it
+    auto belief = make_belief_model(test::component("discrete"))->initial_belief(field, belief_rng);
     for (const auto& [rollout_name, rollout] : field_rollouts()) {
       auto p = make_planner(field, {}, 11, rollout);
       const Episode e = run_episode(*field, belief, *p, 5, 30);

@@ -232,7 +232,8 @@ TEST(Pomcpow, NeverReturnsAnInfeasibleActionOnFieldProblems) {
   for (const auto& [name, texts] : problems) {
     if (!test::plugins().find(name)) continue;
     auto problem = test::make_problem(name, texts);
-    auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem);
+    Rng belief_rng(1);  // the belief draws nothing from it
+    auto belief = make_belief_model(test::component("discrete"))->initial_belief(problem, belief_rng);
     for (const auto& [rollout_name, rollout] : field_rollouts()) {
       for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         for (const std::vector<std::string>& solver_texts :
@@ -409,7 +410,8 @@ TEST(Pomcpow, Timing) {
   for (const char* name : {"rover", "isrs"}) {
     if (!test::plugins().find(name)) continue;
     auto field = test::make_problem(name);
-    auto belief = make_belief_model(test::component("discrete"))->initial_belief(field);
+    Rng belief_rng(1);  // the belief draws nothing from it
+    auto belief = make_belief_model(test::component("discrete"))->initial_belief(field, belief_rng);
     for (const auto& [rollout_name, rollout] : field_rollouts()) {
       auto p = make_planner(field, {}, 11, rollout);
       const Episode e = run_episode(*field, belief, *p, 5, 30);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "support/plugins.hpp"
+#include "support/rover.hpp"
 
 namespace aippms {
 namespace {
@@ -62,7 +64,7 @@ Episode run(const std::shared_ptr<const FieldProblem>& problem, std::uint64_t se
   std::shared_ptr<const Belief> belief = std::make_shared<FixedBelief>(problem, problem->initial_agent());
   auto planner = raster_planner(problem, settings);
   auto obs = problem->make_observation();
-  Rng rng(seed + 1);
+  Rng rng(seed + 1), belief_rng(seed + 2);
   for (int i = 0; i < 5000 && !problem->is_terminal(e.world); ++i) {
     const Plan plan = planner->plan(*belief, nullptr);
     EXPECT_EQ(plan.statistics.iterations, 1);
@@ -79,7 +81,7 @@ Episode run(const std::shared_ptr<const FieldProblem>& problem, std::uint64_t se
       e.drill_cells.push_back(e.world.agent.location);
     }
     e.reward += problem->step(e.world, plan.action, rng, *obs);
-    belief = belief->update(plan.action, *obs);
+    belief = belief->update(plan.action, *obs, belief_rng);
     e.actions.push_back(name);
     e.locations.push_back(e.world.agent.location);
     if (e.goal_reached_after < 0 && e.world.agent.location == problem->goal())
@@ -158,8 +160,12 @@ TEST(RasterSolver, Budget100SweepsToTheGoalWithThreeDrills) {
     EXPECT_EQ(std::count(e.actions.begin(), e.actions.end(), "wait"), 0);
     // +1 per new rock type, -1 per repeat, from the field itself.
     EXPECT_EQ(e.reward, reward_of_drills(e.world, e.drill_cells));
-    EXPECT_EQ(e.world.agent.collected.size(), 3u);
-    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(e.world.agent.collected[i], e.world.field[e.drill_cells[i]]);
+    // The rover recorded the three drilled values (as a set: the record is the rover's own).
+    std::vector<double> drilled;
+    for (int c : e.drill_cells) drilled.push_back(e.world.field[c]);
+    std::sort(drilled.begin(), drilled.end());
+    drilled.erase(std::unique(drilled.begin(), drilled.end()), drilled.end());
+    EXPECT_EQ(test::drilled_values(problem, e.world.agent), drilled);
   }
 }
 
@@ -240,7 +246,7 @@ TEST(RasterSolver, DrillCostAMultipleOfDrillEveryNeverDrillsTwiceInARow) {
   std::shared_ptr<const Belief> belief = std::make_shared<FixedBelief>(problem, problem->initial_agent());
   auto planner = raster_planner(problem);
   auto obs = problem->make_observation();
-  Rng rng(2);
+  Rng rng(2), belief_rng(3);
   int drills = 0;
   bool last_was_drill = false;
   while (world.agent.location != problem->goal()) {
@@ -251,7 +257,7 @@ TEST(RasterSolver, DrillCostAMultipleOfDrillEveryNeverDrillsTwiceInARow) {
     drills += drill;
     last_was_drill = drill;
     problem->step(world, plan.action, rng, *obs);
-    belief = belief->update(plan.action, *obs);
+    belief = belief->update(plan.action, *obs, belief_rng);
     ASSERT_LT(world.agent.steps, 200);
   }
   // spent = moves + 30 * drills: a drill after move 30 (spent 30 -> 60; 60 is a multiple but the drill just
@@ -271,11 +277,19 @@ TEST(RasterSolver, PlanningATerminalBeliefIsAnError) {
   EXPECT_THROW(planner->plan(belief, nullptr), Error);
 }
 
-// A minimal field problem with configurable action names and graph, to check raster's refusals.
+// A minimal field problem with configurable action names and graph, to check raster's refusals. It
+// declares the sweep its names make (up, down, right, and drill as the sampling action; no_action for a
+// missing name), and none when it has none of them.
 class NamedActionsProblem final : public FieldProblem {
  public:
   NamedActionsProblem(LocationGraph graph, int goal, std::vector<std::string> names)
       : FieldProblem(std::move(graph), 0, goal, 100.0, BudgetRule::strict), names_(std::move(names)) {}
+  std::optional<SweepActions> sweep_actions() const override {
+    SweepActions sweep{named("up"), named("down"), named("right"), named("drill"), named("wait")};
+    if (sweep.up == no_action && sweep.down == no_action && sweep.right == no_action && sweep.sample == no_action)
+      return std::nullopt;
+    return sweep;
+  }
   std::unique_ptr<State> initial_state(Rng&) const override { return std::make_unique<FieldState>(); }
   double step(State&, Action, Rng&, Observation&) const override { return 0.0; }
   int action_count() const override { return static_cast<int>(names_.size()); }
@@ -283,13 +297,18 @@ class NamedActionsProblem final : public FieldProblem {
   std::string name() const override { return "named"; }
   void feasible_actions(const AgentState&, std::vector<Action>& out) const override { out.clear(); }
   double action_cost(const AgentState&, Action) const override { return 1.0; }
-  AgentState next_agent(const AgentState& a, Action, const FieldObservation&) const override { return a; }
+  void advance(AgentState&, Action, const FieldObservation&) const override {}
   void observed_locations(const AgentState&, Action, std::vector<int>& out) const override { out.clear(); }
   std::span<const double> value_support(int) const override { return {}; }
   GaussianProcessSuggestion suggested_gp_prior() const override { return {}; }
   double belief_reward(const FieldBelief&, Action, const FieldBelief&) const override { return 0.0; }
 
  private:
+  Action named(const std::string& name) const {
+    for (Action a = 0; a < action_count(); ++a)
+      if (names_[a] == name) return a;
+    return no_action;
+  }
   std::vector<std::string> names_;
 };
 
@@ -307,7 +326,9 @@ TEST(RasterSolver, RefusesProblemsWithoutTheSweepActionsOrAGrid) {
   EXPECT_EQ(planner_error(std::make_shared<NamedActionsProblem>(grid, 8, std::vector<std::string>{"up", "down", "right", "drill"})),
             "");
   EXPECT_EQ(planner_error(std::make_shared<NamedActionsProblem>(grid, 8, std::vector<std::string>{"north", "down", "right"})),
-            "raster: it needs actions named up, down, right and drill, and problem 'named' has no 'up', 'drill'");
+            "raster: problem 'named' declares no sweep actions (up, down, right and a sampling action)");
+  EXPECT_EQ(planner_error(std::make_shared<NamedActionsProblem>(grid, 8, std::vector<std::string>{"north", "south"})),
+            "raster: problem 'named' declares no sweep actions (up, down, right and a sampling action)");
   EXPECT_NE(planner_error(std::make_shared<NamedActionsProblem>(grid, 4, std::vector<std::string>{"up", "down", "right", "drill"})),
             "");  // goal not at (3,3)
   LocationGraph line;

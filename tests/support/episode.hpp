@@ -33,6 +33,7 @@ inline Episode run_episode(const Problem& problem, std::shared_ptr<const Belief>
                            std::uint64_t world_seed, int max_steps, const EpisodeOptions& options = {}) {
   Episode episode;
   Rng world_rng(world_seed);
+  Rng belief_rng(derive_seed(world_seed, 0, SeedStream::belief));  // the belief's own stream (exact beliefs ignore it)
   auto world = options.world_from_problem ? problem.initial_state(world_rng) : belief->sample(world_rng);
   auto observation = problem.make_observation();
   std::vector<Action> feasible;
@@ -46,7 +47,7 @@ inline Episode run_episode(const Problem& problem, std::shared_ptr<const Belief>
     episode.actions.push_back(plan.action);
     episode.statistics.push_back(plan.statistics);
     problem.step(*world, plan.action, world_rng, *observation);
-    belief = belief->update(plan.action, *observation);
+    belief = belief->update(plan.action, *observation, belief_rng);
     if (options.after_step) options.after_step(*belief, *world);
   }
   episode.terminal = belief->is_terminal();

@@ -67,9 +67,10 @@ class FixtureProblem final : public FieldProblem {
     auto& s = as_field_state(state);
     auto& o = static_cast<FieldObservation&>(observation);
     o.measurements.clear();
-    if (action == sense) o.measurements.push_back(Measurement{s.agent.location, s.field[s.agent.location]});
+    if (action == sense)
+      o.measurements.push_back(Measurement::point(s.agent.location, s.field[s.agent.location], SensorNoise::exact()));
     o.location = next_location(s.agent, action);
-    s.agent = next_agent(s.agent, action, o);
+    advance(s.agent, action, o);
     return 0.0;
   }
   double discount() const override { return options_.discount; }
@@ -95,13 +96,10 @@ class FixtureProblem final : public FieldProblem {
   double action_cost(const AgentState& /*agent*/, Action action) const override {
     return action == sense ? options_.sense_cost : 1.0;
   }
-  AgentState next_agent(const AgentState& agent, Action action, const FieldObservation& /*observation*/) const override {
-    AgentState next = agent;
-    next.location = next_location(agent, action);
-    next.spent += action_cost(agent, action);
-    next.steps += 1;
-    if (next.location != start()) next.left_start = true;
-    return next;
+  void advance(AgentState& agent, Action action, const FieldObservation& /*observation*/) const override {
+    agent.spent += action_cost(agent, action);
+    agent.location = next_location(agent, action);
+    agent.steps += 1;
   }
   void observed_locations(const AgentState& agent, Action action, std::vector<int>& out) const override {
     out.clear();
@@ -166,7 +164,7 @@ class FixtureBelief final : public FieldBelief {
   std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent,
                                                  std::span<const Measurement> measurements) const override {
     std::vector<Cell> cells = cells_;
-    for (const auto& m : measurements) cells.at(m.location) = Cell{true, m.reading, 0.0};
+    for (const auto& m : measurements) cells.at(m.location()) = Cell{true, m.reading, 0.0};
     return std::make_shared<FixtureBelief>(problem_pointer(), std::move(next_agent), std::move(cells));
   }
   // The distribution over value_support() = {0, 1}.
@@ -184,7 +182,7 @@ class FixtureBelief final : public FieldBelief {
 // The belief model of the fixture (for code that goes through a BeliefModel).
 class FixtureBeliefModel final : public BeliefModel {
  public:
-  std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem) const override {
+  std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem, Rng& /*rng*/) const override {
     auto fixture = std::dynamic_pointer_cast<const FixtureProblem>(problem);
     if (!fixture) throw UsageError("fixture belief: the problem is not a FixtureProblem");
     return std::make_shared<FixtureBelief>(std::move(fixture));

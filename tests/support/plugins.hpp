@@ -2,10 +2,12 @@
 // Test access to the in-tree plugins: every test goes through the registry and the public interfaces,
 // as a user's run does.
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "aippms/configuration.hpp"
+#include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/registry.hpp"
 
@@ -29,11 +31,26 @@ inline RunConfiguration configure(const std::string& problem, const std::string&
   return resolve_configuration(plugins(), problem, belief, solver, settings(texts));
 }
 
+// The registry's refusal of a combination: the message resolve_configuration throws when a requirement
+// check fails ("solver 'x' cannot run on problem 'y' with belief 'z': why", likewise for the belief and
+// the rollout), or nullopt if the combination resolves. Any other UsageError (a bad setting) propagates.
+inline std::optional<std::string> refusal(const std::string& problem, const std::string& belief,
+                                          const std::string& solver, const std::vector<std::string>& texts = {}) {
+  try {
+    configure(problem, belief, solver, texts);
+  } catch (const UsageError& e) {
+    const std::string what = e.what();
+    if (what.find(" cannot run on problem '") == std::string::npos) throw;
+    return what;
+  }
+  return std::nullopt;
+}
+
 // A problem plugin alone, with its own parameters set from `key=value` texts.
 inline std::shared_ptr<Problem> make_problem(const std::string& name, const std::vector<std::string>& texts = {},
                                              std::uint64_t instance_seed = 1) {
   const PluginRecord& record = plugins().require(name, PluginKind::problem);
-  Component component{&record, ParamValues(record.descriptor.parameters)};
+  Component component{&record, ParamValues(record.descriptor.parameters), {}};
   for (const auto& s : settings(texts)) {
     for (const auto& spec : record.descriptor.parameters)
       if (spec.name == s.key) component.values.set(s.key, spec.parse(name, std::get<std::string>(s.value)));
@@ -50,7 +67,7 @@ inline std::shared_ptr<const FieldProblem> make_field_problem(const std::string&
 // A component of any other kind with `key=value` texts applied to it.
 inline Component component(const std::string& name, const std::vector<std::string>& texts = {}) {
   const PluginRecord& record = plugins().require(name);
-  Component c{&record, ParamValues(record.descriptor.parameters)};
+  Component c{&record, ParamValues(record.descriptor.parameters), {}};
   for (const auto& s : settings(texts)) {
     bool found = false;
     for (const auto& spec : record.descriptor.parameters)

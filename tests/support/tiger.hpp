@@ -128,7 +128,8 @@ class TigerBelief final : public Belief {
     s->done = options_.terminal_samples;
     return s;
   }
-  std::shared_ptr<const Belief> update(Action action, const Observation& observation) const override {
+  // Exact: the Rng is not used.
+  std::shared_ptr<const Belief> update(Action action, const Observation& observation, Rng& /*rng*/) const override {
     if (options_.update_counter) ++*options_.update_counter;
     double p = 0.5;
     if (action == TigerProblem::listen) {

@@ -33,7 +33,7 @@ struct AIPPMS_API Component {
 // The simulator's own settings, set like a component's (`--set planner_model=oracle`, `run.max_steps=`).
 struct RunSettings {
   bool oracle = false;      // planner_model = oracle: the planner is handed the true world
-  int max_steps = 100000;   // episode cap: a trial that has not ended by then is recorded as an error
+  int max_steps = 100000;   // episode cap: a trial stops there and is recorded as truncated
   std::string planner_model_origin = "default", max_steps_origin = "default";
 };
 // The run's parameter schema (planner_model, max_steps), for --set, `aippms describe run` and errors.

@@ -3,6 +3,7 @@
 // A state is the fully observed agent part plus the hidden field (one value per location); an
 // observation is the new location plus measurements, each a linear functional of the field plus noise
 // whose model the problem owns (docs/architecture.md, "Sensing").
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <memory>
@@ -52,26 +53,63 @@ struct MeasurementTerm {
 class AIPPMS_API MeasurementTerms {
  public:
   MeasurementTerms() = default;
-  MeasurementTerms(std::initializer_list<MeasurementTerm> terms);
+  MeasurementTerms(std::initializer_list<MeasurementTerm> terms) {
+    for (const auto& t : terms) push_back(t);
+  }
+  // Inline, because observations are copied into search trees often: a point reading copies one term.
   MeasurementTerms(const MeasurementTerms& other) { *this = other; }
-  MeasurementTerms& operator=(const MeasurementTerms& other);
+  MeasurementTerms& operator=(const MeasurementTerms& other) {
+    if (this == &other) return *this;
+    if (other.heap_.empty()) {
+      heap_.clear();
+      std::copy(other.inline_, other.inline_ + other.size_, inline_);
+    } else {
+      heap_ = other.heap_;
+    }
+    size_ = other.size_;
+    return *this;
+  }
   MeasurementTerms(MeasurementTerms&& other) noexcept { *this = std::move(other); }
-  MeasurementTerms& operator=(MeasurementTerms&& other) noexcept;
+  MeasurementTerms& operator=(MeasurementTerms&& other) noexcept {
+    if (this == &other) return *this;
+    if (other.heap_.empty()) {
+      heap_.clear();
+      std::copy(other.inline_, other.inline_ + other.size_, inline_);
+    } else {
+      heap_ = std::move(other.heap_);
+      other.heap_.clear();
+    }
+    size_ = other.size_;
+    other.size_ = 0;
+    return *this;
+  }
 
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   const MeasurementTerm* begin() const { return data(); }
   const MeasurementTerm* end() const { return data() + size_; }
   const MeasurementTerm& operator[](std::size_t i) const { return data()[i]; }
-  void clear() { size_ = 0; }
-  void push_back(MeasurementTerm term);
+  void clear() {
+    size_ = 0;
+    heap_.clear();
+  }
+  void push_back(MeasurementTerm term) {
+    if (heap_.empty() && size_ < inline_capacity) {
+      inline_[size_++] = term;
+      return;
+    }
+    if (heap_.empty()) heap_.assign(inline_, inline_ + size_);
+    heap_.push_back(term);
+    ++size_;
+  }
   bool operator==(const MeasurementTerms& other) const;
 
  private:
   static constexpr std::size_t inline_capacity = 2;
-  const MeasurementTerm* data() const { return size_ <= inline_capacity && heap_.empty() ? inline_ : heap_.data(); }
+  // The terms live inline while heap_ is empty, in heap_ once there are more than fit inline.
+  const MeasurementTerm* data() const { return heap_.empty() ? inline_ : heap_.data(); }
   MeasurementTerm inline_[inline_capacity];
-  std::vector<MeasurementTerm> heap_;  // used once there are more terms than fit inline
+  std::vector<MeasurementTerm> heap_;
   std::size_t size_ = 0;
 };
 

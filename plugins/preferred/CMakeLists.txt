@@ -1,0 +1,1 @@
+aippms_add_plugin(preferred SOURCES preferred_rollout.cpp)

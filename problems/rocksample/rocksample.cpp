@@ -1,0 +1,334 @@
+// `rocksample`: RockSample(n, k) of Smith and Simmons (2004), "Heuristic Search Value Iteration for POMDPs".
+//
+// A rover on an n x n grid knows where k rocks lie but not which of them are good (each is good with
+// probability 1/2, independently). Cell (x, y): column x from 0 at the west edge, row y from 0 at the south
+// edge. The rover starts at (0, n/2) (integer division) on the west edge. Actions, by id:
+//   0 north, 1 south, 2 east, 3 west: move one cell, reward 0; moving east from the east column leaves the
+//            grid: reward +10 and the state is terminal (the exit);
+//   4 sample: sample the rock in the rover's cell: +10 if it is good, and it is bad from then on; -10 if it
+//            is bad;
+//   5 + i check_{i+1} (i = 0..k-1): reward 0; observe rock i: the reading is right (good for a good rock,
+//            bad for a bad one) with probability 0.5 (1 + 2^(-d / d0)), d the Euclidean distance from the
+//            rover's cell to the rock, d0 the half-efficiency distance (20 by default, as in the POMCP and
+//            DESPOT code): 1 on the rock, 3/4 at distance d0, 1/2 far away.
+// Moves and sample observe `none`. Discount 0.95.
+//
+// Walls: moving north, south or west off the grid, and sampling where no rock lies, are not feasible:
+// actions() leaves them out and step() refuses them. Smith and Simmons give every move but the exit no
+// reward; the POMCP and DESPOT code penalise these actions with -100 and leave the rover where it is.
+// Under every convention such an action leaves the state as it is, as a check does, while a check also
+// tells something, so they are never better than a check and the optimal value is the same (without rocks,
+// standing still only delays the exit); leaving them out saves the planner simulations.
+//
+// Observation likelihood, p(o | s, a, s'): for check_{i+1}, the accuracy above if o reports rock i's value
+// in s' (a check changes nothing), one minus it for the other reading, 0 for `none`; for every other
+// action 1 for `none` and 0 for a reading.
+//
+// Layout. `layout = standard` with (n, k) = (7, 8) or (11, 11): the layout of the POMCP (Silver and Veness
+// 2010) and DESPOT (Somani et al. 2013) code, which DESPOT's source says equals APPL's RockSample_7_8 and
+// RockSample_11_11 files; the instance seed is then unused. Any other (n, k), or `layout = random`: the
+// rocks lie on k distinct cells drawn from the instance seed: Rng(instance_seed), over the cells numbered
+// y n + x in increasing order a partial Fisher-Yates shuffle (for i = 0..k-1: j = i + below(n^2 - i), swap,
+// take cell i), the k cells then sorted by number; rock i is the i-th of them. A rock may lie on the start
+// cell. initial_state draws the rocks' values in rock order, one Bernoulli(1/2) each; a check draws one
+// Bernoulli(accuracy) (the reading is right).
+// Public codes disagree about the RockSample(4,4) and (5,5) layouts, so those are drawn like any other.
+//
+// Reference values (expected discounted return from the start, discount 0.95, d0 = 20), as reported in the
+// literature for the published layouts: RockSample(4,4) about 18.0 (HSVI, Smith and Simmons 2004; HSVI2 and
+// SARSOP, Kurniawati, Hsu and Lee 2008), RockSample(7,8) about 21.3 (SARSOP, ibid.). They are quoted to about
+// 0.1 from those papers' tables, not re-derived here; 21.3 applies to our standard (7,8) layout, while our
+// (4,4) instances are random layouts, whose values lie near 18.0 but not at it.
+//
+// Preferred actions (domain knowledge for POMCP's prior and the `preferred` rollout), a function of the
+// state, which for a planner is a sample of its belief: on a good rock, sample; otherwise, if a good rock
+// remains, the moves that bring the rover closer (Manhattan distance) to a nearest good rock; otherwise
+// east, towards the exit. It is the greedy policy of the fully observed problem: as a rollout it values a
+// sampled state as if the rover knew the rocks (optimistic, like QMDP); as a prior it favours what is good
+// for the sample that created a node. Silver and Veness's own knowledge reads the history of check
+// readings instead, which a function of the state cannot do.
+//
+// Suggested settings: rollout `random`; max_depth = max(30, 2 (n + k)): leaving the grid takes up to n
+// moves and each rock adds about a detour and a check, and 30 steps (0.95^30 = 0.21) cover a run on the
+// classic instances; max_steps = 200, since rewards are at most 10 in size, the return after step 200 is
+// at most 10 * 0.95^200 / 0.05 < 0.01 in size, so the cap changes a trial's discounted return by less.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/plugin.hpp"
+#include "rocksample_state.hpp"
+
+namespace {
+
+using aippms::Action;
+using aippms::rocksample::max_rocks;
+using aippms::rocksample::Reading;
+using aippms::rocksample::RockSampleObservation;
+using aippms::rocksample::RockSampleState;
+
+enum RockSampleAction : Action { north, south, east, west, sample, first_check };
+constexpr std::array<const char*, first_check> named_actions{"north", "south", "east", "west", "sample"};
+constexpr double exit_reward = 10.0;
+constexpr double good_rock_reward = 10.0;
+constexpr double bad_rock_reward = -10.0;
+constexpr double rocksample_discount = 0.95;
+constexpr int suggested_max_steps = 200;
+constexpr int minimum_suggested_depth = 30;
+
+struct Cell {
+  int x = 0;
+  int y = 0;
+};
+
+// The standard layouts (see the top of this file), rock i at index i.
+struct StandardLayout {
+  int size;
+  std::vector<Cell> rocks;
+};
+const std::vector<StandardLayout>& standard_layouts() {
+  static const std::vector<StandardLayout> layouts{
+      {7, {{2, 0}, {0, 1}, {3, 1}, {6, 3}, {2, 4}, {3, 4}, {5, 5}, {1, 6}}},
+      {11, {{0, 3}, {0, 7}, {1, 8}, {2, 4}, {3, 3}, {3, 8}, {4, 3}, {5, 8}, {6, 1}, {9, 3}, {9, 9}}},
+  };
+  return layouts;
+}
+
+// k distinct cells of an n x n grid from Rng(seed), in the draw order stated at the top of this file.
+std::vector<Cell> random_layout(int size, int rock_count, std::uint64_t seed) {
+  aippms::Rng rng(seed);
+  std::vector<int> cells(static_cast<std::size_t>(size) * size);
+  for (std::size_t c = 0; c < cells.size(); ++c) cells[c] = static_cast<int>(c);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(rock_count); ++i) {
+    const std::size_t j = i + static_cast<std::size_t>(rng.below(cells.size() - i));
+    std::swap(cells[i], cells[j]);
+  }
+  cells.resize(static_cast<std::size_t>(rock_count));
+  std::sort(cells.begin(), cells.end());
+  std::vector<Cell> rocks;
+  for (int c : cells) rocks.push_back({c % size, c / size});
+  return rocks;
+}
+
+const RockSampleState& as_rocksample(const aippms::State& state) {
+  return static_cast<const RockSampleState&>(state);
+}
+
+class RockSampleProblem final : public aippms::Problem {
+ public:
+  RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance)
+      : size_(size),
+        rocks_(std::move(rocks)),
+        half_efficiency_distance_(half_efficiency_distance),
+        rock_at_(static_cast<std::size_t>(size) * size, -1) {
+    for (std::size_t i = 0; i < rocks_.size(); ++i)
+      rock_at_[cell_number(rocks_[i].x, rocks_[i].y)] = static_cast<int>(i);
+  }
+
+  std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
+    auto state = std::make_unique<RockSampleState>();
+    state->x = 0;
+    state->y = size_ / 2;
+    for (int i = 0; i < rock_count(); ++i)
+      if (rng.bernoulli(0.5)) state->good |= std::uint64_t{1} << i;
+    return state;
+  }
+
+  void actions(const aippms::State& state, std::vector<Action>& out) const override {
+    out.clear();
+    const auto& s = as_rocksample(state);
+    if (s.exited) return;
+    for (Action move : {north, south, east, west})
+      if (move_is_feasible(s, move)) out.push_back(move);
+    if (rock_here(s) >= 0) out.push_back(sample);
+    for (int i = 0; i < rock_count(); ++i) out.push_back(first_check + i);
+  }
+
+  double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
+    auto& s = static_cast<RockSampleState&>(state);
+    auto& o = static_cast<RockSampleObservation&>(observation);
+    if (s.exited) throw aippms::Error("rocksample: step from a terminal state");
+    o.reading = Reading::none;
+    if (is_check(action)) {
+      const int rock = action - first_check;
+      const bool right = rng.bernoulli(check_accuracy(s.x, s.y, rock));
+      o.reading = right == s.is_good(rock) ? Reading::good : Reading::bad;
+      return 0.0;
+    }
+    if (action == sample) {
+      const int rock = rock_here(s);
+      if (rock < 0) throw aippms::Error(fmt::format("rocksample: no rock to sample at ({}, {})", s.x, s.y));
+      if (!s.is_good(rock)) return bad_rock_reward;
+      s.good &= ~(std::uint64_t{1} << rock);
+      return good_rock_reward;
+    }
+    if (action < north || action > west) throw aippms::Error(fmt::format("rocksample: no action {}", action));
+    if (!move_is_feasible(s, action))
+      throw aippms::Error(fmt::format("rocksample: {} from ({}, {}) leaves the grid", action_name(action), s.x, s.y));
+    if (action == east && s.x == size_ - 1) {
+      s.exited = true;
+      return exit_reward;
+    }
+    s.x += action == east ? 1 : action == west ? -1 : 0;
+    s.y += action == north ? 1 : action == south ? -1 : 0;
+    return 0.0;
+  }
+
+  std::unique_ptr<aippms::Observation> make_observation() const override {
+    return std::make_unique<RockSampleObservation>();
+  }
+
+  bool is_terminal(const aippms::State& state) const override { return as_rocksample(state).exited; }
+
+  double discount() const override { return rocksample_discount; }
+
+  double observation_likelihood(const aippms::State& /*state*/, Action action, const aippms::State& next_state,
+                                const aippms::Observation& observation) const override {
+    const Reading reading = static_cast<const RockSampleObservation&>(observation).reading;
+    if (!is_check(action)) {
+      if (action < north || action > sample) throw aippms::Error(fmt::format("rocksample: no action {}", action));
+      return reading == Reading::none ? 1.0 : 0.0;
+    }
+    if (reading == Reading::none) return 0.0;
+    const auto& s = as_rocksample(next_state);
+    const int rock = action - first_check;
+    const double accuracy = check_accuracy(s.x, s.y, rock);
+    return (reading == Reading::good) == s.is_good(rock) ? accuracy : 1.0 - accuracy;
+  }
+
+  int action_count() const override { return first_check + rock_count(); }
+
+  std::string action_name(Action action) const override {
+    if (action >= north && action < first_check) return named_actions[action];
+    if (is_check(action)) return fmt::format("check_{}", action - first_check + 1);
+    throw aippms::Error(fmt::format("rocksample: no action {}", action));
+  }
+
+  // See the top of this file.
+  void preferred_actions(const aippms::State& state, std::vector<Action>& out) const override {
+    out.clear();
+    const auto& s = as_rocksample(state);
+    if (s.exited) return;
+    const int here = rock_here(s);
+    if (here >= 0 && s.is_good(here)) {
+      out.push_back(sample);
+      return;
+    }
+    int nearest = std::numeric_limits<int>::max();
+    for (int i = 0; i < rock_count(); ++i)
+      if (s.is_good(i)) nearest = std::min(nearest, manhattan_distance(s, rocks_[i]));
+    if (nearest == std::numeric_limits<int>::max()) {
+      out.push_back(east);
+      return;
+    }
+    bool towards_north = false, towards_south = false, towards_east = false, towards_west = false;
+    for (int i = 0; i < rock_count(); ++i) {
+      if (!s.is_good(i) || manhattan_distance(s, rocks_[i]) != nearest) continue;
+      towards_north |= rocks_[i].y > s.y;
+      towards_south |= rocks_[i].y < s.y;
+      towards_east |= rocks_[i].x > s.x;
+      towards_west |= rocks_[i].x < s.x;
+    }
+    if (towards_north) out.push_back(north);
+    if (towards_south) out.push_back(south);
+    if (towards_east) out.push_back(east);
+    if (towards_west) out.push_back(west);
+  }
+
+  std::string name() const override { return "rocksample"; }
+
+ private:
+  int rock_count() const { return static_cast<int>(rocks_.size()); }
+  std::size_t cell_number(int x, int y) const { return static_cast<std::size_t>(y) * size_ + x; }
+  int rock_here(const RockSampleState& s) const { return rock_at_[cell_number(s.x, s.y)]; }
+  bool is_check(Action action) const { return action >= first_check && action < first_check + rock_count(); }
+
+  // East is always feasible: from the east column it is the exit.
+  bool move_is_feasible(const RockSampleState& s, Action move) const {
+    switch (move) {
+      case north: return s.y + 1 < size_;
+      case south: return s.y > 0;
+      case west: return s.x > 0;
+      default: return true;
+    }
+  }
+
+  static int manhattan_distance(const RockSampleState& s, const Cell& c) {
+    return std::abs(c.x - s.x) + std::abs(c.y - s.y);
+  }
+
+  double check_accuracy(int x, int y, int rock) const {
+    const double distance = std::hypot(rocks_[rock].x - x, rocks_[rock].y - y);
+    return 0.5 * (1.0 + std::exp2(-distance / half_efficiency_distance_));
+  }
+
+  int size_;
+  std::vector<Cell> rocks_;
+  double half_efficiency_distance_;
+  std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
+};
+
+aippms::PluginDescriptor describe() {
+  using aippms::ParamSpec;
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::problem;
+  d.name = "rocksample";
+  d.summary =
+      "RockSample(n, k) (Smith and Simmons 2004): sample the good rocks on an n x n grid, checking them with a "
+      "noisy long-range sensor, and leave by the east edge";
+  d.parameters = {
+      ParamSpec::integer("size", 4, "grid side n; the rover starts at (0, n/2) on the west edge")
+          .at_least(1)
+          .at_most(1000),
+      ParamSpec::integer("rocks", 4, "number of rocks k, on distinct cells (k <= n*n)")
+          .at_least(0)
+          .at_most(max_rocks),
+      ParamSpec::real("half_efficiency_distance", 20.0,
+                      "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
+          .above(0.0),
+      ParamSpec::choice("layout", "standard", {"standard", "random"},
+                        "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
+                        "from the instance seed; random = always drawn from the instance seed"),
+  };
+  d.capabilities.observation_likelihood = true;
+  d.capabilities.observation_equality = true;
+  d.capabilities.preferred_actions = true;
+  d.suggest = [](const aippms::ParamValues& values) {
+    aippms::ProblemSuggestions suggestions;
+    const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,
+                                                      2 * (values.integer("size") + values.integer("rocks")));
+    suggestions.settings.emplace_back("max_depth", depth);
+    suggestions.settings.emplace_back("rollout", std::string("random"));
+    suggestions.max_steps = suggested_max_steps;
+    return suggestions;
+  };
+  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
+    const int size = static_cast<int>(values.integer("size"));
+    const int rock_count = static_cast<int>(values.integer("rocks"));
+    const std::int64_t cells = static_cast<std::int64_t>(size) * size;
+    if (rock_count > cells)
+      throw aippms::UsageError(fmt::format(
+          "rocksample: {} rocks do not fit on a {} x {} grid (at most {}, one per cell)", rock_count, size, size, cells));
+    std::vector<Cell> rocks;
+    if (values.text("layout") == "standard")
+      for (const auto& layout : standard_layouts())
+        if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
+    if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
+    return std::make_shared<RockSampleProblem>(size, std::move(rocks), values.real("half_efficiency_distance"));
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)

@@ -1,0 +1,1 @@
+aippms_add_plugin(tiger SOURCES tiger.cpp)

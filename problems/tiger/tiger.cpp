@@ -1,0 +1,200 @@
+// `tiger`: the Tiger POMDP of Kaelbling, Littman and Cassandra (1998), with an optional horizon.
+//
+// A tiger hides behind one of two doors, left or right, the other door hides a treasure. The agent does
+// not see which; each step it either listens or opens a door.
+//   listen:               reward -1; nothing moves; the agent hears the tiger behind the correct door with
+//                         probability `listen_accuracy` (0.85), behind the other door otherwise;
+//   open_left/open_right: reward -100 if the tiger is behind the opened door, +10 otherwise; then the game
+//                         starts over: the tiger is placed behind either door with probability 1/2, and the
+//                         observation is left or right with probability 1/2 whatever the new side (so it
+//                         says nothing).
+// The initial state has the tiger behind either door with probability 1/2. Discount `discount` (0.95).
+// The state counts the steps taken; with `horizon` H > 0 it is terminal once H steps have been taken (no
+// action is feasible there), with H = 0 never.
+//
+// Observation likelihood, p(o | s, a, s'): after listening, listen_accuracy if o names the side of the
+// tiger in s' (listening does not move it, so s' and s agree), 1 - listen_accuracy otherwise; after
+// opening a door, 1/2 for either observation.
+//
+// Random draws, in order: initial_state one Bernoulli(1/2) (tiger left); listen one
+// Bernoulli(listen_accuracy) (heard correctly); open one Bernoulli(1/2) (new tiger left), then one
+// Bernoulli(1/2) (heard left).
+//
+// Preferred actions (domain knowledge for POMCP's prior and the `preferred` rollout): listen, in every
+// non-terminal state. A planner hands preferred_actions a state sampled from its belief, and opening the
+// door that is safe in that one sample would push the search towards a door that, under the belief,
+// may well hide the tiger; listening costs 1 and never risks -100. It is a hint only: the search still
+// tries both doors.
+//
+// Suggested settings: with a horizon H > 0, max_depth = H (no simulation needs to look further than the
+// episode lasts) and an episode cap max_steps = H (the episode is over then anyway); the `preferred`
+// rollout (listen: a random rollout opens a door two times in three, and its -100s swamp the value
+// estimates, which a UCB constant of the paper's 1 then never revisits) and exploration = 50, the
+// scale of Tiger's returns. Measured (docs/results.md): POMCP at these settings with 20000 queries is
+// within two standard errors of V_10(1/2) = 6.69; with the random rollout it rarely opens a door.
+//
+// Exact values for the default parameters (value iteration over the belief P(tiger left), computed in
+// tests/problems/tiger_test.cpp): with H = 1 at P = 1/2, listen -1 and open -45; with H = 10, V(1/2) = 6.69
+// (listen first), and at P = 0.97 open right 12.80 and listen 11.71; without a horizon, V(1/2) = 19.37.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/plugin.hpp"
+#include "tiger_state.hpp"
+
+namespace {
+
+using aippms::Action;
+using aippms::tiger::TigerObservation;
+using aippms::tiger::TigerState;
+
+enum TigerAction : Action { listen, open_left, open_right };
+constexpr int tiger_action_count = 3;
+constexpr double listen_reward = -1.0;
+constexpr double tiger_reward = -100.0;
+constexpr double treasure_reward = 10.0;
+
+const TigerState& as_tiger(const aippms::State& state) { return static_cast<const TigerState&>(state); }
+const TigerObservation& as_tiger(const aippms::Observation& observation) {
+  return static_cast<const TigerObservation&>(observation);
+}
+
+struct TigerSettings {
+  double listen_accuracy = 0.85;
+  double discount = 0.95;
+  int horizon = 10;  // 0: never terminal
+};
+
+class TigerProblem final : public aippms::Problem {
+ public:
+  explicit TigerProblem(const TigerSettings& settings) : settings_(settings) {}
+
+  std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
+    auto state = std::make_unique<TigerState>();
+    state->tiger_left = rng.bernoulli(0.5);
+    return state;
+  }
+
+  void actions(const aippms::State& state, std::vector<Action>& out) const override {
+    out.clear();
+    if (is_terminal(state)) return;
+    out.insert(out.end(), {listen, open_left, open_right});
+  }
+
+  double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
+    auto& s = static_cast<TigerState&>(state);
+    auto& o = static_cast<TigerObservation&>(observation);
+    if (is_terminal(s)) throw aippms::Error("tiger: step from a terminal state");
+    if (action == listen) {
+      s.steps += 1;
+      o.heard_left = rng.bernoulli(settings_.listen_accuracy) ? s.tiger_left : !s.tiger_left;
+      return listen_reward;
+    }
+    if (action != open_left && action != open_right) throw aippms::Error(fmt::format("tiger: no action {}", action));
+    s.steps += 1;
+    const bool opened_left = action == open_left;
+    const double reward = opened_left == s.tiger_left ? tiger_reward : treasure_reward;
+    s.tiger_left = rng.bernoulli(0.5);
+    o.heard_left = rng.bernoulli(0.5);
+    return reward;
+  }
+
+  std::unique_ptr<aippms::Observation> make_observation() const override {
+    return std::make_unique<TigerObservation>();
+  }
+
+  bool is_terminal(const aippms::State& state) const override {
+    return settings_.horizon > 0 && as_tiger(state).steps >= settings_.horizon;
+  }
+
+  double discount() const override { return settings_.discount; }
+
+  double observation_likelihood(const aippms::State& /*state*/, Action action, const aippms::State& next_state,
+                                const aippms::Observation& observation) const override {
+    if (action == open_left || action == open_right) return 0.5;
+    if (action != listen) throw aippms::Error(fmt::format("tiger: no action {}", action));
+    const bool correct = as_tiger(observation).heard_left == as_tiger(next_state).tiger_left;
+    return correct ? settings_.listen_accuracy : 1.0 - settings_.listen_accuracy;
+  }
+
+  int action_count() const override { return tiger_action_count; }
+
+  std::string action_name(Action action) const override {
+    switch (action) {
+      case listen: return "listen";
+      case open_left: return "open_left";
+      case open_right: return "open_right";
+    }
+    throw aippms::Error(fmt::format("tiger: no action {}", action));
+  }
+
+  // See the top of this file for why listening.
+  void preferred_actions(const aippms::State& state, std::vector<Action>& out) const override {
+    out.clear();
+    if (!is_terminal(state)) out.push_back(listen);
+  }
+
+  std::string name() const override { return "tiger"; }
+
+ private:
+  TigerSettings settings_;
+};
+
+// The largest horizon: an episode cap is an int, and a longer Tiger episode means nothing at discount < 1.
+constexpr std::int64_t max_horizon = 1000000;
+
+aippms::PluginDescriptor describe() {
+  using aippms::ParamSpec;
+  aippms::PluginDescriptor d;
+  d.kind = aippms::PluginKind::problem;
+  d.name = "tiger";
+  d.summary =
+      "the Tiger POMDP (Kaelbling, Littman, Cassandra 1998): listen (-1) or open one of two doors (-100 tiger, "
+      "+10 treasure, then reset)";
+  d.parameters = {
+      ParamSpec::real("listen_accuracy", 0.85,
+                      "probability that listening hears the tiger behind the correct door")
+          .at_least(0.5)
+          .at_most(1.0),
+      ParamSpec::real("discount", 0.95, "discount factor").above(0.0).at_most(1.0),
+      ParamSpec::integer("horizon", 10,
+                         "steps per episode: the state is terminal once this many steps are taken; 0 = never "
+                         "terminal")
+          .at_least(0)
+          .at_most(static_cast<double>(max_horizon)),
+  };
+  d.capabilities.observation_likelihood = true;
+  d.capabilities.observation_equality = true;
+  d.capabilities.preferred_actions = true;
+  d.suggest = [](const aippms::ParamValues& values) {
+    aippms::ProblemSuggestions suggestions;
+    const std::int64_t horizon = values.integer("horizon");
+    if (horizon > 0) {
+      suggestions.settings.emplace_back("max_depth", horizon);
+      suggestions.max_steps = static_cast<int>(horizon);
+    }
+    suggestions.settings.emplace_back("rollout", std::string("preferred"));
+    suggestions.settings.emplace_back("exploration", 50.0);
+    return suggestions;
+  };
+  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
+    TigerSettings s;
+    s.listen_accuracy = values.real("listen_accuracy");
+    s.discount = values.real("discount");
+    s.horizon = static_cast<int>(values.integer("horizon"));
+    if (s.discount == 1.0 && s.horizon == 0)
+      throw aippms::UsageError(
+          "tiger: discount = 1 needs a horizon > 0 (an endless undiscounted episode has no finite return)");
+    return std::make_shared<TigerProblem>(s);
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)

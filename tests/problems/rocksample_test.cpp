@@ -1,0 +1,452 @@
+// The `rocksample` problem plugin, through the registry and the public interfaces: layouts (the standard
+// RockSample(7,8) and (11,11), and the documented random draw), feasibility at the walls, rewards, the exit,
+// the check accuracy 0.5 (1 + 2^(-d / d0)) at known distances, the observation model, the preferred actions
+// in hand-built states, and the suggestions. Numbers worked out by hand are in the comments.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "../../problems/rocksample/rocksample_state.hpp"
+#include "aippms/error.hpp"
+#include "aippms/plugin.hpp"
+#include "support/plugins.hpp"
+
+namespace aippms {
+namespace {
+
+using rocksample::Reading;
+using rocksample::RockSampleObservation;
+using rocksample::RockSampleState;
+
+constexpr Action north = 0, south = 1, east = 2, west = 3, sample = 4;
+Action check(int rock_number) { return 4 + rock_number; }  // check_1 is action 5
+
+struct Cell {
+  int x, y;
+  bool operator==(const Cell&) const = default;
+};
+
+// The RockSample(7,8) layout of the POMCP and DESPOT code, rock i at index i.
+const std::vector<Cell> layout_7_8{{2, 0}, {0, 1}, {3, 1}, {6, 3}, {2, 4}, {3, 4}, {5, 5}, {1, 6}};
+
+std::shared_ptr<Problem> rocksample_7_8(const std::vector<std::string>& more = {}) {
+  std::vector<std::string> settings{"size=7", "rocks=8"};
+  settings.insert(settings.end(), more.begin(), more.end());
+  return test::make_problem("rocksample", settings);
+}
+
+RockSampleState rover_at(int x, int y, std::uint64_t good = 0) {
+  RockSampleState s;
+  s.x = x;
+  s.y = y;
+  s.good = good;
+  return s;
+}
+
+RockSampleObservation reading(Reading r) {
+  RockSampleObservation o;
+  o.reading = r;
+  return o;
+}
+
+std::vector<std::string> names(const Problem& problem, const std::vector<Action>& actions) {
+  std::vector<std::string> out;
+  for (Action a : actions) out.push_back(problem.action_name(a));
+  return out;
+}
+std::vector<std::string> feasible(const Problem& problem, const State& state) {
+  std::vector<Action> actions;
+  problem.actions(state, actions);
+  return names(problem, actions);
+}
+std::vector<std::string> preferred(const Problem& problem, const State& state) {
+  std::vector<Action> actions;
+  problem.preferred_actions(state, actions);
+  return names(problem, actions);
+}
+std::vector<std::string> with_checks(std::vector<std::string> actions, int rocks) {
+  for (int i = 1; i <= rocks; ++i) actions.push_back("check_" + std::to_string(i));
+  return actions;
+}
+
+// Where each rock lies, read through the public interface only: sample is feasible exactly on a rock's
+// cell, and with rock i alone good, sampling there pays +10 exactly when the rock there is rock i.
+std::vector<Cell> layout_of(const Problem& problem, int size, int rocks) {
+  std::vector<Cell> found(static_cast<std::size_t>(rocks), Cell{-1, -1});
+  Rng rng(0);
+  auto observation = problem.make_observation();
+  std::vector<Action> actions;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      problem.actions(rover_at(x, y), actions);
+      if (std::find(actions.begin(), actions.end(), sample) == actions.end()) continue;
+      int owners = 0;
+      for (int i = 0; i < rocks; ++i) {
+        RockSampleState s = rover_at(x, y, std::uint64_t{1} << i);
+        if (problem.step(s, sample, rng, *observation) == 10.0) {
+          EXPECT_EQ(found[i], (Cell{-1, -1})) << "rock " << i << " found twice";
+          found[i] = {x, y};
+          ++owners;
+        }
+      }
+      EXPECT_EQ(owners, 1) << "cell (" << x << ", " << y << ")";
+    }
+  return found;
+}
+
+// The documented random draw: Rng(seed), a partial Fisher-Yates shuffle of the cells y n + x, sorted.
+std::vector<Cell> documented_random_layout(int size, int rocks, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<int> cells(static_cast<std::size_t>(size * size));
+  for (int c = 0; c < size * size; ++c) cells[c] = c;
+  for (int i = 0; i < rocks; ++i) std::swap(cells[i], cells[i + rng.below(cells.size() - i)]);
+  cells.resize(rocks);
+  std::sort(cells.begin(), cells.end());
+  std::vector<Cell> out;
+  for (int c : cells) out.push_back({c % size, c / size});
+  return out;
+}
+
+const PluginDescriptor& descriptor() { return test::plugins().require("rocksample", PluginKind::problem).descriptor; }
+
+std::string usage_error_of_creation(const std::vector<std::string>& settings) {
+  try {
+    test::make_problem("rocksample", settings);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RockSampleProblem, DescriptorDeclaresParametersAndCapabilities) {
+  const auto& d = descriptor();
+  EXPECT_EQ(d.kind, PluginKind::problem);
+  EXPECT_TRUE(d.capabilities.observation_likelihood);
+  EXPECT_TRUE(d.capabilities.observation_equality);
+  EXPECT_TRUE(d.capabilities.preferred_actions);
+  EXPECT_FALSE(d.capabilities.field);
+  EXPECT_FALSE(d.capabilities.belief_reward);
+  EXPECT_FALSE(d.capabilities.sweep);
+  const ParamValues defaults(d.parameters);
+  EXPECT_EQ(defaults.integer("size"), 4);
+  EXPECT_EQ(defaults.integer("rocks"), 4);
+  EXPECT_DOUBLE_EQ(defaults.real("half_efficiency_distance"), 20.0);
+  EXPECT_EQ(defaults.text("layout"), "standard");
+  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
+}
+
+TEST(RockSampleProblem, SuggestsDepthRolloutAndEpisodeCap) {
+  ASSERT_TRUE(descriptor().suggest);
+  auto suggestions = [](std::int64_t size, std::int64_t rocks) {
+    ParamValues values(descriptor().parameters);
+    values.set("size", size);
+    values.set("rocks", rocks);
+    return descriptor().suggest(values);
+  };
+  using Settings = std::vector<std::pair<std::string, ParamValue>>;
+  // max_depth = max(30, 2 (n + k)): 30 for (4,4) and (7,8), 44 for (11,11), 60 for (15,15).
+  EXPECT_EQ(suggestions(4, 4).settings,
+            (Settings{{"max_depth", std::int64_t{30}}, {"rollout", std::string("random")}}));
+  EXPECT_EQ(suggestions(4, 4).max_steps, 200);
+  EXPECT_EQ(suggestions(7, 8).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{30}}));
+  EXPECT_EQ(suggestions(11, 11).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{44}}));
+  EXPECT_EQ(suggestions(15, 15).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{60}}));
+  EXPECT_EQ(suggestions(15, 15).max_steps, 200);
+}
+
+TEST(RockSampleProblem, StandardLayoutOfRockSample78) {
+  const auto problem = rocksample_7_8();
+  EXPECT_EQ(problem->name(), "rocksample");
+  EXPECT_DOUBLE_EQ(problem->discount(), 0.95);
+  EXPECT_EQ(layout_of(*problem, 7, 8), layout_7_8);
+  // The instance seed plays no part in a standard layout.
+  EXPECT_EQ(layout_of(*test::make_problem("rocksample", {"size=7", "rocks=8"}, 12345), 7, 8), layout_7_8);
+  // The rover starts at (0, 7/2) = (0, 3).
+  Rng rng(1);
+  const auto state = problem->initial_state(rng);
+  const auto& s = static_cast<const RockSampleState&>(*state);
+  EXPECT_EQ(s.x, 0);
+  EXPECT_EQ(s.y, 3);
+  EXPECT_FALSE(s.exited);
+  ASSERT_EQ(problem->action_count(), 13);
+  EXPECT_EQ(names(*problem, {0, 1, 2, 3, 4, 5, 12}),
+            (std::vector<std::string>{"north", "south", "east", "west", "sample", "check_1", "check_8"}));
+  EXPECT_THROW(problem->action_name(13), Error);
+  EXPECT_THROW(problem->action_name(-1), Error);
+}
+
+TEST(RockSampleProblem, StandardLayoutOfRockSample1111) {
+  const auto problem = test::make_problem("rocksample", {"size=11", "rocks=11"});
+  const std::vector<Cell> expected{{0, 3}, {0, 7}, {1, 8}, {2, 4}, {3, 3}, {3, 8},
+                                   {4, 3}, {5, 8}, {6, 1}, {9, 3}, {9, 9}};
+  EXPECT_EQ(layout_of(*problem, 11, 11), expected);
+  Rng rng(1);
+  EXPECT_EQ(static_cast<const RockSampleState&>(*problem->initial_state(rng)).y, 5);
+}
+
+TEST(RockSampleProblem, RandomLayoutsFollowTheDocumentedDraw) {
+  // (4,4) has no standard layout: drawn from the instance seed, the same seed the same layout.
+  for (std::uint64_t seed : {1u, 2u, 3u, 99u}) {
+    const auto problem = test::make_problem("rocksample", {}, seed);
+    const std::vector<Cell> layout = layout_of(*problem, 4, 4);
+    EXPECT_EQ(layout, documented_random_layout(4, 4, seed)) << seed;
+    EXPECT_EQ(layout_of(*test::make_problem("rocksample", {}, seed), 4, 4), layout) << seed;
+  }
+  EXPECT_NE(layout_of(*test::make_problem("rocksample", {}, 1), 4, 4),
+            layout_of(*test::make_problem("rocksample", {}, 2), 4, 4));
+  // layout=random draws even where a standard layout exists.
+  const auto random_7_8 = test::make_problem("rocksample", {"size=7", "rocks=8", "layout=random"}, 5);
+  EXPECT_EQ(layout_of(*random_7_8, 7, 8), documented_random_layout(7, 8, 5));
+  EXPECT_NE(layout_of(*random_7_8, 7, 8), layout_7_8);
+  // Every cell a rock: the draw is a permutation, sorted.
+  std::vector<Cell> all;
+  for (int c = 0; c < 9; ++c) all.push_back({c % 3, c / 3});
+  EXPECT_EQ(layout_of(*test::make_problem("rocksample", {"size=3", "rocks=9"}, 4), 3, 9), all);
+  // The rover starts at (0, n/2): (0, 2) on a 4 x 4 and on a 5 x 5 grid.
+  Rng rng(1);
+  EXPECT_EQ(static_cast<const RockSampleState&>(*test::make_problem("rocksample")->initial_state(rng)).y, 2);
+  EXPECT_EQ(static_cast<const RockSampleState&>(
+                *test::make_problem("rocksample", {"size=5", "rocks=5"})->initial_state(rng))
+                .y,
+            2);
+}
+
+TEST(RockSampleProblem, EachRockIsGoodWithProbabilityOneHalf) {
+  const auto problem = rocksample_7_8();
+  Rng rng(6);
+  const int count = 20000;
+  std::vector<int> good(8, 0);
+  int first_two_good = 0;
+  for (int i = 0; i < count; ++i) {
+    const auto state = problem->initial_state(rng);
+    const auto& s = static_cast<const RockSampleState&>(*state);
+    ASSERT_EQ(s.good >> 8, 0u);  // no bits beyond the rocks
+    for (int r = 0; r < 8; ++r) good[r] += s.is_good(r);
+    first_two_good += s.is_good(0) && s.is_good(1);
+  }
+  // 1/2 each and 1/4 for two together (independent): within 4 standard deviations (0.014, 0.012).
+  for (int r = 0; r < 8; ++r) EXPECT_NEAR(good[r] / double(count), 0.5, 0.015) << r;
+  EXPECT_NEAR(first_two_good / double(count), 0.25, 0.013);
+}
+
+TEST(RockSampleProblem, FeasibleActionsStopAtTheWallsButNotAtTheExit) {
+  const auto problem = rocksample_7_8();
+  using V = std::vector<std::string>;
+  EXPECT_EQ(feasible(*problem, rover_at(0, 3)), with_checks({"north", "south", "east"}, 8));  // the start
+  EXPECT_EQ(feasible(*problem, rover_at(0, 0)), with_checks({"north", "east"}, 8));
+  EXPECT_EQ(feasible(*problem, rover_at(0, 6)), with_checks({"south", "east"}, 8));
+  EXPECT_EQ(feasible(*problem, rover_at(6, 6)), with_checks({"south", "east", "west"}, 8));  // east: the exit
+  EXPECT_EQ(feasible(*problem, rover_at(6, 0)), with_checks({"north", "east", "west"}, 8));
+  EXPECT_EQ(feasible(*problem, rover_at(4, 4)), with_checks({"north", "south", "east", "west"}, 8));
+  // On a rock (rock 2 at (0,1), rock 4 at (6,3)) sampling is feasible, whatever the rock's value.
+  EXPECT_EQ(feasible(*problem, rover_at(0, 1)), with_checks({"north", "south", "east", "sample"}, 8));
+  EXPECT_EQ(feasible(*problem, rover_at(6, 3, 0xFF)), with_checks({"north", "south", "east", "west", "sample"}, 8));
+  RockSampleState done = rover_at(6, 3);
+  done.exited = true;
+  EXPECT_TRUE(problem->is_terminal(done));
+  EXPECT_EQ(feasible(*problem, done), V{});
+}
+
+TEST(RockSampleProblem, MovesAndTheExit) {
+  const auto problem = rocksample_7_8();
+  Rng rng(2);
+  auto observation = problem->make_observation();
+  const auto& o = static_cast<const RockSampleObservation&>(*observation);
+  RockSampleState s = rover_at(3, 3);
+  EXPECT_EQ(problem->step(s, north, rng, *observation), 0.0);
+  EXPECT_EQ((Cell{s.x, s.y}), (Cell{3, 4}));
+  EXPECT_EQ(o.reading, Reading::none);
+  EXPECT_EQ(problem->step(s, east, rng, *observation), 0.0);
+  EXPECT_EQ((Cell{s.x, s.y}), (Cell{4, 4}));
+  EXPECT_EQ(problem->step(s, south, rng, *observation), 0.0);
+  EXPECT_EQ(problem->step(s, south, rng, *observation), 0.0);
+  EXPECT_EQ((Cell{s.x, s.y}), (Cell{4, 2}));
+  EXPECT_EQ(problem->step(s, west, rng, *observation), 0.0);
+  EXPECT_EQ((Cell{s.x, s.y}), (Cell{3, 2}));
+  EXPECT_FALSE(problem->is_terminal(s));
+  // Moving east from the east column: +10, terminal, nothing feasible any more.
+  s = rover_at(6, 2, 0xFF);
+  EXPECT_EQ(problem->step(s, east, rng, *observation), 10.0);
+  EXPECT_TRUE(s.exited);
+  EXPECT_TRUE(problem->is_terminal(s));
+  EXPECT_EQ(o.reading, Reading::none);
+  EXPECT_TRUE(feasible(*problem, s).empty());
+  EXPECT_THROW(problem->step(s, check(1), rng, *observation), Error);
+  // Infeasible actions are refused: off the grid to the west, north and south; sampling without a rock.
+  s = rover_at(0, 3);
+  EXPECT_THROW(problem->step(s, west, rng, *observation), Error);
+  EXPECT_THROW(problem->step(s, sample, rng, *observation), Error);
+  s = rover_at(2, 6);
+  EXPECT_THROW(problem->step(s, north, rng, *observation), Error);
+  s = rover_at(1, 0);
+  EXPECT_THROW(problem->step(s, south, rng, *observation), Error);
+  EXPECT_THROW(problem->step(s, 13, rng, *observation), Error);
+}
+
+TEST(RockSampleProblem, SamplingPaysForAGoodRockOnce) {
+  const auto problem = rocksample_7_8();
+  Rng rng(3);
+  auto observation = problem->make_observation();
+  // Rock 1 (bit 0) at (2,0) good, rock 2 (bit 1) good too: sampling rock 1 pays 10 and makes it bad.
+  RockSampleState s = rover_at(2, 0, 0b11);
+  EXPECT_EQ(problem->step(s, sample, rng, *observation), 10.0);
+  EXPECT_EQ(s.good, 0b10u);
+  EXPECT_EQ(static_cast<const RockSampleObservation&>(*observation).reading, Reading::none);
+  EXPECT_EQ(problem->step(s, sample, rng, *observation), -10.0);
+  EXPECT_EQ(s.good, 0b10u);
+  EXPECT_EQ((Cell{s.x, s.y}), (Cell{2, 0}));
+  EXPECT_FALSE(problem->is_terminal(s));
+  // A bad rock: -10, nothing changes.
+  s = rover_at(3, 4, 0b11);  // rock 6 (bit 5)
+  EXPECT_EQ(problem->step(s, sample, rng, *observation), -10.0);
+  EXPECT_EQ(s.good, 0b11u);
+}
+
+TEST(RockSampleProblem, CheckAccuracyFollowsTheHalfEfficiencyDistance) {
+  // Rock 6 lies at (3,4). From (0,0) it is 5 away (3-4-5), from (3,0) 4 away, from (3,4) 0.
+  const Action check_6 = check(6);
+  auto accuracy = [&](const Problem& problem, RockSampleState s) {
+    s.good = std::uint64_t{1} << 5;  // rock 6 good
+    return problem.observation_likelihood(s, check_6, s, reading(Reading::good));
+  };
+  const auto classic = rocksample_7_8();
+  // d0 = 20, d = 5: 0.5 (1 + 2^(-1/4)) = 0.5 (1 + 0.8408964152537145) = 0.9204482076268573.
+  EXPECT_NEAR(accuracy(*classic, rover_at(0, 0)), 0.9204482076268573, 1e-12);
+  EXPECT_DOUBLE_EQ(accuracy(*classic, rover_at(3, 4)), 1.0);  // on the rock
+  const auto d0_5 = rocksample_7_8({"half_efficiency_distance=5"});
+  EXPECT_DOUBLE_EQ(accuracy(*d0_5, rover_at(0, 0)), 0.75);  // d = d0: 0.5 (1 + 1/2)
+  const auto d0_2 = rocksample_7_8({"half_efficiency_distance=2"});
+  EXPECT_DOUBLE_EQ(accuracy(*d0_2, rover_at(3, 0)), 0.625);  // d = 2 d0: 0.5 (1 + 1/4)
+  const auto d0_tiny = rocksample_7_8({"half_efficiency_distance=0.01"});
+  EXPECT_DOUBLE_EQ(accuracy(*d0_tiny, rover_at(0, 0)), 0.5);  // far away: a fair coin
+
+  // The same accuracy for a bad rock and a "bad" reading; the likelihoods over none/good/bad sum to 1.
+  for (std::uint64_t good : {std::uint64_t{0}, std::uint64_t{1} << 5}) {
+    const RockSampleState s = rover_at(0, 0, good);
+    const double p_good = classic->observation_likelihood(s, check_6, s, reading(Reading::good));
+    const double p_bad = classic->observation_likelihood(s, check_6, s, reading(Reading::bad));
+    const double p_none = classic->observation_likelihood(s, check_6, s, reading(Reading::none));
+    EXPECT_EQ(p_none, 0.0);
+    EXPECT_DOUBLE_EQ(p_good + p_bad + p_none, 1.0);
+    EXPECT_NEAR(good ? p_good : p_bad, 0.9204482076268573, 1e-12);
+  }
+
+  // step() reads right with that probability: 4 standard deviations of 20000 draws, 4 * 0.0019 = 0.0077.
+  Rng rng(4);
+  auto observation = classic->make_observation();
+  const int count = 20000;
+  int right = 0;
+  for (int i = 0; i < count; ++i) {
+    const bool good = i % 2 == 0;
+    RockSampleState s = rover_at(0, 0, good ? std::uint64_t{1} << 5 : 0);
+    EXPECT_EQ(classic->step(s, check_6, rng, *observation), 0.0);
+    const Reading r = static_cast<const RockSampleObservation&>(*observation).reading;
+    ASSERT_NE(r, Reading::none);
+    right += (r == Reading::good) == good;
+    ASSERT_EQ((Cell{s.x, s.y}), (Cell{0, 0}));  // a check changes nothing
+  }
+  EXPECT_NEAR(right / double(count), 0.9204482076268573, 0.008);
+  // On the rock the reading is always right.
+  for (int i = 0; i < 100; ++i) {
+    RockSampleState s = rover_at(3, 4, 0);
+    classic->step(s, check_6, rng, *observation);
+    ASSERT_EQ(static_cast<const RockSampleObservation&>(*observation).reading, Reading::bad);
+  }
+}
+
+TEST(RockSampleProblem, MovesAndSamplingObserveNothing) {
+  const auto problem = rocksample_7_8();
+  const RockSampleState s = rover_at(2, 0, 0xFF);
+  for (Action action : {north, east, west, sample}) {
+    RockSampleState next = s;
+    if (action == north) next.y = 1;
+    EXPECT_EQ(problem->observation_likelihood(s, action, next, reading(Reading::none)), 1.0) << action;
+    EXPECT_EQ(problem->observation_likelihood(s, action, next, reading(Reading::good)), 0.0) << action;
+    EXPECT_EQ(problem->observation_likelihood(s, action, next, reading(Reading::bad)), 0.0) << action;
+  }
+}
+
+TEST(RockSampleProblem, ObservationsCompareByReading) {
+  const auto problem = rocksample_7_8();
+  auto a = problem->make_observation();
+  auto b = problem->make_observation();
+  EXPECT_TRUE(a->equals(*b));  // both `none`
+  static_cast<RockSampleObservation&>(*a).reading = Reading::good;
+  static_cast<RockSampleObservation&>(*b).reading = Reading::bad;
+  EXPECT_FALSE(a->equals(*b));
+  EXPECT_NE(a->hash(), b->hash());
+  const auto copy = a->clone();
+  EXPECT_TRUE(copy->equals(*a));
+  EXPECT_EQ(copy->hash(), a->hash());
+}
+
+TEST(RockSampleProblem, PreferredActionsInHandBuiltStates) {
+  const auto problem = rocksample_7_8();
+  using V = std::vector<std::string>;
+  auto bit = [](int rock_number) { return std::uint64_t{1} << (rock_number - 1); };
+  // On a good rock (rock 1 at (2,0)): sample.
+  EXPECT_EQ(preferred(*problem, rover_at(2, 0, bit(1))), V{"sample"});
+  // Only rock 4 at (6,3) good, from the start (0,3): straight east.
+  EXPECT_EQ(preferred(*problem, rover_at(0, 3, bit(4))), V{"east"});
+  // Only rock 5 at (2,4) good: north and east both bring it closer.
+  EXPECT_EQ(preferred(*problem, rover_at(0, 3, bit(5))), (V{"north", "east"}));
+  // Rocks 2 at (0,1) (distance 2) and 8 at (1,6) (distance 4) good: towards the nearer, south.
+  EXPECT_EQ(preferred(*problem, rover_at(0, 3, bit(2) | bit(8))), V{"south"});
+  // A tie at (2,2): rock 3 at (3,1) and rock 5 at (2,4), both 2 away: north, south and east.
+  EXPECT_EQ(preferred(*problem, rover_at(2, 2, bit(3) | bit(5))), (V{"north", "south", "east"}));
+  // West, from (6,6) to rock 8 at (1,6).
+  EXPECT_EQ(preferred(*problem, rover_at(6, 6, bit(8))), V{"west"});
+  // On a bad rock (rock 1), with rock 2 at (0,1) good: move on, west and north.
+  EXPECT_EQ(preferred(*problem, rover_at(2, 0, bit(2))), (V{"north", "west"}));
+  // No good rock left: east, to the exit, also from a bad rock.
+  EXPECT_EQ(preferred(*problem, rover_at(0, 3)), V{"east"});
+  EXPECT_EQ(preferred(*problem, rover_at(2, 0)), V{"east"});
+  RockSampleState done = rover_at(6, 3, 0xFF);
+  done.exited = true;
+  EXPECT_EQ(preferred(*problem, done), V{});
+
+  // Always a non-empty subset of the feasible actions, in every cell, for several rock values.
+  for (std::uint64_t good : {std::uint64_t{0}, std::uint64_t{0xFF}, std::uint64_t{0b10100101}, bit(7)})
+    for (int y = 0; y < 7; ++y)
+      for (int x = 0; x < 7; ++x) {
+        const RockSampleState s = rover_at(x, y, good);
+        const V options = feasible(*problem, s);
+        const V chosen = preferred(*problem, s);
+        EXPECT_FALSE(chosen.empty());
+        for (const auto& a : chosen)
+          EXPECT_NE(std::find(options.begin(), options.end(), a), options.end()) << a << " at " << x << "," << y;
+      }
+}
+
+TEST(RockSampleProblem, WithoutRocksOnlyTheExitRemains) {
+  const auto problem = test::make_problem("rocksample", {"size=3", "rocks=0"});
+  EXPECT_EQ(problem->action_count(), 5);
+  Rng rng(1);
+  const auto state = problem->initial_state(rng);
+  EXPECT_EQ(feasible(*problem, *state), (std::vector<std::string>{"north", "south", "east"}));
+  EXPECT_EQ(preferred(*problem, *state), std::vector<std::string>{"east"});
+}
+
+TEST(RockSampleProblem, RefusesImpossibleParametersNamingThePlugin) {
+  const std::string crowded = usage_error_of_creation({"size=4", "rocks=17"});
+  EXPECT_NE(crowded.find("rocksample"), std::string::npos) << crowded;
+  EXPECT_NE(crowded.find("17 rocks"), std::string::npos) << crowded;
+  EXPECT_EQ(usage_error_of_creation({"size=4", "rocks=16"}), "");
+  for (const auto& bad : std::vector<std::vector<std::string>>{{"size=0"},
+                                                               {"size=20", "rocks=65"},
+                                                               {"rocks=-1"},
+                                                               {"half_efficiency_distance=0"},
+                                                               {"layout=fixed"}}) {
+    const std::string message = usage_error_of_creation(bad);
+    EXPECT_NE(message.find("rocksample"), std::string::npos) << bad.back() << ": " << message;
+  }
+}
+
+}  // namespace
+}  // namespace aippms
