@@ -36,20 +36,8 @@ int cell(int x, int y, int n = 10) { return (y - 1) * n + (x - 1); }
 int x_of(int v, int n = 10) { return v % n + 1; }
 int y_of(int v, int n = 10) { return v / n + 1; }
 
-Action action_named(const Problem& problem, const std::string& name) {
-  for (Action a = 0; a < problem.action_count(); ++a)
-    if (problem.action_name(a) == name) return a;
-  ADD_FAILURE() << "no action " << name;
-  return no_action;
-}
-
-std::vector<std::string> feasible_names(const FieldProblem& problem, const AgentState& agent) {
-  std::vector<Action> actions;
-  problem.feasible_actions(agent, actions);
-  std::vector<std::string> names;
-  for (Action a : actions) names.push_back(problem.action_name(a));
-  return names;
-}
+using test::action_named;
+using test::feasible_names;
 
 bool has(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();

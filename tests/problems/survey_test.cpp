@@ -108,20 +108,8 @@ std::string file_error(const std::string& text, std::vector<std::string> setting
   return message.substr(prefix.size());
 }
 
-Action action_named(const Problem& problem, const std::string& name) {
-  for (Action a = 0; a < problem.action_count(); ++a)
-    if (problem.action_name(a) == name) return a;
-  ADD_FAILURE() << "no action " << name;
-  return no_action;
-}
-
-std::vector<std::string> feasible_names(const FieldProblem& problem, const AgentState& agent) {
-  std::vector<Action> actions;
-  problem.feasible_actions(agent, actions);
-  std::vector<std::string> names;
-  for (Action a : actions) names.push_back(problem.action_name(a));
-  return names;
-}
+using test::action_named;
+using test::feasible_names;
 
 AgentState agent_at(int location, double spent = 0.0) {
   AgentState agent;

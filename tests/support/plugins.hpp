@@ -1,6 +1,8 @@
 #pragma once
 // Test access to the in-tree plugins: every test goes through the registry and the public interfaces,
 // as a user's run does.
+#include <gtest/gtest.h>
+
 #include <memory>
 #include <optional>
 #include <string>
@@ -78,6 +80,23 @@ inline Component component(const std::string& name, const std::vector<std::strin
     if (!found) throw UsageError("test: " + name + " has no parameter " + s.key);
   }
   return c;
+}
+
+// The action of `problem` with this name (a test failure and no_action if there is none).
+inline Action action_named(const Problem& problem, const std::string& name) {
+  for (Action a = 0; a < problem.action_count(); ++a)
+    if (problem.action_name(a) == name) return a;
+  ADD_FAILURE() << "no action " << name;
+  return no_action;
+}
+
+// The names of the actions feasible for `agent`, in the problem's order.
+inline std::vector<std::string> feasible_names(const FieldProblem& problem, const AgentState& agent) {
+  std::vector<Action> actions;
+  problem.feasible_actions(agent, actions);
+  std::vector<std::string> names;
+  for (Action a : actions) names.push_back(problem.action_name(a));
+  return names;
 }
 
 }  // namespace aippms::test
