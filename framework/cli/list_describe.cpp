@@ -10,32 +10,6 @@
 
 namespace aippms::cli {
 
-int list_command(const std::vector<std::string>& args) {
-  po::options_description options("list options");
-  options.add_options()("kind", po::value<std::string>(), "only this kind: problem, belief, solver or rollout");
-  add_common_options(options);
-  po::variables_map values;
-  if (!parse("aippms list [--kind K]", options, {}, args, values)) return 0;
-  std::vector<PluginKind> kinds{PluginKind::problem, PluginKind::belief, PluginKind::solver, PluginKind::rollout};
-  if (values.count("kind")) {
-    const std::string kind = values["kind"].as<std::string>();
-    auto it = std::find_if(kinds.begin(), kinds.end(), [&](PluginKind k) { return kind == to_string(k); });
-    if (it == kinds.end())
-      throw UsageError(fmt::format("unknown kind '{}': expected one of problem, belief, solver, rollout", kind));
-    kinds = {*it};
-  }
-  const Registry registry = load_registry(values);
-  print_diagnostics(registry);
-  for (PluginKind kind : kinds) {
-    auto plugins = registry.of_kind(kind);
-    std::sort(plugins.begin(), plugins.end(),
-              [](auto* a, auto* b) { return a->descriptor.name < b->descriptor.name; });
-    for (const auto* p : plugins)
-      fmt::print("{:<8} {:<12} {}\n", to_string(kind), p->descriptor.name, p->descriptor.summary);
-  }
-  return 0;
-}
-
 namespace {
 
 std::string requirement_text(const Requirements& r) {
@@ -77,6 +51,37 @@ void print_parameters(const std::vector<ParamSpec>& parameters, const Component*
 }
 
 }  // namespace
+
+int list_command(const std::vector<std::string>& args) {
+  po::options_description options("list options");
+  options.add_options()("kind", po::value<std::string>(), "only this kind: problem, belief, solver or rollout");
+  add_common_options(options);
+  po::variables_map values;
+  if (!parse("aippms list [--kind K]", options, {}, args, values)) return 0;
+  std::vector<PluginKind> kinds{PluginKind::problem, PluginKind::belief, PluginKind::solver, PluginKind::rollout};
+  if (values.count("kind")) {
+    const std::string kind = values["kind"].as<std::string>();
+    auto it = std::find_if(kinds.begin(), kinds.end(), [&](PluginKind k) { return kind == to_string(k); });
+    if (it == kinds.end())
+      throw UsageError(fmt::format("unknown kind '{}': expected one of problem, belief, solver, rollout", kind));
+    kinds = {*it};
+  }
+  const Registry registry = load_registry(values);
+  print_diagnostics(registry);
+  for (PluginKind kind : kinds) {
+    auto plugins = registry.of_kind(kind);
+    std::sort(plugins.begin(), plugins.end(),
+              [](auto* a, auto* b) { return a->descriptor.name < b->descriptor.name; });
+    for (const auto* p : plugins) {
+      // Beliefs say what they need, so that an impossible combination is visible before a run.
+      const std::string needs = kind == PluginKind::belief
+                                    ? fmt::format(" (needs: {})", requirement_text(p->descriptor.requirements))
+                                    : std::string();
+      fmt::print("{:<8} {:<12} {}{}\n", to_string(kind), p->descriptor.name, p->descriptor.summary, needs);
+    }
+  }
+  return 0;
+}
 
 int describe_command(const std::vector<std::string>& args) {
   po::options_description options("describe options");

@@ -54,6 +54,44 @@ TEST(CliDescribe, ShowsParametersTypesDefaultsAndHelp) {
   EXPECT_NE(r.out.find("allowed: one of fast|slow"), std::string::npos) << r.out;
 }
 
+TEST(CliList, BeliefsSayWhatTheyNeed) {
+  const auto r = run_cli("list --kind belief");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& [name, needs] : std::vector<std::pair<std::string, std::string>>{
+           {"gp", "(needs: a field problem)"},
+           {"discrete", "(needs: a field problem)"},
+           {"particles", "(needs: an observation likelihood or observation equality)"}}) {
+    const auto at = r.out.find("belief   " + name + " ");
+    ASSERT_NE(at, std::string::npos) << name << " in " << r.out;
+    const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+    EXPECT_NE(line.find(needs), std::string::npos) << line;
+  }
+}
+
+TEST(CliDescribe, ShowsRequirementsCapabilitiesSuggestionsAndOrigins) {
+  const auto solver = run_cli("describe mcts_dpw");
+  ASSERT_EQ(solver.exit_code, 0) << solver.err;
+  EXPECT_NE(solver.out.find("needs: a field problem, a field belief, the problem's belief reward"), std::string::npos)
+      << solver.out;
+  const auto problem = run_cli("describe tiger");
+  ASSERT_EQ(problem.exit_code, 0) << problem.err;
+  EXPECT_NE(problem.out.find("capabilities: observation_likelihood, observation_equality, preferred_actions"),
+            std::string::npos)
+      << problem.out;
+  EXPECT_NE(problem.out.find("max_depth=10"), std::string::npos) << problem.out;
+  // In a configuration, each effective value says where it came from.
+  const auto effective = run_cli("describe pomcp --problem tiger --set tree_queries=7");
+  ASSERT_EQ(effective.exit_code, 0) << effective.err;
+  EXPECT_NE(effective.out.find("in tiger+particles+pomcp(preferred)"), std::string::npos) << effective.out;
+  EXPECT_NE(effective.out.find("effective: 7 (--set)"), std::string::npos) << effective.out;
+  EXPECT_NE(effective.out.find("effective: 10 (suggested by tiger)"), std::string::npos) << effective.out;
+  EXPECT_NE(effective.out.find("effective: 50 (suggested by tiger)"), std::string::npos) << effective.out;
+  EXPECT_NE(effective.out.find("effective: false (default)"), std::string::npos) << effective.out;
+  const auto run = run_cli("describe run --problem tiger");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("max_steps 10 (suggested by tiger)"), std::string::npos) << run.out;
+}
+
 TEST(CliDescribe, UnknownNameIsOneLineWithTheClosestNamesAndExitCode2) {
   const auto r = run_cli("describe nosuch");
   EXPECT_EQ(r.exit_code, 2);

@@ -139,5 +139,27 @@ TEST(ExperimentTable, CellsEqualAHandComputation) {
   EXPECT_NE(table.find("| 16 | fails (1/2) [fails] | **-1.00 ± 0.00** |"), std::string::npos) << table;
 }
 
+// A discounted problem is scored by its discounted return unless the file says `score = "total"`.
+TEST(ExperimentTable, TheScoreFollowsTheDiscountOrTheFile) {
+  auto discounted_line = [](int trial, double total, double discounted) {
+    nlohmann::json j{{"label", "POMCP"},         {"cell", ""},          {"params", nlohmann::json::object()},
+                     {"seed", 1},                {"trial", trial},      {"status", "ok"},
+                     {"total_reward", total},    {"discounted_reward", discounted},
+                     {"discount", 0.95},         {"success", true},     {"planning_ms_mean", 1.0}};
+    return j.dump();
+  };
+  const std::string body = "problem = \"tiger\"\n[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
+  const std::vector<std::string> lines{discounted_line(1, 10.0, 2.0), discounted_line(2, 20.0, 4.0)};
+  const std::string by_default = experiment_table(load_experiment(write_file("aippms_score_default.toml", body)), lines);
+  EXPECT_NE(by_default.find("| **3.00 ± 1.00** |"), std::string::npos) << by_default;
+  EXPECT_NE(by_default.find("mean discounted return (gamma 0.95)"), std::string::npos) << by_default;
+  const std::string total =
+      experiment_table(load_experiment(write_file("aippms_score_total.toml", "score = \"total\"\n" + body)), lines);
+  EXPECT_NE(total.find("| **15.00 ± 5.00** |"), std::string::npos) << total;
+  EXPECT_NE(total.find("mean sum of rewards"), std::string::npos) << total;
+  EXPECT_EQ(error_of("score = \"best\"\n" + body),
+            "1: 'score' = \"best\" is not allowed: expected \"total\" or \"discounted\"");
+}
+
 }  // namespace
 }  // namespace aippms
