@@ -104,5 +104,34 @@ TEST(Configuration, UsageErrorFromAPluginKeepsItsKindAndNamesThePlugin) {
   EXPECT_FALSE(problem->is_terminal(*state));
 }
 
+// A problem with neither an observation likelihood nor observation equality cannot be filtered by
+// particles: refused before any trial, naming both missing capabilities. The fixture problem declares
+// no capability at all; the particle filter comes from the build's plugin folder.
+TEST(Configuration, ParticlesNeedALikelihoodOrObservationEquality) {
+  const Registry registry({std::filesystem::path(AIPPMS_TEST_FIXTURE_DIR) / "good",
+                           std::filesystem::path(AIPPMS_TEST_PLUGIN_DIR)});
+  try {
+    resolve_configuration(registry, "fixture_problem", "particles", "fixture_solver", {});
+    FAIL() << "particles on a problem without an observation model was accepted";
+  } catch (const UsageError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "belief 'particles' cannot run on problem 'fixture_problem': the problem defines neither an observation "
+              "likelihood nor observation equality (capabilities observation_likelihood, observation_equality)");
+  }
+  // Without a belief named, a problem that is not a field problem gets particles.
+  EXPECT_EQ(default_belief(registry.require("fixture_problem")), "particles");
+}
+
+// Run settings: planner_model and max_steps belong to the run, by key or with the role `run.`.
+TEST(Configuration, RunSettingsByKeyOrRole) {
+  const auto config = resolve({"planner_model=oracle", "run.max_steps=7"});
+  EXPECT_TRUE(config.run.oracle);
+  EXPECT_EQ(config.run.max_steps, 7);
+  EXPECT_EQ(config.run.max_steps_origin, "--set");
+  EXPECT_EQ(resolve({}).run.max_steps_origin, "default");
+  EXPECT_NE(error_of({"run.max_steps=0"}).find("max_steps"), std::string::npos);
+  EXPECT_NE(error_of({"planner_model=cheat"}).find("planner_model"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace aippms
