@@ -5,6 +5,7 @@
 // whose model the problem owns (docs/architecture.md, "Sensing").
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <initializer_list>
 #include <memory>
 #include <optional>
@@ -48,37 +49,29 @@ struct MeasurementTerm {
   bool operator==(const MeasurementTerm&) const = default;
 };
 
-// The terms of one measurement: a point reading has one, a footprint several. Up to two terms live
-// inline (no allocation: point readings and differences of two cells are the common case).
+// The terms of one measurement: a point reading has one, a footprint several. One term lives inline
+// (no allocation for point readings, the common case, and a small Measurement: search trees copy
+// observations of many readings); more go to the heap.
 class AIPPMS_API MeasurementTerms {
  public:
   MeasurementTerms() = default;
   MeasurementTerms(std::initializer_list<MeasurementTerm> terms) {
     for (const auto& t : terms) push_back(t);
   }
-  // Inline, because observations are copied into search trees often: a point reading copies one term.
   MeasurementTerms(const MeasurementTerms& other) { *this = other; }
   MeasurementTerms& operator=(const MeasurementTerms& other) {
     if (this == &other) return *this;
-    if (other.heap_.empty()) {
-      heap_.clear();
-      std::copy(other.inline_, other.inline_ + other.size_, inline_);
-    } else {
-      heap_ = other.heap_;
-    }
+    first_ = other.first_;
+    if (other.heap_) heap_ = std::make_unique<std::vector<MeasurementTerm>>(*other.heap_);
+    else heap_.reset();
     size_ = other.size_;
     return *this;
   }
   MeasurementTerms(MeasurementTerms&& other) noexcept { *this = std::move(other); }
   MeasurementTerms& operator=(MeasurementTerms&& other) noexcept {
     if (this == &other) return *this;
-    if (other.heap_.empty()) {
-      heap_.clear();
-      std::copy(other.inline_, other.inline_ + other.size_, inline_);
-    } else {
-      heap_ = std::move(other.heap_);
-      other.heap_.clear();
-    }
+    first_ = other.first_;
+    heap_ = std::move(other.heap_);
     size_ = other.size_;
     other.size_ = 0;
     return *this;
@@ -91,26 +84,25 @@ class AIPPMS_API MeasurementTerms {
   const MeasurementTerm& operator[](std::size_t i) const { return data()[i]; }
   void clear() {
     size_ = 0;
-    heap_.clear();
+    heap_.reset();
   }
   void push_back(MeasurementTerm term) {
-    if (heap_.empty() && size_ < inline_capacity) {
-      inline_[size_++] = term;
-      return;
+    if (size_ == 0) {
+      first_ = term;
+    } else {
+      if (!heap_) heap_ = std::make_unique<std::vector<MeasurementTerm>>(1, first_);
+      heap_->push_back(term);
     }
-    if (heap_.empty()) heap_.assign(inline_, inline_ + size_);
-    heap_.push_back(term);
     ++size_;
   }
   bool operator==(const MeasurementTerms& other) const;
 
  private:
-  static constexpr std::size_t inline_capacity = 2;
-  // The terms live inline while heap_ is empty, in heap_ once there are more than fit inline.
-  const MeasurementTerm* data() const { return heap_.empty() ? inline_ : heap_.data(); }
-  MeasurementTerm inline_[inline_capacity];
-  std::vector<MeasurementTerm> heap_;
-  std::size_t size_ = 0;
+  // One term: first_; more: all of them in *heap_.
+  const MeasurementTerm* data() const { return heap_ ? heap_->data() : &first_; }
+  MeasurementTerm first_;
+  std::unique_ptr<std::vector<MeasurementTerm>> heap_;
+  std::uint32_t size_ = 0;
 };
 
 // How a reading relates to the functional's value. The core knows two noise models; anything else is the
