@@ -1,5 +1,5 @@
-// The `isrs` problem plugin, through the registry and the public interfaces (spec/problems.md,
-// "Information Search RockSample"). Numbers are worked out by hand in the comments.
+// The `isrs` problem plugin, through the registry and the public interfaces (the semantics in the
+// header of problems/isrs/isrs.cpp). Numbers are worked out by hand in the comments.
 //
 // The layout of an instance is random (from the instance seed), so the tests find it through the public
 // interface: a rock cell is a location whose value support is {0, 1}; a beacon is a cell where

@@ -1,5 +1,5 @@
-// The `rover` problem plugin, through the registry and the public interfaces (spec/problems.md,
-// "Rover Exploration"). Numbers are worked out by hand in the comments.
+// The `rover` problem plugin, through the registry and the public interfaces (the semantics in the
+// header of problems/rover/rover.cpp). Numbers are worked out by hand in the comments.
 #include <gtest/gtest.h>
 
 #include <algorithm>
