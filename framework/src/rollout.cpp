@@ -10,7 +10,9 @@ std::vector<ParamSpec> preferred_action_parameters() {
                          "domain knowledge: a new tree node's actions that the problem prefers (its "
                          "preferred_actions) start with preferred_count visits of mean preferred_value"),
       ParamSpec::integer("preferred_count", 10, "prior visit count of a preferred action").at_least(0),
-      ParamSpec::real("preferred_value", 0.0, "prior mean return of a preferred action"),
+      ParamSpec::real("preferred_value", 0.0,
+                      "prior mean return of a preferred action; set it above the returns the search will find "
+                      "(below them, the prior holds the preferred actions back instead)"),
   };
 }
 
