@@ -31,6 +31,20 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
 // Prints the registry's diagnostics on stderr, one line each.
 void print_diagnostics(const Registry& registry);
 
+// Holds DIR/.aippms.lock (flock) while a run or experiment writes DIR, so that a second process on
+// the same folder is refused with one line naming the holder's pid. The lock dies with its process; a
+// lock file left by a dead process is taken over with a note on stderr.
+class ResultsLock {
+ public:
+  explicit ResultsLock(const std::filesystem::path& dir);
+  ~ResultsLock();
+  ResultsLock(const ResultsLock&) = delete;
+  ResultsLock& operator=(const ResultsLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 int list_command(const std::vector<std::string>& args);
 int describe_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);

@@ -1,4 +1,10 @@
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <iostream>
 
 #include "aippms/error.hpp"
@@ -72,6 +78,36 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   const std::string solver =
       values.count("solver") ? values["solver"].as<std::string>() : default_solver(registry, problem);
   return resolve_configuration(registry, problem, belief, solver, settings);
+}
+
+ResultsLock::ResultsLock(const std::filesystem::path& dir) {
+  const std::filesystem::path file = dir / ".aippms.lock";
+  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw UsageError(fmt::format("cannot lock '{}': {}", file.string(), std::strerror(errno)));
+  char text[32] = {0};
+  const ssize_t got = ::pread(fd_, text, sizeof text - 1, 0);
+  const long holder = got > 0 ? std::strtol(text, nullptr, 10) : 0;
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw UsageError(fmt::format("'{}' is in use by process {} (another aippms run or experiment); wait for it or "
+                                 "choose another --out", dir.string(), holder > 0 ? std::to_string(holder) : "?"));
+  }
+  // flock dies with its holder; a pid still in the file is a process that ended without cleaning up.
+  if (holder > 0 && holder != ::getpid())
+    fmt::print(stderr, "aippms: taking over the lock of process {} in '{}', which is no longer running\n", holder,
+               dir.string());
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size()))
+    throw UsageError(fmt::format("cannot write '{}': {}", file.string(), std::strerror(errno)));
+}
+
+ResultsLock::~ResultsLock() {
+  if (fd_ < 0) return;
+  // Empty the file before letting go, so that the next holder sees no stale pid.
+  [[maybe_unused]] const int truncated = ::ftruncate(fd_, 0);
+  ::flock(fd_, LOCK_UN);
+  ::close(fd_);
 }
 
 void print_diagnostics(const Registry& registry) {

@@ -72,6 +72,7 @@ int experiment_command(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out, ec);
   if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
   const auto trials_file = out / "trials.jsonl";
+  const ResultsLock lock(out);  // one process per results folder
 
   // With --resume, keep every finished trial (once) and rewrite the file without partial or error lines.
   std::vector<std::string> kept;
@@ -92,8 +93,11 @@ int experiment_command(const std::vector<std::string>& args) {
     }
   }
   {
-    JsonLinesWriter rewrite(trials_file, false);
-    for (const auto& line : kept) rewrite.write(line);
+    // Atomically (a temporary file, fsync, rename): a kill during the rewrite leaves the old file or the
+    // new one, and the finished trials are in both.
+    std::string text;
+    for (const auto& line : kept) text += line + "\n";
+    write_whole_file(trials_file, text);
   }
   std::vector<TrialJob> remaining;
   for (const auto& job : plan.jobs)
@@ -112,8 +116,8 @@ int experiment_command(const std::vector<std::string>& args) {
   progress.finish();
 
   const std::string table = experiment_table(experiment, read_lines(trials_file));
-  std::ofstream(out / "table.md") << "# " << experiment.name << "\n\n" << table;
-  std::ofstream(out / "summary.json") << summary_json(summarize(remaining, results)) << "\n";
+  write_whole_file(out / "table.md", "# " + experiment.name + "\n\n" + table);
+  write_whole_file(out / "summary.json", summary_json(summarize(remaining, results)) + "\n");
   fmt::print("{}\n\n{}", experiment.name, table);
   fmt::print("results: {}\n", out.string());
   if (run.stop->load()) {

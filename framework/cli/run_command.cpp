@@ -1,4 +1,5 @@
 // `aippms run`: trials of one configuration, in parallel, with a summary on stdout.
+#include <charconv>
 #include <chrono>
 #include <ctime>
 #include <fmt/format.h>
@@ -17,10 +18,12 @@ int run_command(const std::vector<std::string>& args) {
   add_configuration_options(options);
   options.add_options()
       ("trials", po::value<int>()->default_value(50), "number of trials")
-      ("seed", po::value<std::uint64_t>()->default_value(1), "root seed; trial t uses a seed derived from (seed, t)")
+      ("seed", po::value<std::string>()->default_value("1"),
+       "root seed, an integer in [0, 2^64); trial t uses a seed derived from (seed, t)")
       ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
        "parallel trials (results do not depend on it)")
-      ("out", po::value<std::string>(), "results folder (default: results/run-<time>)");
+      ("out", po::value<std::string>(), "results folder (default: results/run-<time>)")
+      ("fresh", "replace the results of an earlier run in --out (without it, an existing trials.jsonl is refused)");
   add_common_options(options);
   po::variables_map values;
   if (!parse("aippms run [options]", options, {}, args, values)) return 0;
@@ -52,10 +55,19 @@ int run_command(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out, ec);
   if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
 
-  const std::uint64_t seed = values["seed"].as<std::uint64_t>();
+  // Parsed here, not by program_options, which would wrap "-1" around to 2^64 - 1 without a word.
+  const std::string seed_text = values["seed"].as<std::string>();
+  std::uint64_t seed = 0;
+  const auto [end, error] = std::from_chars(seed_text.data(), seed_text.data() + seed_text.size(), seed);
+  if (seed_text.empty() || error != std::errc() || end != seed_text.data() + seed_text.size())
+    throw UsageError(fmt::format("--seed {} is not allowed: expected an integer in [0, 2^64)", seed_text));
   std::vector<TrialJob> trial_jobs;
   for (int t = 1; t <= trials; ++t) trial_jobs.push_back({&config, config.label(), "", seed, t});
 
+  const ResultsLock lock(out);  // one process per results folder
+  if (std::filesystem::exists(out / "trials.jsonl") && !values.count("fresh"))
+    throw UsageError(fmt::format("{} holds the results of an earlier run: choose another --out, or add --fresh to "
+                                 "replace them", (out / "trials.jsonl").string()));
   JsonLinesWriter writer(out / "trials.jsonl", false);
   ProgressDisplay progress(config.label());
   RunOptions run;
@@ -67,7 +79,7 @@ int run_command(const std::vector<std::string>& args) {
   progress.finish();
 
   const auto summaries = summarize(trial_jobs, results);
-  std::ofstream(out / "summary.json") << summary_json(summaries) << "\n";
+  write_whole_file(out / "summary.json", summary_json(summaries) + "\n");
   fmt::print("{}", summary_table(summaries));
   if (!summaries.empty() && summaries.front().trials > 0) {
     const double discount = summaries.front().discount;

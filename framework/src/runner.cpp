@@ -1,6 +1,10 @@
 #include "aippms/runner.hpp"
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <exception>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
@@ -18,22 +22,33 @@ std::vector<TrialResult> run_jobs(const std::vector<TrialJob>& jobs, const RunOp
   std::vector<TrialResult> results(jobs.size());
   for (auto& r : results) r.status = "not run";
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr failure;  // the first exception of a callback (a failed write, say), rethrown after the join
   std::mutex mutex;
   Progress progress{0, jobs.size(), 0.0};
   const auto start = std::chrono::steady_clock::now();
+  auto stopped = [&] { return failed.load() || (options.stop && options.stop->load()); };
   auto worker = [&] {
     for (;;) {
-      if (options.stop && options.stop->load()) return;
+      if (stopped()) return;
       const std::size_t i = next.fetch_add(1);
       if (i >= jobs.size()) return;
       TrialResult result = run_trial(*jobs[i].config, jobs[i].seed, jobs[i].trial);
-      if (options.stop && options.stop->load()) return;  // interrupted mid-trial: the trial did not finish cleanly
+      if (stopped()) return;  // interrupted mid-trial: the trial did not finish cleanly
       std::lock_guard lock(mutex);
-      results[i] = std::move(result);
-      ++progress.done;
-      progress.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (options.on_result) options.on_result(jobs[i], results[i]);
-      if (options.on_progress) options.on_progress(progress);
+      try {
+        results[i] = std::move(result);
+        ++progress.done;
+        progress.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (options.on_result) options.on_result(jobs[i], results[i]);
+        if (options.on_progress) options.on_progress(progress);
+      } catch (...) {
+        // An exception must not leave a worker thread (that would terminate the process): stop every
+        // worker and hand it to the caller.
+        if (!failure) failure = std::current_exception();
+        failed = true;
+        return;
+      }
     }
   };
   const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(jobs.size())));
@@ -41,6 +56,7 @@ std::vector<TrialResult> run_jobs(const std::vector<TrialJob>& jobs, const RunOp
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
   return results;
 }
 
@@ -234,16 +250,39 @@ std::string summary_table(const std::vector<Summary>& summaries, std::optional<S
 }
 
 JsonLinesWriter::JsonLinesWriter(const std::filesystem::path& file, bool append)
-    : file_(std::fopen(file.c_str(), append ? "a" : "w")) {
-  if (!file_) throw UsageError(fmt::format("cannot write '{}'", file.string()));
+    : file_(std::fopen(file.c_str(), append ? "a" : "w")), path_(file) {
+  if (!file_) throw UsageError(fmt::format("cannot write '{}': {}", file.string(), std::strerror(errno)));
 }
 
 JsonLinesWriter::~JsonLinesWriter() { std::fclose(file_); }
 
 void JsonLinesWriter::write(const std::string& line) {
-  std::fputs(line.c_str(), file_);
-  std::fputc('\n', file_);
-  std::fflush(file_);
+  // Every write is checked: a full disk must stop the run, never leave a file that looks complete.
+  if (std::fputs(line.c_str(), file_) < 0 || std::fputc('\n', file_) == EOF || std::fflush(file_) != 0)
+    throw Error(fmt::format("cannot write '{}': {}; the lines before this one are complete", path_.string(),
+                            std::strerror(errno)));
+}
+
+void JsonLinesWriter::sync() {
+  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0)
+    throw Error(fmt::format("cannot write '{}': {}", path_.string(), std::strerror(errno)));
+}
+
+void write_whole_file(const std::filesystem::path& file, const std::string& text) {
+  const std::filesystem::path temporary = file.string() + ".tmp";
+  std::FILE* out = std::fopen(temporary.c_str(), "w");
+  if (!out) throw Error(fmt::format("cannot write '{}': {}", temporary.string(), std::strerror(errno)));
+  const bool written = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0 &&
+                       ::fsync(::fileno(out)) == 0;
+  const int error = errno;
+  std::fclose(out);
+  if (!written) {
+    std::filesystem::remove(temporary);
+    throw Error(fmt::format("cannot write '{}': {}", file.string(), std::strerror(error)));
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, file, ec);
+  if (ec) throw Error(fmt::format("cannot write '{}': {}", file.string(), ec.message()));
 }
 
 }  // namespace aippms

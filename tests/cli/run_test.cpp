@@ -2,7 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <fcntl.h>
+#include <fstream>
 #include <sstream>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include "support/command.hpp"
 
@@ -219,6 +223,70 @@ TEST(CliRun, RoleQualifiersWorkBesideThePluginName) {
   for (std::size_t i = 0; i < p.size(); ++i) EXPECT_EQ(p[i]["actions"], q[i]["actions"]);
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
+}
+
+
+TEST(CliRun, AnEarlierRunIsNeverReplacedWithoutAWord) {
+  const auto dir = fresh_dir("again");
+  const std::string args = "run --problem tiger --trials 2 --jobs 1 --out " + dir.string();
+  ASSERT_EQ(run_cli(args).exit_code, 0);
+  const std::string before = read_file(dir / "trials.jsonl");
+  const auto again = run_cli(args);
+  EXPECT_EQ(again.exit_code, 2) << again.err;
+  EXPECT_EQ(line_count(again.err), 1) << again.err;
+  EXPECT_NE(again.err.find("--fresh"), std::string::npos) << again.err;
+  EXPECT_EQ(read_file(dir / "trials.jsonl"), before);
+  EXPECT_EQ(run_cli(args + " --fresh").exit_code, 0);
+  std::filesystem::remove_all(dir);
+}
+
+// A full disk (here /dev/full, whose every write fails with ENOSPC) stops the run with one line and a
+// non-zero exit; no summary is printed as if the results were complete.
+TEST(CliRun, AFailedWriteStopsTheRun) {
+  const auto dir = fresh_dir("full");
+  std::filesystem::create_directories(dir);
+  std::filesystem::create_symlink("/dev/full", dir / "trials.jsonl");
+  const auto r = run_cli("run --problem tiger --trials 3 --jobs 2 --fresh --out " + dir.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("cannot write"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("trials"), std::string::npos) << r.out;  // no summary table
+  std::filesystem::remove_all(dir);
+}
+
+// One process per results folder: a held lock refuses the run naming the holder; a lock file left by a
+// process that is gone is taken over with a note.
+TEST(CliRun, AResultsFolderHasOneWriterAtATime) {
+  const auto dir = fresh_dir("locked");
+  std::filesystem::create_directories(dir);
+  const std::string args = "run --problem tiger --trials 1 --jobs 1 --out " + dir.string();
+  {
+    const int fd = ::open((dir / ".aippms.lock").c_str(), O_RDWR | O_CREAT, 0644);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    ASSERT_EQ(::write(fd, pid.data(), pid.size()), static_cast<ssize_t>(pid.size()));
+    const auto refused = run_cli(args);
+    EXPECT_EQ(refused.exit_code, 2) << refused.err;
+    EXPECT_EQ(line_count(refused.err), 1) << refused.err;
+    EXPECT_NE(refused.err.find("in use by process " + std::to_string(::getpid())), std::string::npos) << refused.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+    ::close(fd);  // releases the lock, leaving our pid in the file as a dead holder would
+  }
+  {
+    std::ofstream(dir / ".aippms.lock") << "999999999\n";  // no such process
+    const auto taken = run_cli(args);
+    EXPECT_EQ(taken.exit_code, 0) << taken.err;
+    EXPECT_NE(taken.err.find("taking over the lock of process 999999999"), std::string::npos) << taken.err;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRun, ASeedOutsideItsRangeIsRefused) {
+  for (const char* seed : {"-1", "18446744073709551616", "1.5", "x"}) {
+    const auto r = run_cli(std::string("run --problem tiger --trials 1 --seed ") + seed);
+    EXPECT_EQ(r.exit_code, 2) << seed << ": " << r.err;
+    EXPECT_NE(r.err.find("--seed"), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace

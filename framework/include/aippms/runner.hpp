@@ -36,7 +36,8 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;                             // set: take no further trials
 };
 
-// Runs the jobs; results[i] belongs to jobs[i] (unfinished ones keep status "not run").
+// Runs the jobs; results[i] belongs to jobs[i] (unfinished ones keep status "not run"). An exception
+// from a callback (on_result's write, say) stops the run and is rethrown here.
 AIPPMS_API std::vector<TrialResult> run_jobs(const std::vector<TrialJob>& jobs, const RunOptions& options);
 
 // The JSON line of a finished trial (no newline): configuration, fully resolved parameters, seed, trial,
@@ -68,15 +69,25 @@ AIPPMS_API std::string score_description(Score score, double discount);
 AIPPMS_API std::pair<double, double> score_of(const Summary& summary, Score score);
 AIPPMS_API std::string summary_table(const std::vector<Summary>& summaries, std::optional<Score> score = std::nullopt);
 
-// Appends lines to a file, flushing each one (thread-safe through RunOptions::on_result's lock).
+// Appends lines to a file, flushing each one (thread-safe through RunOptions::on_result's lock). A
+// write that fails (a full disk) throws Error naming the file; run_jobs then stops every worker and
+// rethrows it, so a run never goes on as if its results were on disk.
 class AIPPMS_API JsonLinesWriter {
  public:
   JsonLinesWriter(const std::filesystem::path& file, bool append);
   ~JsonLinesWriter();
+  JsonLinesWriter(const JsonLinesWriter&) = delete;
+  JsonLinesWriter& operator=(const JsonLinesWriter&) = delete;
   void write(const std::string& line);
+  void sync();  // flush and fsync: what was written survives a crash of the machine
 
  private:
   std::FILE* file_;
+  std::filesystem::path path_;
 };
+
+// Writes `text` as the whole of `file` atomically: a temporary file beside it, fsync, rename. A reader
+// (or a kill at any moment) sees the old file or the new one, never a part. Throws Error on failure.
+AIPPMS_API void write_whole_file(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace aippms
