@@ -240,9 +240,14 @@ std::string summary_table(const std::vector<Summary>& summaries, std::optional<S
                                 "steps", "ms/step");
   for (const auto& s : summaries) {
     const auto [mean, standard_error] = score_of(s, shown);
-    out += fmt::format("{:<36} {:>6} {:>18} {:>7.0f}% {:>7.1f} {:>11.3f}", s.label, s.trials,
-                       fmt::format("{:.2f} ± {:.2f}", mean, standard_error), 100.0 * s.success_rate, s.steps_mean,
-                       s.planning_ms_mean);
+    // A failed mission is not a reward: as in the experiment tables, a configuration that failed any
+    // mission shows how many it failed rather than an average of partial rewards.
+    const std::string score_text =
+        s.failures == 0 ? fmt::format("{:.2f} ± {:.2f}", mean, standard_error)
+        : s.failures == s.trials ? std::string("fails")
+                                 : fmt::format("fails ({}/{})", s.failures, s.trials);
+    out += fmt::format("{:<36} {:>6} {:>18} {:>7.0f}% {:>7.1f} {:>11.3f}", s.label, s.trials, score_text,
+                       100.0 * s.success_rate, s.steps_mean, s.planning_ms_mean);
     if (s.errors) out += fmt::format("   ({} trials failed with an error; see trials.jsonl)", s.errors);
     out += "\n";
   }

@@ -100,6 +100,9 @@ TEST(CliRun, RasterFailsTheMissionAtBudget30) {
   ASSERT_EQ(lines.size(), 2u);
   EXPECT_FALSE(lines[0]["success"].get<bool>());
   EXPECT_NE(lines[0]["failure"].get<std::string>().find("mission failure"), std::string::npos);
+  // The summary does not average the partial rewards of failed missions.
+  EXPECT_NE(r.out.find(" fails "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("± 0"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
 }
 
