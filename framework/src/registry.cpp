@@ -1,5 +1,11 @@
 #include "aippms/registry.hpp"
 
+#include <elf.h>
+
+#include <cstring>
+#include <fstream>
+#include <optional>
+
 #include <algorithm>
 #include <cstdlib>
 #include <fmt/format.h>
@@ -104,10 +110,45 @@ void Registry::scan(const std::vector<std::filesystem::path>& folders) {
   }
 }
 
+namespace {
+
+// What is wrong with an ELF shared object that dlopen would map past the file's end (a truncated copy:
+// the loader maps its segments, and touching a page beyond the end raises SIGBUS), or nullopt. Only the
+// headers are read; anything that is not a 64-bit ELF is left to dlopen's own error.
+std::optional<std::string> truncated_elf(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  Elf64_Ehdr header{};
+  if (!in.read(reinterpret_cast<char*>(&header), sizeof header)) return std::nullopt;
+  if (std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0 || header.e_ident[EI_CLASS] != ELFCLASS64) return std::nullopt;
+  std::error_code ec;
+  const std::uint64_t size = std::filesystem::file_size(file, ec);
+  if (ec) return std::nullopt;
+  auto past_end = [size](std::uint64_t offset, std::uint64_t length) { return offset > size || length > size - offset; };
+  if (past_end(header.e_phoff, std::uint64_t{header.e_phnum} * header.e_phentsize) ||
+      past_end(header.e_shoff, std::uint64_t{header.e_shnum} * header.e_shentsize))
+    return fmt::format("truncated: its headers lie past the end of the file ({} bytes)", size);
+  if (header.e_phentsize != sizeof(Elf64_Phdr)) return std::nullopt;
+  in.seekg(static_cast<std::streamoff>(header.e_phoff));
+  for (int i = 0; i < header.e_phnum; ++i) {
+    Elf64_Phdr segment{};
+    if (!in.read(reinterpret_cast<char*>(&segment), sizeof segment)) return "truncated: its program headers are cut short";
+    if (segment.p_type == PT_LOAD && past_end(segment.p_offset, segment.p_filesz))
+      return fmt::format("truncated: a segment ends at byte {}, past the end of the file ({} bytes)",
+                         segment.p_offset + segment.p_filesz, size);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 void Registry::load_file(const std::filesystem::path& file) {
   auto diagnose = [&](std::string reason) { diagnostics_.push_back({file, std::move(reason)}); };
   if (!is_shared_object_name(file)) {
     diagnose("skipped: not a shared object (plugins are .so files)");
+    return;
+  }
+  if (const auto problem = truncated_elf(file)) {
+    diagnose(*problem);
     return;
   }
   boost::dll::shared_library library;

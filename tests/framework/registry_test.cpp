@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <unistd.h>
+
 #include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
 
@@ -57,6 +61,28 @@ TEST(Registry, BadFilesBecomeOneDiagnosticEachAndGoodPluginsStillLoad) {
 
   EXPECT_EQ(registry.diagnostics().size(), 5u);
   for (const auto& d : registry.diagnostics()) EXPECT_EQ(d.line().find('\n'), std::string::npos) << d.line();
+}
+
+// A truncated plugin (an interrupted copy) would be mapped past the file's end and raise SIGBUS when
+// touched: its ELF headers are checked first, and it becomes a diagnostic like any other bad file.
+TEST(Registry, ATruncatedPluginIsADiagnosticNotACrash) {
+  const auto dir = std::filesystem::temp_directory_path() / ("aippms_truncated_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto whole = std::filesystem::path(AIPPMS_TEST_PLUGIN_DIR) / "libaippms_random.so";
+  std::ifstream in(whole, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 4096u);
+  const std::vector<double> fractions{0.02, 0.3, 0.6, 0.9, 0.999};
+  for (std::size_t i = 0; i < fractions.size(); ++i) {
+    std::ofstream out(dir / ("libaippms_cut" + std::to_string(i) + ".so"), std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(fractions[i] * static_cast<double>(bytes.size())));
+  }
+  Registry registry({dir});
+  EXPECT_TRUE(registry.plugins().empty());
+  ASSERT_EQ(registry.diagnostics().size(), fractions.size());
+  for (const auto& d : registry.diagnostics()) EXPECT_NE(d.reason.find("truncated"), std::string::npos) << d.line();
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Registry, MissingFolderIsADiagnosticNotACrash) {
