@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -95,8 +96,47 @@ std::string Experiment::cell_text(const std::vector<std::size_t>& cell) const {
   return out;
 }
 
+namespace {
+
+// The TOML parser recurses once per level of nesting (inline arrays and tables, dotted header keys), so a
+// hostile file of thousands of levels would overflow its stack. Experiment files need a few levels: refuse
+// more than max_nesting, with the line, before parsing.
+constexpr int max_nesting = 32;
+
+void check_nesting(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  int depth = 0, line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    char quote = 0;
+    int dots = 0;
+    const bool header = line.find_first_not_of(" \t") != std::string::npos && line[line.find_first_not_of(" \t")] == '[';
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quote) {
+        if (c == '\\' && quote == '"') ++i;
+        else if (c == quote) quote = 0;
+        continue;
+      }
+      if (c == '#') break;
+      if (c == '"' || c == '\'') quote = c;
+      else if (c == '[' || c == '{') ++depth;
+      else if (c == ']' || c == '}') depth = std::max(depth - 1, 0);
+      else if (c == '.' && header) ++dots;
+      if (depth > max_nesting || dots > max_nesting)
+        throw UsageError(fmt::format("{}:{}: nested deeper than {} levels; an experiment file needs only a few",
+                                     path.string(), line_number, max_nesting));
+    }
+  }
+}
+
+}  // namespace
+
 Experiment load_experiment(const std::filesystem::path& path) {
   Reader r{path.string()};
+  if (std::filesystem::is_directory(path))
+    throw UsageError(fmt::format("{}: is a folder, not an experiment file", path.string()));
+  if (std::filesystem::exists(path)) check_nesting(path);
   toml::table root;
   try {
     root = toml::parse_file(path.string());

@@ -108,6 +108,24 @@ TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
             std::string::npos);
 }
 
+// Hostile nesting would overflow the TOML parser's stack: refused with the line before parsing.
+TEST(ExperimentFile, DeepNestingAndFoldersAreOneLineErrors) {
+  std::string dotted = "problem = \"rover\"\n[a";
+  for (int i = 0; i < 5000; ++i) dotted += ".a";
+  dotted += "]\n";
+  EXPECT_EQ(error_of(dotted), "2: nested deeper than 32 levels; an experiment file needs only a few");
+  const std::string arrays = "x = " + std::string(5000, '[') + std::string(5000, ']') + "\n";
+  EXPECT_EQ(error_of(arrays), "1: nested deeper than 32 levels; an experiment file needs only a few");
+  // Brackets inside strings and comments do not count.
+  EXPECT_EQ(error_of("name = \"" + std::string(100, '[') + "\" # " + std::string(100, '{') + "\n" + valid), "");
+  try {
+    load_experiment(std::filesystem::temp_directory_path());
+    FAIL() << "a folder was read as an experiment file";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a folder, not an experiment file"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ExperimentFile, AMissingFileIsAUsageError) {
   EXPECT_THROW(load_experiment("/no/such/file.toml"), UsageError);
 }
