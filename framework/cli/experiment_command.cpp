@@ -74,61 +74,76 @@ int experiment_command(const std::vector<std::string>& args) {
   const auto trials_file = out / "trials.jsonl";
   const ResultsLock lock(out);  // one process per results folder
 
-  // With --resume, keep every finished trial (once) and rewrite the file without partial or error lines.
-  std::vector<std::string> kept;
+  if (std::filesystem::is_directory(trials_file))
+    throw UsageError(fmt::format("{} is a folder, not a results file: choose another --out", trials_file.string()));
+  const bool previous = std::filesystem::exists(trials_file);
+  if (previous && !values.count("resume") && !values.count("fresh"))
+    throw UsageError(fmt::format("{} exists: add --resume to continue that run, or --fresh to start over",
+                                 trials_file.string()));
+
+  SummaryBuilder summary;
+  for (const auto& job : plan.jobs) summary.declare(job);
+  // With --resume, keep every finished trial (once) and drop cut, error and duplicate lines. The file is
+  // rewritten atomically (a temporary file, fsync, rename) and streamed, never held in memory: a kill
+  // during the rewrite leaves the old file, which still has every finished trial.
   std::set<std::string> done;
-  if (std::filesystem::exists(trials_file)) {
-    if (!values.count("resume") && !values.count("fresh"))
-      throw UsageError(fmt::format("{} exists: add --resume to continue that run, or --fresh to start over",
-                                   trials_file.string()));
-    if (values.count("resume")) {
-      for (const auto& line : read_lines(trials_file)) {
+  {
+    AtomicFileWriter rewrite(trials_file);
+    if (previous && values.count("resume")) {
+      std::ifstream in(trials_file);
+      if (!in) throw UsageError(fmt::format("cannot read {}", trials_file.string()));
+      for (std::string line; std::getline(in, line);) {
+        if (line.find("\"status\":\"ok\"") == std::string::npos) continue;
+        std::string key;
         try {
-          if (line.find("\"status\":\"ok\"") == std::string::npos) continue;
-          if (done.insert(trial_key(line)).second) kept.push_back(line);
+          key = trial_key(line);
         } catch (const std::exception&) {
-          // A line cut short when the previous run was killed: that trial runs again.
+          continue;  // a line cut short when the previous run was killed: that trial runs again
         }
+        if (!done.insert(key).second) continue;
+        rewrite.write(line);
+        rewrite.write("\n");
+        summary.add_line(line);
       }
     }
+    rewrite.commit();
   }
-  {
-    // Atomically (a temporary file, fsync, rename): a kill during the rewrite leaves the old file or the
-    // new one, and the finished trials are in both.
-    std::string text;
-    for (const auto& line : kept) text += line + "\n";
-    write_whole_file(trials_file, text);
-  }
-  std::vector<TrialJob> remaining;
-  for (const auto& job : plan.jobs)
-    if (!done.count(trial_key(job))) remaining.push_back(job);
-  if (!kept.empty())
-    fmt::print(stderr, "aippms: resuming: {} of {} trials already done\n", plan.jobs.size() - remaining.size(), plan.jobs.size());
+  std::vector<std::size_t> remaining;  // indices into plan.jobs
+  for (std::size_t i = 0; i < plan.jobs.size(); ++i)
+    if (!done.count(trial_key(plan.jobs[i]))) remaining.push_back(i);
+  const std::size_t already = plan.jobs.size() - remaining.size();
+  if (already > 0) fmt::print(stderr, "aippms: resuming: {} of {} trials already done\n", already, plan.jobs.size());
+  done.clear();
 
   JsonLinesWriter writer(trials_file, true);
   ProgressDisplay progress(experiment.name);
   RunOptions run;
   run.jobs = jobs;
-  run.stop = &install_interrupt_handler();
-  run.on_result = [&](const TrialJob& job, const TrialResult& result) { writer.write(trial_json_line(job, result)); };
+  install_interrupt_handler();
+  run.on_result = [&](const TrialJob& job, const TrialResult& result) {
+    writer.write(trial_json_line(job, result));
+    summary.add(job, result);
+  };
   run.on_progress = [&](const Progress& p) { progress.update(p); };
-  const auto results = run_jobs(remaining, run);
+  const RunOutcome outcome =
+      run_jobs(JobSource{remaining.size(), [&](std::size_t i) { return plan.jobs[remaining[i]]; }}, run);
   progress.finish();
+  if (!outcome.thread_note.empty()) fmt::print(stderr, "aippms: --jobs {}: {}\n", jobs, outcome.thread_note);
+  write_whole_file(out / "summary.json", summary_json(summary.summaries()) + "\n");
+  if (outcome.interrupted) {
+    // No table from part of the trials: it would read as the experiment's result.
+    std::filesystem::remove(out / "table.md", ec);
+    fmt::print(stderr, "aippms: interrupted: {} of {} trials finished, in {}; summary.json is partial; continue "
+                       "with --resume\n", already + outcome.finished, plan.jobs.size(), trials_file.string());
+    return interrupted_exit_status();
+  }
 
   const std::string table = experiment_table(experiment, read_lines(trials_file));
   write_whole_file(out / "table.md", "# " + experiment.name + "\n\n" + table);
-  write_whole_file(out / "summary.json", summary_json(summarize(remaining, results)) + "\n");
   fmt::print("{}\n\n{}", experiment.name, table);
   fmt::print("results: {}\n", out.string());
-  if (run.stop->load()) {
-    fmt::print(stderr, "aippms: interrupted; the finished trials are in {}; continue with --resume\n",
-               trials_file.string());
-    return 130;
-  }
   if (experiment.figures) draw_figures(experiment, out, registry);
-  for (const auto& r : results)
-    if (r.status == "error") return 1;
-  return 0;
+  return outcome.errors ? 1 : 0;
 }
 
 }  // namespace aippms::cli

@@ -9,18 +9,23 @@
 //                         landmarks and marked actions, as the problem declares them (the rover: mean and variance,
 //                         drill sites; ISRS: variance, rocks, beacons).
 #include <algorithm>
+#include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "aippms/error.hpp"
 #include "aippms/experiment.hpp"
 #include "aippms/simulator.hpp"
+#include "aippms/stop.hpp"
 #include "cli.hpp"
 
 namespace aippms::cli {
@@ -38,6 +43,9 @@ struct TrialLine {
 // The finished trials of the folder, once each, in file order.
 std::vector<TrialLine> read_trials(const fs::path& dir) {
   const fs::path file = dir / "trials.jsonl";
+  if (fs::is_directory(file))
+    throw UsageError(fmt::format("{} is a folder, not a results file (plot reads the folder an `aippms experiment` or "
+                                 "`aippms run` wrote)", file.string()));
   if (!fs::is_regular_file(file))
     throw UsageError(fmt::format("{}: no such file (plot reads the folder an `aippms experiment` or `aippms run` wrote)",
                                  file.string()));
@@ -407,6 +415,45 @@ void render(const fs::path& figures, const std::string& name) {
 
 bool gnuplot_available() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
+namespace {
+
+// Re-runs the drawn trial to get its final field, but only for about as long as the line says it took:
+// plot reads results, it must not run parameters that were edited into a line (iterations = 4e12, say).
+TrialResult rerun_within_record(const TrialLine& line, const fs::path& file, const RunConfiguration& config,
+                                std::uint64_t seed, int trial, const TrialOptions& options) {
+  double recorded_ms = 0.0;
+  if (const auto it = line.json.find("planning_ms"); it != line.json.end() && it->is_array())
+    for (const auto& ms : *it)
+      if (ms.is_number()) recorded_ms += ms.get<double>();
+  // Generous: a loaded machine, a slower one, and the belief and evaluation updates that planning_ms leaves out.
+  const auto limit = std::chrono::milliseconds(static_cast<long long>(std::min(10.0 * recorded_ms, 1e9))) +
+                     std::chrono::seconds(5);
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  std::thread watchdog([&] {
+    std::unique_lock lock(mutex);
+    if (!finished.wait_for(lock, limit, [&] { return done; })) request_stop();
+  });
+  TrialResult result = run_trial(config, seed, trial, options);
+  {
+    std::lock_guard lock(mutex);
+    done = true;
+  }
+  finished.notify_one();
+  watchdog.join();
+  if (result.status == "interrupted") {
+    clear_stop();
+    throw UsageError(fmt::format("{}:{}: re-running trial {} took more than {:.0f} s although the line records {:.0f} ms of "
+                            "planning: its parameters do not match its record (edited, or made by another build)",
+                            file.string(), line.number, trial,
+                            std::chrono::duration<double>(limit).count(), recorded_ms));
+  }
+  return result;
+}
+
+}  // namespace
+
 void write_figures(const PlotRequest& request, const Registry& registry) {
   const std::vector<TrialLine> lines = read_trials(request.dir);
   const std::string cell = choose_cell(lines, request.cell);
@@ -450,7 +497,7 @@ void write_figures(const PlotRequest& request, const Registry& registry) {
   options.record_final_field = true;
   const std::uint64_t seed = chosen->json.at("seed").get<std::uint64_t>();
   const int trial = chosen->json.at("trial").get<int>();
-  const TrialResult result = run_trial(config, seed, trial, options);
+  const TrialResult result = rerun_within_record(*chosen, file, config, seed, trial, options);
   if (result.status != "ok")
     throw Error(fmt::format("{}:{}: re-running the trial failed: {}", file.string(), chosen->number, result.error));
   if (!result.final_field)

@@ -4,6 +4,8 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include "aippms/stop.hpp"
+
 namespace aippms::cli {
 
 ProgressDisplay::ProgressDisplay(std::string what) : what_(std::move(what)), terminal_(isatty(STDERR_FILENO) != 0) {}
@@ -28,17 +30,21 @@ void ProgressDisplay::finish() {
 }
 
 namespace {
-std::atomic<bool> interrupted{false};
-extern "C" void on_interrupt(int) {
-  interrupted.store(true);
-  std::signal(SIGINT, SIG_DFL);
+extern "C" void on_stop_signal(int signal) {
+  aippms::request_stop(signal);
+  // A second signal of the same kind ends the process at once, as it would without this handler.
+  std::signal(signal, SIG_DFL);
 }
 }  // namespace
 
-const std::atomic<bool>& install_interrupt_handler() {
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
-  return interrupted;
+void install_interrupt_handler() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+int interrupted_exit_status() {
+  const int signal = aippms::stop_signal();
+  return 128 + (signal != 0 ? signal : SIGINT);
 }
 
 }  // namespace aippms::cli

@@ -17,8 +17,11 @@ class ProgressDisplay {
   bool drawn_ = false;
 };
 
-// Ctrl-C: the first one asks the run to stop after the trials in flight (finished trials are already on
-// disk); a second one kills the process as usual.
-const std::atomic<bool>& install_interrupt_handler();
+// SIGINT (Ctrl-C) or SIGTERM (a scheduler's time limit, `timeout`, systemd): the first one asks the run to
+// stop (stop.hpp): trials in flight end at their next planning iteration and are dropped, finished
+// trials are already on disk. A second signal of the same kind ends the process at once.
+void install_interrupt_handler();
+// The exit status of a run that a signal stopped: 128 + the signal's number (130 SIGINT, 143 SIGTERM).
+int interrupted_exit_status();
 
 }  // namespace aippms::cli

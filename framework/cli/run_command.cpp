@@ -61,24 +61,37 @@ int run_command(const std::vector<std::string>& args) {
   const auto [end, error] = std::from_chars(seed_text.data(), seed_text.data() + seed_text.size(), seed);
   if (seed_text.empty() || error != std::errc() || end != seed_text.data() + seed_text.size())
     throw UsageError(fmt::format("--seed {} is not allowed: expected an integer in [0, 2^64)", seed_text));
-  std::vector<TrialJob> trial_jobs;
-  for (int t = 1; t <= trials; ++t) trial_jobs.push_back({&config, config.label(), "", seed, t});
+  const TrialJob first{&config, config.label(), "", seed, 1};
+  const JobSource trial_jobs{static_cast<std::size_t>(trials), [&](std::size_t i) {
+                               TrialJob job = first;
+                               job.trial = static_cast<int>(i) + 1;
+                               return job;
+                             }};
 
   const ResultsLock lock(out);  // one process per results folder
-  if (std::filesystem::exists(out / "trials.jsonl") && !values.count("fresh"))
+  const auto trials_file = out / "trials.jsonl";
+  if (std::filesystem::is_directory(trials_file))
+    throw UsageError(fmt::format("{} is a folder, not a results file: choose another --out", trials_file.string()));
+  if (std::filesystem::exists(trials_file) && !values.count("fresh"))
     throw UsageError(fmt::format("{} holds the results of an earlier run: choose another --out, or add --fresh to "
-                                 "replace them", (out / "trials.jsonl").string()));
-  JsonLinesWriter writer(out / "trials.jsonl", false);
+                                 "replace them", trials_file.string()));
+  JsonLinesWriter writer(trials_file, false);
   ProgressDisplay progress(config.label());
+  SummaryBuilder summary;
+  summary.declare(first, trials);
   RunOptions run;
   run.jobs = jobs;
-  run.stop = &install_interrupt_handler();
-  run.on_result = [&](const TrialJob& job, const TrialResult& result) { writer.write(trial_json_line(job, result)); };
+  install_interrupt_handler();
+  run.on_result = [&](const TrialJob& job, const TrialResult& result) {
+    writer.write(trial_json_line(job, result));
+    summary.add(job, result);
+  };
   run.on_progress = [&](const Progress& p) { progress.update(p); };
-  const auto results = run_jobs(trial_jobs, run);
+  const RunOutcome outcome = run_jobs(trial_jobs, run);
   progress.finish();
+  if (!outcome.thread_note.empty()) fmt::print(stderr, "aippms: --jobs {}: {}\n", jobs, outcome.thread_note);
 
-  const auto summaries = summarize(trial_jobs, results);
+  const auto summaries = summary.summaries();
   write_whole_file(out / "summary.json", summary_json(summaries) + "\n");
   fmt::print("{}", summary_table(summaries));
   if (!summaries.empty() && summaries.front().trials > 0) {
@@ -88,13 +101,13 @@ int run_command(const std::vector<std::string>& args) {
                                             summaries.front().reward_standard_error)
                               : std::string());
   }
-  fmt::print("results: {}\n", (out / "trials.jsonl").string());
-  if (run.stop->load()) {
-    fmt::print(stderr, "aippms: interrupted; the finished trials are in {}\n", (out / "trials.jsonl").string());
-    return 130;
+  fmt::print("results: {}\n", trials_file.string());
+  if (outcome.interrupted) {
+    fmt::print(stderr, "aippms: interrupted: {} of {} trials finished, in {}; the summary is partial\n",
+               outcome.finished, trials, trials_file.string());
+    return interrupted_exit_status();
   }
-  for (const auto& s : summaries)
-    if (s.errors) return 1;
+  if (outcome.errors) return 1;
   return 0;
 }
 

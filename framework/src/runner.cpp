@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <system_error>
 #include <thread>
 #include <tuple>
 
@@ -18,46 +19,68 @@
 
 namespace aippms {
 
-std::vector<TrialResult> run_jobs(const std::vector<TrialJob>& jobs, const RunOptions& options) {
-  std::vector<TrialResult> results(jobs.size());
-  for (auto& r : results) r.status = "not run";
+JobSource job_source(const std::vector<TrialJob>& jobs) {
+  return {jobs.size(), [&jobs](std::size_t i) { return jobs[i]; }};
+}
+
+RunOutcome run_jobs(const JobSource& jobs, const RunOptions& options) {
+  RunOutcome outcome;
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr failure;  // the first exception of a callback (a failed write, say), rethrown after the join
   std::mutex mutex;
-  Progress progress{0, jobs.size(), 0.0};
+  Progress progress{0, jobs.count, 0.0};
   const auto start = std::chrono::steady_clock::now();
-  auto stopped = [&] { return failed.load() || (options.stop && options.stop->load()); };
+  auto stopped = [&] { return failed.load() || stop_requested(); };
   auto worker = [&] {
     for (;;) {
       if (stopped()) return;
       const std::size_t i = next.fetch_add(1);
-      if (i >= jobs.size()) return;
-      TrialResult result = run_trial(*jobs[i].config, jobs[i].seed, jobs[i].trial);
-      if (stopped()) return;  // interrupted mid-trial: the trial did not finish cleanly
-      std::lock_guard lock(mutex);
+      if (i >= jobs.count) return;
       try {
-        results[i] = std::move(result);
+        const TrialJob job = jobs.job(i);
+        // The result lives only until it is written: memory does not grow with the number of trials.
+        const TrialResult result = run_trial(*job.config, job.seed, job.trial);
+        // A trial cut short by a stop request did not finish; a later --resume runs it again.
+        if (result.status == "interrupted") return;
+        std::lock_guard lock(mutex);
+        if (failed) return;
+        ++outcome.finished;
+        outcome.errors += result.status == "error" ? 1 : 0;
         ++progress.done;
         progress.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (options.on_result) options.on_result(jobs[i], results[i]);
+        if (options.on_result) options.on_result(job, result);
         if (options.on_progress) options.on_progress(progress);
       } catch (...) {
         // An exception must not leave a worker thread (that would terminate the process): stop every
         // worker and hand it to the caller.
+        std::lock_guard lock(mutex);
         if (!failure) failure = std::current_exception();
         failed = true;
         return;
       }
     }
   };
-  const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(jobs.size())));
+  const std::size_t wanted = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, options.jobs)),
+                                                   std::max<std::size_t>(1, jobs.count));
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  pool.reserve(wanted - 1);
+  for (std::size_t t = 1; t < wanted; ++t) {
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error& e) {
+      // Out of threads or address space: run with the threads there are rather than abort.
+      outcome.thread_note = fmt::format("could create only {} of {} threads ({}); running with {}", t, wanted,
+                                        e.what(), t);
+      break;
+    }
+  }
+  outcome.threads = static_cast<int>(pool.size()) + 1;
   worker();
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
-  return results;
+  outcome.interrupted = outcome.finished < jobs.count;
+  return outcome;
 }
 
 namespace {
@@ -145,18 +168,6 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   return line.dump();
 }
 
-namespace {
-std::pair<double, double> mean_and_standard_error(const std::vector<double>& values) {
-  const double n = static_cast<double>(values.size());
-  if (values.empty()) return {0.0, 0.0};
-  double sum = 0;
-  for (double v : values) sum += v;
-  const double mean = sum / n;
-  double squares = 0;
-  for (double v : values) squares += (v - mean) * (v - mean);
-  return {mean, values.size() > 1 ? std::sqrt(squares / (n - 1)) / std::sqrt(n) : 0.0};
-}
-}  // namespace
 
 Score default_score(double discount) { return discount < 1.0 ? Score::discounted : Score::total; }
 const char* to_string(Score score) { return score == Score::discounted ? "discounted" : "total"; }
@@ -168,45 +179,96 @@ std::pair<double, double> score_of(const Summary& s, Score score) {
   return {s.reward_mean, s.reward_standard_error};
 }
 
-std::vector<Summary> summarize(const std::vector<TrialJob>& jobs, const std::vector<TrialResult>& results) {
-  std::vector<Summary> out;
-  std::vector<std::vector<std::size_t>> members;
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    std::size_t k = 0;
-    while (k < out.size() && (out[k].label != jobs[i].label || out[k].cell != jobs[i].cell)) ++k;
-    if (k == out.size()) {
-      out.push_back(Summary{jobs[i].label, jobs[i].cell, jobs[i].config->label()});
-      members.emplace_back();
-    }
-    members[k].push_back(i);
+// The running sums of one (label, cell): enough for means and standard errors without the trials.
+struct SummaryBuilder::Group {
+  Summary summary;
+  // Welford's running variance of each score, beside the plain sums that give the means.
+  double reward_sum = 0, reward_mean = 0, reward_squares = 0;
+  double discounted_sum = 0, discounted_mean = 0, discounted_squares = 0;
+  double successes = 0, steps = 0, planning = 0;
+};
+
+SummaryBuilder::SummaryBuilder() = default;
+SummaryBuilder::~SummaryBuilder() = default;
+SummaryBuilder::SummaryBuilder(SummaryBuilder&&) noexcept = default;
+SummaryBuilder& SummaryBuilder::operator=(SummaryBuilder&&) noexcept = default;
+
+SummaryBuilder::Group& SummaryBuilder::group(const TrialJob& job) {
+  for (auto& g : groups_)
+    if (g.summary.label == job.label && g.summary.cell == job.cell) return g;
+  Group& g = groups_.emplace_back();
+  g.summary.label = job.label;
+  g.summary.cell = job.cell;
+  g.summary.configuration = job.config->label();
+  return g;
+}
+
+void SummaryBuilder::declare(const TrialJob& job, int count) { group(job).summary.planned += count; }
+
+namespace {
+void accumulate(double value, int n, double& sum, double& mean, double& squares) {
+  sum += value;
+  const double delta = value - mean;
+  mean += delta / n;
+  squares += delta * (value - mean);
+}
+}  // namespace
+
+void SummaryBuilder::add(const TrialJob& job, const TrialResult& r) {
+  count(group(job), r.status, r.total_reward, r.discounted_reward, r.discount, r.success,
+        static_cast<double>(r.steps.size()), r.planning_ms_mean());
+}
+
+bool SummaryBuilder::add_line(const std::string& line) {
+  const auto j = nlohmann::json::parse(line, nullptr, false);
+  if (!j.is_object() || !j.contains("label") || !j["label"].is_string()) return false;
+  const std::string label = j["label"].get<std::string>(), cell = j.value("cell", std::string());
+  for (auto& g : groups_) {
+    if (g.summary.label != label || g.summary.cell != cell) continue;
+    // JSON null is how a non-finite number was written.
+    auto real = [&](const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : NAN; };
+    count(g, j.value("status", std::string()), real("total_reward"), real("discounted_reward"), real("discount"),
+          j.value("success", false), real("steps"), real("planning_ms_mean"));
+    return true;
   }
-  for (std::size_t k = 0; k < out.size(); ++k) {
-    Summary& s = out[k];
-    std::vector<double> rewards, discounted;
-    double successes = 0, steps = 0, planning = 0;
-    for (std::size_t i : members[k]) {
-      const auto& r = results[i];
-      if (r.status == "not run") continue;
-      if (r.status != "ok") {
-        ++s.errors;
-        continue;
-      }
-      if (s.trials == 0) s.discount = r.discount;
-      ++s.trials;
-      rewards.push_back(r.total_reward);
-      discounted.push_back(r.discounted_reward);
-      successes += r.success ? 1 : 0;
-      s.failures += r.success ? 0 : 1;
-      steps += static_cast<double>(r.steps.size());
-      planning += r.planning_ms_mean();
+  return false;
+}
+
+void SummaryBuilder::count(Group& g, const std::string& status, double total, double discounted, double discount,
+                           bool success, double steps, double planning_ms_mean) {
+  Summary& s = g.summary;
+  if (status == "error") {
+    ++s.errors;
+    return;
+  }
+  if (status != "ok") return;
+  if (s.trials == 0) s.discount = discount;
+  ++s.trials;
+  accumulate(total, s.trials, g.reward_sum, g.reward_mean, g.reward_squares);
+  accumulate(discounted, s.trials, g.discounted_sum, g.discounted_mean, g.discounted_squares);
+  g.successes += success ? 1 : 0;
+  s.failures += success ? 0 : 1;
+  g.steps += steps;
+  g.planning += planning_ms_mean;
+}
+
+std::vector<Summary> SummaryBuilder::summaries() const {
+  std::vector<Summary> out;
+  for (const auto& g : groups_) {
+    Summary s = g.summary;
+    s.planned = std::max(s.planned, s.trials + s.errors);
+    if (s.trials > 0) {
+      const double n = s.trials;
+      auto standard_error = [&](double squares) { return s.trials > 1 ? std::sqrt(squares / (n - 1)) / std::sqrt(n) : 0.0; };
+      s.reward_mean = g.reward_sum / n;
+      s.reward_standard_error = standard_error(g.reward_squares);
+      s.discounted_mean = g.discounted_sum / n;
+      s.discounted_standard_error = standard_error(g.discounted_squares);
+      s.success_rate = g.successes / n;
+      s.steps_mean = g.steps / n;
+      s.planning_ms_mean = g.planning / n;
     }
-    if (s.trials == 0) continue;
-    const double n = s.trials;
-    std::tie(s.reward_mean, s.reward_standard_error) = mean_and_standard_error(rewards);
-    std::tie(s.discounted_mean, s.discounted_standard_error) = mean_and_standard_error(discounted);
-    s.success_rate = successes / n;
-    s.steps_mean = steps / n;
-    s.planning_ms_mean = planning / n;
+    out.push_back(std::move(s));
   }
   return out;
 }
@@ -217,7 +279,9 @@ std::string summary_json(const std::vector<Summary>& summaries) {
     all.push_back({{"label", s.label},
                    {"cell", s.cell},
                    {"configuration", s.configuration},
+                   {"planned", s.planned},
                    {"trials", s.trials},
+                   {"partial", s.partial()},
                    {"errors", s.errors},
                    {"mission_failures", s.failures},
                    {"total_reward_mean", s.reward_mean},
@@ -243,10 +307,13 @@ std::string summary_table(const std::vector<Summary>& summaries, std::optional<S
     // A failed mission is not a reward: as in the experiment tables, a configuration that failed any
     // mission shows how many it failed rather than an average of partial rewards.
     const std::string score_text =
-        s.failures == 0 ? fmt::format("{:.2f} ± {:.2f}", mean, standard_error)
+        s.trials == 0   ? std::string("-")
+        : s.failures == 0 ? fmt::format("{:.2f} ± {:.2f}", mean, standard_error)
         : s.failures == s.trials ? std::string("fails")
                                  : fmt::format("fails ({}/{})", s.failures, s.trials);
-    out += fmt::format("{:<36} {:>6} {:>18} {:>7.0f}% {:>7.1f} {:>11.3f}", s.label, s.trials, score_text,
+    // An interrupted run shows how many of its planned trials finished.
+    const std::string trials = s.partial() ? fmt::format("{}/{}", s.trials, s.planned) : std::to_string(s.trials);
+    out += fmt::format("{:<36} {:>6} {:>18} {:>7.0f}% {:>7.1f} {:>11.3f}", s.label, trials, score_text,
                        100.0 * s.success_rate, s.steps_mean, s.planning_ms_mean);
     if (s.errors) out += fmt::format("   ({} trials failed with an error; see trials.jsonl)", s.errors);
     out += "\n";
@@ -273,21 +340,46 @@ void JsonLinesWriter::sync() {
     throw Error(fmt::format("cannot write '{}': {}", path_.string(), std::strerror(errno)));
 }
 
-void write_whole_file(const std::filesystem::path& file, const std::string& text) {
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  std::FILE* out = std::fopen(temporary.c_str(), "w");
-  if (!out) throw Error(fmt::format("cannot write '{}': {}", temporary.string(), std::strerror(errno)));
-  const bool written = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0 &&
-                       ::fsync(::fileno(out)) == 0;
+AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& file)
+    : out_(nullptr), file_(file), temporary_(file.string() + ".tmp") {
+  out_ = std::fopen(temporary_.c_str(), "w");
+  if (!out_) throw Error(fmt::format("cannot write '{}': {}", temporary_.string(), std::strerror(errno)));
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (!out_) return;
+  std::fclose(out_);
+  std::error_code ignored;
+  std::filesystem::remove(temporary_, ignored);
+}
+
+void AtomicFileWriter::write(std::string_view text) {
+  if (std::fwrite(text.data(), 1, text.size(), out_) != text.size())
+    throw Error(fmt::format("cannot write '{}': {}", file_.string(), std::strerror(errno)));
+}
+
+void AtomicFileWriter::commit() {
+  const bool written = std::fflush(out_) == 0 && ::fsync(::fileno(out_)) == 0;
   const int error = errno;
-  std::fclose(out);
-  if (!written) {
-    std::filesystem::remove(temporary);
-    throw Error(fmt::format("cannot write '{}': {}", file.string(), std::strerror(error)));
-  }
+  std::fclose(out_);
+  out_ = nullptr;
   std::error_code ec;
-  std::filesystem::rename(temporary, file, ec);
-  if (ec) throw Error(fmt::format("cannot write '{}': {}", file.string(), ec.message()));
+  if (!written) {
+    std::filesystem::remove(temporary_, ec);
+    throw Error(fmt::format("cannot write '{}': {}", file_.string(), std::strerror(error)));
+  }
+  std::filesystem::rename(temporary_, file_, ec);
+  if (ec) {
+    const std::string reason = ec.message();
+    std::filesystem::remove(temporary_, ec);
+    throw Error(fmt::format("cannot write '{}': {}", file_.string(), reason));
+  }
+}
+
+void write_whole_file(const std::filesystem::path& file, const std::string& text) {
+  AtomicFileWriter writer(file);
+  writer.write(text);
+  writer.commit();
 }
 
 }  // namespace aippms

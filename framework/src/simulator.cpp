@@ -9,6 +9,7 @@
 
 #include "aippms/error.hpp"
 #include "aippms/evaluation.hpp"
+#include "aippms/stop.hpp"
 
 namespace aippms {
 
@@ -98,8 +99,11 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       result.truncated = true;
       break;
     }
+    if (stop_requested()) throw Interrupted();
     const auto start = std::chrono::steady_clock::now();
     const Plan plan = call_plugin(solver_name, "plan", [&] { return planner->plan(*belief, oracle_world); });
+    // A plan cut short by a stop request is not the plan of the configuration: the trial is not finished.
+    if (stop_requested()) throw Interrupted();
     const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (plan.status == PlanStatus::mission_failure) {
       result.failure = "mission failure: the policy cannot reach the goal within the budget";
@@ -165,6 +169,9 @@ TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, i
   result.oracle = config.run.oracle;
   try {
     play(config, root_seed, trial, options, result);
+  } catch (const Interrupted&) {
+    result.status = "interrupted";
+    result.success = false;
   } catch (const std::exception& e) {
     result.status = "error";
     result.error = e.what();

@@ -33,6 +33,7 @@
 #include "aippms/field.hpp"
 #include "aippms/parameters.hpp"
 #include "aippms/pomdp.hpp"
+#include "aippms/stop.hpp"
 
 namespace aippms::mcts_dpw {
 
@@ -154,6 +155,7 @@ class DpwPlanner final : public Planner {
       simulate(0, settings_.depth);
       ++iterations;
       if (settings_.max_time_ms > 0.0 && elapsed_ms(start) >= settings_.max_time_ms) break;
+      if (stop_requested()) break;  // the simulator ends the trial as interrupted
     }
 
     result.action = best_root_action();

@@ -56,6 +56,7 @@
 #include "aippms/error.hpp"
 #include "aippms/parameters.hpp"
 #include "aippms/pomdp.hpp"
+#include "aippms/stop.hpp"
 #include "aippms/rollout.hpp"
 #include "aippms/random.hpp"
 
@@ -196,6 +197,7 @@ class PomcpowPlanner final : public Planner {
       simulate(0, *state, settings_.max_depth);
       ++iterations;
       if (settings_.max_time_ms > 0.0 && elapsed_ms(start) >= settings_.max_time_ms) break;
+      if (stop_requested()) break;  // the simulator ends the trial as interrupted
     }
 
     Plan result;

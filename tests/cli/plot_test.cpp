@@ -3,6 +3,8 @@
 // final field that the field figure draws.
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -219,6 +221,27 @@ TEST(CliPlot, ALineTheReplayDoesNotReproduceIsAnError) {
   fs::remove_all(dir);
 }
 
+// plot reads results: a line whose parameters were edited to hours of work is refused after about the
+// time its record says the trial took, not run to the end.
+TEST(CliPlot, ALineWhoseParametersWereEditedToHoursOfWorkIsRefusedPromptly) {
+  const auto dir = copy_of_results("edited");
+  auto lines = trial_lines(dir);
+  {
+    std::ofstream out(dir / "trials.jsonl");
+    for (auto& j : lines) {
+      if (j["solver"] == "mcts_dpw") j["params"]["solver"]["iterations"] = 2000000000;
+      out << j.dump() << "\n";
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = run_cli("plot " + dir.string() + " --no-render");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("do not match its record"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
 TEST(CliPlot, ABadFolderOrChoiceIsOneLineAndExitCode2) {
   const auto empty = fresh_dir("empty");
   fs::create_directories(empty);
@@ -227,6 +250,11 @@ TEST(CliPlot, ABadFolderOrChoiceIsOneLineAndExitCode2) {
   EXPECT_EQ(line_count(r.err), 1) << r.err;
   EXPECT_NE(r.err.find((empty / "trials.jsonl").string() + ": no such file"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(empty / "figures"));
+  fs::create_directories(empty / "trials.jsonl");
+  const auto folder = run_cli("plot " + empty.string());
+  EXPECT_EQ(folder.exit_code, 2);
+  EXPECT_EQ(line_count(folder.err), 1) << folder.err;
+  EXPECT_NE(folder.err.find("is a folder, not a results file"), std::string::npos) << folder.err;
   fs::remove_all(empty);
 
   const auto cell = run_cli("plot " + results().string() + " --no-render --cell budget=99");

@@ -294,3 +294,23 @@ TEST(CliRun, ASeedOutsideItsRangeIsRefused) {
 
 }  // namespace
 }  // namespace aippms::test
+
+namespace aippms::test {
+namespace {
+
+TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
+  const auto dir = fresh_dir("folder");
+  std::filesystem::create_directories(dir / "trials.jsonl");
+  for (const std::string command :
+       {small_rover + " --out " + dir.string(),
+        "experiment " AIPPMS_SOURCE_DIR "/tests/fixtures/experiments/small_rover.toml --out " + dir.string() + " --resume"}) {
+    const auto r = run_cli(command);
+    EXPECT_EQ(r.exit_code, 2) << command;
+    EXPECT_EQ(line_count(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("trials.jsonl is a folder, not a results file"), std::string::npos) << r.err;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace aippms::test

@@ -42,7 +42,7 @@ struct FinalField {
 };
 
 struct TrialResult {
-  std::string status = "ok";  // ok | error
+  std::string status = "ok";  // ok | error | interrupted (met a stop request; see stop.hpp)
   std::string error;          // the message when status is error
   std::uint64_t seed = 0;     // the root seed of the run
   int trial = 0;

@@ -1,0 +1,200 @@
+// SIGTERM and SIGINT: a run stops at its next planning iteration, keeps every finished trial, writes a
+// partial summary and exits with 128 + the signal; memory does not grow with the number of trials.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <fcntl.h>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+#include "support/command.hpp"
+
+namespace aippms::test {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+fs::path fresh_dir(const std::string& name) {
+  auto dir = fs::temp_directory_path() / ("aippms_interrupt_" + name + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+// The CLI as a child process (stdout and stderr to files in `dir`), so that the test can signal it.
+class Child {
+ public:
+  Child(const std::vector<std::string>& arguments, const fs::path& dir) : dir_(dir) {
+    fs::create_directories(dir);
+    std::vector<std::string> words{AIPPMS_CLI_PATH};
+    words.insert(words.end(), arguments.begin(), arguments.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int out = ::open((dir / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = ::open((dir / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(out, 1);
+      ::dup2(err, 2);
+      std::vector<char*> argv;
+      for (auto& w : words) argv.push_back(w.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+  }
+  ~Child() {
+    if (pid_ > 0 && !reaped_) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  void signal(int number) const { ::kill(pid_, number); }
+  // The exit status (or -signal), waiting at most `limit`; nullopt if it is still running then.
+  std::optional<int> wait_for(std::chrono::milliseconds limit) {
+    const auto end = Clock::now() + limit;
+    for (;;) {
+      int status = 0;
+      const pid_t got = ::wait4(pid_, &status, WNOHANG, &usage_);
+      if (got == pid_) {
+        reaped_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+      }
+      if (Clock::now() >= end) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  long peak_rss_kb() const { return usage_.ru_maxrss; }
+  std::string out() const { return read_file(dir_ / "stdout"); }
+  std::string err() const { return read_file(dir_ / "stderr"); }
+
+ private:
+  fs::path dir_;
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+  rusage usage_{};
+};
+
+std::vector<nlohmann::json> complete_lines(const fs::path& file) {
+  std::vector<nlohmann::json> lines;
+  std::stringstream in(read_file(file));
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+// Waits until `file` holds at least `count` lines (bounded).
+bool wait_for_lines(const fs::path& file, int count, std::chrono::seconds limit) {
+  const auto end = Clock::now() + limit;
+  while (Clock::now() < end) {
+    if (fs::exists(file) && line_count(read_file(file)) >= count) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+const std::vector<std::string> many_tiger_trials{"run", "--problem", "tiger", "--set", "tree_queries=2000", "--trials",
+                                                 "100000", "--jobs", "2"};
+
+TEST(CliInterrupt, SigtermStopsARunPromptlyKeepingEveryFinishedTrialAndAPartialSummary) {
+  const auto dir = fresh_dir("term");
+  auto arguments = many_tiger_trials;
+  arguments.insert(arguments.end(), {"--out", (dir / "out").string()});
+  Child child(arguments, dir);
+  ASSERT_TRUE(wait_for_lines(dir / "out" / "trials.jsonl", 3, std::chrono::seconds(60)));
+  const auto sent = Clock::now();
+  child.signal(SIGTERM);
+  const auto status = child.wait_for(std::chrono::seconds(10));
+  ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGTERM";
+  EXPECT_LT(Clock::now() - sent, std::chrono::seconds(2));
+  EXPECT_EQ(*status, 128 + SIGTERM) << child.err();
+  // Every line is a whole finished trial; the summary counts exactly those and says it is partial.
+  const auto lines = complete_lines(dir / "out" / "trials.jsonl");
+  ASSERT_GE(lines.size(), 3u);
+  for (const auto& line : lines) EXPECT_EQ(line["status"], "ok");
+  const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
+  ASSERT_EQ(summary.size(), 1u);
+  EXPECT_EQ(summary[0]["trials"], lines.size());
+  EXPECT_EQ(summary[0]["planned"], 100000);
+  EXPECT_EQ(summary[0]["partial"], true);
+  EXPECT_NE(child.out().find(std::to_string(lines.size()) + "/100000"), std::string::npos) << child.out();
+  EXPECT_NE(child.err().find("interrupted"), std::string::npos) << child.err();
+  fs::remove_all(dir);
+}
+
+TEST(CliInterrupt, SigintEndsALongPlanningStepWithinASecondOrTwo) {
+  const auto dir = fresh_dir("int");
+  // Two billion iterations in the first planning step: only the check inside the solver's loop stops it.
+  Child child({"run", "--set", "iterations=2000000000", "--trials", "1", "--jobs", "1", "--out",
+               (dir / "out").string()},
+              dir);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_FALSE(child.wait_for(std::chrono::milliseconds(0)).has_value()) << child.err();
+  const auto sent = Clock::now();
+  child.signal(SIGINT);
+  const auto status = child.wait_for(std::chrono::seconds(10));
+  ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGINT";
+  EXPECT_LT(Clock::now() - sent, std::chrono::seconds(2));
+  EXPECT_EQ(*status, 128 + SIGINT) << child.err();
+  // The trial in flight did not finish: it is not a result.
+  EXPECT_EQ(read_file(dir / "out" / "trials.jsonl"), "");
+  const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary[0]["trials"], 0);
+  EXPECT_EQ(summary[0]["partial"], true);
+  fs::remove_all(dir);
+}
+
+TEST(CliInterrupt, AnInterruptedExperimentWritesNoTableAndResumesToTheEnd) {
+  const auto dir = fresh_dir("experiment");
+  fs::create_directories(dir);
+  {
+    std::ofstream file(dir / "sweep.toml");
+    file << "name = \"interrupt\"\nproblem = \"tiger\"\ntrials = 400\nseed = 2\n[set]\ntree_queries = 1000\n"
+            "[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
+  }
+  const std::string out = (dir / "out").string();
+  Child child({"experiment", (dir / "sweep.toml").string(), "--out", out, "--jobs", "2"}, dir / "first");
+  ASSERT_TRUE(wait_for_lines(dir / "out" / "trials.jsonl", 3, std::chrono::seconds(60)));
+  child.signal(SIGTERM);
+  const auto status = child.wait_for(std::chrono::seconds(10));
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(*status, 128 + SIGTERM) << child.err();
+  if (line_count(read_file(dir / "out" / "trials.jsonl")) < 400) {
+    EXPECT_FALSE(fs::exists(dir / "out" / "table.md"));
+    EXPECT_EQ(nlohmann::json::parse(read_file(dir / "out" / "summary.json"))[0]["partial"], true);
+    EXPECT_EQ(child.out().find("POMCP"), std::string::npos) << "a table printed from part of the trials";
+  }
+  const auto resumed = run_cli("experiment " + (dir / "sweep.toml").string() + " --out " + out + " --resume --jobs 2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(complete_lines(dir / "out" / "trials.jsonl").size(), 400u);
+  const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary[0]["trials"], 400);
+  EXPECT_EQ(summary[0]["partial"], false);
+  EXPECT_TRUE(fs::exists(dir / "out" / "table.md"));
+  fs::remove_all(dir);
+}
+
+// Each finished trial is written and forgotten: a run of 15 times more trials needs no more memory.
+TEST(CliInterrupt, MemoryDoesNotGrowWithTheNumberOfTrials) {
+  long peak[2] = {0, 0};
+  const char* trials[2] = {"200", "3000"};
+  for (int k = 0; k < 2; ++k) {
+    const auto dir = fresh_dir(std::string("memory") + trials[k]);
+    Child child({"run", "--problem", "tiger", "--set", "tree_queries=20", "--trials", trials[k], "--jobs", "2",
+                 "--out", (dir / "out").string()},
+                dir);
+    const auto status = child.wait_for(std::chrono::seconds(120));
+    ASSERT_TRUE(status.has_value());
+    ASSERT_EQ(*status, 0) << child.err();
+    peak[k] = child.peak_rss_kb();
+    fs::remove_all(dir);
+  }
+  // Holding every result would add about 2 kB per tiger trial (some 6 MB here).
+  EXPECT_LT(peak[1] - peak[0], 1500) << "peak RSS " << peak[0] << " kB with 200 trials, " << peak[1]
+                                     << " kB with 3000";
+}
+
+}  // namespace
+}  // namespace aippms::test
