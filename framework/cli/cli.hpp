@@ -28,6 +28,12 @@ void add_configuration_options(po::options_description& options);
 std::string default_solver(const Registry& registry, const std::string& problem);
 // The configuration those options select; UsageError for anything the registry refuses.
 RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry);
+// An integer option given as text (program_options would wrap "-1" or refuse "1e9" without the range):
+// its value in [min, max], or a UsageError "--NAME TEXT is not allowed: expected an integer in [min, max]".
+std::uint64_t integer_option(const po::variables_map& values, const std::string& name, std::uint64_t min,
+                             std::uint64_t max);
+// The default of --jobs: the number of cores.
+std::string default_jobs();
 // Prints the registry's diagnostics on stderr, one line each.
 void print_diagnostics(const Registry& registry);
 

@@ -1,4 +1,7 @@
 #include <cerrno>
+#include <charconv>
+#include <limits>
+#include <thread>
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
@@ -109,6 +112,20 @@ ResultsLock::~ResultsLock() {
   ::flock(fd_, LOCK_UN);
   ::close(fd_);
 }
+
+std::uint64_t integer_option(const po::variables_map& values, const std::string& name, std::uint64_t min,
+                             std::uint64_t max) {
+  const std::string text = values[name].as<std::string>();
+  std::uint64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size() || value < min || value > max)
+    throw UsageError(fmt::format("--{} {} is not allowed: expected an integer in [{}, {}]", name, text, min,
+                                 max == std::numeric_limits<std::uint64_t>::max() ? std::string("2^64 - 1")
+                                                                                   : std::to_string(max)));
+  return value;
+}
+
+std::string default_jobs() { return std::to_string(std::max(1u, std::thread::hardware_concurrency())); }
 
 void print_diagnostics(const Registry& registry) {
   for (const auto& d : registry.diagnostics()) fmt::print(stderr, "aippms: plugin {}\n", d.line());

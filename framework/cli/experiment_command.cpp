@@ -45,7 +45,7 @@ void draw_figures(const Experiment& experiment, const std::filesystem::path& out
 int experiment_command(const std::vector<std::string>& args) {
   po::options_description options("experiment options");
   options.add_options()("file", po::value<std::string>(), "the experiment file (TOML; see docs/experiments.md)")
-      ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
+      ("jobs", po::value<std::string>()->default_value(default_jobs()),
        "parallel trials (results do not depend on it)")
       ("out", po::value<std::string>(), "results folder (default: results/<file name>)")
       ("resume", "keep the finished trials already in the folder and run only the rest")
@@ -56,8 +56,7 @@ int experiment_command(const std::vector<std::string>& args) {
   po::variables_map values;
   if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]", options, positional, args, values)) return 0;
   if (!values.count("file")) throw UsageError("experiment needs a file (see experiments/*.toml)");
-  const int jobs = values["jobs"].as<int>();
-  if (jobs < 1) throw UsageError(fmt::format("--jobs {} is not allowed: expected an integer >= 1", jobs));
+  const int jobs = static_cast<int>(integer_option(values, "jobs", 1, 4096));
   if (values.count("resume") && values.count("fresh")) throw UsageError("--resume and --fresh exclude each other");
 
   const std::filesystem::path file = values["file"].as<std::string>();

@@ -1,5 +1,5 @@
 // `aippms run`: trials of one configuration, in parallel, with a summary on stdout.
-#include <charconv>
+#include <limits>
 #include <chrono>
 #include <ctime>
 #include <fmt/format.h>
@@ -17,20 +17,18 @@ int run_command(const std::vector<std::string>& args) {
   po::options_description options("run options");
   add_configuration_options(options);
   options.add_options()
-      ("trials", po::value<int>()->default_value(50), "number of trials")
+      ("trials", po::value<std::string>()->default_value("50"), "number of trials")
       ("seed", po::value<std::string>()->default_value("1"),
        "root seed, an integer in [0, 2^64); trial t uses a seed derived from (seed, t)")
-      ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
+      ("jobs", po::value<std::string>()->default_value(default_jobs()),
        "parallel trials (results do not depend on it)")
       ("out", po::value<std::string>(), "results folder (default: results/run-<time>)")
       ("fresh", "replace the results of an earlier run in --out (without it, an existing trials.jsonl is refused)");
   add_common_options(options);
   po::variables_map values;
   if (!parse("aippms run [options]", options, {}, args, values)) return 0;
-  const int trials = values["trials"].as<int>();
-  const int jobs = values["jobs"].as<int>();
-  if (trials < 1) throw UsageError(fmt::format("--trials {} is not allowed: expected an integer >= 1", trials));
-  if (jobs < 1) throw UsageError(fmt::format("--jobs {} is not allowed: expected an integer >= 1", jobs));
+  const int trials = static_cast<int>(integer_option(values, "trials", 1, std::numeric_limits<int>::max()));
+  const int jobs = static_cast<int>(integer_option(values, "jobs", 1, 4096));
 
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
@@ -55,12 +53,8 @@ int run_command(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out, ec);
   if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
 
-  // Parsed here, not by program_options, which would wrap "-1" around to 2^64 - 1 without a word.
-  const std::string seed_text = values["seed"].as<std::string>();
-  std::uint64_t seed = 0;
-  const auto [end, error] = std::from_chars(seed_text.data(), seed_text.data() + seed_text.size(), seed);
-  if (seed_text.empty() || error != std::errc() || end != seed_text.data() + seed_text.size())
-    throw UsageError(fmt::format("--seed {} is not allowed: expected an integer in [0, 2^64)", seed_text));
+  // Parsed by hand: program_options would wrap "-1" around to 2^64 - 1 without a word.
+  const std::uint64_t seed = integer_option(values, "seed", 0, std::numeric_limits<std::uint64_t>::max());
   const TrialJob first{&config, config.label(), "", seed, 1};
   const JobSource trial_jobs{static_cast<std::size_t>(trials), [&](std::size_t i) {
                                TrialJob job = first;

@@ -1,9 +1,12 @@
 #include "aippms/experiment.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -37,6 +40,17 @@ struct Reader {
     const toml::node* node = table.get(key);
     if (!node) fail(table.source(), fmt::format("{} needs '{}'", where, key));
     return *node;
+  }
+
+  // An integer in [lo, hi]: anything else (a float, a string, a value out of range) is refused with the
+  // key and the range, before a narrowing cast could wrap it (4294967297 trials would become 1).
+  std::int64_t integer(const toml::node& node, const char* key, std::int64_t lo, std::int64_t hi,
+                       const std::string& range) const {
+    const auto* i = node.as_integer();
+    if (!i) fail(node.source(), fmt::format("'{}' must be an integer in {}", key, range));
+    if (i->get() < lo || i->get() > hi)
+      fail(node.source(), fmt::format("'{}' = {} is not allowed: expected an integer in {}", key, i->get(), range));
+    return i->get();
   }
 
   std::string text(const toml::node& node, const char* key) const {
@@ -98,6 +112,62 @@ std::string Experiment::cell_text(const std::vector<std::size_t>& cell) const {
 
 namespace {
 
+// Trials per (cell, configuration): each is a job held in memory until the run ends, so a count that
+// fits in an int but not in memory (2^31 - 1) would end in std::bad_alloc rather than in a message.
+constexpr std::int64_t max_trials = 1000000;
+// ... and in all, over the grid's cells and the configurations.
+constexpr std::int64_t max_jobs = 10000000;
+// A TOML integer is a signed 64-bit number, so a seed from a file stops at 2^63 - 1 (--seed takes [0, 2^64)).
+const std::string seed_range = "[0, 9223372036854775807] (TOML integers are signed 64-bit)";
+
+std::string range_text(std::int64_t lo, std::int64_t hi) { return fmt::format("[{}, {}]", lo, hi); }
+
+// What a top-level key allows, for a number the TOML parser itself could not hold.
+std::string allowed_for(const std::string& key) {
+  if (key == "trials") return "; expected an integer in " + range_text(1, max_trials);
+  if (key == "seed") return "; expected an integer in " + seed_range;
+  return "";
+}
+
+// toml++ refuses a number past 64 bits ("'99999999999999999999' is not representable in 64 bits") with
+// the line but not the key: the key is read back from the line, so the message can name it and its range.
+std::optional<std::string> unrepresentable_number(const std::filesystem::path& path, const toml::parse_error& e) {
+  const std::string_view what = e.description();
+  const auto open = what.find('\'');
+  const auto close = open == std::string_view::npos ? open : what.find('\'', open + 1);
+  if (close == std::string_view::npos) return std::nullopt;
+  const std::string number(what.substr(open + 1, close - open - 1));
+  // A float past a double's range is "not representable" or, in some versions, "could not be interpreted".
+  double ignored = 0;
+  const bool float_overflow =
+      std::from_chars(number.data(), number.data() + number.size(), ignored).ec == std::errc::result_out_of_range;
+  if (what.find("is not representable in 64 bits") == std::string_view::npos && !float_overflow) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (std::uint32_t n = 0; n < e.source().begin.line && std::getline(in, line);) ++n;
+  // The key is the last word before the '=' that precedes the number (`seed = N`, `set = { budget = N }`).
+  std::string key;
+  const auto at = line.find(number);
+  if (const auto equals = line.rfind('=', at == std::string::npos ? std::string::npos : at);
+      equals != std::string::npos) {
+    const auto last = line.find_last_not_of(" \t", equals == 0 ? 0 : equals - 1);
+    if (last != std::string::npos && equals > 0) {
+      auto first = last + 1;
+      while (first > 0 && (std::isalnum(static_cast<unsigned char>(line[first - 1])) ||
+                           std::string_view("_-.\"'").find(line[first - 1]) != std::string_view::npos))
+        --first;
+      key = line.substr(first, last + 1 - first);
+      std::erase_if(key, [](char c) { return c == '"' || c == '\''; });
+    }
+  }
+  const bool is_float = number.find_first_of(".eE") != std::string::npos && number.rfind("0x", 0) != 0;
+  const std::string why = is_float ? "is beyond the range of a double (magnitudes from about 2.2e-308 to 1.8e308, or 0)"
+                                   : "does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
+                                     "9223372036854775807])";
+  return fmt::format("{}:{}: {}{} {}{}", path.string(), e.source().begin.line, key.empty() ? "" : "'" + key + "' = ",
+                     number, why, allowed_for(key));
+}
+
 // The TOML parser recurses once per level of nesting (inline arrays and tables, dotted header keys), so a
 // hostile file of thousands of levels would overflow its stack. Experiment files need a few levels: refuse
 // more than max_nesting, with the line, before parsing.
@@ -142,6 +212,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     root = toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
     if (!std::filesystem::exists(path)) throw UsageError(fmt::format("{}: no such file", path.string()));
+    if (const auto message = unrepresentable_number(path, e)) throw UsageError(*message);
     r.fail(e.source(), fmt::format("not valid TOML: {}", e.description()));
   }
   r.only_keys(root,
@@ -151,16 +222,10 @@ Experiment load_experiment(const std::filesystem::path& path) {
   x.file = path;
   x.name = root.get("name") ? r.text(*root.get("name"), "name") : path.stem().string();
   x.problem = r.text(r.need(root, "problem", "the experiment"), "problem");
-  if (const toml::node* trials = root.get("trials")) {
-    auto* i = trials->as_integer();
-    if (!i || i->get() < 1) r.fail(trials->source(), "'trials' must be an integer >= 1");
-    x.trials = static_cast<int>(i->get());
-  }
-  if (const toml::node* seed = root.get("seed")) {
-    auto* i = seed->as_integer();
-    if (!i || i->get() < 0) r.fail(seed->source(), "'seed' must be an integer >= 0");
-    x.seed = static_cast<std::uint64_t>(i->get());
-  }
+  if (const toml::node* trials = root.get("trials"))
+    x.trials = static_cast<int>(r.integer(*trials, "trials", 1, max_trials, range_text(1, max_trials)));
+  if (const toml::node* seed = root.get("seed"))
+    x.seed = static_cast<std::uint64_t>(r.integer(*seed, "seed", 0, std::numeric_limits<std::int64_t>::max(), seed_range));
   if (const toml::node* figures = root.get("figures")) {
     auto* b = figures->as_boolean();
     if (!b) r.fail(figures->source(), "'figures' must be true or false");
@@ -200,7 +265,13 @@ Experiment load_experiment(const std::filesystem::path& path) {
   const toml::array* list = configurations.as_array();
   if (!list || list->empty())
     r.fail(configurations.source(), "'configuration' must be one or more [[configuration]] tables");
-  const std::size_t cell_count = x.cells().size();
+  // Counted, not listed: a grid of many axes would not fit in memory as a list.
+  std::size_t cell_count = 1;
+  for (const auto& axis : x.grid) {
+    if (axis.values.size() > static_cast<std::size_t>(max_jobs) / cell_count)
+      r.fail(root.get("grid")->source(), fmt::format("the grid has more than {} cells; use fewer axes or values", max_jobs));
+    cell_count *= axis.values.size();
+  }
   std::set<std::string> names;
   for (const toml::node& node : *list) {
     const toml::table* table = node.as_table();
@@ -225,6 +296,13 @@ Experiment load_experiment(const std::filesystem::path& path) {
       }
     }
     x.configurations.push_back(std::move(c));
+  }
+  const auto jobs = static_cast<std::int64_t>(cell_count) * static_cast<std::int64_t>(x.configurations.size());
+  if (jobs > max_jobs / x.trials) {
+    const toml::node* trials = root.get("trials");
+    r.fail(trials ? trials->source() : root.source(),
+           fmt::format("{} trials x {} grid cells x {} configurations is more than {} trials in all; run fewer",
+                       x.trials, cell_count, x.configurations.size(), max_jobs));
   }
   return x;
 }

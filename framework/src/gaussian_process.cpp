@@ -13,6 +13,13 @@
 
 namespace aippms {
 
+namespace {
+// A length scale or signal variance past these makes its square (or its product with the 1e-12 pivot
+// floor) underflow or overflow; the gp plugin declares the same range for its parameters.
+constexpr double min_kernel_scale = 1e-150, max_kernel_scale = 1e150;
+constexpr double max_prior_mean = 1e150;
+}  // namespace
+
 void validate_kernel(const KernelSpec& kernel) {
   // Written as !(x > 0) so that NaN is rejected too.
   if (!(kernel.length_scale > 0.0) || !std::isfinite(kernel.length_scale)) {
@@ -22,6 +29,17 @@ void validate_kernel(const KernelSpec& kernel) {
   if (!(kernel.signal_variance > 0.0) || !std::isfinite(kernel.signal_variance)) {
     throw UsageError(
         fmt::format("GP kernel signal_variance must be a finite number > 0, got {}", kernel.signal_variance));
+  }
+  // The kernel divides by 2 l^2 (0 for l below ~1e-162: the variance at distance 0 becomes 0/0), and the
+  // pivots have a floor of 1e-12 s2: both must stay normal doubles.
+  if (kernel.length_scale < min_kernel_scale || kernel.length_scale > max_kernel_scale) {
+    throw UsageError(fmt::format("GP kernel length_scale = {} is not allowed: expected a number in [{}, {}] (its "
+                                 "square must neither underflow nor overflow)",
+                                 kernel.length_scale, min_kernel_scale, max_kernel_scale));
+  }
+  if (kernel.signal_variance < min_kernel_scale || kernel.signal_variance > max_kernel_scale) {
+    throw UsageError(fmt::format("GP kernel signal_variance = {} is not allowed: expected a number in [{}, {}]",
+                                 kernel.signal_variance, min_kernel_scale, max_kernel_scale));
   }
   if (kernel.kind != KernelKind::squared_exponential && kernel.kind != KernelKind::matern52) {
     throw UsageError("GP kernel kind must be squared_exponential or matern52");
@@ -48,6 +66,29 @@ GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec k
   if (!points_.allFinite()) throw UsageError("GP prior query points must be finite");
   if (!std::isfinite(prior_mean_)) {
     throw UsageError(fmt::format("GP prior mean must be finite, got {}", prior_mean_));
+  }
+  // Readings are compared with the mean through squares and divided by pivots down to 1e-6: a mean past
+  // 1e150 makes them inf, and every trial would fail on its first sampled reading.
+  if (std::abs(prior_mean_) > max_prior_mean) {
+    throw UsageError(fmt::format("GP prior mean = {} is not allowed: expected a number in [{}, {}] (the squares of "
+                                 "readings' deviations from it must not overflow)",
+                                 prior_mean_, -max_prior_mean, max_prior_mean));
+  }
+  // The kernel must be a number between any two points. Past some distance the Matern's (r/l)^2
+  // overflows (inf * 0 = NaN), and the squared distance itself may; both grow with r, so the corners of
+  // the points' bounding box decide.
+  const Eigen::RowVector2d span = points_.colwise().maxCoeff() - points_.colwise().minCoeff();
+  const double span_sq = span[0] * span[0] + span[1] * span[1];
+  if (!std::isfinite(span_sq)) {
+    throw UsageError(fmt::format("GP prior query points span {} x {}: too far apart for their squared distance to "
+                                 "be a number", span[0], span[1]));
+  }
+  if (!std::isfinite(kernel_value(kernel_, 0.0, 0.0, span[0], span[1]))) {
+    throw UsageError(fmt::format("GP kernel length_scale = {} is too small for query points {:.3g} apart: the {} "
+                                 "kernel is not a number there; expected a length scale >= {:.3g}",
+                                 kernel_.length_scale, std::sqrt(span_sq),
+                                 kernel_.kind == KernelKind::matern52 ? "matern52" : "squared exponential",
+                                 std::max(min_kernel_scale, std::sqrt(5.0 * span_sq) / max_kernel_scale)));
   }
   const Eigen::Index n = points_.rows();
   if (n > max_stored_points) return;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
+#include <vector>
 
 #include <algorithm>
 #include <cstdlib>
@@ -139,6 +140,68 @@ std::optional<std::string> truncated_elf(const std::filesystem::path& file) {
   return std::nullopt;
 }
 
+// What keeps an ELF shared object from being an aippms plugin, read from its dynamic symbol table
+// without loading it, or nullopt. dlopen runs a library's constructors before we could ask it for
+// anything, and some libraries end the process there: a sanitizer runtime aborts when it is not the
+// first library loaded. So a file is loaded only if it defines both plugin symbols (plugin.hpp's
+// AIPPMS_PLUGIN). Anything that is not a 64-bit little-endian ELF is left to dlopen's own error, which
+// refuses it without running its code; the headers were bounds-checked by truncated_elf.
+std::optional<std::string> not_a_plugin(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  Elf64_Ehdr header{};
+  if (!in.read(reinterpret_cast<char*>(&header), sizeof header)) return std::nullopt;
+  if (std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0 || header.e_ident[EI_CLASS] != ELFCLASS64 ||
+      header.e_ident[EI_DATA] != ELFDATA2LSB)
+    return std::nullopt;
+  std::error_code ec;
+  const std::uint64_t size = std::filesystem::file_size(file, ec);
+  if (ec) return std::nullopt;
+  const std::string refused = "not an aippms plugin: a shared object without the aippms plugin factory";
+  auto past_end = [size](std::uint64_t offset, std::uint64_t length) { return offset > size || length > size - offset; };
+  auto read_at = [&](std::uint64_t offset, std::uint64_t length, void* out) {
+    if (past_end(offset, length)) return false;
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(offset));
+    return static_cast<bool>(in.read(static_cast<char*>(out), static_cast<std::streamsize>(length)));
+  };
+  if (header.e_shoff == 0 || header.e_shentsize != sizeof(Elf64_Shdr))
+    return refused + " (it has no section headers to find its dynamic symbols in); not loaded";
+  std::uint64_t count = header.e_shnum;
+  if (count == 0) {  // extended numbering: the count is in section 0
+    Elf64_Shdr first{};
+    if (!read_at(header.e_shoff, sizeof first, &first)) return "truncated: its section headers are cut short";
+    count = first.sh_size;
+  }
+  if (count > size / sizeof(Elf64_Shdr)) return "truncated: its section headers lie past the end of the file";
+  std::vector<Elf64_Shdr> sections(count);
+  if (!read_at(header.e_shoff, count * sizeof(Elf64_Shdr), sections.data()))
+    return "truncated: its section headers are cut short";
+  bool has_factory = false, has_tag = false;
+  for (const Elf64_Shdr& table : sections) {
+    if (table.sh_type != SHT_DYNSYM || table.sh_link >= count) continue;
+    const Elf64_Shdr& names = sections[table.sh_link];
+    // Checked before allocating: a hostile size must not become a huge allocation.
+    if (past_end(table.sh_offset, table.sh_size) || past_end(names.sh_offset, names.sh_size))
+      return "truncated: its dynamic symbol table lies past the end of the file";
+    std::vector<Elf64_Sym> symbols(table.sh_size / sizeof(Elf64_Sym));
+    std::string strings(names.sh_size, '\0');
+    if (!read_at(table.sh_offset, symbols.size() * sizeof(Elf64_Sym), symbols.data()) ||
+        !read_at(names.sh_offset, names.sh_size, strings.data()))
+      return "truncated: its dynamic symbol table lies past the end of the file";
+    for (const Elf64_Sym& symbol : symbols) {
+      if (symbol.st_shndx == SHN_UNDEF || symbol.st_name >= strings.size()) continue;
+      const char* name = strings.c_str() + symbol.st_name;  // strings ends in a NUL of its own
+      has_factory |= std::strcmp(name, "aippms_plugin") == 0;
+      has_tag |= std::strcmp(name, "aippms_abi_tag") == 0;
+    }
+  }
+  if (has_factory && has_tag) return std::nullopt;
+  return refused + fmt::format(" (its dynamic symbols lack {}; AIPPMS_PLUGIN missing); not loaded",
+                               !has_factory && !has_tag ? "aippms_plugin and aippms_abi_tag"
+                               : has_factory           ? "aippms_abi_tag"
+                                                       : "aippms_plugin");
+}
+
 }  // namespace
 
 void Registry::load_file(const std::filesystem::path& file) {
@@ -148,6 +211,10 @@ void Registry::load_file(const std::filesystem::path& file) {
     return;
   }
   if (const auto problem = truncated_elf(file)) {
+    diagnose(*problem);
+    return;
+  }
+  if (const auto problem = not_a_plugin(file)) {
     diagnose(*problem);
     return;
   }

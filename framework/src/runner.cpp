@@ -63,13 +63,12 @@ RunOutcome run_jobs(const JobSource& jobs, const RunOptions& options) {
   };
   const std::size_t wanted = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, options.jobs)),
                                                    std::max<std::size_t>(1, jobs.count));
-  std::vector<std::thread> pool;
-  pool.reserve(wanted - 1);
+  std::vector<std::jthread> pool;  // joined on every path, an exception's included
   for (std::size_t t = 1; t < wanted; ++t) {
     try {
       pool.emplace_back(worker);
-    } catch (const std::system_error& e) {
-      // Out of threads or address space: run with the threads there are rather than abort.
+    } catch (const std::exception& e) {
+      // std::system_error from pthread_create, or bad_alloc for the thread's state under a memory limit.
       outcome.thread_note = fmt::format("could create only {} of {} threads ({}); running with {}", t, wanted,
                                         e.what(), t);
       break;

@@ -168,16 +168,20 @@ class GpBeliefModel final : public aippms::BeliefModel {
   mutable std::shared_ptr<const GaussianProcessPrior> cached_prior_;
 };
 
-aippms::ParamSpec problem_or_number(std::string name, std::string help, bool positive) {
+aippms::ParamSpec problem_or_number(std::string name, std::string help, double min, double max) {
   aippms::ParamSpec spec = aippms::ParamSpec::text(std::move(name), use_problem, std::move(help));
   spec.words = {use_problem};
   spec.words_or_integer = false;  // any real number, not only integers
-  if (positive) {
-    spec.min = 0.0;
-    spec.min_exclusive = true;
-  }
+  spec.min = min;
+  spec.max = max;
   return spec;
 }
+
+// The ranges the core's GP prior accepts (gaussian_process.cpp), declared here so that a value outside
+// them is refused with the parameter's name before any trial, rather than by every trial's prior: a
+// length scale whose square underflows makes the kernel 0/0, a mean past 1e150 makes readings' squared
+// deviations overflow.
+constexpr double min_length_scale = 1e-150, max_length_scale = 1e150, max_prior_mean = 1e150;
 
 aippms::PluginDescriptor describe() {
   aippms::PluginDescriptor d;
@@ -187,9 +191,10 @@ aippms::PluginDescriptor describe() {
   d.parameters = {
       aippms::ParamSpec::choice("kernel", use_problem, {use_problem, "squared_exponential", "matern52"},
                                 "GP kernel; problem = the kernel the problem suggests"),
-      problem_or_number("length_scale", "kernel length scale on location coordinates (> 0); problem = the problem's",
-                        true),
-      problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", false),
+      problem_or_number("length_scale", "kernel length scale on location coordinates; problem = the problem's",
+                        min_length_scale, max_length_scale),
+      problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", -max_prior_mean,
+                        max_prior_mean),
   };
   d.field_belief = true;
   d.requirements.field_problem = true;

@@ -369,13 +369,17 @@ aippms::PluginDescriptor describe() {
                       "sense_wide reads the average over the nodes within this distance of the vehicle's node")
           .at_least(0.0),
       ParamSpec::real("sigma_wide", 0.1, "standard deviation of sense_wide's Gaussian noise").at_least(0.0),
+      // The GP prior's range (gaussian_process.cpp): the length scale and the variance field_sigma^2 must
+      // have squares that neither underflow nor overflow.
       ParamSpec::real("length_scale", 2.0,
                       "squared exponential length scale of the hidden field, the reference GP and the suggested GP prior")
-          .above(0.0),
+          .at_least(1e-150)
+          .at_most(1e150),
       ParamSpec::real("field_sigma", 0.25,
                       "standard deviation of the GP draw (mean 0.5) the hidden field is made from, before clipping to "
                       "[0, 1]")
-          .above(0.0),
+          .at_least(1e-74)
+          .at_most(1e74),
       ParamSpec::integer("levels", 11, "the field's levels: 0, 1/(levels-1), ..., 1 (the drawn field is rounded to them)")
           .at_least(2)
           .at_most(1001),

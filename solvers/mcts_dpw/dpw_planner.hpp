@@ -110,8 +110,8 @@ inline Settings settings_from(const ParamValues& values) {
       s.rollout_depth = static_cast<int>(h);
     } catch (const std::exception&) {
       throw UsageError(fmt::format("{}: parameter 'rollout_depth' = '{}' is not allowed: expected remaining or an "
-                                   "integer >= 0",
-                                   solver_name, rollout_depth));
+                                   "integer in [0, {}]",
+                                   solver_name, rollout_depth, std::numeric_limits<int>::max()));
     }
   }
   s.max_time_ms = values.real("max_time_ms");

@@ -1,7 +1,9 @@
 // The CLI's list and describe, and its handling of bad input, as a user sees them.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <sstream>
+#include <unistd.h>
 
 #include "support/command.hpp"
 
@@ -31,6 +33,48 @@ TEST(CliList, BadPluginFilesGiveOneLineEachAndTheGoodOnesStillList) {
   for (const char* file : {"README.txt", "libaippms_broken.so", "libfixture_no_factory.so",
                            "libaippms_fixture_other_abi.so", "libaippms_fixture_good_copy.so"})
     EXPECT_NE(r.err.find(std::string("/mixed/") + file + ": "), std::string::npos) << file << "\n" << r.err;
+}
+
+// A shared object whose code ends the process when loaded (a sanitizer runtime aborts inside dlopen when
+// it is not the first library) is refused from its symbols: one line, and the real plugins still list.
+TEST(CliList, ASharedObjectThatAbortsWhenLoadedIsOneLineAndNeverLoaded) {
+  const auto r = run_cli("list --plugin-path " + fixtures + "/foreign");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("rollout  random "), std::string::npos) << r.out;
+  EXPECT_EQ(line_count(r.err), 2) << r.err;
+  EXPECT_NE(r.err.find("/foreign/libfixture_aborting.so: not an aippms plugin"), std::string::npos) << r.err;
+}
+
+std::vector<std::filesystem::path> sanitizer_runtimes() {
+  std::vector<std::filesystem::path> found;
+  std::error_code ec;
+  for (const char* lib : {"/usr/lib/x86_64-linux-gnu/libasan.so.8", "/usr/lib/x86_64-linux-gnu/libtsan.so.2",
+                          "/usr/lib/x86_64-linux-gnu/libubsan.so.1"})
+    if (std::filesystem::is_regular_file(lib, ec)) found.emplace_back(lib);
+  for (const auto& llvm : std::filesystem::directory_iterator("/usr/lib", ec)) {
+    if (llvm.path().filename().string().rfind("llvm-", 0) != 0) continue;
+    for (const auto& version : std::filesystem::directory_iterator(llvm.path() / "lib/clang", ec)) {
+      const auto lib = version.path() / "lib/linux/libclang_rt.asan-x86_64.so";
+      if (std::filesystem::is_regular_file(lib, ec)) found.push_back(lib);
+    }
+  }
+  return found;
+}
+
+TEST(CliList, ACopyOfASanitizerRuntimeIsOneLineAndTheRealPluginsStillList) {
+  const auto runtimes = sanitizer_runtimes();
+  if (runtimes.empty()) GTEST_SKIP() << "no sanitizer runtime on this machine";
+  const auto dir = std::filesystem::temp_directory_path() / ("aippms_sanitizer_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (const auto& lib : runtimes) std::filesystem::copy_file(lib, dir / lib.filename());
+  const auto r = run_cli("list --plugin-path " + dir.string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("problem  rover "), std::string::npos) << r.out;
+  EXPECT_EQ(line_count(r.err), static_cast<int>(runtimes.size())) << r.err;
+  for (const auto& lib : runtimes)
+    EXPECT_NE(r.err.find(lib.filename().string() + ": not an aippms plugin"), std::string::npos) << r.err;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(CliList, EnvironmentPathIsSearchedToo) {

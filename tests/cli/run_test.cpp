@@ -135,6 +135,12 @@ TEST(CliRun, ImpossibleParametersAndBadFlagsAreOneLineWithExitCode2) {
       {"--trials 0", "--trials 0 is not allowed"},
       {"--jobs 0", "--jobs 0 is not allowed"},
       {"--trials abc", "--trials"},
+      // Past int: refused with the range, never wrapped (4294967297 would be 1) or allocated (bad_alloc).
+      {"--trials 4294967297", "--trials 4294967297 is not allowed: expected an integer in [1, 2147483647]"},
+      {"--trials 2147483648", "--trials 2147483648 is not allowed: expected an integer in [1, 2147483647]"},
+      {"--trials -1", "--trials -1 is not allowed"},
+      {"--jobs 99999", "--jobs 99999 is not allowed: expected an integer in [1, 4096]"},
+      {"--set rollout_depth=3000000000", "expected remaining or an integer in [0, 2147483647]"},
       {"--frobnicate", "frobnicate"},
   };
   for (const auto& [args, message] : cases) {

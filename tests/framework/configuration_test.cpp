@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "aippms/error.hpp"
+#include "support/command.hpp"
 
 namespace aippms {
 namespace {
@@ -62,9 +63,9 @@ TEST(Configuration, BadSettingsAreOneLineErrorsNamingComponentAndKey) {
             "--set: unknown parameter 'nosuch': no selected component (fixture_problem, fixture_belief, "
             "fixture_solver, fixture_rollout, run) declares it");
   EXPECT_EQ(error_of({"horizon=many"}),
-            "fixture_problem: parameter 'horizon' = 'many' is not allowed: expected an integer in [1, inf)");
+            "fixture_problem: parameter 'horizon' = 'many' is not allowed: expected an integer in [1, 2147483647]");
   EXPECT_EQ(error_of({"horizon=0"}),
-            "fixture_problem: parameter 'horizon' = '0' is not allowed: expected an integer in [1, inf)");
+            "fixture_problem: parameter 'horizon' = '0' is not allowed: expected an integer in [1, 2147483647]");
   EXPECT_EQ(error_of({"fixture_rollout.count=11"}),
             "fixture_rollout: parameter 'count' = '11' is not allowed: expected an integer in [1, 10]");
   EXPECT_EQ(error_of({"fixture_belief.horizon=2"}),
@@ -131,6 +132,41 @@ TEST(Configuration, RunSettingsByKeyOrRole) {
   EXPECT_EQ(resolve({}).run.max_steps_origin, "default");
   EXPECT_NE(error_of({"run.max_steps=0"}).find("max_steps"), std::string::npos);
   EXPECT_NE(error_of({"planner_model=cheat"}).find("planner_model"), std::string::npos);
+}
+
+// The fixture problem keeps `horizon` in an int: 4294967297 would wrap to 1 there, and run.max_steps the
+// same in the simulator. Each out-of-range value is its own one-line error naming the component and key.
+TEST(Configuration, IntegerSettingsPastTheirTypeAreRefused) {
+  const std::string limit = "(an integer parameter without a declared bound is limited to 32 bits)";
+  EXPECT_EQ(error_of({"horizon=4294967297"}),
+            "fixture_problem: parameter 'horizon' = '4294967297' is not allowed: expected an integer in [1, "
+            "2147483647] " + limit);
+  EXPECT_EQ(error_of({"iterations=99999999999999999999"}),
+            "fixture_solver: parameter 'iterations' = '99999999999999999999' is not allowed: expected an integer in "
+            "[1, 2147483647] " + limit);
+  EXPECT_EQ(error_of({"run.max_steps=2147483648"}),
+            "run: parameter 'max_steps' = '2147483648' is not allowed: expected an integer in [1, 2147483647] " + limit);
+  EXPECT_EQ(resolve({"run.max_steps=2147483647"}).run.max_steps, 2147483647);
+  EXPECT_EQ(error_of({"horizon=1e3"}),
+            "fixture_problem: parameter 'horizon' = '1e3' is not allowed: expected an integer in [1, 2147483647], written in "
+            "digits (no decimal point, exponent, nan or inf)");
+  EXPECT_EQ(error_of({"fixture_problem.scale=inf"}),
+            "fixture_problem: parameter 'scale' = 'inf' is not allowed: expected a finite number in (0, inf)");
+  EXPECT_EQ(error_of({"fixture_belief.scale=nan"}),
+            "fixture_belief: parameter 'scale' = 'nan' is not allowed: expected a finite number in (0, inf)");
+}
+
+// The same through the CLI: one line on stderr and exit code 2.
+TEST(Configuration, OutOfRangeSettingsOnTheCommandLineAreOneLineAndExitCode2) {
+  for (const char* args : {"--set iterations=99999999999999999999", "--set iterations=4294967297",
+                           "--set size=1e3", "--set depth=2147483648", "--set exploration=nan",
+                           "--set exploration=inf", "--set budget=1e999", "--max-steps 4294967297"}) {
+    const auto r = test::run_cli(std::string("run --trials 1 --jobs 1 ") + args + " --out " +
+                                 (std::filesystem::temp_directory_path() / "aippms_refused_setting").string());
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_EQ(test::line_count(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("is not allowed"), std::string::npos) << args << ": " << r.err;
+  }
 }
 
 }  // namespace

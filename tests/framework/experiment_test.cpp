@@ -80,7 +80,7 @@ TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
             "score, set, grid, configuration)");
   EXPECT_EQ(error_of("figures = \"no\"\n" + valid), "1: 'figures' must be true or false");
   EXPECT_EQ(error_of("trials = \"many\"\nproblem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
-            "1: 'trials' must be an integer >= 1");
+            "1: 'trials' must be an integer in [1, 1000000]");
   EXPECT_EQ(error_of("problem = 4\n"), "1: 'problem' must be a string");
   EXPECT_EQ(error_of("problem = \"rover\"\n[[grid]]\nkey = \"budget\"\nvalues = []\n[[configuration]]\nname=\"A\"\n"
                      "belief=\"gp\"\nsolver=\"raster\"\n"),
@@ -106,6 +106,52 @@ TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
   EXPECT_NE(error_of("problem = \"isrs\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n")
                 .find("cannot run on problem 'isrs'"),
             std::string::npos);
+}
+
+// Integers are range-checked before any narrowing cast: 4294967297 trials would wrap to 1, 2147483648 to a
+// negative count that runs nothing.
+TEST(ExperimentFile, IntegersOutOfRangeAreRefusedWithTheKeyAndTheRange) {
+  const std::string body = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n";
+  for (const char* trials : {"4294967297", "2147483648", "1000001", "0", "-3", "-9223372036854775808"})
+    EXPECT_EQ(error_of(std::string("trials = ") + trials + "\n" + body),
+              std::string("1: 'trials' = ") + trials + " is not allowed: expected an integer in [1, 1000000]")
+        << trials;
+  EXPECT_EQ(error_of("trials = 2.5\n" + body), "1: 'trials' must be an integer in [1, 1000000]");
+  EXPECT_EQ(error_of("seed = -1\n" + body),
+            "1: 'seed' = -1 is not allowed: expected an integer in [0, 9223372036854775807] (TOML integers are "
+            "signed 64-bit)");
+  EXPECT_EQ(load_experiment(write_file("aippms_big_seed.toml", "seed = 9223372036854775807\n" + body)).seed,
+            9223372036854775807u);
+  // Past 64 bits the TOML parser itself refuses the number; the message still names the key and its range.
+  EXPECT_EQ(error_of("seed = 18446744073709551615\n" + body),
+            "1: 'seed' = 18446744073709551615 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
+            "9223372036854775807]); expected an integer in [0, 9223372036854775807] (TOML integers are signed 64-bit)");
+  EXPECT_EQ(error_of("trials = 99999999999999999999\n" + body),
+            "1: 'trials' = 99999999999999999999 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
+            "9223372036854775807]); expected an integer in [1, 1000000]");
+  EXPECT_EQ(error_of(body + "set = { budget = 1e999 }\n"),
+            "6: 'budget' = 1e999 is beyond the range of a double (magnitudes from about 2.2e-308 to 1.8e308, or 0)");
+  EXPECT_EQ(error_of(body + "[[grid]]\nkey = \"size\"\nvalues = [5,\n  99999999999999999999]\n"),
+            "9: 99999999999999999999 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
+            "9223372036854775807])");
+  // Grid values and settings for integer parameters: the parameter's own range, or int's without one.
+  EXPECT_EQ(error_of(body + "[[grid]]\nkey = \"size\"\nvalues = [5, 4294967297]\n"),
+            "6: rover: parameter 'size' = '4294967297' is not allowed: expected an integer in [2, 1000]");
+  const std::string dpw = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"mcts_dpw\"\n";
+  EXPECT_EQ(error_of(dpw + "set = { iterations = 4294967297 }\n"),
+            "6: mcts_dpw: parameter 'iterations' = '4294967297' is not allowed: expected an integer in [1, 2147483647] (an "
+            "integer parameter without a declared bound is limited to 32 bits)");
+  EXPECT_EQ(error_of(body + "set = { max_steps = 2147483648 }\n"),
+            "6: run: parameter 'max_steps' = '2147483648' is not allowed: expected an integer in [1, 2147483647] (an "
+            "integer parameter without a declared bound is limited to 32 bits)");
+  EXPECT_EQ(error_of(body + "set = { budget = inf }\n"),
+            "6: rover: parameter 'budget' = 'inf' is not allowed: expected a finite number in (0, inf)");
+  EXPECT_EQ(error_of(body + "set = { sigma_s = nan }\n").substr(0, 50), "6: rover: parameter 'sigma_s' = 'nan' is not allow");
+  // Every (cell, configuration, trial) is a job held in memory: too many in all is refused up front.
+  EXPECT_EQ(error_of("trials = 1000000\nproblem = \"rover\"\n[[grid]]\nkey = \"budget\"\nvalues = "
+                     "[20, 30, 40, 50, 60, 70, 80, 90, 100, 110, 120]\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\n"
+                     "solver=\"raster\"\n"),
+            "1: 1000000 trials x 11 grid cells x 1 configurations is more than 10000000 trials in all; run fewer");
 }
 
 // Hostile nesting would overflow the TOML parser's stack: refused with the line before parsing.

@@ -282,6 +282,69 @@ TEST(GaussianProcess, SameSeedSameSample) {
   EXPECT_EQ(a, b);
 }
 
+std::string prior_error(Eigen::MatrixX2d points, KernelSpec kernel, double prior_mean) {
+  try {
+    GaussianProcessPrior prior(std::move(points), kernel, prior_mean);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Kernels and means that would make every sampled reading NaN or inf are refused when the prior is made,
+// naming the field and what is allowed.
+TEST(GaussianProcess, RefusesPriorsWhoseArithmeticWouldBreak) {
+  KernelSpec kernel;
+  // 2 l^2 underflows to 0 below ~1e-162: the variance at distance 0 would be 0/0.
+  kernel.length_scale = 1e-300;
+  EXPECT_EQ(prior_error(grid_points(3), kernel, 0.0),
+            "GP kernel length_scale = 1e-300 is not allowed: expected a number in [1e-150, 1e+150] (its square must "
+            "neither underflow nor overflow)");
+  kernel.length_scale = 1e300;
+  EXPECT_NE(prior_error(grid_points(3), kernel, 0.0), "");
+  kernel.length_scale = 1.0;
+  kernel.signal_variance = 1e-200;
+  EXPECT_EQ(prior_error(grid_points(3), kernel, 0.0),
+            "GP kernel signal_variance = 1e-200 is not allowed: expected a number in [1e-150, 1e+150]");
+  kernel.signal_variance = 1.0;
+  EXPECT_EQ(prior_error(grid_points(3), kernel, 1e300),
+            "GP prior mean = 1e+300 is not allowed: expected a number in [-1e+150, 1e+150] (the squares of readings' "
+            "deviations from it must not overflow)");
+  EXPECT_EQ(prior_error(grid_points(3), kernel, -1e150), "");
+  // Matern 5/2 squares sqrt5 r / l: for points 1e6 apart and l = 1e-149 that is inf, and inf * 0 = NaN.
+  Eigen::MatrixX2d far(2, 2);
+  far << 0.0, 0.0, 1e6, 0.0;
+  kernel.kind = KernelKind::matern52;
+  kernel.length_scale = 1e-149;
+  EXPECT_EQ(prior_error(far, kernel, 0.0),
+            "GP kernel length_scale = 1e-149 is too small for query points 1e+06 apart: the matern52 kernel is not a "
+            "number there; expected a length scale >= 2.24e-144");
+  kernel.length_scale = 2.24e-144;
+  EXPECT_EQ(prior_error(far, kernel, 0.0), "");
+  far(1, 0) = 1e200;  // finite points whose squared distance is not
+  EXPECT_EQ(prior_error(far, KernelSpec{}, 0.0),
+            "GP prior query points span 1e+200 x 0: too far apart for their squared distance to be a number");
+  // At the edges of the ranges the kernel and the posterior stay numbers.
+  kernel.kind = KernelKind::squared_exponential;
+  for (const double l : {1e-150, 1e150})
+    for (const double mean : {0.0, 1e150, -1e150}) {
+      kernel.length_scale = l;
+      GaussianProcessPosterior posterior(std::make_shared<const GaussianProcessPrior>(grid_points(3), kernel, mean));
+      posterior.condition(4, 0.5, 1e-9);
+      posterior.condition(5, 0.25, 1e-9);
+      EXPECT_TRUE(posterior.means().allFinite()) << l << " " << mean;
+      EXPECT_TRUE(posterior.variances().allFinite()) << l << " " << mean;
+    }
+  // A length scale of 1e-150 makes the points independent: each exact reading holds where it was taken.
+  kernel.length_scale = 1e-150;
+  GaussianProcessPosterior independent(std::make_shared<const GaussianProcessPrior>(grid_points(3), kernel, 0.0));
+  independent.condition(4, 0.5, 1e-9);
+  independent.condition(5, 0.25, 1e-9);
+  EXPECT_NEAR(independent.mean(4), 0.5, 1e-6);
+  EXPECT_NEAR(independent.mean(5), 0.25, 1e-6);
+  EXPECT_DOUBLE_EQ(independent.mean(0), 0.0);
+}
+
 TEST(GaussianProcess, RejectsInvalidInput) {
   KernelSpec bad;
   bad.length_scale = 0.0;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "aippms/error.hpp"
 
 namespace aippms {
@@ -20,13 +22,15 @@ TEST(Parameters, ParsesEachTypeAndChecksRanges) {
   const auto count = ParamSpec::integer("count", 3, "").at_least(1).at_most(10);
   EXPECT_EQ(std::get<std::int64_t>(count.parse("c", "10")), 10);
   EXPECT_EQ(error_of(count, "11"), "comp: parameter 'count' = '11' is not allowed: expected an integer in [1, 10]");
-  EXPECT_EQ(error_of(count, "2.5"), "comp: parameter 'count' = '2.5' is not allowed: expected an integer in [1, 10]");
+  EXPECT_EQ(error_of(count, "2.5"), "comp: parameter 'count' = '2.5' is not allowed: expected an integer in [1, 10], "
+                                    "written in digits (no decimal point, exponent, nan or inf)");
   EXPECT_EQ(error_of(count, ""), "comp: parameter 'count' = '' is not allowed: expected an integer in [1, 10]");
 
   const auto scale = ParamSpec::real("scale", 1.0, "").above(0.0);
   EXPECT_DOUBLE_EQ(std::get<double>(scale.parse("c", "1e-3")), 1e-3);
   EXPECT_EQ(error_of(scale, "0"), "comp: parameter 'scale' = '0' is not allowed: expected a number in (0, inf)");
-  EXPECT_EQ(error_of(scale, "nan"), "comp: parameter 'scale' = 'nan' is not allowed: expected a number in (0, inf)");
+  EXPECT_EQ(error_of(scale, "nan"),
+            "comp: parameter 'scale' = 'nan' is not allowed: expected a finite number in (0, inf)");
   EXPECT_NE(error_of(scale, "abc"), "");
 
   const auto flag = ParamSpec::boolean("flag", false, "");
@@ -56,6 +60,76 @@ TEST(Parameters, CheckAcceptsTypedValuesFromFiles) {
   const auto size = ParamSpec::integer("size", 10, "").at_least(2);
   EXPECT_EQ(std::get<std::int64_t>(size.check("c", 4.0)), 4);
   EXPECT_THROW(size.check("c", 4.5), UsageError);
+}
+
+// Plugins keep integer parameters in an int: a value past int's range would wrap there (4294967297 -> 1).
+TEST(Parameters, AnIntegerWithoutADeclaredBoundStaysWithinInt) {
+  const auto depth = ParamSpec::integer("depth", 5, "").at_least(1);
+  EXPECT_EQ(std::get<std::int64_t>(depth.parse("c", "2147483647")), 2147483647);
+  const std::string limit = "is not allowed: expected an integer in [1, 2147483647] (an integer parameter without a "
+                            "declared bound is limited to 32 bits)";
+  for (const char* text : {"2147483648", "4294967297", "9223372036854775807", "99999999999999999999"})
+    EXPECT_EQ(error_of(depth, text), std::string("comp: parameter 'depth' = '") + text + "' " + limit) << text;
+  EXPECT_THROW(depth.check("c", std::int64_t{4294967297}), UsageError);
+  EXPECT_THROW(depth.check("c", 4294967297.0), UsageError);
+  EXPECT_EQ(error_of(depth, "-99999999999999999999"),
+            "comp: parameter 'depth' = '-99999999999999999999' is not allowed: expected an integer in [1, 2147483647]");
+
+  const auto offset = ParamSpec::integer("offset", 0, "");
+  EXPECT_EQ(std::get<std::int64_t>(offset.parse("c", "-2147483648")), -2147483648);
+  EXPECT_EQ(error_of(offset, "-2147483649"),
+            "comp: parameter 'offset' = '-2147483649' is not allowed: expected an integer in [-2147483648, "
+            "2147483647] (an integer parameter without a declared bound is limited to 32 bits)");
+  // A declared bound is the plugin's word: it may be wider than int, and its message is the declared range.
+  const auto wide = ParamSpec::integer("count", 1, "").at_least(0).at_most(1e12);
+  EXPECT_EQ(std::get<std::int64_t>(wide.parse("c", "4294967297")), 4294967297);
+  const auto size = ParamSpec::integer("size", 10, "").at_least(2).at_most(1000);
+  EXPECT_EQ(error_of(size, "99999999999999999999"),
+            "comp: parameter 'size' = '99999999999999999999' is not allowed: expected an integer in [2, 1000]");
+}
+
+TEST(Parameters, AnIntegerIsWrittenInDigits) {
+  const auto size = ParamSpec::integer("size", 10, "").at_least(2).at_most(1000);
+  for (const char* text : {"1e3", "10.0", "inf", "nan"})
+    EXPECT_EQ(error_of(size, text), std::string("comp: parameter 'size' = '") + text +
+                                        "' is not allowed: expected an integer in [2, 1000], written in digits (no "
+                                        "decimal point, exponent, nan or inf)")
+        << text;
+  EXPECT_EQ(error_of(size, "ten"), "comp: parameter 'size' = 'ten' is not allowed: expected an integer in [2, 1000]");
+}
+
+TEST(Parameters, ANumberMustBeFinite) {
+  const auto weight = ParamSpec::real("weight", 1.0, "");
+  for (const char* text : {"nan", "inf", "-inf", "infinity"})
+    EXPECT_EQ(error_of(weight, text),
+              std::string("comp: parameter 'weight' = '") + text + "' is not allowed: expected a finite number")
+        << text;
+  EXPECT_THROW(weight.check("c", std::numeric_limits<double>::infinity()), UsageError);
+  for (const char* text : {"1e999", "-1e999", "1e-999"})
+    EXPECT_EQ(error_of(weight, text), std::string("comp: parameter 'weight' = '") + text +
+                                          "' is not allowed: it is beyond the range of a double (magnitudes from "
+                                          "about 2.2e-308 to 1.8e308, or 0); expected a number")
+        << text;
+  auto scale = ParamSpec::text("length_scale", "problem", "");
+  scale.words = {"problem"};
+  scale.words_or_integer = false;
+  scale.min = 0.0;
+  scale.min_exclusive = true;
+  EXPECT_EQ(error_of(scale, "inf"),
+            "comp: parameter 'length_scale' = 'inf' is not allowed: expected problem or a finite number in (0, inf)");
+  EXPECT_EQ(std::get<std::string>(scale.parse("c", "1e-3")), "1e-3");
+}
+
+// A word-or-integer text is read by the plugin as an integer: "1e3" must not reach it as "1".
+TEST(Parameters, AWordOrIntegerTextIsHandedOnInDigits) {
+  auto depth = ParamSpec::text("rollout_depth", "remaining", "").at_least(0);
+  depth.words = {"remaining"};
+  EXPECT_EQ(std::get<std::string>(depth.parse("c", "1e3")), "1000");
+  EXPECT_EQ(std::get<std::string>(depth.parse("c", "5.0")), "5");
+  EXPECT_EQ(std::get<std::string>(depth.check("c", 7.0)), "7");
+  EXPECT_EQ(std::get<std::string>(depth.parse("c", "9007199254740993")), "9007199254740993");  // digits as given
+  EXPECT_NE(error_of(depth, "1e20"), "");
+  EXPECT_NE(error_of(depth, "inf"), "");
 }
 
 TEST(Parameters, ValuesStartAtDefaults) {

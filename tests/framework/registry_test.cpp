@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <cstring>
+#include <elf.h>
 #include <fstream>
 #include <iterator>
 #include <unistd.h>
@@ -82,6 +85,46 @@ TEST(Registry, ATruncatedPluginIsADiagnosticNotACrash) {
   EXPECT_TRUE(registry.plugins().empty());
   ASSERT_EQ(registry.diagnostics().size(), fractions.size());
   for (const auto& d : registry.diagnostics()) EXPECT_NE(d.reason.find("truncated"), std::string::npos) << d.line();
+  std::filesystem::remove_all(dir);
+}
+
+// dlopen runs a library's constructors before the registry could ask it anything, so a shared object
+// that is not a plugin is refused from its dynamic symbol table and never loaded.
+TEST(Registry, ASharedObjectWithoutThePluginSymbolsIsNeverLoaded) {
+  unsetenv("AIPPMS_FIXTURE_FOREIGN_LOADED");
+  Registry registry({fixtures / "foreign"});
+  EXPECT_EQ(std::getenv("AIPPMS_FIXTURE_FOREIGN_LOADED"), nullptr) << "the marking fixture was loaded";
+  EXPECT_TRUE(registry.plugins().empty());
+  ASSERT_EQ(registry.diagnostics().size(), 2u);
+  for (const auto& d : registry.diagnostics()) {
+    EXPECT_EQ(d.reason, "not an aippms plugin: a shared object without the aippms plugin factory (its dynamic "
+                        "symbols lack aippms_plugin and aippms_abi_tag; AIPPMS_PLUGIN missing); not loaded")
+        << d.line();
+  }
+}
+
+// A copy of a plugin whose dynamic symbol table was cut off or points past the file's end is refused too.
+TEST(Registry, ADynamicSymbolTablePastTheEndIsADiagnostic) {
+  const auto dir = std::filesystem::temp_directory_path() / ("aippms_dynsym_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto whole = std::filesystem::path(AIPPMS_TEST_PLUGIN_DIR) / "libaippms_random.so";
+  std::ifstream in(whole, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Elf64_Ehdr header;
+  std::memcpy(&header, bytes.data(), sizeof header);
+  for (int i = 0; i < header.e_shnum; ++i) {
+    Elf64_Shdr section;
+    std::memcpy(&section, bytes.data() + header.e_shoff + i * sizeof section, sizeof section);
+    if (section.sh_type != SHT_DYNSYM) continue;
+    section.sh_size = std::uint64_t{1} << 62;  // a hostile size must not be allocated
+    std::memcpy(bytes.data() + header.e_shoff + i * sizeof section, &section, sizeof section);
+  }
+  std::ofstream(dir / "libaippms_huge_dynsym.so", std::ios::binary) << bytes;
+  Registry registry({dir});
+  EXPECT_TRUE(registry.plugins().empty());
+  ASSERT_EQ(registry.diagnostics().size(), 1u);
+  EXPECT_EQ(registry.diagnostics()[0].reason, "truncated: its dynamic symbol table lies past the end of the file");
   std::filesystem::remove_all(dir);
 }
 

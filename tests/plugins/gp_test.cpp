@@ -19,6 +19,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "plugins/belief_test_problem.hpp"
+#include "support/command.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {
@@ -133,6 +134,32 @@ TEST(GpBelief, RejectsBadParameters) {
     const std::string what = e.what();
     EXPECT_NE(what.find("gp"), std::string::npos) << what;
     EXPECT_NE(what.find("length_scale"), std::string::npos) << what;
+  }
+}
+
+// A length scale whose square underflows (the kernel's variance at distance 0 becomes 0/0) or a prior
+// mean whose squared deviations overflow made every trial fail ("GP measurement value must be finite"):
+// they are refused by the parameters, before any trial.
+TEST(GpBelief, RefusesParametersThatWouldFailEveryTrial) {
+  const ParamSpec& length = gp_parameter("length_scale");
+  for (const char* bad : {"1e-300", "1e-151", "1e151", "1e300", "1e-999"})
+    EXPECT_THROW(length.parse("gp", bad), UsageError) << "length_scale=" << bad;
+  for (const char* good : {"1e-150", "1e150"}) EXPECT_NO_THROW(length.parse("gp", good)) << good;
+  const ParamSpec& mean = gp_parameter("prior_mean");
+  for (const char* bad : {"1e300", "-1e151", "inf"}) EXPECT_THROW(mean.parse("gp", bad), UsageError) << bad;
+  for (const char* good : {"1e150", "-1e150"}) EXPECT_NO_THROW(mean.parse("gp", good)) << good;
+  EXPECT_THROW(length.check("gp", ParamValue{1e-300}), UsageError);
+  EXPECT_THROW(mean.check("gp", ParamValue{1e300}), UsageError);
+
+  for (const auto& [setting, message] : std::vector<std::pair<std::string, std::string>>{
+           {"length_scale=1e-300", "aippms: gp: parameter 'length_scale' = '1e-300' is not allowed: expected problem "
+                                   "or a number in [1e-150, 1e+150]\n"},
+           {"prior_mean=1e300", "aippms: gp: parameter 'prior_mean' = '1e300' is not allowed: expected problem or a "
+                                "number in [-1e+150, 1e+150]\n"}}) {
+    const auto r = test::run_cli("run --trials 2 --jobs 1 --set " + setting + " --out " +
+                                 (std::filesystem::temp_directory_path() / "aippms_gp_refused").string());
+    EXPECT_EQ(r.exit_code, 2) << setting << "\n" << r.err;
+    EXPECT_EQ(r.err, message);
   }
 }
 

@@ -151,6 +151,17 @@ TEST(SurveyProblem, DescriptorDeclaresParametersAndCapabilities) {
   for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
+// The field's GP (its draw, the reference GP, the suggested prior) needs a length scale and a variance
+// field_sigma^2 whose squares are normal doubles; past them it is refused by the parameter, not as NaN.
+TEST(SurveyProblem, RefusesGpParametersWhoseSquaresUnderflowOrOverflow) {
+  EXPECT_EQ(creation_error({"length_scale=1e-300"}),
+            "survey: parameter 'length_scale' = '1e-300' is not allowed: expected a number in [1e-150, 1e+150]");
+  EXPECT_EQ(creation_error({"field_sigma=1e-100"}),
+            "survey: parameter 'field_sigma' = '1e-100' is not allowed: expected a number in [1e-74, 1e+74]");
+  EXPECT_NE(creation_error({"field_sigma=1e80"}), "");
+  EXPECT_EQ(creation_error({"length_scale=1e-150", "field_sigma=1e-74"}), "");
+}
+
 TEST(SurveyProblem, FiveNodeInstance) {
   const auto problem = five_node_survey({"length_scale=1.5"});
   EXPECT_EQ(problem->name(), "survey");

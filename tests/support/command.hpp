@@ -22,13 +22,15 @@ inline std::string read_file(const std::filesystem::path& path) {
   return s.str();
 }
 
-// `arguments` is appended to the CLI path as shell words (the tests quote what needs quoting).
-inline CommandResult run_cli(const std::string& arguments) {
+// `arguments` is appended to the CLI path as shell words (the tests quote what needs quoting);
+// `shell_prefix`, if given, is put before the CLI path inside a bash -c (limits, environment).
+inline CommandResult run_cli(const std::string& arguments, const std::string& shell_prefix = "") {
   static int counter = 0;
   const auto base = std::filesystem::temp_directory_path() /
                     ("aippms_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  const std::string command = std::string(AIPPMS_CLI_PATH) + " " + arguments + " >" + base.string() + ".out 2>" +
-                              base.string() + ".err";
+  const std::string cli = std::string(AIPPMS_CLI_PATH) + " " + arguments;
+  const std::string command = (shell_prefix.empty() ? cli : "bash -c '" + shell_prefix + " " + cli + "'") + " >" +
+                              base.string() + ".out 2>" + base.string() + ".err";
   const int status = std::system(command.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
