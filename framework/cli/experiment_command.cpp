@@ -15,14 +15,6 @@ namespace aippms::cli {
 
 namespace {
 
-std::vector<std::string> read_lines(const std::filesystem::path& file) {
-  std::vector<std::string> lines;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
 // The figures of the last cell (`aippms plot OUT`). They are derived from trials.jsonl and can be redrawn at
 // any time, so a problem with them is reported and does not change the sweep's exit code.
 void draw_figures(const Experiment& experiment, const std::filesystem::path& out, const Registry& registry) {
@@ -137,7 +129,7 @@ int experiment_command(const std::vector<std::string>& args) {
     return interrupted_exit_status();
   }
 
-  const std::string table = experiment_table(experiment, read_lines(trials_file));
+  const std::string table = experiment_table(experiment, trials_file);
   write_whole_file(out / "table.md", "# " + experiment.name + "\n\n" + table);
   fmt::print("{}\n\n{}", experiment.name, table);
   fmt::print("results: {}\n", out.string());

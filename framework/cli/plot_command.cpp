@@ -40,8 +40,9 @@ struct TrialLine {
   std::string label, cell;
 };
 
-// The finished trials of the folder, once each, in file order.
-std::vector<TrialLine> read_trials(const fs::path& dir) {
+// Calls `use(line, text)` for each finished trial of the folder, once each, in file order.
+template <class Use>
+void for_each_trial(const fs::path& dir, Use&& use) {
   const fs::path file = dir / "trials.jsonl";
   if (fs::is_directory(file))
     throw UsageError(fmt::format("{} is a folder, not a results file (plot reads the folder an `aippms experiment` or "
@@ -50,9 +51,8 @@ std::vector<TrialLine> read_trials(const fs::path& dir) {
     throw UsageError(fmt::format("{}: no such file (plot reads the folder an `aippms experiment` or `aippms run` wrote)",
                                  file.string()));
   std::ifstream in(file);
-  std::vector<TrialLine> out;
   std::set<std::string> seen;
-  int number = 0;
+  int number = 0, finished = 0;
   for (std::string text; std::getline(in, text);) {
     ++number;
     if (text.empty()) continue;
@@ -67,10 +67,45 @@ std::vector<TrialLine> read_trials(const fs::path& dir) {
       continue;  // a line cut short by an interrupted run
     }
     line.number = number;
-    out.push_back(std::move(line));
+    ++finished;
+    use(std::move(line));
   }
-  if (out.empty()) throw UsageError(fmt::format("{}: no finished trial (no line with status ok)", file.string()));
+  if (finished == 0) throw UsageError(fmt::format("{}: no finished trial (no line with status ok)", file.string()));
+}
+
+// The cells of the folder's finished trials, in the order they first appear.
+std::vector<std::string> cells_of(const fs::path& dir) {
+  std::vector<std::string> cells;
+  for_each_trial(dir, [&](TrialLine&& l) {
+    if (std::find(cells.begin(), cells.end(), l.cell) == cells.end()) cells.push_back(l.cell);
+  });
+  return cells;
+}
+
+// The finished trials of one cell, each holding only what the trajectory figure and the choice of the
+// drawn trial need: a large sweep is read a line at a time, never held whole.
+std::vector<TrialLine> trials_in_cell(const fs::path& dir, const std::string& cell) {
+  std::vector<TrialLine> out;
+  for_each_trial(dir, [&](TrialLine&& l) {
+    if (l.cell != cell) return;
+    nlohmann::json kept = nlohmann::json::object();
+    for (const char* key : {"trial", "trace_sigma", "rmse"})
+      if (l.json.contains(key)) kept[key] = std::move(l.json[key]);
+    l.json = std::move(kept);
+    out.push_back(std::move(l));
+  });
   return out;
+}
+
+// The whole line `number` (1-based) of the folder's trials.jsonl, as JSON.
+TrialLine full_line(const fs::path& dir, const TrialLine& slim) {
+  std::ifstream in(dir / "trials.jsonl");
+  std::string text;
+  for (int n = 0; n < slim.number && std::getline(in, text); ++n) {
+  }
+  TrialLine line = slim;
+  line.json = nlohmann::json::parse(text);
+  return line;
 }
 
 std::vector<std::string> words_of(const std::string& text) {
@@ -82,10 +117,7 @@ std::vector<std::string> words_of(const std::string& text) {
 
 // The cell to draw: the requested one (exactly, or the only cell having every given key=value), or the
 // cell that appears last in the file's order (the last row of an experiment's table).
-std::string choose_cell(const std::vector<TrialLine>& lines, const std::optional<std::string>& requested) {
-  std::vector<std::string> cells;
-  for (const auto& l : lines)
-    if (std::find(cells.begin(), cells.end(), l.cell) == cells.end()) cells.push_back(l.cell);
+std::string choose_cell(const std::vector<std::string>& cells, const std::optional<std::string>& requested) {
   if (!requested) return cells.back();
   if (std::find(cells.begin(), cells.end(), *requested) != cells.end()) return *requested;
   const auto wanted = words_of(*requested);
@@ -455,12 +487,11 @@ TrialResult rerun_within_record(const TrialLine& line, const fs::path& file, con
 }  // namespace
 
 void write_figures(const PlotRequest& request, const Registry& registry) {
-  const std::vector<TrialLine> lines = read_trials(request.dir);
-  const std::string cell = choose_cell(lines, request.cell);
+  const std::string cell = choose_cell(cells_of(request.dir), request.cell);
+  const std::vector<TrialLine> lines = trials_in_cell(request.dir, cell);
   std::vector<const TrialLine*> in_cell;
   std::vector<std::string> labels;
   for (const auto& l : lines) {
-    if (l.cell != cell) continue;
     in_cell.push_back(&l);
     if (std::find(labels.begin(), labels.end(), l.label) == labels.end()) labels.push_back(l.label);
   }
@@ -492,6 +523,8 @@ void write_figures(const PlotRequest& request, const Registry& registry) {
   write_trajectory(figures, in_cell, labels, cell);
 
   const fs::path file = request.dir / "trials.jsonl";
+  const TrialLine chosen_line = full_line(request.dir, *chosen);
+  chosen = &chosen_line;
   const RunConfiguration config = configuration_of(*chosen, file, registry);
   TrialOptions options;
   options.record_final_field = true;

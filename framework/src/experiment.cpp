@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
+#include <functional>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -370,6 +371,21 @@ std::string trial_key(const TrialJob& job) {
 }
 
 std::string experiment_table(const Experiment& x, const std::vector<std::string>& lines) {
+  std::size_t next = 0;
+  return experiment_table(x, [&](std::string& line) {
+    if (next == lines.size()) return false;
+    line = lines[next++];
+    return true;
+  });
+}
+
+std::string experiment_table(const Experiment& x, const std::filesystem::path& trials_file) {
+  std::ifstream in(trials_file);
+  if (!in) throw UsageError(fmt::format("cannot read {}", trials_file.string()));
+  return experiment_table(x, [&](std::string& line) { return static_cast<bool>(std::getline(in, line)); });
+}
+
+std::string experiment_table(const Experiment& x, const std::function<bool(std::string&)>& next_line) {
   struct Cell {
     std::vector<double> rewards;
     int failures = 0;
@@ -380,7 +396,8 @@ std::string experiment_table(const Experiment& x, const std::vector<std::string>
   // The score: as the file says, else by the problem's discount (from the first finished trial).
   std::optional<Score> score = x.score;
   double discount = 1.0;
-  for (const auto& line : lines) {
+  for (std::string line; next_line(line);) {
+    if (line.empty()) continue;
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(line);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <fcntl.h>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <sys/resource.h>
@@ -193,6 +194,30 @@ TEST(CliInterrupt, MemoryDoesNotGrowWithTheNumberOfTrials) {
   }
   // Holding every result would add about 2 kB per tiger trial (some 6 MB here).
   EXPECT_LT(peak[1] - peak[0], 1500) << "peak RSS " << peak[0] << " kB with 200 trials, " << peak[1]
+                                     << " kB with 3000";
+}
+
+// The same for a sweep, its table and its figures included: the file is streamed, never held whole.
+TEST(CliInterrupt, AnExperimentsMemoryDoesNotGrowWithItsTrials) {
+  long peak[2] = {0, 0};
+  const int trials[2] = {200, 3000};
+  for (int k = 0; k < 2; ++k) {
+    const auto dir = fresh_dir("experiment_memory" + std::to_string(trials[k]));
+    fs::create_directories(dir);
+    {
+      std::ofstream file(dir / "sweep.toml");
+      file << "name = \"memory\"\nproblem = \"tiger\"\ntrials = " << trials[k]
+           << "\nseed = 2\n[set]\ntree_queries = 20\n[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
+    }
+    Child child({"experiment", (dir / "sweep.toml").string(), "--jobs", "2", "--out", (dir / "out").string()}, dir);
+    const auto status = child.wait_for(std::chrono::seconds(120));
+    ASSERT_TRUE(status.has_value());
+    ASSERT_EQ(*status, 0) << child.err();
+    peak[k] = child.peak_rss_kb();
+    fs::remove_all(dir);
+  }
+  // Holding the file's lines (as the table and the figures once did) adds some 30 MB here.
+  EXPECT_LT(peak[1] - peak[0], 6000) << "peak RSS " << peak[0] << " kB with 200 trials, " << peak[1]
                                      << " kB with 3000";
 }
 

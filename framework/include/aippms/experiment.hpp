@@ -2,6 +2,7 @@
 // Experiment files (TOML): a problem, a grid of parameter values, named solver configurations, trials
 // and a root seed; and the paper-shaped table of their results. The format is in docs/experiments.md.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,5 +64,11 @@ AIPPMS_API std::string trial_key(const TrialJob& job);
 // columns the configurations, each cell `mean ± standard error` over the finished trials, the best per
 // row in bold, the paper's value in brackets when the file names one. Markdown.
 AIPPMS_API std::string experiment_table(const Experiment& experiment, const std::vector<std::string>& lines);
+// The same, streamed from a trials.jsonl: memory grows with the cells and trials' rewards (8 bytes each),
+// not with the file.
+AIPPMS_API std::string experiment_table(const Experiment& experiment, const std::filesystem::path& trials_file);
+// The same from any source of lines: `next_line` fills its argument and returns false at the end.
+AIPPMS_API std::string experiment_table(const Experiment& experiment,
+                                        const std::function<bool(std::string&)>& next_line);
 
 }  // namespace aippms
