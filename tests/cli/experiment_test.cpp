@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <unistd.h>
 
 #include "support/command.hpp"
 
@@ -94,6 +95,40 @@ TEST(CliExperiment, ABrokenFileIsOneLineWithItsLineNumberAndExitCode2) {
   const auto missing = run_cli("experiment /no/such.toml");
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("/no/such.toml: no such file"), std::string::npos) << missing.err;
+}
+
+}  // namespace
+}  // namespace aippms::test
+
+namespace aippms::test {
+namespace {
+
+// A full disk (a 16 kB tmpfs, smaller than the sweep's results) stops the sweep with one line and exit 1,
+// with no table printed or written from the partial data; with room again, --resume completes it and
+// the results equal an uninterrupted run's. Mounting needs root: elsewhere the test is skipped.
+TEST(CliExperiment, AFullDiskStopsTheSweepWithOneLineAndResumeCompletesIt) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to mount a small tmpfs";
+  const auto mount_point = fresh_dir("full_disk");
+  std::filesystem::create_directories(mount_point);
+  if (std::system(("mount -t tmpfs -o size=16k tmpfs " + mount_point.string() + " 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs here";
+  const auto out = mount_point / "results";
+  const auto full = run_cli("experiment " + experiment + " --jobs 2 --out " + out.string());
+  EXPECT_EQ(full.exit_code, 1);
+  EXPECT_EQ(line_count(full.err.substr(full.err.find("aippms: error"))), 1) << full.err;
+  EXPECT_NE(full.err.find("No space left on device"), std::string::npos) << full.err;
+  EXPECT_EQ(full.out.find("MCTS-DPW"), std::string::npos) << "a table from partial data:\n" << full.out;
+  EXPECT_FALSE(std::filesystem::exists(out / "table.md"));
+
+  ASSERT_EQ(std::system(("mount -o remount,size=4m " + mount_point.string()).c_str()), 0);
+  const auto resumed = run_cli("experiment " + experiment + " --jobs 2 --resume --out " + out.string());
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  const auto reference = fresh_dir("full_disk_reference");
+  ASSERT_EQ(run_cli("experiment " + experiment + " --jobs 2 --out " + reference.string()).exit_code, 0);
+  EXPECT_EQ(outcomes(out / "trials.jsonl"), outcomes(reference / "trials.jsonl"));
+  EXPECT_EQ(std::system(("umount " + mount_point.string()).c_str()), 0);
+  std::filesystem::remove_all(mount_point);
+  std::filesystem::remove_all(reference);
 }
 
 }  // namespace
