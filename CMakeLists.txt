@@ -40,6 +40,9 @@ find_package(tomlplusplus 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+# AIPPMS_SANITIZE (address,undefined | thread) and AIPPMS_BUILD_FUZZ: flags for the whole tree, set
+# before any target (see cmake/Sanitizers.cmake, scripts/sanitizers.sh, scripts/fuzz.sh).
+include(cmake/Sanitizers.cmake)
 
 add_subdirectory(framework)
 include(cmake/AippmsPlugin.cmake)
@@ -55,6 +58,13 @@ endforeach()
 if(AIPPMS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# Sanitizer and fuzz builds (cmake/Sanitizers.cmake): the reduced test binary, the libFuzzer targets.
+if(AIPPMS_BUILD_TESTS)
+  aippms_add_sanitizer_tests()
+endif()
+if(AIPPMS_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(AIPPMS_BUILD_BENCH AND EXISTS "${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt")
   add_subdirectory(bench)

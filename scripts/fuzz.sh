@@ -1,0 +1,131 @@
+#!/usr/bin/env bash
+# Fuzzing (issue 13): builds the libFuzzer targets of tests/fuzz in build-fuzz/ (ASan + UBSan) and
+# runs each for a bounded time, all at once (one process per target), on a scratch copy of its seed
+# corpus (tests/fuzz/corpus/<name>/, plus the repository's experiment files for fuzz_experiment), so the
+# tree is never modified. Any finding (a crash, a sanitizer report, an exception other than
+# aippms::Error, a broken promise of the code under test, a timeout, running out of memory) fails the
+# script; the input is kept in build-fuzz/work/<target>/findings/ with the command that reproduces it.
+#
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
+#   SECONDS   per target (default $AIPPMS_FUZZ_SECONDS or 60); 0: only replay the seed corpus
+#   TARGET    fuzz_experiment, fuzz_setting (default: every target)
+# Environment:
+#   AIPPMS_FUZZ_CXX      compiler (default g++: libFuzzer from libclang-rt-14-dev, see tests/fuzz/CMakeLists.txt;
+#                        clang++ once the tree compiles with clang)
+#   AIPPMS_FUZZ_RESUME   1: keep the scratch corpus of the last run and add to it (longer sessions)
+#   AIPPMS_FUZZ_TOML_HEADER_ONLY  ON: fuzz_experiment compiles toml++ in, instrumented (tests/fuzz/README.md)
+#   AIPPMS_FUZZ_ARGS     more libFuzzer flags for every target (e.g. "-use_value_profile=1")
+# Long sessions and reproducing a finding: tests/fuzz/README.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+export CCACHE_BASEDIR=$root
+cxx=${AIPPMS_FUZZ_CXX:-g++}
+seconds=${AIPPMS_FUZZ_SECONDS:-60}
+if [[ ${1:-} =~ ^[0-9]+$ ]]; then
+  seconds=$1
+  shift
+fi
+all_targets=(fuzz_experiment fuzz_setting)
+targets=("$@")
+((${#targets[@]})) || targets=("${all_targets[@]}")
+for t in "${targets[@]}"; do
+  [[ " ${all_targets[*]} " == *" $t "* ]] || { echo "fuzz: unknown target '$t' (${all_targets[*]})" >&2; exit 2; }
+done
+
+say() { printf 'fuzz: %s\n' "$*" >&2; }
+started=$SECONDS
+elapsed() { printf '%dm%02ds' $(((SECONDS - $1) / 60)) $(((SECONDS - $1) % 60)); }
+
+# ---- packages: libFuzzer (clang's runtime archive) and, with g++, objcopy; the project's own ----
+packages=(cmake ninja-build libeigen3-dev libboost-dev libboost-graph-dev libboost-program-options-dev
+          libboost-filesystem-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libclang-rt-14-dev)
+case $cxx in
+  *clang*) packages+=(clang) ;;
+  *) packages+=(g++ binutils libasan8 libubsan1) ;;
+esac
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  if [[ $(id -u) -ne 0 ]]; then
+    say "missing packages: ${missing[*]}; run as root or: sudo apt-get install ${missing[*]}"
+    exit 1
+  fi
+  say "installing ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# ---- build ----
+# libaippms at -O0 (it compiles faster, and the targets' hot code is their own, at -O1).
+say "configuring and building build-fuzz ($cxx, ASan+UBSan): ${targets[*]}"
+cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O0 -g1" -DAIPPMS_SANITIZE=address,undefined -DAIPPMS_BUILD_FUZZ=ON \
+  -DAIPPMS_BUILD_TESTS=OFF -DAIPPMS_BUILD_BENCH=OFF -DAIPPMS_FUZZ_TOML_HEADER_ONLY="${AIPPMS_FUZZ_TOML_HEADER_ONLY:-OFF}" >/dev/null
+cmake --build build-fuzz --target "${targets[@]}"
+say "built in $(elapsed "$started")"
+
+# ---- run ----
+# abort_on_error: a UBSan or ASan report ends in abort(), which libFuzzer catches and saves the input for.
+export ASAN_OPTIONS="abort_on_error=1:halt_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="abort_on_error=1:halt_on_error=1:print_stacktrace=1"
+work=$root/build-fuzz/work
+corpus_name() { echo "${1#fuzz_}"; }
+max_len() { case $1 in fuzz_experiment) echo 16384 ;; *) echo 512 ;; esac; }
+
+pids=()
+# Stop the fuzzers if this script is stopped.
+trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done' EXIT
+for t in "${targets[@]}"; do
+  dir=$work/$t
+  corpus=$dir/corpus
+  if [[ ${AIPPMS_FUZZ_RESUME:-0} != 1 ]]; then rm -rf "$corpus"; fi
+  rm -rf "$dir/findings" && mkdir -p "$corpus" "$dir/findings"
+  cp "tests/fuzz/corpus/$(corpus_name "$t")"/* "$corpus/"
+  if [[ $t == fuzz_experiment ]]; then
+    # Every experiment file in the tree, as it is now (the copies in tests/fuzz/corpus may be older).
+    for f in experiments/*.toml tests/fixtures/experiments/*.toml; do
+      [[ -f $f ]] && cp "$f" "$corpus/tree_$(echo "$f" | tr / _)"
+    done
+  fi
+  flags=(-timeout=25 -rss_limit_mb=2048 -max_len="$(max_len "$t")" -print_final_stats=1
+         -artifact_prefix="$dir/findings/")
+  if ((seconds == 0)); then flags+=(-runs=0); else flags+=(-max_total_time="$seconds"); fi
+  # shellcheck disable=SC2206
+  flags+=(${AIPPMS_FUZZ_ARGS:-})
+  say "$t: ${seconds}s on $(find "$corpus" -type f | wc -l) inputs (scratch corpus $corpus)"
+  (cd "$dir" && exec "$root/build-fuzz/fuzz/$t" "${flags[@]}" "$corpus" >"$dir/log" 2>&1) &
+  pids+=($!)
+done
+
+failed=0
+for i in "${!targets[@]}"; do
+  t=${targets[$i]}
+  dir=$work/$t
+  rc=0
+  wait "${pids[$i]}" || rc=$?
+  stats=$(sed -n 's/^stat::\(number_of_executed_units\|peak_rss_mb\): *\([0-9]*\)/\1 \2/p' "$dir/log" | tr '\n' ' ')
+  cov=$(sed -nE 's/^#[0-9]+[[:space:]]+(DONE|INITED).*(ft: [0-9]+ corp: [0-9]+\/[0-9]+[a-zA-Z]*).*/\2/p' "$dir/log" | tail -1)
+  mapfile -t found < <(find "$dir/findings" -type f)
+  if ((rc != 0 || ${#found[@]})); then
+    failed=1
+    say "FAILED: $t: finding (exit $rc); the end of its log ($dir/log):"
+    grep -vE '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "$dir/log" | tail -60 >&2
+    for f in "${found[@]}"; do
+      say "  input: $f"
+      say "  reproduce: build-fuzz/fuzz/$t $f"
+    done
+  else
+    say "$t: no finding (${stats}${cov})"
+  fi
+done
+
+pids=()  # all reaped
+say "total $(elapsed "$started")"
+if ((failed)); then
+  say "FAILED"
+  exit 1
+fi
+say "clean"
