@@ -25,14 +25,12 @@
 #include <thread>
 #include <unistd.h>
 
+#include "support/cli_process.hpp"
 #include "support/command.hpp"
-
-extern char** environ;
 
 namespace aippms::test {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using Milliseconds = std::chrono::duration<double, std::milli>;
 
 const std::string crash_experiment = std::string(AIPPMS_SOURCE_DIR) + "/tests/fixtures/experiments/crash_rover.toml";
@@ -41,77 +39,16 @@ const std::string crash_experiment = std::string(AIPPMS_SOURCE_DIR) + "/tests/fi
 constexpr auto whole_run_limit = std::chrono::seconds(180);
 constexpr auto reap_limit = std::chrono::seconds(60);
 
-std::filesystem::path fresh_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("aippms_crash_test_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
-// ---------------------------------------------------------------------------------------------------------
-// Child processes: the CLI started with posix_spawn, stdout to /dev/null, stderr to a file.
-
-struct Child {
-  pid_t pid = -1;
-  Clock::time_point started;
-  std::filesystem::path err_file;
-};
-
-Child spawn_cli(const std::vector<std::string>& arguments, const std::filesystem::path& err_file) {
-  std::vector<std::string> words{AIPPMS_CLI_PATH};
-  words.insert(words.end(), arguments.begin(), arguments.end());
-  std::vector<char*> argv;
-  for (auto& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  Child child;
-  child.err_file = err_file;
-  child.started = Clock::now();
-  const int error = ::posix_spawn(&child.pid, AIPPMS_CLI_PATH, &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (error != 0) child.pid = -1;
-  return child;
-}
-
-// The child's wait status once it has ended, or nothing if it still runs at `deadline`.
-std::optional<int> wait_until(const Child& child, Clock::time_point deadline) {
-  for (;;) {
-    int status = 0;
-    const pid_t r = ::waitpid(child.pid, &status, WNOHANG);
-    if (r == child.pid) return status;
-    if (r < 0 && errno != EINTR) return -1;  // not our child any more: nothing to wait for
-    if (Clock::now() >= deadline) return std::nullopt;
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
-  }
-}
-
-// SIGKILL and reap (bounded: a process in an fsync still dies within the limit).
-int kill_and_reap(const Child& child) {
-  ::kill(child.pid, SIGKILL);
-  const auto status = wait_until(child, Clock::now() + reap_limit);
-  return status ? *status : -1;
-}
-
-std::string describe_status(int status) {
-  if (status == -1) return "not reaped";
-  if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status));
-  return "status " + std::to_string(status);
-}
-
-bool killed_by_sigkill(int status) { return status != -1 && WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL; }
+std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("crash_test", name); }
 
 // Runs the CLI to its end (bounded); the exit code, or -1 if it did not end normally in time.
 int run_to_end(const std::vector<std::string>& arguments, const std::filesystem::path& err_file, double* ms = nullptr) {
-  const Child child = spawn_cli(arguments, err_file);
-  if (child.pid < 0) return -1;
-  const auto status = wait_until(child, Clock::now() + whole_run_limit);
-  if (ms) *ms = Milliseconds(Clock::now() - child.started).count();
+  CliProcess child(arguments, "", err_file);
+  if (!child.started()) return -1;
+  const auto status = child.wait_for(whole_run_limit);
+  if (ms) *ms = Milliseconds(Clock::now() - child.started_at()).count();
   if (!status) {
-    kill_and_reap(child);  // hung: fail rather than wait for ever
+    child.kill_and_reap(reap_limit);  // hung: fail rather than wait for ever
     return -1;
   }
   return *status != -1 && WIFEXITED(*status) ? WEXITSTATUS(*status) : -1;
@@ -263,9 +200,9 @@ bool changed(const std::optional<struct stat>& before, const std::optional<struc
 
 // Lets `child` run until the moment `kill` names, kills it (unless it ended first) and reaps it: the wait
 // status, -1 if it could not be reaped. Bounded by whole_run_limit whatever happens.
-int run_until_killed(const Child& child, const Kill& kill, const std::filesystem::path& trials_file,
+int run_until_killed(CliProcess& child, const Kill& kill, const std::filesystem::path& trials_file,
                      std::uintmax_t size_at_start) {
-  const auto deadline = child.started + whole_run_limit;
+  const auto deadline = child.started_at() + whole_run_limit;
   // The rewrite shows as a change of trials.jsonl.tmp (not a stale one left by an earlier kill), or, if
   // that was missed or the rewrite is not atomic, as any change of trials.jsonl itself (a truncation, the
   // rename): whichever is seen first.
@@ -277,23 +214,19 @@ int run_until_killed(const Child& child, const Kill& kill, const std::filesystem
   auto trigger = [&] {
     if (kill.kind == Kill::at_rewrite) return rewriting();
     if (kill.kind == Kill::after_growth) return size_of(trials_file) >= size_at_start + kill.growth;
-    return Clock::now() >= child.started + std::chrono::microseconds(static_cast<long>(kill.delay_ms * 1000));
+    return Clock::now() >= child.started_at() + std::chrono::microseconds(static_cast<long>(kill.delay_ms * 1000));
   };
   for (;;) {
     if (trigger()) break;
-    int status = 0;
-    const pid_t r = ::waitpid(child.pid, &status, WNOHANG);
-    if (r == child.pid) return status;  // ended before its kill
-    if (r < 0 && errno != EINTR) return -1;
+    if (const auto status = child.wait_until(Clock::now())) return *status;  // ended before its kill
     if (Clock::now() >= deadline) break;
     if (kill.kind != Kill::at_rewrite) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   if (kill.kind == Kill::after_growth && kill.delay_ms > 0) {
-    const auto status =
-        wait_until(child, Clock::now() + std::chrono::microseconds(static_cast<long>(kill.delay_ms * 1000)));
+    const auto status = child.wait_for(std::chrono::microseconds(static_cast<long>(kill.delay_ms * 1000)));
     if (status) return *status;
   }
-  return kill_and_reap(child);
+  return child.kill_and_reap(reap_limit);
 }
 
 TEST(CrashSafety, ExperimentKilledAtRandomMomentsAndResumedKeepsEveryFinishedTrialOnce) {
@@ -361,10 +294,10 @@ TEST(CrashSafety, ExperimentKilledAtRandomMomentsAndResumedKeepsEveryFinishedTri
     }
     const auto err_file = logs / ("kill" + std::to_string(k) + ".err");
     const bool tmp_before = std::filesystem::exists(killed / "trials.jsonl.tmp");
-    const Child child = spawn_cli(arguments(killed, k > 0), err_file);
-    ASSERT_GE(child.pid, 0) << "cannot start " << AIPPMS_CLI_PATH;
+    CliProcess child(arguments(killed, k > 0), "", err_file);
+    ASSERT_TRUE(child.started()) << "cannot start " << AIPPMS_CLI_PATH;
     const int status = run_until_killed(child, step, killed / "trials.jsonl", size_of(killed / "trials.jsonl"));
-    const double at_ms = Milliseconds(Clock::now() - child.started).count();
+    const double at_ms = Milliseconds(Clock::now() - child.started_at()).count();
     const bool was_killed = killed_by_sigkill(status);
     const std::string context = "kill " + std::to_string(k) + " of " + std::to_string(schedule.size()) + " (" +
                                 step.text() + "), landed at " + std::to_string(at_ms) +
@@ -472,10 +405,10 @@ TEST(CrashSafety, RunKilledAtRandomMomentsLeavesOnlyFinishedTrialsAndACutLastLin
     const auto dir = fresh_dir("run_killed" + std::to_string(k));
     dirs.push_back(dir);
     const auto err_file = logs / ("kill" + std::to_string(k) + ".err");
-    const Child child = spawn_cli(arguments(dir), err_file);
-    ASSERT_GE(child.pid, 0) << "cannot start " << AIPPMS_CLI_PATH;
+    CliProcess child(arguments(dir), "", err_file);
+    ASSERT_TRUE(child.started()) << "cannot start " << AIPPMS_CLI_PATH;
     const int status = run_until_killed(child, schedule[k], dir / "trials.jsonl", 0);
-    const double at_ms = Milliseconds(Clock::now() - child.started).count();
+    const double at_ms = Milliseconds(Clock::now() - child.started_at()).count();
     const std::string context = "kill " + std::to_string(k) + " (" + schedule[k].text() + ") landed at " +
                                 std::to_string(at_ms) + " ms: " + describe_status(status) +
                                 "; folder (kept): " + dir.string() + "\nstderr:\n" + read_file(err_file);

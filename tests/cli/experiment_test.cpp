@@ -35,11 +35,7 @@ std::map<std::string, std::string> outcomes(const std::filesystem::path& file) {
   return out;
 }
 
-std::filesystem::path fresh_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("aippms_experiment_test_" + name + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
+std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("experiment_test", name); }
 
 TEST(CliExperiment, RunsTheSweepAndPrintsThePaperShapedTable) {
   const auto dir = fresh_dir("table");

@@ -3,81 +3,19 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <csignal>
-#include <fcntl.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <thread>
-#include <unistd.h>
 
+#include "support/cli_process.hpp"
 #include "support/command.hpp"
 
 namespace aippms::test {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-fs::path fresh_dir(const std::string& name) {
-  auto dir = fs::temp_directory_path() / ("aippms_interrupt_" + name + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
-// The CLI as a child process (stdout and stderr to files in `dir`), so that the test can signal it.
-class Child {
- public:
-  Child(const std::vector<std::string>& arguments, const fs::path& dir) : dir_(dir) {
-    fs::create_directories(dir);
-    std::vector<std::string> words{AIPPMS_CLI_PATH};
-    words.insert(words.end(), arguments.begin(), arguments.end());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int out = ::open((dir / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open((dir / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, 1);
-      ::dup2(err, 2);
-      std::vector<char*> argv;
-      for (auto& w : words) argv.push_back(w.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0 && !reaped_) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int number) const { ::kill(pid_, number); }
-  // The exit status (or -signal), waiting at most `limit`; nullopt if it is still running then.
-  std::optional<int> wait_for(std::chrono::milliseconds limit) {
-    const auto end = Clock::now() + limit;
-    for (;;) {
-      int status = 0;
-      const pid_t got = ::wait4(pid_, &status, WNOHANG, &usage_);
-      if (got == pid_) {
-        reaped_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-      }
-      if (Clock::now() >= end) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-  }
-  long peak_rss_kb() const { return usage_.ru_maxrss; }
-  std::string out() const { return read_file(dir_ / "stdout"); }
-  std::string err() const { return read_file(dir_ / "stderr"); }
-
- private:
-  fs::path dir_;
-  pid_t pid_ = -1;
-  bool reaped_ = false;
-  rusage usage_{};
-};
+fs::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("interrupt", name); }
 
 std::vector<nlohmann::json> complete_lines(const fs::path& file) {
   std::vector<nlohmann::json> lines;
@@ -103,14 +41,14 @@ TEST(CliInterrupt, SigtermStopsARunPromptlyKeepingEveryFinishedTrialAndAPartialS
   const auto dir = fresh_dir("term");
   auto arguments = many_tiger_trials;
   arguments.insert(arguments.end(), {"--out", (dir / "out").string()});
-  Child child(arguments, dir);
+  CliProcess child(arguments, dir);
   ASSERT_TRUE(wait_for_lines(dir / "out" / "trials.jsonl", 3, std::chrono::seconds(60)));
   const auto sent = Clock::now();
   child.signal(SIGTERM);
   const auto status = child.wait_for(std::chrono::seconds(10));
   ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGTERM";
   EXPECT_LT(Clock::now() - sent, std::chrono::seconds(2));
-  EXPECT_EQ(*status, 128 + SIGTERM) << child.err();
+  EXPECT_EQ(exit_code_of(*status), 128 + SIGTERM) << child.err();
   // Every line is a whole finished trial; the summary counts exactly those and says it is partial.
   const auto lines = complete_lines(dir / "out" / "trials.jsonl");
   ASSERT_GE(lines.size(), 3u);
@@ -128,7 +66,7 @@ TEST(CliInterrupt, SigtermStopsARunPromptlyKeepingEveryFinishedTrialAndAPartialS
 TEST(CliInterrupt, SigintEndsALongPlanningStepWithinASecondOrTwo) {
   const auto dir = fresh_dir("int");
   // Two billion iterations in the first planning step: only the check inside the solver's loop stops it.
-  Child child({"run", "--set", "iterations=2000000000", "--trials", "1", "--jobs", "1", "--out",
+  CliProcess child({"run", "--set", "iterations=2000000000", "--trials", "1", "--jobs", "1", "--out",
                (dir / "out").string()},
               dir);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
@@ -138,7 +76,7 @@ TEST(CliInterrupt, SigintEndsALongPlanningStepWithinASecondOrTwo) {
   const auto status = child.wait_for(std::chrono::seconds(10));
   ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGINT";
   EXPECT_LT(Clock::now() - sent, std::chrono::seconds(2));
-  EXPECT_EQ(*status, 128 + SIGINT) << child.err();
+  EXPECT_EQ(exit_code_of(*status), 128 + SIGINT) << child.err();
   // The trial in flight did not finish: it is not a result.
   EXPECT_EQ(read_file(dir / "out" / "trials.jsonl"), "");
   const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
@@ -156,12 +94,12 @@ TEST(CliInterrupt, AnInterruptedExperimentWritesNoTableAndResumesToTheEnd) {
             "[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
   }
   const std::string out = (dir / "out").string();
-  Child child({"experiment", (dir / "sweep.toml").string(), "--out", out, "--jobs", "2"}, dir / "first");
+  CliProcess child({"experiment", (dir / "sweep.toml").string(), "--out", out, "--jobs", "2"}, dir / "first");
   ASSERT_TRUE(wait_for_lines(dir / "out" / "trials.jsonl", 3, std::chrono::seconds(60)));
   child.signal(SIGTERM);
   const auto status = child.wait_for(std::chrono::seconds(10));
   ASSERT_TRUE(status.has_value());
-  EXPECT_EQ(*status, 128 + SIGTERM) << child.err();
+  EXPECT_EQ(exit_code_of(*status), 128 + SIGTERM) << child.err();
   if (line_count(read_file(dir / "out" / "trials.jsonl")) < 400) {
     EXPECT_FALSE(fs::exists(dir / "out" / "table.md"));
     EXPECT_EQ(nlohmann::json::parse(read_file(dir / "out" / "summary.json"))[0]["partial"], true);
@@ -183,12 +121,12 @@ TEST(CliInterrupt, MemoryDoesNotGrowWithTheNumberOfTrials) {
   const char* trials[2] = {"200", "3000"};
   for (int k = 0; k < 2; ++k) {
     const auto dir = fresh_dir(std::string("memory") + trials[k]);
-    Child child({"run", "--problem", "tiger", "--set", "tree_queries=20", "--trials", trials[k], "--jobs", "2",
+    CliProcess child({"run", "--problem", "tiger", "--set", "tree_queries=20", "--trials", trials[k], "--jobs", "2",
                  "--out", (dir / "out").string()},
                 dir);
     const auto status = child.wait_for(std::chrono::seconds(120));
     ASSERT_TRUE(status.has_value());
-    ASSERT_EQ(*status, 0) << child.err();
+    ASSERT_EQ(exit_code_of(*status), 0) << child.err();
     peak[k] = child.peak_rss_kb();
     fs::remove_all(dir);
   }
@@ -209,10 +147,10 @@ TEST(CliInterrupt, AnExperimentsMemoryDoesNotGrowWithItsTrials) {
       file << "name = \"memory\"\nproblem = \"tiger\"\ntrials = " << trials[k]
            << "\nseed = 2\n[set]\ntree_queries = 20\n[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
     }
-    Child child({"experiment", (dir / "sweep.toml").string(), "--jobs", "2", "--out", (dir / "out").string()}, dir);
+    CliProcess child({"experiment", (dir / "sweep.toml").string(), "--jobs", "2", "--out", (dir / "out").string()}, dir);
     const auto status = child.wait_for(std::chrono::seconds(120));
     ASSERT_TRUE(status.has_value());
-    ASSERT_EQ(*status, 0) << child.err();
+    ASSERT_EQ(exit_code_of(*status), 0) << child.err();
     peak[k] = child.peak_rss_kb();
     fs::remove_all(dir);
   }

@@ -44,11 +44,7 @@ void expect_done_or_refused(const CommandResult& r, const std::filesystem::path&
   }
 }
 
-std::filesystem::path fresh_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("aippms_jobs_limit_" + name + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
+std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("jobs_limit", name); }
 
 TEST(CliJobsLimit, MoreJobsThanThreadsCanBeMadeIsNotAnAbort) {
   // The report's case: the rover at its defaults, four trials, a thousand jobs, 2 GB of address space.

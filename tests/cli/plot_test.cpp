@@ -25,11 +25,7 @@ namespace fs = std::filesystem;
 
 const std::string small_rover = std::string(AIPPMS_SOURCE_DIR) + "/tests/fixtures/experiments/small_rover.toml";
 
-fs::path fresh_dir(const std::string& name) {
-  auto dir = fs::temp_directory_path() / ("aippms_plot_test_" + name + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("plot_test", name); }
 
 // The results folder every test starts from, made once; a test that changes it works on a copy.
 const fs::path& results() {

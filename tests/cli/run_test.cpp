@@ -24,11 +24,7 @@ std::vector<nlohmann::json> read_lines(const std::filesystem::path& file) {
   return lines;
 }
 
-std::filesystem::path fresh_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("aippms_run_test_" + name + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
+std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("run_test", name); }
 
 TEST(CliRun, ResultsAreIdenticalWithOneAndTwoJobs) {
   const auto one = fresh_dir("one"), two = fresh_dir("two");
@@ -307,7 +303,7 @@ namespace {
 TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
   const auto dir = fresh_dir("folder");
   std::filesystem::create_directories(dir / "trials.jsonl");
-  for (const std::string command :
+  for (const std::string& command :
        {small_rover + " --out " + dir.string(),
         "experiment " AIPPMS_SOURCE_DIR "/tests/fixtures/experiments/small_rover.toml --out " + dir.string() + " --resume"}) {
     const auto r = run_cli(command);

@@ -41,6 +41,13 @@ inline CommandResult run_cli(const std::string& arguments, const std::string& sh
   return r;
 }
 
+// A fresh (removed, not created) folder under the temporary folder, named for the test file and this process.
+inline std::filesystem::path fresh_dir(const std::string& prefix, const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("aippms_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
 inline int line_count(const std::string& text) {
   int n = 0;
   for (char c : text) n += c == '\n';
