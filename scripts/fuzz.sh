@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# Fuzzing (issue 13): builds the libFuzzer targets of tests/fuzz in build-fuzz/ (ASan + UBSan) and
+# Fuzzing: builds the libFuzzer targets of tests/fuzz in build-asan/ (ASan + UBSan; the tree
+# scripts/sanitizers.sh uses, so libaippms is built once for both: scripts/lib/sanitizer_build.sh) and
 # runs each for a bounded time, all at once (one process per target), on a scratch copy of its seed
 # corpus (tests/fuzz/corpus/<name>/, plus the repository's experiment files for fuzz_experiment), so the
 # tree is never modified. Any finding (a crash, a sanitizer report, an exception other than
 # aippms::Error, a broken promise of the code under test, a timeout, running out of memory) fails the
-# script; the input is kept in build-fuzz/work/<target>/findings/ with the command that reproduces it.
+# script; the input is kept in build-asan/fuzz-work/<target>/findings/ with the command that reproduces it.
 #
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS   per target (default $AIPPMS_FUZZ_SECONDS or 60); 0: only replay the seed corpus
 #   TARGET    fuzz_experiment, fuzz_setting (default: every target)
 # Environment:
-#   AIPPMS_FUZZ_CXX      compiler (default g++: libFuzzer from libclang-rt-14-dev, see tests/fuzz/CMakeLists.txt;
+#   AIPPMS_SANITIZER_CXX compiler (default g++: libFuzzer from libclang-rt-14-dev, see tests/fuzz/CMakeLists.txt;
 #                        clang++ once the tree compiles with clang)
 #   AIPPMS_FUZZ_RESUME   1: keep the scratch corpus of the last run and add to it (longer sessions)
 #   AIPPMS_FUZZ_TOML_HEADER_ONLY  ON: fuzz_experiment compiles toml++ in, instrumented (tests/fuzz/README.md)
@@ -20,7 +21,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 export CCACHE_BASEDIR=$root
-cxx=${AIPPMS_FUZZ_CXX:-g++}
 seconds=${AIPPMS_FUZZ_SECONDS:-60}
 if [[ ${1:-} =~ ^[0-9]+$ ]]; then
   seconds=$1
@@ -37,41 +37,20 @@ say() { printf 'fuzz: %s\n' "$*" >&2; }
 started=$SECONDS
 elapsed() { printf '%dm%02ds' $(((SECONDS - $1) / 60)) $(((SECONDS - $1) % 60)); }
 
-# ---- packages: libFuzzer (clang's runtime archive) and, with g++, objcopy; the project's own ----
-packages=(cmake ninja-build libeigen3-dev libboost-dev libboost-graph-dev libboost-program-options-dev
-          libboost-filesystem-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libclang-rt-14-dev)
-case $cxx in
-  *clang*) packages+=(clang) ;;
-  *) packages+=(g++ binutils libasan8 libubsan1) ;;
-esac
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  if [[ $(id -u) -ne 0 ]]; then
-    say "missing packages: ${missing[*]}; run as root or: sudo apt-get install ${missing[*]}"
-    exit 1
-  fi
-  say "installing ${missing[*]}"
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
-
 # ---- build ----
-# libaippms at -O0 (it compiles faster, and the targets' hot code is their own, at -O1).
-say "configuring and building build-fuzz ($cxx, ASan+UBSan): ${targets[*]}"
-cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O0 -g1" -DAIPPMS_SANITIZE=address,undefined -DAIPPMS_BUILD_FUZZ=ON \
-  -DAIPPMS_BUILD_TESTS=OFF -DAIPPMS_BUILD_BENCH=OFF -DAIPPMS_FUZZ_TOML_HEADER_ONLY="${AIPPMS_FUZZ_TOML_HEADER_ONLY:-OFF}" >/dev/null
-cmake --build build-fuzz --target "${targets[@]}"
+# shellcheck source=lib/sanitizer_build.sh
+source scripts/lib/sanitizer_build.sh
+ensure_sanitizer_packages fuzz
+say "configuring and building build-asan ($sanitizer_cxx, ASan+UBSan): ${targets[*]}"
+configure_sanitizer_build asan
+cmake --build build-asan --target "${targets[@]}"
 say "built in $(elapsed "$started")"
 
 # ---- run ----
 # abort_on_error: a UBSan or ASan report ends in abort(), which libFuzzer catches and saves the input for.
 export ASAN_OPTIONS="abort_on_error=1:halt_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="abort_on_error=1:halt_on_error=1:print_stacktrace=1"
-work=$root/build-fuzz/work
+work=$root/build-asan/fuzz-work
 corpus_name() { echo "${1#fuzz_}"; }
 max_len() { case $1 in fuzz_experiment) echo 16384 ;; *) echo 512 ;; esac; }
 
@@ -96,7 +75,7 @@ for t in "${targets[@]}"; do
   # shellcheck disable=SC2206
   flags+=(${AIPPMS_FUZZ_ARGS:-})
   say "$t: ${seconds}s on $(find "$corpus" -type f | wc -l) inputs (scratch corpus $corpus)"
-  (cd "$dir" && exec "$root/build-fuzz/fuzz/$t" "${flags[@]}" "$corpus" >"$dir/log" 2>&1) &
+  (cd "$dir" && exec "$root/build-asan/fuzz/$t" "${flags[@]}" "$corpus" >"$dir/log" 2>&1) &
   pids+=($!)
 done
 
@@ -115,7 +94,7 @@ for i in "${!targets[@]}"; do
     grep -vE '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "$dir/log" | tail -60 >&2
     for f in "${found[@]}"; do
       say "  input: $f"
-      say "  reproduce: build-fuzz/fuzz/$t $f"
+      say "  reproduce: build-asan/fuzz/$t $f"
     done
   else
     say "$t: no finding (${stats}${cov})"

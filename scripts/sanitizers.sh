@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Sanitizer runs (issue 13). Two builds next to build/, each configured, built and run here:
-#   build-asan/  ASan + UBSan (-O1, asserts on, no benchmarks): a test binary of the whole suite but the
-#                slow CLI tests (in parallel shards), then the CLI runs;
+# Sanitizer runs. Two builds next to build/ (configured as scripts/lib/sanitizer_build.sh says; the
+# fuzz targets of scripts/fuzz.sh share build-asan/), built and run here:
+#   build-asan/  ASan + UBSan (-O1, asserts on, no benchmarks): a reduced test binary (the framework
+#                tests, the belief and solver conformance tests over every plugin, and the CLI's list and
+#                describe tests with the good and broken fixture plugins; in parallel shards), then the
+#                CLI runs;
 #   build-tsan/  TSan (-O1, no tests, no benchmarks): the CLI runs.
 # The CLI runs: `aippms run --jobs 2 --trials 4` for every solver plugin the registry lists (`aippms
 # list`), on the default problem and on each problem of AIPPMS_CLI_PROBLEMS (default: tiger) that the
@@ -13,10 +16,11 @@
 # Environment:
 #   AIPPMS_SANITIZER_CXX   compiler (default g++; clang++ once the tree compiles with clang)
 #   AIPPMS_ASAN_TESTS      the test sources of the ASan test binary, globs relative to tests/ separated
-#                          by ';' (default: framework/*_test.cpp;plugins/*_test.cpp;problems/*_test.cpp;
-#                          solvers/*_test.cpp;cli/list_describe_test.cpp: all but the CLI tests that run
-#                          many trials or kill and resume runs), or "all": the whole suite through ctest
-#                          (some 20 minutes more on 2 cores; without sdk.* and the tests ASan cannot hold)
+#                          by ';' (default: framework/*_test.cpp;plugins/belief_conformance_test.cpp;
+#                          solvers/solver_conformance_test.cpp;cli/list_describe_test.cpp; adding
+#                          plugins/*, problems/* and solvers/* costs some 5 more minutes on 2 cores), or
+#                          "all": the whole suite through ctest (some 25 minutes more; without sdk.* and
+#                          the tests ASan cannot hold)
 #   AIPPMS_CLI_PROBLEMS    problems besides the default one for the CLI runs ("all": every problem)
 #   AIPPMS_CLI_TRIALS      trials per CLI run (default 4)
 #   JOBS                   parallel build jobs and test shards (default: the number of cores)
@@ -24,7 +28,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 export CCACHE_BASEDIR=$root
-cxx=${AIPPMS_SANITIZER_CXX:-g++}
 jobs=${JOBS:-$(nproc)}
 steps=("$@")
 ((${#steps[@]})) || steps=(asan tsan)
@@ -36,40 +39,35 @@ say() { printf 'sanitizers: %s\n' "$*" >&2; }
 started=$SECONDS
 elapsed() { printf '%dm%02ds' $(((SECONDS - $1) / 60)) $(((SECONDS - $1) % 60)); }
 
-# ---- packages: the compiler's sanitizer runtimes (the project's own, as scripts/bootstrap.sh) ----
-packages=(cmake ninja-build libeigen3-dev libboost-dev libboost-graph-dev libboost-program-options-dev
-          libboost-filesystem-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libgtest-dev libgmock-dev)
-case $cxx in
-  *clang*) packages+=(clang libclang-rt-14-dev) ;;
-  *) packages+=(g++ libasan8 libubsan1 libtsan2) ;;
-esac
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  if [[ $(id -u) -ne 0 ]]; then
-    say "missing packages: ${missing[*]}; run as root or: sudo apt-get install ${missing[*]}"
-    exit 1
-  fi
-  say "installing ${missing[*]}"
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
-
-# configure DIR SANITIZERS [cmake args...]: -O1 with line tables, asserts on, no benchmarks.
-configure() {
-  local dir=$1 sanitize=$2
-  shift 2
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DAIPPMS_SANITIZE="$sanitize" -DAIPPMS_BUILD_BENCH=OFF "$@" >/dev/null
-}
+# shellcheck source=lib/sanitizer_build.sh
+source scripts/lib/sanitizer_build.sh
+ensure_sanitizer_packages sanitizers
+cxx=$sanitizer_cxx
 
 # An LSan "Tracer caught signal 11 ... LeakSanitizer has encountered a fatal error" is LSan failing at
 # exit under load (google/sanitizers#1353), not a report.
 tracer_crash() {
   grep -q "LeakSanitizer has encountered a fatal error" "$1" &&
     ! grep -q "ERROR: AddressSanitizer\|LeakSanitizer: detected\|runtime error\|ThreadSanitizer" "$1"
+}
+
+# retry_tracer_crash LOGS OUTPUT COMMAND...: runs COMMAND (its output to OUTPUT); if it fails and the
+# only sanitizer logs it left are LSan tracer crashes, those are dropped and COMMAND runs once more.
+retry_tracer_crash() {
+  local logs=$1 output=$2 before after f new=() rc=0
+  shift 2
+  before=$(LC_ALL=C ls "$logs")
+  "$@" >"$output" 2>&1 || rc=$?
+  ((rc != 0)) || return 0
+  after=$(LC_ALL=C ls "$logs")
+  mapfile -t new < <(LC_ALL=C comm -13 <(echo "$before") <(echo "$after"))
+  ((${#new[@]})) || return $rc
+  for f in "${new[@]}"; do tracer_crash "$logs/$f" || return $rc; done
+  say "warning: LSan's tracer crashed at exit (google/sanitizers#1353); running it again: $*"
+  for f in "${new[@]}"; do rm -f "$logs/$f"; done
+  rc=0
+  "$@" >"$output" 2>&1 || rc=$?
+  return $rc
 }
 
 # report_logs DIR WHAT: prints the sanitizer reports in DIR/sanitizer-logs; fails if there are any.
@@ -133,9 +131,9 @@ cli_runs() {
       [[ -n $problem ]] && args+=(--problem "$problem")
       for kv in $(small_instance "$name"); do args+=(--set "$name.$kv"); done
       out_dir=$out/$solver-${problem:-default}
-      args+=(--out "$out_dir")
+      args+=(--out "$out_dir" --fresh)
       rc=0
-      "$aippms" "${args[@]}" >"$out_dir.log" 2>&1 || rc=$?
+      retry_tracer_crash "$build/sanitizer-logs" "$out_dir.log" "$aippms" "${args[@]}" || rc=$?
       if ((rc == 2)) && grep -q "cannot run on problem" "$out_dir.log"; then
         say "$label: $solver on $name: refused, as it should be: $(grep -o "cannot run on problem.*" "$out_dir.log" | head -1)"
         continue
@@ -182,7 +180,7 @@ trials=${AIPPMS_CLI_TRIALS:-4}
 # ---- ASan + UBSan: tests and the CLI ----
 if [[ " ${steps[*]} " == *" asan "* ]]; then
   t0=$SECONDS
-  tests=${AIPPMS_ASAN_TESTS:-framework/*_test.cpp;plugins/*_test.cpp;problems/*_test.cpp;solvers/*_test.cpp;cli/list_describe_test.cpp}
+  tests=$asan_tests
   logs=$root/build-asan/sanitizer-logs
   # A report aborts the process that has it (a test, or an aippms a test runs) and is also written to a
   # log file, so that a report in a child process whose failure a test expects is not lost.
@@ -192,11 +190,11 @@ if [[ " ${steps[*]} " == *" asan "* ]]; then
   }
   if [[ $tests == all ]]; then
     say "asan: configuring and building build-asan ($cxx, ASan+UBSan, -O1): the whole test suite"
-    configure build-asan address,undefined -DAIPPMS_BUILD_TESTS=ON -DAIPPMS_SANITIZER_TESTS=
+    configure_sanitizer_build asan
     cmake --build build-asan -j "$jobs"
   else
     say "asan: configuring and building build-asan ($cxx, ASan+UBSan, -O1): the CLI, the plugins, tests/{$tests}"
-    configure build-asan address,undefined -DAIPPMS_BUILD_TESTS=ON "-DAIPPMS_SANITIZER_TESTS=$tests"
+    configure_sanitizer_build asan
     cmake --build build-asan -j "$jobs" --target aippms aippms_sanitizer_tests
   fi
   say "asan: built in $(elapsed "$t0")"
@@ -259,7 +257,7 @@ fi
 if [[ " ${steps[*]} " == *" tsan "* ]]; then
   t0=$SECONDS
   say "tsan: configuring and building build-tsan ($cxx, TSan, -O1): the CLI and the plugins"
-  configure build-tsan thread -DAIPPMS_BUILD_TESTS=OFF
+  configure_sanitizer_build tsan
   cmake --build build-tsan -j "$jobs"
   say "tsan: built in $(elapsed "$t0")"
   t1=$SECONDS

@@ -59,7 +59,7 @@ function(aippms_add_fuzzer name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE aippms_core ${_aippms_fuzz_libs})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # -O1 for the code under test whatever the build type (scripts/fuzz.sh builds the rest at -O0: only
+  # -O1 for the code under test whatever the build type (a tree built at -O0 for speed still fuzzes at -O1: only
   # the targets' own sources run hot).
   target_compile_options(${name} PRIVATE -O1 ${_aippms_fuzz_compile})
   target_link_options(${name} PRIVATE ${_aippms_fuzz_link})

@@ -1,0 +1,28 @@
+# Sourced by the scripts in scripts/: installs the Debian 12 packages a script needs, only those missing.
+#
+#   ensure_packages LABEL PACKAGE...
+#
+# As root it runs `apt-get update` (once per call that has something to install) and `apt-get install`;
+# otherwise it names the missing packages and the command that installs them, and returns 1.
+
+# The project's build and test dependencies (scripts/bootstrap.sh installs them; the sanitizer and fuzz
+# builds need the same libraries).
+aippms_library_packages=(cmake ninja-build pkg-config libeigen3-dev libboost-dev libboost-graph-dev
+                         libboost-program-options-dev libboost-filesystem-dev libfmt-dev nlohmann-json3-dev
+                         libtomlplusplus-dev libgtest-dev libgmock-dev ccache)
+
+ensure_packages() {
+  local label=$1 p missing=()
+  shift
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  ((${#missing[@]})) || return 0
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "$label: missing packages: ${missing[*]}; run as root or: sudo apt-get install ${missing[*]}" >&2
+    return 1
+  fi
+  echo "$label: installing ${missing[*]}" >&2
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
