@@ -40,9 +40,12 @@ void print_diagnostics(const Registry& registry);
 // Holds DIR/.aippms.lock (flock) while a run or experiment writes DIR, so that a second process on
 // the same folder is refused with one line naming the holder's pid. The lock dies with its process; a
 // lock file left by a dead process is taken over with a note on stderr.
+// A shard (--shard I/N) holds its own lock file instead, so that the shards of one folder run at once:
+// `lock_name` is then .aippms.shard-I-of-N.lock and `what` the shard's results file.
 class ResultsLock {
  public:
-  explicit ResultsLock(const std::filesystem::path& dir);
+  explicit ResultsLock(const std::filesystem::path& dir, const std::string& lock_name = ".aippms.lock",
+                       const std::string& what = "");
   ~ResultsLock();
   ResultsLock(const ResultsLock&) = delete;
   ResultsLock& operator=(const ResultsLock&) = delete;

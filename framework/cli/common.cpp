@@ -83,8 +83,9 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   return resolve_configuration(registry, problem, belief, solver, settings);
 }
 
-ResultsLock::ResultsLock(const std::filesystem::path& dir) {
-  const std::filesystem::path file = dir / ".aippms.lock";
+ResultsLock::ResultsLock(const std::filesystem::path& dir, const std::string& lock_name, const std::string& what) {
+  const std::filesystem::path file = dir / lock_name;
+  const std::string held = what.empty() ? dir.string() : what;
   fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw UsageError(fmt::format("cannot lock '{}': {}", file.string(), std::strerror(errno)));
   char text[32] = {0};
@@ -94,12 +95,12 @@ ResultsLock::ResultsLock(const std::filesystem::path& dir) {
     ::close(fd_);
     fd_ = -1;
     throw UsageError(fmt::format("'{}' is in use by process {} (another aippms run or experiment); wait for it or "
-                                 "choose another --out", dir.string(), holder > 0 ? std::to_string(holder) : "?"));
+                                 "choose another --out", held, holder > 0 ? std::to_string(holder) : "?"));
   }
   // flock dies with its holder; a pid still in the file is a process that ended without cleaning up.
   if (holder > 0 && holder != ::getpid())
     fmt::print(stderr, "aippms: taking over the lock of process {} in '{}', which is no longer running\n", holder,
-               dir.string());
+               held);
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size()))
     throw UsageError(fmt::format("cannot write '{}': {}", file.string(), std::strerror(errno)));

@@ -387,9 +387,8 @@ std::string experiment_table(const Experiment& x, const std::filesystem::path& t
 
 std::string experiment_table(const Experiment& x, const std::function<bool(std::string&)>& next_line) {
   struct Cell {
-    std::vector<double> rewards;
+    std::vector<double> rewards, planning;
     int failures = 0;
-    double planning = 0.0;
   };
   std::map<std::pair<std::string, std::string>, Cell> results;  // (cell, label)
   std::set<std::string> seen;
@@ -416,7 +415,13 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
     Cell& c = results[{j.value("cell", std::string()), j.at("label").get<std::string>()}];
     c.rewards.push_back(j.contains(key) && j.at(key).is_number() ? j.at(key).get<double>() : 0.0);
     c.failures += j.at("success").get<bool>() ? 0 : 1;
-    c.planning += j.at("planning_ms_mean").is_number() ? j.at("planning_ms_mean").get<double>() : 0.0;
+    c.planning.push_back(j.at("planning_ms_mean").is_number() ? j.at("planning_ms_mean").get<double>() : 0.0);
+  }
+  // Sums in sorted order, so that the table is a function of the set of trials, not of the order they
+  // finished in (a collect of shards reads them in another order than a single machine wrote them).
+  for (auto& [where, c] : results) {
+    std::sort(c.rewards.begin(), c.rewards.end());
+    std::sort(c.planning.begin(), c.planning.end());
   }
 
   std::string out = "|";
@@ -453,7 +458,9 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
       } else {
         const Cell& c = it->second;
         const double n = static_cast<double>(c.rewards.size());
-        planning_sum[k] += c.planning / n;
+        double planning = 0;
+        for (double v : c.planning) planning += v;
+        planning_sum[k] += planning / n;
         ++planning_count[k];
         if (c.failures) {
           text = c.failures == static_cast<int>(c.rewards.size()) ? "fails" : fmt::format("fails ({}/{})", c.failures, c.rewards.size());

@@ -64,8 +64,8 @@ AIPPMS_API std::string trial_key(const TrialJob& job);
 // columns the configurations, each cell `mean ± standard error` over the finished trials, the best per
 // row in bold, the paper's value in brackets when the file names one. Markdown.
 AIPPMS_API std::string experiment_table(const Experiment& experiment, const std::vector<std::string>& lines);
-// The same, streamed from a trials.jsonl: memory grows with the cells and trials' rewards (8 bytes each),
-// not with the file.
+// The same, streamed from a trials.jsonl: memory grows with the cells and trials (16 bytes each: reward and
+// planning time), not with the file.
 AIPPMS_API std::string experiment_table(const Experiment& experiment, const std::filesystem::path& trials_file);
 // The same from any source of lines: `next_line` fills its argument and returns false at the end.
 AIPPMS_API std::string experiment_table(const Experiment& experiment,
