@@ -34,8 +34,9 @@ ShardSpec parse_shard(const std::string& text, const std::string& option) {
   const auto index = slash == std::string::npos ? std::nullopt : whole_number(std::string_view(text).substr(0, slash));
   const auto count = slash == std::string::npos ? std::nullopt : whole_number(std::string_view(text).substr(slash + 1));
   if (!index || !count || *count < 1 || *count > max_shards || *index < 1 || *index > *count)
-    throw UsageError(fmt::format("{} {} is not allowed: expected I/N with 1 <= I <= N <= {} (e.g. 1/4), or auto",
-                                 option, text, max_shards));
+    throw UsageError(fmt::format("{}{}{} is not allowed: expected I/N with 1 <= I <= N <= {} (e.g. 1/4){}", option,
+                                 option.ends_with('=') ? "" : " ", text, max_shards,
+                                 option == "--shard" ? ", or auto" : ""));
   return {static_cast<int>(*index), static_cast<int>(*count)};
 }
 

@@ -8,32 +8,12 @@
 #include <unistd.h>
 
 #include "support/command.hpp"
+#include "support/trials.hpp"
 
 namespace aippms::test {
 namespace {
 
 const std::string experiment = std::string(AIPPMS_SOURCE_DIR) + "/tests/fixtures/experiments/small_rover.toml";
-
-std::vector<std::string> lines_of(const std::filesystem::path& file) {
-  std::vector<std::string> lines;
-  std::stringstream in(read_file(file));
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-// A trial's outcome without the wall-clock fields, keyed by (label, cell, trial).
-std::map<std::string, std::string> outcomes(const std::filesystem::path& file) {
-  std::map<std::string, std::string> out;
-  for (const auto& line : lines_of(file)) {
-    auto j = nlohmann::json::parse(line);
-    const std::string key = j["label"].get<std::string>() + "|" + j["cell"].get<std::string>() + "|" +
-                            std::to_string(j["trial"].get<int>());
-    j.erase("planning_ms");
-    j.erase("planning_ms_mean");
-    EXPECT_TRUE(out.emplace(key, j.dump()).second) << "duplicate trial " << key;
-  }
-  return out;
-}
 
 std::filesystem::path fresh_dir(const std::string& name) {
   auto dir = std::filesystem::temp_directory_path() / ("aippms_experiment_test_" + name + std::to_string(::getpid()));
