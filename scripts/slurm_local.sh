@@ -35,10 +35,10 @@ stop() {
     kill -9 "$pid" 2>/dev/null || true
     rm -f "$dir/$name.pid"
   done
-  # The watchdog, unless it is the one stopping us (it is then our parent).
+  # The watchdog, unless it is the one stopping us (our parent, or us where bash exec'd its last command).
   if [[ -f $dir/watchdog.pid ]]; then
     pid=$(cat "$dir/watchdog.pid")
-    [[ $pid =~ ^[0-9]+$ && $pid != "$PPID" ]] && kill "$pid" 2>/dev/null || true
+    [[ $pid =~ ^[0-9]+$ && $pid != "$PPID" && $pid != "$$" ]] && kill "$pid" 2>/dev/null || true
     rm -f "$dir/watchdog.pid"
   fi
 }
