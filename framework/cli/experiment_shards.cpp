@@ -245,51 +245,42 @@ int write_slurm_scripts(const Experiment& experiment, const ExperimentPlan& plan
   std::filesystem::create_directories(dir, ec);
   if (ec) throw UsageError(fmt::format("cannot create '{}': {}", dir.string(), ec.message()));
 
-  std::string common = fmt::format("#SBATCH --cpus-per-task={}\n", options.cpus);
-  if (options.partition) common += fmt::format("#SBATCH --partition={}\n", *options.partition);
-  if (options.time) common += fmt::format("#SBATCH --time={}\n", *options.time);
+  // Partition and time limit for both jobs; CPUs for the shards (the collect is one thread).
+  std::string limits;
+  if (options.partition) limits += fmt::format("#SBATCH --partition={}\n", *options.partition);
+  if (options.time) limits += fmt::format("#SBATCH --time={}\n", *options.time);
   const std::string stem = paths.file.stem().string();
-  // AIPPMS (the environment at submission, which sbatch passes on) overrides the executable.
-  const std::string executable = fmt::format("AIPPMS=${{AIPPMS:-{}}}\n", shell_word(own_executable().string()));
-  const std::string experiment_word = shell_word(absolute.file.string()), out_word = shell_word(absolute.out.string());
-
+  // A job script: its purpose, its #SBATCH lines, shell lines before the command, and the command's own
+  // arguments. AIPPMS (the environment at submission, which sbatch passes on) overrides the executable
+  // that wrote the script.
+  auto job_script = [&](const std::string& purpose, const std::string& directives, const std::string& prelude,
+                        const std::string& arguments) {
+    return fmt::format("#!/bin/bash\n# Written by `aippms experiment --slurm` for\n#   {}\n{}{}{}set -euo pipefail\n"
+                       "AIPPMS=${{AIPPMS:-{}}}\n{}exec \"$AIPPMS\" experiment {} {} --out {}{}\n",
+                       absolute.file.string(), purpose, directives, limits, shell_word(own_executable().string()),
+                       prelude, shell_word(absolute.file.string()), arguments, shell_word(absolute.out.string()),
+                       plugins);
+  };
   write_script(dir / "shards.sbatch",
-               fmt::format("#!/bin/bash\n"
-                           "# Written by `aippms experiment --slurm` for {file}: one array task per shard. A task\n"
-                           "# that is requeued or resubmitted continues its shard (--resume).\n"
-                           "#SBATCH --job-name={name}\n"
-                           "#SBATCH --array=1-{shards}\n"
-                           "{common}"
-                           "#SBATCH --output={dir}/shard-%a-of-{shards}.out\n"
-                           "set -euo pipefail\n"
-                           "{executable}"
-                           "exec \"$AIPPMS\" experiment {experiment} --shard auto --resume --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" "
-                           "--out {out}{plugins}\n",
-                           fmt::arg("file", absolute.file.string()), fmt::arg("name", shell_word("aippms-" + stem)),
-                           fmt::arg("shards", options.shards), fmt::arg("common", common),
-                           fmt::arg("dir", dir.string()), fmt::arg("executable", executable),
-                           fmt::arg("experiment", experiment_word), fmt::arg("out", out_word),
-                           fmt::arg("plugins", plugins)));
+               job_script("# One array task per shard; a task that is requeued or resubmitted continues its shard (--resume).\n",
+                          fmt::format("#SBATCH --job-name={}\n#SBATCH --array=1-{}\n#SBATCH --cpus-per-task={}\n"
+                                      "#SBATCH --output={}/shard-%a-of-{}.out\n",
+                                      shell_word("aippms-" + stem), options.shards, options.cpus, dir.string(),
+                                      options.shards),
+                          fmt::format("# Task I is shard I of {0} however the tasks were submitted: a resubmission of some\n"
+                                      "# tasks (sbatch --array=3,7) changes SLURM_ARRAY_TASK_MIN, MAX and COUNT, not the split.\n"
+                                      "export AIPPMS_SHARD=\"$SLURM_ARRAY_TASK_ID/{0}\"\n",
+                                      options.shards),
+                          "--shard auto --resume --jobs \"${SLURM_CPUS_PER_TASK:-1}\""));
   write_script(dir / "collect.sbatch",
-               fmt::format("#!/bin/bash\n"
-                           "# Written by `aippms experiment --slurm` for {file}: merges the shards into trials.jsonl,\n"
-                           "# table.md and the figures, once every shard has succeeded (submit.sh: --dependency=afterok).\n"
-                           "#SBATCH --job-name={name}\n"
-                           "{common}"
-                           "#SBATCH --output={dir}/collect.out\n"
-                           "set -euo pipefail\n"
-                           "{executable}"
-                           "exec \"$AIPPMS\" experiment {experiment} --collect --out {out}{plugins}\n",
-                           fmt::arg("file", absolute.file.string()), fmt::arg("name", shell_word("aippms-" + stem + "-collect")),
-                           fmt::arg("common", fmt::format("#SBATCH --cpus-per-task=1\n{}{}",
-                                                          options.partition ? "#SBATCH --partition=" + *options.partition + "\n" : "",
-                                                          options.time ? "#SBATCH --time=" + *options.time + "\n" : "")),
-                           fmt::arg("dir", dir.string()), fmt::arg("executable", executable),
-                           fmt::arg("experiment", experiment_word), fmt::arg("out", out_word),
-                           fmt::arg("plugins", plugins)));
+               job_script("# Merges the shards into trials.jsonl, table.md and the figures, once every shard has succeeded\n"
+                          "# (submit.sh: --dependency=afterok).\n",
+                          fmt::format("#SBATCH --job-name={}\n#SBATCH --cpus-per-task=1\n#SBATCH --output={}/collect.out\n",
+                                      shell_word("aippms-" + stem + "-collect"), dir.string()),
+                          "", "--collect"));
   write_script(dir / "submit.sh",
                fmt::format("#!/bin/bash\n"
-                           "# Submits the shards of {file} as an array job, then the collect job after them.\n"
+                           "# Submits the shards of\n#   {file}\n# as an array job, then the collect job after them.\n"
                            "set -euo pipefail\n"
                            "cd {dir}\n"
                            "shards=$(sbatch --parsable shards.sbatch)\n"
@@ -300,10 +291,9 @@ int write_slurm_scripts(const Experiment& experiment, const ExperimentPlan& plan
                            fmt::arg("file", absolute.file.string()), fmt::arg("dir", shell_word(dir.string())),
                            fmt::arg("shards", options.shards)));
 
-  fmt::print("{}: {} trials in {} shards of about {} trials, {} CPUs each\nscripts: {}/shards.sbatch, "
-             "{}/collect.sbatch, {}/submit.sh\n", experiment.name, plan.jobs.size(), options.shards,
-             (plan.jobs.size() + options.shards - 1) / options.shards, options.cpus, dir.string(), dir.string(),
-             dir.string());
+  fmt::print("{}: {} trials in {} shards (balanced by expected cost), {} CPU(s) each\nscripts: {}/shards.sbatch, "
+             "{}/collect.sbatch, {}/submit.sh\n", experiment.name, plan.jobs.size(), options.shards, options.cpus,
+             dir.string(), dir.string(), dir.string());
   if (!options.submit) {
     fmt::print("submit with: bash {}/submit.sh\n", shell_word(dir.string()));
     return 0;

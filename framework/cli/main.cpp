@@ -23,6 +23,9 @@ commands:
   experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]
                                                 a sweep from an experiment file, ending with its table
                                                 and its figures
+  experiment FILE --shard I/N|auto | --collect [--partial] | --slurm [--shards N] [--submit]
+                                                the sweep over many machines: one shard of it, the
+                                                merge of the shards, or the Slurm scripts for both
   plot DIR [--cell "key=value ..."] [--label NAME] [--trial N] [--no-render]
                                                 figures of a results folder (gnuplot; PNG and SVG)
 

@@ -250,11 +250,14 @@ TEST(CliShards, TheSlurmScriptsRunTheShardsAndTheCollect) {
     EXPECT_NE(shards.find(expected), std::string::npos) << expected << " not in\n" << shards;
   EXPECT_NE(collect.find("--collect --out " + dir.string()), std::string::npos) << collect;
   EXPECT_NE(submit.find("--dependency=afterok:$shards collect.sbatch"), std::string::npos) << submit;
+  // Task 2 as if resubmitted alone (sbatch --array=2): Slurm then says the array is 2-2, yet it is shard 2/3.
   for (int task = 1; task <= 3; ++task) {
+    const std::string range = task == 2 ? "2 SLURM_ARRAY_TASK_MAX=2" : "1 SLURM_ARRAY_TASK_MAX=3";
     const std::string environment = no_shard_environment + " SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
-                                    " SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=3 SLURM_CPUS_PER_TASK=1";
+                                    " SLURM_ARRAY_TASK_MIN=" + range + " SLURM_CPUS_PER_TASK=1";
     ASSERT_EQ(std::system((environment + " bash " + (dir / "slurm/shards.sbatch").string() + " >/dev/null 2>&1").c_str()), 0);
   }
+  for (int task = 1; task <= 3; ++task) EXPECT_TRUE(std::filesystem::exists(shard_file(dir, task, 3))) << task;
   ASSERT_EQ(std::system(("bash " + (dir / "slurm/collect.sbatch").string() + " >/dev/null 2>&1").c_str()), 0);
   EXPECT_EQ(outcomes(dir / "trials.jsonl"), outcomes(plain_run() / "trials.jsonl"));
 

@@ -1,7 +1,8 @@
 // A real Slurm: scripts/slurm_local.sh starts munged, slurmctld and slurmd on this machine (installing
 // slurm-wlm and munge from Debian if they are missing), `aippms experiment --slurm --submit` queues a small
 // experiment as a 4-task array and its collect job, and the collected trials must be a single-machine
-// run's, trial for trial, with the same table. Starting Slurm needs root: elsewhere the test is skipped.
+// run's, trial for trial, with the same table; a bare `sbatch --array=0-1` of `--shard auto` checks the
+// shards that Slurm's own array variables give. Starting Slurm needs root: elsewhere the test is skipped.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -75,6 +76,13 @@ TEST(CliSlurm, ASmallExperimentAsAFourTaskArrayAndACollectJobGivesTheSingleMachi
   ASSERT_TRUE(std::regex_search(submitted.out, ids, std::regex(R"(shards: job (\d+) \(array 1-4\); collect: job (\d+))")))
       << submitted.out;
   const std::string array = ids[1].str(), collect = ids[2].str();
+  // And --shard auto from the variables a real Slurm sets, on an array numbered from 0 (no AIPPMS_SHARD).
+  const auto bare = fresh_dir("bare");
+  std::filesystem::create_directories(bare);
+  const std::string bare_job = output_of(
+      conf + " sbatch --parsable --array=0-1 --cpus-per-task=1 --output=" + bare.string() + "/task-%a.out --wrap '" +
+      std::string(AIPPMS_CLI_PATH) + " experiment " + experiment + " --shard auto --jobs 1 --out " + bare.string() + "'");
+  ASSERT_TRUE(std::regex_match(bare_job, std::regex(R"(\d+\n?)"))) << bare_job;
 
   // Until the collect job has ended, or can no longer run (a shard failed: its dependency is never met).
   std::string state, reason, job;
@@ -93,6 +101,15 @@ TEST(CliSlurm, ASmallExperimentAsAFourTaskArrayAndACollectJobGivesTheSingleMachi
     return text;
   };
   ASSERT_EQ(state, "COMPLETED") << logs();
+  for (const auto deadline = std::chrono::steady_clock::now() + job_limit;
+       std::chrono::steady_clock::now() < deadline &&
+       !output_of(conf + " squeue -h -j " + bare_job.substr(0, bare_job.find('\n'))).empty();)
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  const auto bare_collect = run_cli("experiment " + experiment + " --collect --out " + bare.string());
+  ASSERT_EQ(bare_collect.exit_code, 0) << bare_collect.err << read_file(bare / "task-0.out") << read_file(bare / "task-1.out");
+  EXPECT_TRUE(std::filesystem::exists(bare / "trials.shard-1-of-2.jsonl"));
+  EXPECT_TRUE(std::filesystem::exists(bare / "trials.shard-2-of-2.jsonl"));
+  EXPECT_EQ(outcomes(bare / "trials.jsonl"), outcomes(plain / "trials.jsonl"));
   // Each of the four tasks ran its own shard; the collect merged them.
   for (int i = 1; i <= 4; ++i)
     EXPECT_TRUE(std::filesystem::exists(sharded / ("trials.shard-" + std::to_string(i) + "-of-4.jsonl"))) << i;
@@ -115,7 +132,7 @@ TEST(CliSlurm, ASmallExperimentAsAFourTaskArrayAndACollectJobGivesTheSingleMachi
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   RecordProperty("seconds", std::to_string(seconds));
   std::printf("real Slurm: started, ran the 4 shards and the collect, and checked in %.1f s\n", seconds);
-  for (const auto& dir : {plain, sharded, copy}) std::filesystem::remove_all(dir);
+  for (const auto& dir : {plain, sharded, copy, bare}) std::filesystem::remove_all(dir);
   std::filesystem::remove(log);
 }
 
