@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "support/command.hpp"
@@ -233,6 +234,45 @@ TEST(CliShards, ShardFilesOfAnotherFileOrBuildOrTwiceTheSameShardAreRefusedByNam
   ASSERT_EQ(run_cli("experiment " + experiment + " --collect --out " + dir.string()).exit_code, 0);
   EXPECT_EQ(outcomes(dir / "trials.jsonl"), outcomes(plain_run() / "trials.jsonl"));
   std::filesystem::remove_all(dir);
+}
+
+// A scheduler's time limit (SIGTERM) stops a shard like a run: exit 143, its finished trials kept under
+// its header, and its --resume runs only the rest. A collect meanwhile is refused while a shard holds its
+// lock (here flock(1) holds it).
+TEST(CliShards, ASignalledShardKeepsItsTrialsAndACollectWaitsForNoRunningShard) {
+  const std::string crash = std::string(AIPPMS_SOURCE_DIR) + "/tests/fixtures/experiments/crash_rover.toml";
+  const auto dir = fresh_dir("signal");
+  std::filesystem::create_directories(dir);
+  const std::string file = shard_file(dir, 1, 2);
+  // SIGTERM once two trials are written (the header and two lines), waiting at most 30 s for them.
+  const std::string script = std::string(AIPPMS_CLI_PATH) + " experiment " + crash + " --shard 1/2 --jobs 1 --out " +
+                             dir.string() + " 2>" + dir.string() + "/err & pid=$!; for i in $(seq 3000); do [ \"$(cat " +
+                             file + " 2>/dev/null | wc -l)\" -ge 3 ] && break; sleep 0.01; done; kill -TERM $pid; wait $pid";
+  const int status = std::system(("bash -c '" + script + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143) << read_file(dir / "err");
+  EXPECT_NE(read_file(dir / "err").find("trials of shard 1/2 finished"), std::string::npos) << read_file(dir / "err");
+  EXPECT_NE(read_file(dir / "err").find("--shard 1/2 --resume"), std::string::npos) << read_file(dir / "err");
+  const auto kept = lines_of(file);
+  ASSERT_GE(kept.size(), 3u);
+  EXPECT_NE(kept[0].find("\"aippms_shard\":\"1/2\""), std::string::npos);
+
+  const std::string lock = (dir / ".aippms.shard-1-of-2.lock").string();
+  expect_refused(run_cli("experiment " + crash + " --collect --partial --out " + dir.string(), "flock -o " + lock),
+                 "'" + file + "' is in use by process");
+
+  const auto resumed = run_cli("experiment " + crash + " --shard 1/2 --resume --jobs 2 --out " + dir.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("shard 1/2: resuming: " + std::to_string(kept.size() - 1) + " of 20 trials already done"),
+            std::string::npos) << resumed.err;
+  ASSERT_EQ(run_cli("experiment " + crash + " --shard 2/2 --jobs 2 --out " + dir.string()).exit_code, 0);
+  const auto whole = fresh_dir("signal_whole");
+  ASSERT_EQ(run_cli("experiment " + crash + " --jobs 2 --out " + whole.string()).exit_code, 0);
+  ASSERT_EQ(run_cli("experiment " + crash + " --collect --out " + dir.string()).exit_code, 0);
+  EXPECT_EQ(outcomes(dir / "trials.jsonl"), outcomes(whole / "trials.jsonl"));
+  EXPECT_EQ(outcomes(dir / "trials.jsonl").size(), 40u);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(whole);
 }
 
 // The generated scripts, run by bash with the variables Slurm would set (#SBATCH lines are comments to
