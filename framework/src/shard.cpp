@@ -91,7 +91,9 @@ double expected_trial_cost(const RunConfiguration& config) {
   };
   const double simulations = first_integer({"iterations", "tree_queries"});
   const double depth = std::max(1.0, first_integer({"depth", "max_depth"}));
-  return locations * locations * steps * (1.0 + simulations * depth);
+  // Measured on the rover with MCTS-DPW (docs/experiments.md): the time of a simulated step grows about
+  // linearly with the locations, from a fixed part about that of 100 locations.
+  return (locations + 100.0) * steps * (1.0 + simulations * depth);
 }
 
 std::vector<int> assign_shards(const ExperimentPlan& plan, int count) {

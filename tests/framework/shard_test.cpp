@@ -52,7 +52,8 @@ TEST(Shards, AutoNumbersASlurmArrayFromOneWhateverItsFirstId) {
   EXPECT_THROW(from({{"AIPPMS_SHARD", "4/3"}}), UsageError);
 }
 
-// Two map sizes, 5 x 5 and 15 x 15, 8 trials each: a large-map trial costs about (225/25)^2 = 81 small ones.
+// Two map sizes, 5 x 5 and 15 x 15, 8 trials each: a large-map trial costs (225 + 100) / (25 + 100) = 2.6
+// small ones.
 const char* two_sizes = R"(problem = "rover"
 trials = 8
 [[grid]]
@@ -70,7 +71,7 @@ TEST(Shards, TheSplitIsBalancedByCostAndTheSameEveryTime) {
   const ExperimentPlan plan = plan_experiment(x, test::plugins());
   ASSERT_EQ(plan.jobs.size(), 16u);
   const double small = expected_trial_cost(*plan.jobs.front().config), large = expected_trial_cost(*plan.jobs.back().config);
-  EXPECT_EQ(large / small, 81.0);
+  EXPECT_DOUBLE_EQ(large / small, 2.6);
 
   const std::vector<int> shards = assign_shards(plan, 4);
   EXPECT_EQ(shards, assign_shards(plan, 4));
@@ -82,8 +83,8 @@ TEST(Shards, TheSplitIsBalancedByCostAndTheSameEveryTime) {
     load[shards[i]] += expected_trial_cost(*plan.jobs[i].config);
     large_jobs[shards[i]] += plan.jobs[i].cell == "size=15" ? 1 : 0;
   }
-  // A split into consecutive quarters would give two shards all 8 large trials (81x the others' work);
-  // by cost, each shard has 2 of them, and the loads differ by at most one job.
+  // A split into consecutive quarters would give two shards all 8 large trials (2.6 times the others'
+  // work); by cost, each shard has 2 of them, and the loads differ by at most one job.
   EXPECT_EQ(large_jobs, (std::vector<int>{2, 2, 2, 2}));
   EXPECT_LE(*std::max_element(load.begin(), load.end()) - *std::min_element(load.begin(), load.end()), large);
   // One shard is the whole plan; more shards than jobs leave the extra ones empty.

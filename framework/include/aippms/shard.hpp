@@ -30,10 +30,10 @@ AIPPMS_API ShardSpec parse_shard(const std::string& text, const std::string& opt
 // the values do not make a shard.
 AIPPMS_API ShardSpec shard_from_environment(const std::function<const char*(const char*)>& environment);
 
-// The expected cost of one trial of `config` in arbitrary units, for balancing shards: locations^2 (a
-// GP conditioning step on n locations is O(n^2)) x steps (the budget, or the run's max_steps) x the
-// simulations per step (1 + iterations x depth of the solver, where it has them). Only its ratios
-// matter. Deterministic: every factor is an integer.
+// The expected cost of one trial of `config` in arbitrary units, for balancing shards: (locations + 100)
+// (a simulated step's time grows about linearly with the locations, from a fixed part) x steps (the
+// budget, or the run's max_steps) x the simulations per step (1 + iterations x depth of the solver,
+// where it has them). Only its ratios matter. Deterministic: every factor is an integer.
 AIPPMS_API double expected_trial_cost(const RunConfiguration& config);
 
 // The shard (0-based) of every job of `plan`: longest expected cost first, each to the least loaded
