@@ -65,10 +65,12 @@ done
 if ((${#missing[@]})); then
   echo "slurm_local: installing ${missing[*]}" >&2
   # Once per machine, and never twice at a time (ctest may run other tests in parallel).
-  exec 9>/var/lib/dpkg/.aippms-slurm-install.lock
+  exec 9>"${TMPDIR:-/tmp}/.aippms-slurm-install.lock"
   flock 9
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  # Waits for another apt or dpkg (bootstrap.sh, say) instead of failing at once.
+  apt-get -o DPkg::Lock::Timeout=300 update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends \
+    "${missing[@]}" >/dev/null
   exec 9>&-
 fi
 
