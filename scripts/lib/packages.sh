@@ -2,8 +2,10 @@
 #
 #   ensure_packages LABEL PACKAGE...
 #
-# As root it runs `apt-get update` (once per call that has something to install) and `apt-get install`;
-# otherwise it names the missing packages and the command that installs them, and returns 1.
+# As root it runs `apt-get update` (once per call that has something to install) and `apt-get install`,
+# one installer at a time (a test may install while another runs) and waiting for another apt or dpkg
+# instead of failing at once; otherwise it names the missing packages and the command that installs
+# them, and returns 1.
 
 # The project's build and test dependencies (scripts/bootstrap.sh installs them; the sanitizer and fuzz
 # builds need the same libraries).
@@ -23,6 +25,10 @@ ensure_packages() {
     return 1
   fi
   echo "$label: installing ${missing[*]}" >&2
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  (
+    flock 9
+    apt-get -o DPkg::Lock::Timeout=300 update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends \
+      "${missing[@]}" >/dev/null
+  ) 9>"${TMPDIR:-/tmp}/.aippms-apt.lock"
 }
