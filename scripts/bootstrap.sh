@@ -8,5 +8,7 @@ cd "$(dirname "$0")/.."
 source scripts/lib/packages.sh
 ensure_packages bootstrap build-essential "${aippms_library_packages[@]}" libbenchmark-dev gnuplot-nox
 
+# ccache (when installed) then hits across clones and worktrees of the tree, not only in this folder.
+export CCACHE_BASEDIR=$PWD
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build
