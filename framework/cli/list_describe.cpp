@@ -20,6 +20,8 @@ std::string requirement_text(const Requirements& r) {
   if (r.observation_likelihood) needs.push_back("the problem's observation likelihood");
   if (r.observation_model) needs.push_back("an observation likelihood or observation equality");
   if (r.sweep) needs.push_back("the problem's sweep actions");
+  if (r.perfect_information) needs.push_back("the problem's perfect-information plan");
+  if (r.world) needs.push_back("the true world (planner_model = oracle)");
   if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
   return needs.empty() ? std::string("nothing beyond a problem") : fmt::format("{}", fmt::join(needs, ", "));
 }
@@ -32,6 +34,7 @@ std::string capability_text(const ProblemCapabilities& c) {
   if (c.observation_equality) has.push_back("observation_equality");
   if (c.preferred_actions) has.push_back("preferred_actions");
   if (c.sweep) has.push_back("sweep");
+  if (c.perfect_information) has.push_back("perfect_information");
   return has.empty() ? std::string("none") : fmt::format("{}", fmt::join(has, ", "));
 }
 

@@ -187,6 +187,9 @@ void check_requirements(const Component& component, const char* role, const Comp
   if (needs.observation_model && !has.observation_likelihood && !has.observation_equality)
     refuse("the problem defines neither an observation likelihood nor observation equality (capabilities "
            "observation_likelihood, observation_equality)");
+  if (needs.perfect_information && !has.perfect_information)
+    refuse("it solves sampled worlds with the problem's perfect-information plan, and this problem provides none "
+           "(capability perfect_information)");
   if (needs.sweep && !has.sweep)
     refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions");
 }
@@ -242,6 +245,11 @@ RunConfiguration resolve_configuration(const Registry& registry, const std::stri
   config.run.max_steps_origin = run.origin("max_steps");
 
   check_requirements(config.solver, "solver", config.problem, config.belief);
+  if (config.solver.plugin->descriptor.requirements.world && !config.run.oracle)
+    throw UsageError(fmt::format(
+        "solver '{}' cannot run on problem '{}' with belief '{}': it plans with the true world, so the run must "
+        "allow it (planner_model = oracle: --planner-model oracle or --set run.planner_model=oracle)",
+        config.solver.name(), config.problem.name(), config.belief.name()));
   check_requirements(config.belief, "belief", config.problem, config.belief);
   if (config.rollout) check_requirements(*config.rollout, "rollout", config.problem, config.belief);
   return config;

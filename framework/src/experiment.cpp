@@ -113,6 +113,9 @@ std::string Experiment::cell_text(const std::vector<std::size_t>& cell) const {
 
 namespace {
 
+// The column of the experiment's bound (`bound = "clairvoyant"`).
+constexpr const char* bound_column_name = "bound (oracle)";
+
 // Trials per (cell, configuration): each is a job held in memory until the run ends, so a count that
 // fits in an int but not in memory (2^31 - 1) would end in std::bad_alloc rather than in a message.
 constexpr std::int64_t max_trials = 1000000;
@@ -217,7 +220,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     r.fail(e.source(), fmt::format("not valid TOML: {}", e.description()));
   }
   r.only_keys(root,
-              {"name", "description", "problem", "trials", "seed", "figures", "score", "set", "grid", "configuration"},
+              {"name", "description", "problem", "trials", "seed", "figures", "score", "set", "grid", "configuration", "bound"},
               "the experiment");
   Experiment x;
   x.file = path;
@@ -296,6 +299,24 @@ Experiment load_experiment(const std::filesystem::path& path) {
         else r.fail(v.source(), "a paper value must be a number or \"fails\"");
       }
     }
+    x.configurations.push_back(std::move(c));
+  }
+  if (const toml::node* bound = root.get("bound")) {
+    // The bound: the named oracle solver on the same instances (same seeds, so the same worlds).
+    ExperimentConfiguration c;
+    c.line = r.line(*bound);
+    c.solver = r.text(*bound, "bound");
+    c.name = bound_column_name;
+    c.bound = true;
+    if (!names.insert(c.name).second)
+      r.fail(bound->source(), fmt::format("a configuration is named '{}', the bound's column", c.name));
+    Setting oracle;
+    oracle.component = "run";
+    oracle.key = "planner_model";
+    oracle.value = std::string("oracle");
+    oracle.from_text = false;
+    oracle.origin = fmt::format("{}:{} (bound)", r.file, c.line);
+    c.settings.push_back(std::move(oracle));
     x.configurations.push_back(std::move(c));
   }
   const auto jobs = static_cast<std::int64_t>(cell_count) * static_cast<std::int64_t>(x.configurations.size());
@@ -390,6 +411,7 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
     std::vector<double> rewards;
     int failures = 0;
     double planning = 0.0;
+    int proved = 0;  // trials whose first step says the plan is exact (planner_values[0].exact == 1)
   };
   std::map<std::pair<std::string, std::string>, Cell> results;  // (cell, label)
   std::set<std::string> seen;
@@ -417,6 +439,9 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
     c.rewards.push_back(j.contains(key) && j.at(key).is_number() ? j.at(key).get<double>() : 0.0);
     c.failures += j.at("success").get<bool>() ? 0 : 1;
     c.planning += j.at("planning_ms_mean").is_number() ? j.at("planning_ms_mean").get<double>() : 0.0;
+    if (const auto v = j.find("planner_values"); v != j.end() && v->is_array() && !v->empty() &&
+                                                 v->front().is_object() && v->front().value("exact", 0.0) == 1.0)
+      ++c.proved;
   }
 
   std::string out = "|";
@@ -441,9 +466,14 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
       for (double v : it->second.rewards) sum += v;
       means[k] = sum / static_cast<double>(it->second.rewards.size());
     }
-    std::optional<std::size_t> best;
-    for (std::size_t k = 0; k < means.size(); ++k)
+    std::optional<std::size_t> best, bound;
+    for (std::size_t k = 0; k < means.size(); ++k) {
+      if (x.configurations[k].bound) {
+        bound = k;
+        continue;
+      }
       if (means[k] && (!best || *means[k] > *means[*best])) best = k;
+    }
     for (std::size_t k = 0; k < x.configurations.size(); ++k) {
       const auto& config = x.configurations[k];
       std::string text;
@@ -463,6 +493,11 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
           const double se = n > 1 ? std::sqrt(squares / (n - 1) / n) : 0.0;
           text = fmt::format("{:.2f} ± {:.2f}", *means[k], se);
           if (best && *best == k) text = "**" + text + "**";
+          if (config.bound) {
+            text += c.proved == static_cast<int>(c.rewards.size()) ? " (exact)" : fmt::format(" (lower bound: {}/{} exact)", c.proved, c.rewards.size());
+          } else if (bound && means[*bound] && std::abs(*means[*bound]) > 1e-12) {
+            text += fmt::format(" ({:.0f}%)", 100.0 * *means[k] / *means[*bound]);
+          }
         }
       }
       if (!config.paper.empty()) {
@@ -480,9 +515,14 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
   out.back() = '\n';
   bool any_paper = false;
   for (const auto& c : x.configurations) any_paper |= !c.paper.empty();
-  out += fmt::format("Cells: mean {} ± standard error over the trials{}; best of the row in bold.\n",
+  bool any_bound = false;
+  for (const auto& c : x.configurations) any_bound |= c.bound;
+  out += fmt::format("Cells: mean {} ± standard error over the trials{}{}; best of the row in bold.\n",
                      score_description(score.value_or(Score::total), discount),
-                     any_paper ? "; [the paper's value]" : "");
+                     any_paper ? "; [the paper's value]" : "",
+                     any_bound ? "; (the share of the bound's mean); the bound is the oracle's mean on the same "
+                                 "instances, exact where every trial's plan is proved optimal"
+                               : "");
   return out;
 }
 

@@ -12,6 +12,25 @@ double Problem::observation_likelihood(const State&, Action, const State&, const
   throw Error(fmt::format("problem '{}' does not define an observation likelihood", name()));
 }
 
+bool Problem::perfect_information_action_values(const State& state, std::span<const Action> actions,
+                                                std::vector<PerfectInformationValue>& out) const {
+  out.clear();
+  auto observation = make_observation();
+  for (Action a : actions) {
+    std::unique_ptr<State> next = state.clone();
+    Rng rng(0);  // observations are random; the rewards of a problem with a perfect-information plan are not
+    const double reward = step(*next, a, rng, *observation);
+    double rest = 0.0;
+    if (!is_terminal(*next)) {
+      const auto plan = perfect_information_plan(*next);
+      if (!plan) return false;
+      rest = plan->value;
+    }
+    out.push_back({reward + rest, 0.0});
+  }
+  return true;
+}
+
 std::string Planner::tree_json() const {
   throw Error("this solver does not export its search tree");
 }

@@ -145,6 +145,18 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   line["rewards"] = rewards;
   line["planning_ms"] = planning;
   line["iterations"] = iterations;
+  // Solver-specific keyed values per step (PlanStatistics::values), only when some step has them.
+  bool any_values = false;
+  for (const auto& s : result.steps) any_values |= !s.statistics.values.empty();
+  if (any_values) {
+    nlohmann::json values = nlohmann::json::array();
+    for (const auto& s : result.steps) {
+      nlohmann::json step = nlohmann::json::object();
+      for (const auto& [key, value] : s.statistics.values) step[key] = number(value);
+      values.push_back(step);
+    }
+    line["planner_values"] = values;
+  }
   if (result.field) {
     // Field problems only: where the agent went, what it spent, and the evaluation GP along the way.
     nlohmann::json locations = nlohmann::json::array(), spent = nlohmann::json::array(),

@@ -25,6 +25,7 @@
 // Actions are ids 0..5: up, down, left, right, sense_near, sense_far.
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -61,6 +62,8 @@ constexpr double bad_threshold = 0.4;
 // Sensor ids (Measurement::sensor): the near and far sensors are 0 and 1; entering a rock cell reads it.
 constexpr int entry_sensor = 2;
 constexpr double no_rock_value = 0.5;
+// perfect_information_plan's Held-Karp keeps 2^rocks x rocks entries.
+constexpr int max_exact_rocks = 16;
 
 // What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
 // may hold 0.5 (no rock); anything else (NaN: a location nobody sampled) counts as no rock.
@@ -306,6 +309,127 @@ class IsrsProblem final : public aippms::FieldProblem {
     }
   }
 
+  // Perfect information: the best tour from the agent through good rocks and back to the start within
+  // the budget. Rock-free paths (no rock cell entered on the way, so nothing is sampled twice and no bad
+  // rock is entered) between the agent, the good rocks and the start; Held-Karp over subsets of good rocks
+  // (most rocks, then least cost) for up to `max_exact_rocks` good rocks, else a nearest-neighbour tour
+  // improved by 2-opt and shortened by dropping rocks until it fits. After the tour, zero-reward moves
+  // next to the start (or sensing) until the episode ends. The value is what step() pays for the plan.
+  // The bound is the same Held-Karp on plain grid distances (any walk that first enters the rocks S in
+  // some order is at least as long as that tour, and earns at most 10 |S|); with more good rocks than
+  // that, 10 x their number. value == bound proves the plan optimal.
+  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
+    const auto& world = aippms::as_field_state(state);
+    const int cells = graph().size();
+    const double remaining = budget() - world.agent.spent;
+    constexpr double tolerance = 1e-9;
+    std::vector<int> good;
+    for (int cell : rocks_)
+      if (rock_state(world.field[cell]) == Rock::good) good.push_back(cell);
+    const int g = static_cast<int>(good.size());
+    // Points: 0 the agent, 1..g the good rocks. Rock-free BFS from each point (a rock cell is reached but
+    // never passed through); pred gives the paths.
+    std::vector<std::vector<int>> blocked(g + 1), pred(g + 1);
+    for (int p = 0; p <= g; ++p) {
+      const int source = p == 0 ? world.agent.location : good[p - 1];
+      std::vector<int>& d = blocked[p];
+      d.assign(cells, -1);
+      pred[p].assign(cells, -1);
+      std::vector<int> queue{source};
+      d[source] = 0;
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const int v = queue[head];
+        if (v != source && rock_index_[v] >= 0) continue;
+        for (int mv = 0; mv < move_count; ++mv) {
+          const int w = next_[v * move_count + mv];
+          if (w < 0 || d[w] >= 0) continue;
+          d[w] = d[v] + 1;
+          pred[p][w] = v;
+          queue.push_back(w);
+        }
+      }
+    }
+    const double unreachable = std::numeric_limits<double>::infinity();
+    auto rock_free = [&](int p, int q) {  // q: 1..g a good rock, 0 the start
+      const int cell = q == 0 ? start() : good[q - 1];
+      return blocked[p][cell] < 0 ? unreachable : static_cast<double>(blocked[p][cell]);
+    };
+    auto plain = [&](int p, int q) {
+      const int from = p == 0 ? world.agent.location : good[p - 1];
+      const int to = q == 0 ? start() : good[q - 1];
+      return graph().distances_to(to)[from];
+    };
+    std::vector<int> order = best_rock_order(g, remaining + tolerance, rock_free);
+    double bound = good_reward * g;
+    if (g <= max_exact_rocks) bound = good_reward * static_cast<double>(best_rock_order(g, remaining + tolerance, plain).size());
+
+    aippms::PerfectInformationPlan plan;
+    plan.upper_bound = bound;
+    aippms::FieldState s = world;
+    aippms::FieldObservation o;
+    aippms::Rng rng(0);  // sensing readings are random; rewards never are
+    auto take = [&](Action a) {
+      plan.value += step(s, a, rng, o);
+      plan.actions.push_back(a);
+    };
+    auto move_towards = [&](int next) {
+      for (int mv = 0; mv < move_count; ++mv)
+        if (next_[s.agent.location * move_count + mv] == next) return take(mv);
+      throw aippms::Error("isrs: a path step is not a move (perfect_information_plan)");
+    };
+    auto follow = [&](int p, int target) {  // the rock-free path from point p to `target`
+      std::vector<int> path;
+      for (int v = target; v != (p == 0 ? world.agent.location : good[p - 1]); v = pred[p][v]) path.push_back(v);
+      for (auto it = path.rbegin(); it != path.rend(); ++it) move_towards(*it);
+    };
+    int at = 0;
+    if (order.empty() && rock_free(0, 0) > remaining + tolerance) {
+      // No rock-free way home fits: the plain shortest way home (entering what rocks it must).
+      const std::vector<double>& home = graph().distances_to(start());
+      while (s.agent.location != start()) {
+        int next = -1;
+        for (int mv = 0; mv < move_count; ++mv) {
+          const int w = next_[s.agent.location * move_count + mv];
+          if (w >= 0 && home[w] + move_cost <= home[s.agent.location] + tolerance) next = w;
+        }
+        move_towards(next);
+      }
+    } else {
+      for (int q : order) {
+        follow(at, good[q - 1]);
+        at = q;
+      }
+      follow(at, start());
+    }
+    // Until the end, burning the budget left without entering a bad rock where that can be helped: from
+    // the start out to a rock-free neighbour, from a rock-free cell next to the start back to it (so the
+    // next exit is rock-free too), else sense, else a rock-free move elsewhere, else what is feasible
+    // (a start walled in by bad rocks forces an entry).
+    std::vector<Action> feasible;
+    while (!is_terminal(s.agent)) {
+      feasible_actions(s.agent, feasible);
+      const int here = s.agent.location;
+      auto target = [&](Action a) { return move_target(here, a); };
+      auto safe = [&](Action a) {
+        const int w = target(a);
+        return w < 0 || rock_index_[w] < 0 || rock_state(s.field[w]) == Rock::good;
+      };
+      Action chosen = aippms::no_action;
+      for (Action a : feasible)
+        if (chosen == aippms::no_action && target(a) >= 0 && safe(a) && rock_index_[target(a)] < 0 &&
+            ((here == start() && target(a) != start()) || (here != start() && rock_index_[here] < 0 && target(a) == start())))
+          chosen = a;
+      for (Action a : feasible)
+        if (chosen == aippms::no_action && is_sense(a)) chosen = a;
+      for (Action a : feasible)
+        if (chosen == aippms::no_action && target(a) >= 0 && target(a) != start() && safe(a)) chosen = a;
+      for (Action a : feasible)
+        if (chosen == aippms::no_action && safe(a)) chosen = a;
+      take(chosen == aippms::no_action ? feasible.front() : chosen);
+    }
+    return plan;
+  }
+
   std::span<const double> value_support(int location) const override {
     static constexpr std::array<double, 2> rock_support{0.0, 1.0};
     static constexpr std::array<double, 1> empty_support{0.0};
@@ -337,6 +461,104 @@ class IsrsProblem final : public aippms::FieldProblem {
     if (is_move(action)) return move_cost;
     if (is_sense(action)) return cost_[action - sense_near];
     throw aippms::Error(fmt::format("isrs: no action {}", action));
+  }
+
+  // The order of good rocks 1..g (points; 0 is the agent, and distance(p, 0) the way home) that visits
+  // the most rocks, then at the least cost, with the way home within `allowed`: Held-Karp for up to
+  // max_exact_rocks rocks, else nearest neighbour + 2-opt, dropping the rock that saves most until it fits.
+  template <class Distance>
+  std::vector<int> best_rock_order(int g, double allowed, const Distance& distance) const {
+    const double infinity = std::numeric_limits<double>::infinity();
+    std::vector<int> order;
+    if (g <= max_exact_rocks) {
+      const std::size_t masks = std::size_t{1} << g;
+      std::vector<double> least(masks * g, infinity);
+      std::vector<int> parent(masks * g, -1);
+      for (int i = 0; i < g; ++i) least[(std::size_t{1} << i) * g + i] = distance(0, i + 1);
+      int best_count = distance(0, 0) <= allowed ? 0 : -1, best_last = -1;
+      std::size_t best_mask = 0;
+      double best_cost = best_count == 0 ? distance(0, 0) : infinity;
+      for (std::size_t mask = 1; mask < masks; ++mask)
+        for (int i = 0; i < g; ++i) {
+          const double cost = least[mask * g + i];
+          if (cost == infinity) continue;
+          const double total = cost + distance(i + 1, 0);
+          const int count = std::popcount(mask);
+          if (total <= allowed && (count > best_count || (count == best_count && total < best_cost))) {
+            best_count = count;
+            best_cost = total;
+            best_mask = mask;
+            best_last = i;
+          }
+          for (int j = 0; j < g; ++j) {
+            if ((mask >> j) & 1U) continue;
+            const double next = cost + distance(i + 1, j + 1);
+            // A prefix that cannot get home is still kept: a later rock may lie on the way.
+            const std::size_t k = (mask | (std::size_t{1} << j)) * g + j;
+            if (next < least[k]) {
+              least[k] = next;
+              parent[k] = i;
+            }
+          }
+        }
+      for (std::size_t mask = best_mask; best_last >= 0;) {
+        order.push_back(best_last + 1);
+        const int previous = parent[mask * g + best_last];
+        mask &= ~(std::size_t{1} << best_last);
+        best_last = previous;
+      }
+      std::reverse(order.begin(), order.end());
+      return order;
+    }
+    auto tour_cost = [&](const std::vector<int>& t) {
+      double c = 0.0;
+      int from = 0;
+      for (int q : t) {
+        c += distance(from, q);
+        from = q;
+      }
+      return c + distance(from, 0);
+    };
+    std::vector<bool> used(static_cast<std::size_t>(g) + 1, false);
+    for (int from = 0, step = 0; step < g; ++step) {
+      int next = -1;
+      for (int q = 1; q <= g; ++q)
+        if (!used[q] && distance(from, q) < infinity && (next < 0 || distance(from, q) < distance(from, next))) next = q;
+      if (next < 0) break;
+      used[next] = true;
+      order.push_back(next);
+      from = next;
+    }
+    auto improve = [&] {
+      for (bool better = true; better;) {
+        better = false;
+        for (std::size_t i = 0; i + 1 < order.size(); ++i)
+          for (std::size_t j = i + 1; j < order.size(); ++j) {
+            std::vector<int> candidate = order;
+            std::reverse(candidate.begin() + static_cast<long>(i), candidate.begin() + static_cast<long>(j) + 1);
+            if (tour_cost(candidate) < tour_cost(order) - 1e-9) {
+              order = std::move(candidate);
+              better = true;
+            }
+          }
+      }
+    };
+    improve();
+    while (!order.empty() && tour_cost(order) > allowed) {
+      std::size_t drop = 0;
+      double best = infinity;
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        std::vector<int> candidate = order;
+        candidate.erase(candidate.begin() + static_cast<long>(i));
+        if (tour_cost(candidate) < best) {
+          best = tour_cost(candidate);
+          drop = i;
+        }
+      }
+      order.erase(order.begin() + static_cast<long>(drop));
+      improve();
+    }
+    return order;
   }
 
   // The cell a move reaches, or -1 for a move off the grid and for any other action.
@@ -429,6 +651,7 @@ aippms::PluginDescriptor describe() {
   d.capabilities.belief_reward = true;
   d.capabilities.observation_likelihood = true;
   d.capabilities.sweep = false;
+  d.capabilities.perfect_information = true;
   d.create_problem = [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
     // The instance is the rock and beacon layout (from instance_seed); initial_state draws the goodness.
     IsrsSettings s;

@@ -7,7 +7,10 @@
 // type not drilled before, -1 for a repeat.
 //
 // Actions are ids 0..9: up, down, left, right, NE, NW, SE, SW, wait, drill.
+#include <algorithm>
 #include <array>
+#include <bit>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -29,6 +32,9 @@ using aippms::Action;
 
 enum RoverAction : Action { up, down, left, right, north_east, north_west, south_east, south_west, wait, drill };
 constexpr int move_count = 8;
+constexpr Action no_move = -1;
+// The exact perfect-information DP keeps 2^values x cells entries (see perfect_information_plan).
+constexpr int max_exact_values = 12;
 constexpr int rover_action_count = 10;
 constexpr std::array<const char*, rover_action_count> action_names{"up", "down", "left", "right", "NE",
                                                                   "NW", "SE", "SW", "wait", "drill"};
@@ -44,6 +50,11 @@ constexpr int spectrometer_sensor = 0;
 constexpr int drill_sensor = 1;
 
 double round_to_tenth(double x) { return std::round(10.0 * x) / 10.0; }
+
+// A spectrometer reading is a value plus a multiple of 0.1; as doubles, 0.3 + 0.1 and 0.2 + 0.2 differ in
+// the last bit, which would make equal readings unequal observations (POMCP keys its tree by them). The
+// sum rounded to 1e-9 is one double per real reading (far finer than any sensor here).
+double canonical_reading(double x) { return std::round(x * 1e9) / 1e9; }
 
 bool contains_value(std::span<const double> values, double v) {
   for (double d : values)
@@ -111,8 +122,8 @@ class RoverProblem final : public aippms::FieldProblem {
       // The noise is rounded to 0.1, not the sum (the reference's spectrometer).
       const double noise = sigma_s_ > 0.0 ? round_to_tenth(rng.normal(0.0, sigma_s_)) : 0.0;
       o.location = next;
-      m = aippms::Measurement::point(next, s.field[next] + noise, aippms::SensorNoise::gaussian(reading_variance_),
-                                     spectrometer_sensor);
+      m = aippms::Measurement::point(next, canonical_reading(s.field[next] + noise),
+                                     aippms::SensorNoise::gaussian(reading_variance_), spectrometer_sensor);
     }
     advance(s.agent, action, o);
     return reward;
@@ -174,6 +185,15 @@ class RoverProblem final : public aippms::FieldProblem {
 
   std::span<const double> value_support(int /*location*/) const override { return sample_types_; }
 
+  // A value sampled from a belief (a GP's is continuous) becomes the nearest sample type, so that a
+  // simulated drill reads a value the world can hold and "already drilled" can fire in a search tree.
+  void field_from_sample(std::span<const int> /*locations*/, std::span<double> values) const override {
+    for (double& v : values) {
+      const double k = std::clamp(std::round(v * beta_), 0.0, static_cast<double>(beta_ - 1));
+      v = sample_types_[static_cast<std::size_t>(k)];
+    }
+  }
+
   aippms::GaussianProcessSuggestion suggested_gp_prior() const override {
     return {"squared_exponential", 1.0, 0.0};
   }
@@ -217,6 +237,210 @@ class RoverProblem final : public aippms::FieldProblem {
     return total > 0.0 ? expected / total : 0.0;
   }
 
+  // Perfect information: the best walk over (location, set of drilled values) within the budget. Only
+  // first drills of a value pay (+1), so the optimum is a sequence of drill sites with distinct values not
+  // drilled yet, reached along shortest paths; a label-setting DP over (set of new values, last site)
+  // keeps the least spent for each (Held-Karp in the values), and a site sequence is feasible iff its
+  // last drill leaves dist(site, goal) within the budget (moves along shortest paths then stay feasible
+  // by the triangle inequality). Exact for up to `max_exact_values` distinct new values in the field (the
+  // generator makes at most 11); beyond that, a greedy plan with the count of new values as the bound.
+  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
+    const auto& world = aippms::as_field_state(state);
+    const aippms::AgentState& agent = world.agent;
+    const int cells = n_ * n_;
+    std::vector<int> value_of;
+    const int m = new_values(world, value_of);
+    std::vector<int> sites;  // the drill sites in order
+    double bound = m;
+    const double infinity = std::numeric_limits<double>::infinity();
+    auto dist = [&](int from, int to) { return graph().distances_to(to)[from]; };
+    auto drill_fits = [&](double spent_before, int site) {
+      return aippms::within_budget(spent_before, drill_cost_, distance_to_goal(site), budget(), budget_rule());
+    };
+    if (m <= max_exact_values) {
+      const std::size_t masks = std::size_t{1} << m;
+      // least[mask * cells + v]: the least spent after drilling at v with `mask` the new values drilled.
+      std::vector<double> least(masks * cells, infinity);
+      std::vector<int> parent(masks * cells, -1);
+      for (int v = 0; v < cells; ++v) {
+        if (value_of[v] < 0) continue;
+        const double before = agent.spent + dist(agent.location, v);
+        if (!drill_fits(before, v)) continue;
+        least[(std::size_t{1} << value_of[v]) * cells + v] = before + drill_cost_;
+      }
+      int best_count = 0;
+      std::size_t best_mask = 0;
+      int best_site = -1;
+      double best_spent = infinity;
+      for (std::size_t mask = 1; mask < masks; ++mask) {
+        const int count = std::popcount(mask);
+        for (int v = 0; v < cells; ++v) {
+          const double spent = least[mask * cells + v];
+          if (spent == infinity) continue;
+          if (count > best_count || (count == best_count && spent < best_spent)) {
+            best_count = count;
+            best_mask = mask;
+            best_site = v;
+            best_spent = spent;
+          }
+          const std::vector<double>& from_v = graph().distances_to(v);
+          for (int w = 0; w < cells; ++w) {
+            const int t = value_of[w];
+            if (t < 0 || (mask >> t) & 1U) continue;
+            const double before = spent + from_v[w];
+            if (!drill_fits(before, w)) continue;
+            const std::size_t next = (mask | (std::size_t{1} << t)) * cells + w;
+            if (before + drill_cost_ < least[next]) {
+              least[next] = before + drill_cost_;
+              parent[next] = v;
+            }
+          }
+        }
+      }
+      // Walk the parents back: each step removes the site's own value from the mask.
+      for (std::size_t mask = best_mask; best_site >= 0;) {
+        sites.push_back(best_site);
+        const int previous = parent[mask * cells + best_site];
+        mask &= ~(std::size_t{1} << value_of[best_site]);
+        best_site = previous;
+      }
+      std::reverse(sites.begin(), sites.end());
+      bound = best_count;
+    } else {
+      // Greedy: the nearest cell of a new value whose drill still fits, until none does.
+      std::vector<bool> taken(static_cast<std::size_t>(m), false);
+      int here = agent.location;
+      double spent = agent.spent;
+      for (;;) {
+        int next = -1;
+        for (int w = 0; w < cells; ++w)
+          if (value_of[w] >= 0 && !taken[value_of[w]] && drill_fits(spent + dist(here, w), w) &&
+              (next < 0 || dist(here, w) < dist(here, next)))
+            next = w;
+        if (next < 0) break;
+        taken[value_of[next]] = true;
+        spent += dist(here, next) + drill_cost_;
+        here = next;
+        sites.push_back(next);
+      }
+    }
+
+    // The actions: shortest paths between the sites with a drill at each, then to the goal, then wait
+    // (drill only if nothing else is affordable) until nothing is feasible; rewards from step() itself.
+    aippms::PerfectInformationPlan plan;
+    plan.upper_bound = bound;
+    aippms::FieldState s = world;
+    aippms::FieldObservation o;
+    aippms::Rng rng(0);  // the spectrometer's noise: it changes readings, never rewards
+    std::vector<Action> feasible;
+    auto take = [&](Action a) {
+      plan.value += step(s, a, rng, o);
+      plan.actions.push_back(a);
+    };
+    auto walk_to = [&](int target) {
+      const std::vector<double>& to = graph().distances_to(target);
+      while (s.agent.location != target) {
+        Action chosen = no_move;
+        for (int mv = 0; mv < move_count; ++mv) {
+          const int next = next_[s.agent.location * move_count + mv];
+          if (next >= 0 && std::abs(cost_of(mv) + to[next] - to[s.agent.location]) <= 1e-9) {
+            chosen = mv;
+            break;
+          }
+        }
+        if (chosen == no_move) throw aippms::Error("rover: no shortest-path move (perfect_information_plan)");
+        take(chosen);
+      }
+    };
+    for (int site : sites) {
+      walk_to(site);
+      take(drill);
+    }
+    walk_to(goal());
+    for (;;) {
+      feasible_actions(s.agent, feasible);
+      if (feasible.empty()) break;
+      Action a = feasible.back() == drill && feasible.size() > 1 ? feasible[feasible.size() - 2] : feasible.back();
+      if (std::find(feasible.begin(), feasible.end(), wait) != feasible.end()) a = wait;
+      take(a);
+    }
+    return plan;
+  }
+
+  // The same optimum for every first action at once (hindsight planners call this on many sampled
+  // fields): a backward DP, least[mask][w] = the least cost of drilling at w (whose value is in mask),
+  // then the other values of mask in the best order, then reaching the goal; an action's value is its
+  // reward plus the most values a mask holds whose cheapest start from the action's next location fits
+  // the budget left (strict rule). The slack is the budget that best plan leaves.
+  bool perfect_information_action_values(const aippms::State& state, std::span<const Action> actions,
+                                         std::vector<aippms::PerfectInformationValue>& out) const override {
+    const auto& world = aippms::as_field_state(state);
+    const aippms::AgentState& agent = world.agent;
+    const int cells = n_ * n_;
+    const double infinity = std::numeric_limits<double>::infinity();
+    // The new values and the cells holding them that any plan from here (or from a successor) can drill.
+    std::vector<int> value_of;
+    const int m = new_values(world, value_of);
+    std::vector<std::vector<int>> sites(static_cast<std::size_t>(m));
+    const std::vector<double>& from_here = graph().distances_to(agent.location);
+    for (int v = 0; v < cells; ++v)
+      if (value_of[v] >= 0 &&
+          aippms::within_budget(agent.spent + from_here[v], drill_cost_, distance_to_goal(v), budget(), budget_rule()))
+        sites[value_of[v]].push_back(v);
+    if (m > max_exact_values) return Problem::perfect_information_action_values(state, actions, out);
+    const std::size_t masks = std::size_t{1} << m;
+    std::vector<double> least(masks * cells, infinity);
+    for (std::size_t mask = 1; mask < masks; ++mask)
+      for (int t = 0; t < m; ++t) {
+        if (!((mask >> t) & 1U)) continue;
+        const std::size_t rest = mask & ~(std::size_t{1} << t);
+        for (int w : sites[t]) {
+          double best = rest == 0 ? distance_to_goal(w) : infinity;
+          if (rest != 0) {
+            const std::vector<double>& from_w = graph().distances_to(w);
+            for (int u = 0; u < m; ++u) {
+              if (!((rest >> u) & 1U)) continue;
+              for (int x : sites[u]) best = std::min(best, from_w[x] + least[rest * cells + x]);
+            }
+          }
+          least[mask * cells + w] = drill_cost_ + best;
+        }
+      }
+    out.clear();
+    for (Action a : actions) {
+      double reward = 0.0;
+      int next = agent.location;
+      std::size_t allowed = masks - 1;
+      if (a == drill) {
+        const int t = value_of[agent.location];
+        reward = t >= 0 ? 1.0 : -1.0;
+        if (t >= 0) allowed &= ~(std::size_t{1} << t);
+      } else {
+        next = next_location(agent.location, a);
+      }
+      const double spent = agent.spent + cost_of(a);
+      const std::vector<double>& from_next = graph().distances_to(next);
+      int best_count = 0;
+      double best_cost = distance_to_goal(next);
+      for (std::size_t mask = 1; mask < masks; ++mask) {
+        if ((mask & allowed) != mask) continue;
+        const int count = std::popcount(mask);
+        if (count < best_count) continue;
+        double cost = infinity;
+        for (int t = 0; t < m; ++t)
+          if ((mask >> t) & 1U)
+            for (int w : sites[t]) cost = std::min(cost, from_next[w] + least[mask * cells + w]);
+        if (!aippms::within_budget(spent, 0.0, cost, budget(), budget_rule())) continue;
+        if (count > best_count || cost < best_cost) {
+          best_count = count;
+          best_cost = cost;
+        }
+      }
+      out.push_back({reward + best_count, budget() - spent - best_cost});
+    }
+    return true;
+  }
+
   std::optional<std::string> action_mark(Action action) const override {
     if (action == drill) return "drill site";
     return std::nullopt;
@@ -237,6 +461,27 @@ class RoverProblem final : public aippms::FieldProblem {
   static std::span<const double> drilled(const aippms::AgentState& agent) {
     const DrillRecord* record = record_of(agent);
     return record ? std::span<const double>(record->values) : std::span<const double>();
+  }
+
+  // The distinct values of `world`'s field not drilled yet, numbered 0..m-1 in vertex order; value_of
+  // gets each cell's number (-1: its value was drilled before, drilling it repeats). Returns m.
+  int new_values(const aippms::FieldState& world, std::vector<int>& value_of) const {
+    const int cells = n_ * n_;
+    std::vector<double> values;
+    value_of.assign(static_cast<std::size_t>(cells), -1);
+    for (int v = 0; v < cells; ++v) {
+      const double x = world.field[v];
+      if (contains_value(drilled(world.agent), x)) continue;
+      int index = -1;
+      for (std::size_t i = 0; i < values.size(); ++i)
+        if (std::abs(values[i] - x) <= value_tolerance) index = static_cast<int>(i);
+      if (index < 0) {
+        index = static_cast<int>(values.size());
+        values.push_back(x);
+      }
+      value_of[v] = index;
+    }
+    return static_cast<int>(values.size());
   }
 
   double cost_of(Action action) const {
@@ -315,6 +560,7 @@ aippms::PluginDescriptor describe() {
   d.capabilities.belief_reward = true;
   d.capabilities.observation_likelihood = true;
   d.capabilities.sweep = true;
+  d.capabilities.perfect_information = true;
   d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
     // The instance is the grid alone (no randomness); the hidden field is drawn by initial_state.
     RoverSettings s;

@@ -286,7 +286,12 @@ class DpwPlanner final : public Planner {
   }
 
   double simulate(int node, int d) {
-    if (d == 0) return 0.0;
+    if (d == 0) {
+      // Out of tree depth: with a fixed rollout length the node is valued by its rollout, as MCTS.jl's
+      // estimate_value at depth 0 does; with `remaining` there is nothing left to roll out.
+      if (settings_.rollout_depth == Settings::remaining) return 0.0;
+      return rollout(*nodes_[node].belief, settings_.rollout_depth);
+    }
     expand(node);
     BeliefNode* n = &nodes_[node];
     if (n->terminal || n->action_count == 0) return 0.0;

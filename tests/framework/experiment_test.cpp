@@ -77,7 +77,7 @@ TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
   EXPECT_EQ(error_of(valid), "");
   EXPECT_EQ(error_of("colour = 3\n" + valid),
             "1: unknown key 'colour' in the experiment (allowed: name, description, problem, trials, seed, figures, "
-            "score, set, grid, configuration)");
+            "score, set, grid, configuration, bound)");
   EXPECT_EQ(error_of("figures = \"no\"\n" + valid), "1: 'figures' must be true or false");
   EXPECT_EQ(error_of("trials = \"many\"\nproblem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n"),
             "1: 'trials' must be an integer in [1, 1000000]");
@@ -223,6 +223,38 @@ TEST(ExperimentTable, TheScoreFollowsTheDiscountOrTheFile) {
   EXPECT_NE(total.find("mean sum of rewards"), std::string::npos) << total;
   EXPECT_EQ(error_of("score = \"best\"\n" + body),
             "1: 'score' = \"best\" is not allowed: expected \"total\" or \"discounted\"");
+}
+
+// `bound = "clairvoyant"` adds the oracle's column; the others show their share of its mean.
+TEST(ExperimentTable, TheBoundColumnIsTheOracleAndCellsShowTheirShareOfIt) {
+  const Experiment x = load_experiment(write_file("aippms_bound.toml", "bound = \"clairvoyant\"\n" + valid));
+  ASSERT_EQ(x.configurations.size(), 2u);
+  const ExperimentConfiguration& bound = x.configurations.back();
+  EXPECT_TRUE(bound.bound);
+  EXPECT_EQ(bound.name, "bound (oracle)");
+  EXPECT_EQ(bound.solver, "clairvoyant");
+  // Its trials run with the planner given the world, on the same worlds as every other column.
+  const ExperimentPlan plan = plan_experiment(x, test::plugins());
+  ASSERT_EQ(plan.jobs.size(), 2u * 2u * 2u);
+  EXPECT_EQ(plan.jobs.back().label, "bound (oracle)");
+  EXPECT_TRUE(plan.jobs.back().config->run.oracle);
+  EXPECT_FALSE(plan.jobs.front().config->run.oracle);
+  // A: 1 and 3 (mean 2); the bound: 4 and 4 (mean 4, both proved exact) -> A is 50% of it. At budget 30
+  // one bound trial is not proved exact.
+  auto bound_line = [](const std::string& cell, int trial, double reward, double exact) {
+    nlohmann::json j = nlohmann::json::parse(line("bound (oracle)", cell, trial, reward, true));
+    j["planner_values"] = nlohmann::json::array({{{"exact", exact}}});
+    return j.dump();
+  };
+  const std::vector<std::string> lines{line("A", "budget=20", 1, 1.0, true),   line("A", "budget=20", 2, 3.0, true),
+                                       bound_line("budget=20", 1, 4.0, 1.0), bound_line("budget=20", 2, 4.0, 1.0),
+                                       line("A", "budget=30", 1, 2.0, true),   bound_line("budget=30", 1, 8.0, 0.0),
+                                       bound_line("budget=30", 2, 8.0, 1.0)};
+  const std::string table = experiment_table(x, lines);
+  EXPECT_NE(table.find("| 20 | **2.00 ± 1.00** (50%) | 4.00 ± 0.00 (exact) |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| 30 | **2.00 ± 0.00** (25%) | 8.00 ± 0.00 (lower bound: 1/2 exact) |"), std::string::npos)
+      << table;
+  EXPECT_EQ(error_of("bound = 3\n" + valid), "1: 'bound' must be a string");
 }
 
 }  // namespace

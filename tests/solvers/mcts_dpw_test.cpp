@@ -103,6 +103,20 @@ TEST(MctsDpw, DepthOneWithoutRolloutIsGreedy) {
   EXPECT_EQ(deeper_plan.statistics.max_depth, 2);
 }
 
+TEST(MctsDpw, AFixedRolloutAlsoValuesANodeReachedWithNoTreeDepthLeft) {
+  // depth = 1, rollout_depth = 1 (a fixed length, as MCTS.jl's RolloutEstimator): a stored transition
+  // revisited at depth 0 is valued by its 1-step rollout too, not by 0. From L1 after `right` the random
+  // rollout senses (10) or moves right (0) with probability 1/2 each, so Q(right) ~ 5; after `sense`
+  // (0.5) nothing more is earned, so Q(sense) ~ 0.5. Were revisits worth 0, Q(right) would be 5 x (new
+  // transitions / visits), about 0.5 / sqrt(visits) x 5, below 0.5 after 200 iterations.
+  auto problem = test::make_fixture_problem();
+  auto belief = test::make_fixture_belief(problem);
+  for (std::uint64_t seed : {1, 2, 3}) {
+    auto planner = make_planner(problem, {"iterations=200", "depth=1", "rollout_depth=1"}, seed);
+    EXPECT_EQ(planner->plan(*belief, nullptr).action, FixtureProblem::right) << "seed " << seed;
+  }
+}
+
 TEST(MctsDpw, SameSeedGivesTheSameActions) {
   auto problem = test::make_fixture_problem(long_fixture());
   auto belief = test::make_fixture_belief(problem);

@@ -29,6 +29,9 @@ struct ExperimentConfiguration {
   std::vector<Setting> settings;
   std::vector<PaperValue> paper;  // one per grid cell in row order, or empty
   int line = 0;
+  // The experiment's bound (the file's `bound = "SOLVER"`): an oracle solver run on every instance with
+  // planner_model = oracle; the table shows every other configuration's mean as a share of its mean.
+  bool bound = false;
 };
 
 struct AIPPMS_API Experiment {
@@ -40,7 +43,7 @@ struct AIPPMS_API Experiment {
   std::optional<Score> score;     // what the table shows; default: default_score(the problem's discount)
   std::vector<Setting> settings;  // [set]: for every run
   std::vector<GridAxis> grid;     // the first axis is the outermost of the rows
-  std::vector<ExperimentConfiguration> configurations;
+  std::vector<ExperimentConfiguration> configurations;  // the bound's, if any, last
   // The grid cells in row order, each the list of (axis, value index).
   std::vector<std::vector<std::size_t>> cells() const;
   std::string cell_text(const std::vector<std::size_t>& cell) const;  // "sigma_s=0.1 budget=30"

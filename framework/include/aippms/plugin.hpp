@@ -42,6 +42,8 @@ struct Requirements {
   bool observation_model = false;       // an observation likelihood or observation equality (particle filters)
   bool sweep = false;                   // the problem's sweep actions (raster)
   bool rollout = false;                 // solvers: takes a rollout policy (named by its `rollout` parameter)
+  bool perfect_information = false;     // the problem's perfect_information_plan (hindsight)
+  bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
 };
 using SolverRequirements = Requirements;
 

@@ -4,7 +4,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aippms/export.hpp"
@@ -40,8 +43,27 @@ struct ProblemCapabilities {
   bool observation_equality = false;    // observations are discrete: a simulated observation can equal the real one
                                         // (a particle filter without a likelihood keeps the particles that match)
   bool preferred_actions = false;       // defines preferred_actions (domain knowledge for POMCP and POMCPOW)
+  bool perfect_information = false;     // perfect_information_plan: the best plan when the state is known (clairvoyant,
+                                        // hindsight)
   bool sweep = false;                   // FieldProblem::sweep_actions: a grid sweep from the bottom-left to the
                                         // top-right with up/down/right moves and a sampling action (raster)
+};
+
+// What the agent can collect from a state when it knows that state (perfect information), for the
+// `clairvoyant` solver: an open-loop action sequence (every problem that provides one has deterministic
+// transitions and rewards given the state; only observations are random), the total reward it collects,
+// and the most any policy could collect from that state. value == upper_bound means the plan is optimal.
+struct PerfectInformationPlan {
+  std::vector<Action> actions;  // from the state to the end of the episode
+  double value = 0.0;           // the sum of the rewards of `actions`, executed from the state
+  double upper_bound = 0.0;     // no action sequence from the state collects more
+  bool exact() const { return value >= upper_bound - 1e-9; }
+};
+
+// One action's worth under perfect information (Problem::perfect_information_action_values).
+struct PerfectInformationValue {
+  double value = 0.0;  // the action's reward plus the perfect-information value of the state it leads to
+  double slack = 0.0;  // the budget (or other resource) the best continuation leaves unused; a tie-breaker
 };
 
 // A generative POMDP.
@@ -68,6 +90,17 @@ class AIPPMS_API Problem {
   virtual void preferred_actions(const State& /*state*/, std::vector<Action>& out) const { out.clear(); }
   // A short name used in messages (the plugin's name).
   virtual std::string name() const = 0;
+  // The perfect-information plan from `state` (see PerfectInformationPlan), for problems that can solve
+  // their fully observed problem well. Default: nullopt (the clairvoyant solver then searches instead).
+  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& /*state*/) const {
+    return std::nullopt;
+  }
+  // For each of `actions` (feasible in `state`): its reward plus the perfect-information value of the
+  // state it leads to, in `out` (one per action); false if the problem has no perfect-information plan.
+  // Hindsight planners call it on many sampled states, so a problem may override it with something
+  // faster. Default: step a copy of `state` with each action and ask perfect_information_plan (slack 0).
+  virtual bool perfect_information_action_values(const State& state, std::span<const Action> actions,
+                                                 std::vector<PerfectInformationValue>& out) const;
 };
 
 // An immutable belief. update() returns a new belief and leaves this one valid (tree search keeps both).
@@ -114,6 +147,9 @@ struct PlanStatistics {
   long nodes = 0;
   int max_depth = 0;
   double wall_ms = 0.0;
+  // Solver-specific keyed values (the clairvoyant solver's bound and whether it is exact, a planner's CPU
+  // time); written to trials.jsonl per step as `planner_values` when any step has some.
+  std::vector<std::pair<std::string, double>> values;
 };
 enum class PlanStatus {
   ok,               // `action` is a feasible action

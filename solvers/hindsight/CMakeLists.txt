@@ -1,0 +1,1 @@
+aippms_add_plugin(hindsight SOURCES hindsight.cpp)

@@ -1,0 +1,175 @@
+// `hindsight`: hindsight optimisation (determinisation) on the belief, an honest non-myopic planner.
+//
+// At each step it draws `samples` worlds from the belief (FieldBelief::sample: a joint field sample
+// mapped onto the problem's values by field_from_sample), and scores every feasible action a by
+//   Q(a) = mean over the sampled worlds w of [ r_w(a) + V*_w(after a) ],
+// V*_w the perfect-information value of the world w from the state a leads to, as the problem computes
+// it (Problem::perfect_information_action_values: the rover's exact DP over drill sites, ISRS's best
+// tour through good rocks). So it plans to the end of the budget in every sampled world, not a few steps.
+// It picks the action with the highest Q + slack_weight x (mean slack: the budget the best continuation
+// leaves unused), ties to the earliest feasible action. With `information_weight` > 0 the actions
+// whose value is information (FieldProblem::expected_reward gives none: moves, sensing) also earn
+// information_weight times the problem's belief reward after one reading drawn from the belief (what MCTS-DPW
+// maximises), a term hindsight alone never values (in a known world there is nothing to learn).
+// It never reads the true world: `world` is ignored even when the run is an oracle run.
+//
+// Compute: `samples` worlds per step (the primary budget, so results do not depend on speed); with
+// `max_time_ms` > 0 it keeps drawing worlds, in batches of `samples`, while the step's CPU time is
+// under that (at least one batch), so more time buys more worlds. Statistics: iterations = worlds
+// drawn; planner_values: cpu_ms (this thread's CPU time for the step), q_best (the chosen action's Q).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/plugin.hpp"
+#include "aippms/stop.hpp"
+
+namespace {
+
+using namespace aippms;
+
+struct Settings {
+  long samples = 16;
+  double max_time_ms = 0.0;
+  double information_weight = 0.0;
+  double slack_weight = 0.01;
+};
+
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+class HindsightPlanner final : public Planner {
+ public:
+  HindsightPlanner(Settings settings, std::shared_ptr<const FieldProblem> problem, std::uint64_t seed)
+      : settings_(settings), problem_(std::move(problem)), rng_(seed) {}
+
+  Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
+    const auto started = std::chrono::steady_clock::now();
+    const double cpu_started = thread_cpu_ms();
+    const FieldBelief& b = as_field_belief(belief);
+    if (b.is_terminal()) throw Error("hindsight: called on a terminal belief (no feasible action remains)");
+    b.actions(actions_);
+    if (actions_.empty()) throw Error("hindsight: no feasible action at the belief");
+    sum_.assign(actions_.size(), 0.0);
+    slack_.assign(actions_.size(), 0.0);
+    long worlds = 0;
+    do {
+      for (long k = 0; k < settings_.samples; ++k) {
+        if (stop_requested()) break;
+        const std::unique_ptr<State> world = b.sample(rng_);
+        if (!problem_->perfect_information_action_values(*world, actions_, values_))
+          throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
+                                       problem_->name()));
+        for (std::size_t i = 0; i < actions_.size(); ++i) {
+          sum_[i] += values_[i].value;
+          slack_[i] += values_[i].slack;
+        }
+        ++worlds;
+      }
+    } while (settings_.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started < settings_.max_time_ms &&
+             !stop_requested());
+    std::vector<double> q(actions_.size());
+    for (std::size_t i = 0; i < actions_.size(); ++i) q[i] = sum_[i] / static_cast<double>(std::max(worlds, 1L));
+    if (settings_.information_weight > 0.0) add_information(b, q);
+    // The score: Q plus slack_weight x the mean slack, so that of two actions promising about the same
+    // reward the one that wastes less budget wins (without it, sampling noise between near-equal Q
+    // values makes the agent wait and step back and forth).
+    std::size_t best = 0;
+    std::vector<double> score(actions_.size());
+    for (std::size_t i = 0; i < actions_.size(); ++i)
+      score[i] = q[i] + settings_.slack_weight * slack_[i] / static_cast<double>(std::max(worlds, 1L));
+    for (std::size_t i = 1; i < actions_.size(); ++i)
+      if (score[i] > score[best] + 1e-12) best = i;
+    Plan result;
+    result.action = actions_[best];
+    result.statistics.iterations = std::max(worlds, 1L);
+    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started}, {"q_best", q[best]}};
+    result.statistics.wall_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    return result;
+  }
+
+ private:
+  // information_weight x the belief reward of one simulated reading, for the actions that collect no reward.
+  void add_information(const FieldBelief& b, std::vector<double>& q) {
+    auto observation = problem_->make_observation();
+    for (std::size_t i = 0; i < actions_.size(); ++i) {
+      if (problem_->expected_reward(b, actions_[i])) continue;
+      std::unique_ptr<State> world = b.sample(rng_);
+      problem_->step(*world, actions_[i], rng_, *observation);
+      const auto after = b.update(actions_[i], *observation, rng_);
+      q[i] += settings_.information_weight * problem_->belief_reward(b, actions_[i], as_field_belief(*after));
+    }
+  }
+
+  Settings settings_;
+  std::shared_ptr<const FieldProblem> problem_;
+  Rng rng_;
+  std::vector<Action> actions_;
+  std::vector<PerfectInformationValue> values_;
+  std::vector<double> sum_, slack_;
+};
+
+class HindsightSolver final : public Solver {
+ public:
+  explicit HindsightSolver(Settings settings) : settings_(settings) {}
+  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
+    auto field = std::dynamic_pointer_cast<const FieldProblem>(context.problem);
+    if (!field) throw UsageError("hindsight: it plans on a field problem (location graph + hidden field)");
+    return std::make_unique<HindsightPlanner>(settings_, std::move(field), context.seed);
+  }
+
+ private:
+  Settings settings_;
+};
+
+PluginDescriptor describe() {
+  PluginDescriptor d;
+  d.kind = PluginKind::solver;
+  d.name = "hindsight";
+  d.summary =
+      "hindsight optimisation: the action best on average over worlds sampled from the belief, each solved to the "
+      "end of the budget with the problem's perfect-information plan (honest: never reads the true world)";
+  d.parameters = {
+      ParamSpec::integer("samples", 16, "worlds drawn from the belief per planning step (the primary budget)")
+          .at_least(1)
+          .at_most(1000000),
+      ParamSpec::real("max_time_ms", 0.0,
+                      "if > 0: keep drawing batches of `samples` worlds while the step's CPU time is below this")
+          .at_least(0.0),
+      ParamSpec::real("slack_weight", 0.01,
+                      "weight of the mean slack (budget the best continuation leaves unused) added to Q")
+          .at_least(0.0),
+      ParamSpec::real("information_weight", 0.0,
+                      "weight of the problem's belief reward (after one simulated reading) added to actions that "
+                      "collect no reward (moves, sensing); 0 = pure hindsight")
+          .at_least(0.0),
+  };
+  d.requirements.field_problem = true;
+  d.requirements.field_belief = true;
+  d.requirements.perfect_information = true;
+  d.create_solver = [](const ParamValues& values) {
+    Settings s;
+    s.samples = values.integer("samples");
+    s.max_time_ms = values.real("max_time_ms");
+    s.information_weight = values.real("information_weight");
+    s.slack_weight = values.real("slack_weight");
+    return std::make_shared<HindsightSolver>(s);
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)
