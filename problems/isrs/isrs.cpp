@@ -64,6 +64,8 @@ constexpr int entry_sensor = 2;
 constexpr double no_rock_value = 0.5;
 // perfect_information_plan's Held-Karp keeps 2^rocks x rocks entries.
 constexpr int max_exact_rocks = 16;
+// perfect_information_action_values (hindsight, many calls per step) stops Held-Karp earlier.
+constexpr int hindsight_exact_rocks = 10;
 
 // What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
 // may hold 0.5 (no rock); anything else (NaN: a location nobody sampled) counts as no rock.
@@ -327,28 +329,8 @@ class IsrsProblem final : public aippms::FieldProblem {
     for (int cell : rocks_)
       if (rock_state(world.field[cell]) == Rock::good) good.push_back(cell);
     const int g = static_cast<int>(good.size());
-    // Points: 0 the agent, 1..g the good rocks. Rock-free BFS from each point (a rock cell is reached but
-    // never passed through); pred gives the paths.
-    std::vector<std::vector<int>> blocked(g + 1), pred(g + 1);
-    for (int p = 0; p <= g; ++p) {
-      const int source = p == 0 ? world.agent.location : good[p - 1];
-      std::vector<int>& d = blocked[p];
-      d.assign(cells, -1);
-      pred[p].assign(cells, -1);
-      std::vector<int> queue{source};
-      d[source] = 0;
-      for (std::size_t head = 0; head < queue.size(); ++head) {
-        const int v = queue[head];
-        if (v != source && rock_index_[v] >= 0) continue;
-        for (int mv = 0; mv < move_count; ++mv) {
-          const int w = next_[v * move_count + mv];
-          if (w < 0 || d[w] >= 0) continue;
-          d[w] = d[v] + 1;
-          pred[p][w] = v;
-          queue.push_back(w);
-        }
-      }
-    }
+    std::vector<std::vector<int>> blocked, pred;
+    rock_free_paths(world, good, blocked, pred);
     const double unreachable = std::numeric_limits<double>::infinity();
     auto rock_free = [&](int p, int q) {  // q: 1..g a good rock, 0 the start
       const int cell = q == 0 ? start() : good[q - 1];
@@ -359,9 +341,10 @@ class IsrsProblem final : public aippms::FieldProblem {
       const int to = q == 0 ? start() : good[q - 1];
       return graph().distances_to(to)[from];
     };
-    std::vector<int> order = best_rock_order(g, remaining + tolerance, rock_free);
+    std::vector<int> order = best_rock_order(g, remaining + tolerance, rock_free, max_exact_rocks);
     double bound = good_reward * g;
-    if (g <= max_exact_rocks) bound = good_reward * static_cast<double>(best_rock_order(g, remaining + tolerance, plain).size());
+    if (g <= max_exact_rocks)
+      bound = good_reward * static_cast<double>(best_rock_order(g, remaining + tolerance, plain, max_exact_rocks).size());
 
     aippms::PerfectInformationPlan plan;
     plan.upper_bound = bound;
@@ -430,6 +413,47 @@ class IsrsProblem final : public aippms::FieldProblem {
     return plan;
   }
 
+  // For hindsight planners, which call this on many sampled worlds: each action's reward plus 10 x the
+  // good rocks of the best rock-free tour from where it leads (the tour part of perfect_information_plan,
+  // without the plan's replay and bound), Held-Karp up to hindsight_exact_rocks good rocks and the
+  // heuristic tour beyond; an approximation of the perfect-information value where the heuristic is
+  // used or only a walk through a rock could get home. Slack: the budget the tour leaves.
+  bool perfect_information_action_values(const aippms::State& state, std::span<const Action> actions,
+                                         std::vector<aippms::PerfectInformationValue>& out) const override {
+    out.clear();
+    aippms::FieldObservation o;
+    std::vector<std::vector<int>> blocked, pred;
+    for (Action a : actions) {
+      aippms::FieldState next = aippms::as_field_state(state);
+      aippms::Rng rng(0);
+      const double reward = step(next, a, rng, o);
+      if (is_terminal(next.agent)) {
+        out.push_back({reward, budget() - next.agent.spent});
+        continue;
+      }
+      std::vector<int> good;
+      for (int cell : rocks_)
+        if (rock_state(next.field[cell]) == Rock::good) good.push_back(cell);
+      rock_free_paths(next, good, blocked, pred);
+      auto rock_free = [&](int p, int q) {
+        const int cell = q == 0 ? start() : good[q - 1];
+        return blocked[p][cell] < 0 ? std::numeric_limits<double>::infinity() : static_cast<double>(blocked[p][cell]);
+      };
+      const double allowed = budget() - next.agent.spent + 1e-9;
+      const std::vector<int> order = best_rock_order(static_cast<int>(good.size()), allowed, rock_free, hindsight_exact_rocks);
+      double length = 0.0;
+      int from = 0;
+      for (int q : order) {
+        length += rock_free(from, q);
+        from = q;
+      }
+      length += rock_free(from, 0);
+      out.push_back({reward + good_reward * static_cast<double>(order.size()),
+                     std::isfinite(length) ? allowed - length : 0.0});
+    }
+    return true;
+  }
+
   std::span<const double> value_support(int location) const override {
     static constexpr std::array<double, 2> rock_support{0.0, 1.0};
     static constexpr std::array<double, 1> empty_support{0.0};
@@ -463,14 +487,43 @@ class IsrsProblem final : public aippms::FieldProblem {
     throw aippms::Error(fmt::format("isrs: no action {}", action));
   }
 
+  // Points: 0 the agent, 1..g the good rocks. Rock-free BFS from each point (a rock cell is reached but
+  // never passed through): blocked[p][cell] the distance (-1: unreachable), pred[p] the paths.
+  void rock_free_paths(const aippms::FieldState& world, const std::vector<int>& good,
+                       std::vector<std::vector<int>>& blocked, std::vector<std::vector<int>>& pred) const {
+    const int cells = graph().size();
+    const int g = static_cast<int>(good.size());
+    blocked.assign(static_cast<std::size_t>(g) + 1, {});
+    pred.assign(static_cast<std::size_t>(g) + 1, {});
+    for (int p = 0; p <= g; ++p) {
+      const int source = p == 0 ? world.agent.location : good[p - 1];
+      std::vector<int>& d = blocked[p];
+      d.assign(cells, -1);
+      pred[p].assign(cells, -1);
+      std::vector<int> queue{source};
+      d[source] = 0;
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const int v = queue[head];
+        if (v != source && rock_index_[v] >= 0) continue;
+        for (int mv = 0; mv < move_count; ++mv) {
+          const int w = next_[v * move_count + mv];
+          if (w < 0 || d[w] >= 0) continue;
+          d[w] = d[v] + 1;
+          pred[p][w] = v;
+          queue.push_back(w);
+        }
+      }
+    }
+  }
+
   // The order of good rocks 1..g (points; 0 is the agent, and distance(p, 0) the way home) that visits
   // the most rocks, then at the least cost, with the way home within `allowed`: Held-Karp for up to
-  // max_exact_rocks rocks, else nearest neighbour + 2-opt, dropping the rock that saves most until it fits.
+  // exact_limit rocks, else nearest neighbour + 2-opt, dropping the rock that saves most until it fits.
   template <class Distance>
-  std::vector<int> best_rock_order(int g, double allowed, const Distance& distance) const {
+  std::vector<int> best_rock_order(int g, double allowed, const Distance& distance, int exact_limit) const {
     const double infinity = std::numeric_limits<double>::infinity();
     std::vector<int> order;
-    if (g <= max_exact_rocks) {
+    if (g <= exact_limit) {
       const std::size_t masks = std::size_t{1} << g;
       std::vector<double> least(masks * g, infinity);
       std::vector<int> parent(masks * g, -1);

@@ -132,6 +132,25 @@ TEST(Hindsight, NeverReadsTheWorldAndIsReproducible) {
   EXPECT_EQ(with_world.statistics.iterations, 4);
 }
 
+// With a CPU-time budget it draws batches of `samples` worlds until the step has used that much CPU.
+TEST(Hindsight, AnyCpuTimeBudgetBuysWholeBatchesOfWorlds) {
+  const RunConfiguration config =
+      test::configure("rover", "gp", "hindsight", {"budget=60", "samples=3", "max_time_ms=20"});
+  const auto problem = std::dynamic_pointer_cast<const FieldProblem>(make_problem(config.problem, 0));
+  const auto model = make_belief_model(config.belief);
+  Rng belief_rng(2);
+  const auto belief = model->initial_belief(problem, belief_rng);
+  auto planner = make_solver(config.solver)->planner({problem, model, nullptr, 9});
+  const Plan plan = planner->plan(*belief, nullptr);
+  // One world on 10 x 10 takes well under 20 ms of CPU, so more than one batch runs, in whole batches.
+  EXPECT_GT(plan.statistics.iterations, 3);
+  EXPECT_EQ(plan.statistics.iterations % 3, 0);
+  double cpu = 0.0;
+  for (const auto& [key, value] : plan.statistics.values)
+    if (key == "cpu_ms") cpu = value;
+  EXPECT_GE(cpu, 20.0);
+}
+
 TEST(Hindsight, IsRefusedWhereTheProblemHasNoPerfectInformationPlan) {
   try {
     test::configure("tiger", "particles", "hindsight");
