@@ -134,17 +134,22 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   line["steps"] = result.steps.size();
   line["planning_ms_mean"] = number(result.planning_ms_mean());
   nlohmann::json actions = nlohmann::json::array(), rewards = nlohmann::json::array(),
-                 planning = nlohmann::json::array(), iterations = nlohmann::json::array();
+                 planning = nlohmann::json::array(), iterations = nlohmann::json::array(),
+                 nodes = nlohmann::json::array(), max_depth = nlohmann::json::array();
   for (const auto& s : result.steps) {
     actions.push_back(s.action_name);
     rewards.push_back(number(s.reward));
     planning.push_back(number(s.planning_ms));
     iterations.push_back(s.statistics.iterations);
+    nodes.push_back(s.statistics.nodes);
+    max_depth.push_back(s.statistics.max_depth);
   }
   line["actions"] = actions;
   line["rewards"] = rewards;
   line["planning_ms"] = planning;
   line["iterations"] = iterations;
+  line["nodes"] = nodes;
+  line["max_depth"] = max_depth;
   // Solver-specific keyed values per step (PlanStatistics::values), only when some step has them.
   bool any_values = false;
   for (const auto& s : result.steps) any_values |= !s.statistics.values.empty();

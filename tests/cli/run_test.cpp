@@ -75,6 +75,14 @@ TEST(CliRun, TrialLinesHoldTheConfigurationAndTheTrajectory) {
   EXPECT_EQ(t["locations"].size(), steps);
   EXPECT_EQ(t["rewards"].size(), steps);
   EXPECT_EQ(t["planning_ms"].size(), steps);
+  // The planner's statistics per step: MCTS-DPW's tree holds the root and more, no deeper than depth 5.
+  ASSERT_EQ(t["nodes"].size(), steps);
+  ASSERT_EQ(t["max_depth"].size(), steps);
+  for (std::size_t i = 0; i < steps; ++i) {
+    EXPECT_GE(t["nodes"][i].get<long>(), 1);
+    EXPECT_LE(t["max_depth"][i].get<int>(), 5);
+  }
+  EXPECT_FALSE(t.contains("planner_values"));  // mcts_dpw reports no keyed values
   EXPECT_EQ(t["trace_sigma"].size(), steps + 1);
   EXPECT_EQ(t["rmse"].size(), steps + 1);
   EXPECT_EQ(t["locations"].back(), 24);  // the goal (5,5) of a 5 x 5 grid
@@ -89,6 +97,27 @@ TEST(CliRun, TrialLinesHoldTheConfigurationAndTheTrajectory) {
   EXPECT_EQ(summary[0]["trials"], 4);
   EXPECT_EQ(summary[0]["success_rate"], 1.0);
   EXPECT_NE(r.out.find("rover+gp+mcts_dpw(random)"), std::string::npos) << r.out;
+  std::filesystem::remove_all(dir);
+}
+
+// An oracle run records itself as one, and the clairvoyant's bound and its proof per step.
+TEST(CliRun, TheClairvoyantsTrialsSayOracleAndCarryTheirBound) {
+  const auto dir = fresh_dir("clairvoyant");
+  const auto r = run_cli("run --solver clairvoyant --planner-model oracle --set size=5 --set budget=14 --trials 1 --out " +
+                         dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = read_lines(dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 1u);
+  const auto& t = lines[0];
+  EXPECT_EQ(t["planner_model"], "oracle");
+  ASSERT_EQ(t["planner_values"].size(), t["steps"].get<std::size_t>());
+  EXPECT_EQ(t["planner_values"][0]["exact"], 1.0);
+  EXPECT_EQ(t["planner_values"][0]["bound_value"], t["total_reward"]);
+  // Without the oracle setting the run is refused before any trial.
+  const auto refused = run_cli("run --solver clairvoyant --set size=5 --set budget=14 --trials 1 --out " +
+                               (dir / "refused").string());
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.err.find("planner_model = oracle"), std::string::npos) << refused.err;
   std::filesystem::remove_all(dir);
 }
 
