@@ -1,9 +1,12 @@
-// Planning-step benchmarks at the paper's settings (10 x 10, 100 iterations, depth 5), on one core.
+// Planning-step benchmarks at the paper's settings (10 x 10, 100 iterations, depth 5), on one core, and
+// MCTS-DPW on larger rovers (BM_MctsDpwRoverScale/size).
 //   build/bin/aippms_bench                      all of them
 //   build/bin/aippms_bench --benchmark_filter=Mcts
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <memory>
+#include <string>
 
 #include "aippms/belief_mdp.hpp"
 #include "aippms/configuration.hpp"
@@ -68,6 +71,24 @@ void BM_MctsDpwRoverMidEpisode(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
 }
 BENCHMARK(BM_MctsDpwRoverMidEpisode)->Unit(benchmark::kMillisecond);
+
+// MCTS-DPW on larger rovers (budget 6 x size), mid-episode: after 2 x size real steps planned by the
+// planner itself, so the belief holds about 2 x size measurements. The setup is made once per size and
+// kept (at 100 x 100 it plans 200 steps), so repeated runs of the benchmark reuse it.
+void BM_MctsDpwRoverScale(benchmark::State& state) {
+  const int size = static_cast<int>(state.range(0));
+  static std::map<int, Setup> setups;
+  auto it = setups.find(size);
+  if (it == setups.end()) {
+    Setup s = make_setup("rover", "gp", "mcts_dpw",
+                         {"size=" + std::to_string(size), "budget=" + std::to_string(6 * size)});
+    advance(s, 2 * size);
+    it = setups.emplace(size, std::move(s)).first;
+  }
+  Setup& s = it->second;
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_MctsDpwRoverScale)->Arg(10)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void BM_MctsDpwRoverDiscrete(benchmark::State& state) {
   Setup s = make_setup("rover", "discrete", "mcts_dpw", {});
