@@ -28,8 +28,10 @@ void validate_kernel(const KernelSpec& kernel) {
   }
 }
 
-double kernel_value(const KernelSpec& kernel, double ax, double ay, double bx, double by) {
-  validate_kernel(kernel);
+namespace {
+
+// kernel_value without the check: the prior validated its kernel once.
+inline double kernel_unchecked(const KernelSpec& kernel, double ax, double ay, double bx, double by) {
   const double dx = ax - bx, dy = ay - by;
   const double r_sq = dx * dx + dy * dy;
   const double l = kernel.length_scale;
@@ -41,6 +43,18 @@ double kernel_value(const KernelSpec& kernel, double ax, double ay, double bx, d
   return kernel.signal_variance * (1.0 + t + t * t / 3.0) * std::exp(-t);
 }
 
+// Lattices with more points per side, or a larger table, are left to direct evaluation: the exactness
+// check is quadratic in the side, and the table should stay small beside the posterior's rows.
+constexpr Eigen::Index max_lattice_side = 4096;
+constexpr std::size_t max_lattice_table = std::size_t{1} << 22;  // doubles (32 MiB)
+
+}  // namespace
+
+double kernel_value(const KernelSpec& kernel, double ax, double ay, double bx, double by) {
+  validate_kernel(kernel);
+  return kernel_unchecked(kernel, ax, ay, bx, by);
+}
+
 GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec kernel, double prior_mean)
     : points_(std::move(points)), kernel_(kernel), prior_mean_(prior_mean) {
   validate_kernel(kernel_);
@@ -49,12 +63,54 @@ GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec k
   if (!std::isfinite(prior_mean_)) {
     throw UsageError(fmt::format("GP prior mean must be finite, got {}", prior_mean_));
   }
+  detect_lattice();
+}
+
+void GaussianProcessPrior::detect_lattice() {
   const Eigen::Index n = points_.rows();
-  if (n > max_stored_points) return;
+  Eigen::Index columns = 1;
+  while (columns < n && points_(columns, 1) == points_(0, 1)) ++columns;
+  if (n % columns != 0) return;
+  const Eigen::Index rows = n / columns;
+  if (columns > max_lattice_side || rows > max_lattice_side) return;
+  if (static_cast<std::size_t>(rows) * static_cast<std::size_t>(2 * columns - 1) > max_lattice_table) return;
+  auto x = [&](Eigen::Index c) { return points_(c, 0); };
+  auto y = [&](Eigen::Index r) { return points_(r * columns, 1); };
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (points_(i, 0) != x(i % columns) || points_(i, 1) != y(i / columns)) return;
+  // kernel_value reads a pair only through |a - b| on each axis; when every difference equals the one
+  // from the first point at the same index offset, the table below holds kernel_value of every pair
+  // exactly. Irregular spacings usually fail at the first pairs.
+  auto exact_differences = [](auto coordinate, Eigen::Index count) {
+    for (Eigen::Index a = 1; a < count; ++a)
+      for (Eigen::Index b = 0; b < a; ++b)
+        if (std::abs(coordinate(a) - coordinate(b)) != std::abs(coordinate(a - b) - coordinate(0))) return false;
+    return true;
+  };
+  if (!exact_differences(x, columns) || !exact_differences(y, rows)) return;
+  const Eigen::Index width = 2 * columns - 1;
+  lattice_table_.resize(static_cast<std::size_t>(rows * width));
+  for (Eigen::Index v = 0; v < rows; ++v) {
+    for (Eigen::Index u = 0; u < columns; ++u) {
+      const double k = kernel_unchecked(kernel_, x(u), y(v), x(0), y(0));
+      lattice_table_[static_cast<std::size_t>(v * width + columns - 1 + u)] = k;
+      lattice_table_[static_cast<std::size_t>(v * width + columns - 1 - u)] = k;
+    }
+  }
+  lattice_columns_ = static_cast<int>(columns);
+  lattice_rows_ = static_cast<int>(rows);
+}
+
+void GaussianProcessPrior::build_covariance() const {
+  const Eigen::Index n = points_.rows();
   covariance_.resize(n, n);
+  if (is_lattice()) {
+    for (Eigen::Index j = 0; j < n; ++j) covariance_column(static_cast<int>(j), covariance_.col(j).data());
+    return;
+  }
   for (Eigen::Index j = 0; j < n; ++j) {
     for (Eigen::Index i = j; i < n; ++i) {
-      const double k = kernel_value(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
+      const double k = kernel_unchecked(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
       covariance_(i, j) = k;
       covariance_(j, i) = k;
     }
@@ -64,23 +120,44 @@ GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec k
 const Eigen::MatrixXd& GaussianProcessPrior::covariance() const {
   if (!stores_covariance())
     throw Error(fmt::format("GP prior over {} points does not store its covariance", points_.rows()));
+  std::call_once(covariance_built_, [this] { build_covariance(); });
   return covariance_;
 }
 
 void GaussianProcessPrior::covariance_column(int q, Eigen::VectorXd& out) const {
-  if (stores_covariance()) {
-    out = covariance_.col(q);  // K is symmetric; a column is contiguous
+  out.resize(points_.rows());
+  covariance_column(q, out.data());
+}
+
+void GaussianProcessPrior::covariance_column(int q, double* out) const {
+  const Eigen::Index n = points_.rows();
+  if (is_lattice()) {
+    // Row r of the lattice is one contiguous slice of the table's row |r - rq|.
+    const int columns = lattice_columns_, width = 2 * lattice_columns_ - 1;
+    const int cq = q % columns, rq = q / columns;
+    for (int r = 0; r < lattice_rows_; ++r) {
+      const double* from = lattice_table_.data() + static_cast<std::size_t>(std::abs(r - rq)) * width + (columns - 1 - cq);
+      std::copy_n(from, columns, out + static_cast<std::ptrdiff_t>(r) * columns);
+    }
     return;
   }
-  const Eigen::Index n = points_.rows();
-  out.resize(n);
+  if (stores_covariance()) {
+    const Eigen::MatrixXd& k = covariance();
+    std::copy_n(k.col(q).data(), n, out);  // K is symmetric; a column is contiguous
+    return;
+  }
   const double qx = points_(q, 0), qy = points_(q, 1);
-  for (Eigen::Index i = 0; i < n; ++i) out[i] = kernel_value(kernel_, points_(i, 0), points_(i, 1), qx, qy);
+  for (Eigen::Index i = 0; i < n; ++i) out[i] = kernel_unchecked(kernel_, points_(i, 0), points_(i, 1), qx, qy);
 }
 
 double GaussianProcessPrior::covariance_at(int i, int j) const {
-  if (stores_covariance()) return covariance_(i, j);
-  return kernel_value(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
+  if (is_lattice()) {
+    const int columns = lattice_columns_;
+    const int dx = i % columns - j % columns, dy = std::abs(i / columns - j / columns);
+    return lattice_table_[static_cast<std::size_t>(dy) * (2 * columns - 1) + (columns - 1 + dx)];
+  }
+  if (stores_covariance()) return covariance()(i, j);
+  return kernel_unchecked(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
 }
 
 // Immutable once published; children point at their parent, never the other way round.

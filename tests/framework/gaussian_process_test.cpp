@@ -594,3 +594,89 @@ TEST(GaussianProcessFootprint, RepeatedIdenticalFootprintsAreMergedExactly) {
 
 }  // namespace
 }  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// ---- The lattice table: the same values as kernel_value, without exp ----
+
+struct LatticeCase {
+  int columns, rows;
+  double x0, y0, dx, dy;
+  KernelSpec kernel;
+};
+
+Eigen::MatrixX2d lattice_points(const LatticeCase& c) {
+  Eigen::MatrixX2d points(c.columns * c.rows, 2);
+  for (int i = 0; i < c.columns * c.rows; ++i) points.row(i) << c.x0 + c.dx * (i % c.columns), c.y0 + c.dy * (i / c.columns);
+  return points;
+}
+
+double relative_difference(double a, double b) {
+  const double scale = std::max(std::abs(a), std::abs(b));
+  return scale == 0.0 ? 0.0 : std::abs(a - b) / scale;
+}
+
+TEST(GaussianProcessLattice, TableLookupEqualsKernelValue) {
+  const KernelSpec se{KernelKind::squared_exponential, 1.0, 1.0};
+  const KernelSpec se_short{KernelKind::squared_exponential, 0.35, 2.5};
+  const KernelSpec matern{KernelKind::matern52, 1.7, 0.8};
+  const std::vector<LatticeCase> cases{
+      {10, 10, 1.0, 1.0, 1.0, 1.0, se},           // the rover's grid
+      {10, 10, 1.0, 1.0, 1.0, 1.0, matern},
+      {7, 4, -3.0, 1.0, 0.5, 0.5, se_short},      // binary fractions: exact differences
+      {12, 5, 0.0, 2.0, 0.25, 2.0, matern},       // non-square, different spacings
+      {9, 1, 1.0, 1.0, 1.0, 1.0, se},             // one row
+      {1, 6, 1.0, 1.0, 1.0, 1.0, matern},         // one column
+      {50, 50, 1.0, 1.0, 1.0, 1.0, se},           // past max_stored_points
+  };
+  for (const LatticeCase& c : cases) {
+    SCOPED_TRACE(testing::Message() << c.columns << " x " << c.rows << " spacing " << c.dx << ", " << c.dy);
+    const Eigen::MatrixX2d points = lattice_points(c);
+    const GaussianProcessPrior prior(points, c.kernel, 0.0);
+    ASSERT_TRUE(prior.is_lattice());
+    const int n = prior.size();
+    Eigen::VectorXd column;
+    double worst = 0.0;
+    for (int q = 0; q < n; q += (n > 200 ? 37 : 1)) {
+      prior.covariance_column(q, column);
+      for (int i = 0; i < n; ++i) {
+        const double k = kernel_value(c.kernel, points(i, 0), points(i, 1), points(q, 0), points(q, 1));
+        worst = std::max({worst, relative_difference(column[i], k), relative_difference(prior.covariance_at(i, q), k)});
+        // Built from the same differences, so the same bits.
+        ASSERT_EQ(column[i], k) << i << ", " << q;
+        ASSERT_EQ(prior.covariance_at(q, i), k) << q << ", " << i;
+      }
+    }
+    EXPECT_LE(worst, 1e-15);
+    if (prior.stores_covariance()) {
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          ASSERT_EQ(prior.covariance()(i, j), kernel_value(c.kernel, points(i, 0), points(i, 1), points(j, 0), points(j, 1)));
+    } else {
+      EXPECT_THROW(prior.covariance(), Error);
+    }
+  }
+}
+
+TEST(GaussianProcessLattice, OtherPointSetsAreEvaluatedDirectly) {
+  const KernelSpec kernel{KernelKind::matern52, 1.3, 1.0};
+  Rng rng(4);
+  Eigen::MatrixX2d scattered(30, 2);
+  for (int i = 0; i < 30; ++i) scattered.row(i) << rng.uniform(0.0, 5.0), rng.uniform(0.0, 5.0);
+  Eigen::MatrixX2d shuffled = lattice_points({6, 5, 1.0, 1.0, 1.0, 1.0, kernel});
+  shuffled.row(3).swap(shuffled.row(17));  // a grid, but not in row-major order
+  Eigen::MatrixX2d uneven = lattice_points({6, 5, 1.0, 1.0, 1.0, 1.0, kernel});
+  for (int i = 0; i < 30; ++i)
+    if (i % 6 == 5) uneven(i, 0) = 6.5;  // the last column is further out
+  for (const Eigen::MatrixX2d& points : {scattered, shuffled, uneven}) {
+    const GaussianProcessPrior prior(points, kernel, 0.0);
+    EXPECT_FALSE(prior.is_lattice());
+    for (int i = 0; i < 30; ++i)
+      for (int j = 0; j < 30; ++j)
+        ASSERT_EQ(prior.covariance_at(i, j), kernel_value(kernel, points(i, 0), points(i, 1), points(j, 0), points(j, 1)));
+  }
+}
+
+}  // namespace
+}  // namespace aippms

@@ -5,7 +5,11 @@
 // L = chol(K_MM + diag(noise)). Conditioning appends one row to A in O(m n); the rows live in a persistent
 // list of immutable nodes, so copying a posterior copies two n-vectors and a pointer, and the planner can
 // branch thousands of beliefs from one parent without touching it.
+//
+// Kernels on a regular lattice (the grids of the rover and ISRS) depend only on the index offset: the
+// prior detects such point sets and tabulates k by (dx, dy), so a prior column is a few memcpys.
 #include <memory>
+#include <mutex>
 #include <span>
 #include <vector>
 
@@ -37,26 +41,44 @@ AIPPMS_API double kernel_value(const KernelSpec& kernel, double ax, double ay, d
 class AIPPMS_API GaussianProcessPrior {
  public:
   GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec kernel, double prior_mean);
+  GaussianProcessPrior(const GaussianProcessPrior&) = delete;
+  GaussianProcessPrior& operator=(const GaussianProcessPrior&) = delete;
 
   int size() const { return static_cast<int>(points_.rows()); }
   const Eigen::MatrixX2d& points() const { return points_; }
   const KernelSpec& kernel() const { return kernel_; }
   double prior_mean() const { return prior_mean_; }
-  // K is stored when it is small (the planners' 10 x 10 grids); for many query points (the evaluation
-  // GP's 91 x 91 fine grid, whose K would take half a gigabyte) columns are computed on demand.
+  // K as a matrix exists for up to max_stored_points points (built on first use for a lattice, whose
+  // columns come from the table; for other point sets it is what the columns are read from). For more
+  // points (the evaluation GP's fine grid, whose K would take half a gigabyte) it is never built.
   static constexpr int max_stored_points = 2048;
-  bool stores_covariance() const { return covariance_.size() > 0; }
-  // The stored K; throws aippms::Error when it is not stored.
+  bool stores_covariance() const { return size() <= max_stored_points; }
+  // K; throws aippms::Error when there are more than max_stored_points points.
   const Eigen::MatrixXd& covariance() const;
   void covariance_column(int query_index, Eigen::VectorXd& out) const;
+  void covariance_column(int query_index, double* out) const;  // out has room for size() values
   double covariance_at(int i, int j) const;
   double variance_at(int /*i*/) const { return kernel_.signal_variance; }  // stationary kernels: k(x, x)
 
+  // Whether the points are a regular lattice in row-major order (x fastest) whose coordinate differences
+  // are exact in floating point, so that k is tabulated by index offset: the same values as kernel_value,
+  // bit for bit, without evaluating exp.
+  bool is_lattice() const { return lattice_columns_ > 0; }
+
  private:
+  void detect_lattice();
+  void build_covariance() const;
+
   Eigen::MatrixX2d points_;
   KernelSpec kernel_;
   double prior_mean_;
-  Eigen::MatrixXd covariance_;
+  // The lattice: columns x rows points; lattice_table_ holds k at offset (dx, dy) in row |dy| at
+  // position dx + columns - 1, for dx in (-columns, columns), so a column of K is `rows` contiguous copies.
+  int lattice_columns_ = 0;
+  int lattice_rows_ = 0;
+  std::vector<double> lattice_table_;
+  mutable std::once_flag covariance_built_;
+  mutable Eigen::MatrixXd covariance_;
 };
 
 // One term of a linear functional of the field: `weight` times the value at query point `index`.
