@@ -1,6 +1,8 @@
 #include "aippms/gaussian_process.hpp"
 
 #include <algorithm>
+#include <cassert>
+#include <map>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -160,28 +162,45 @@ double GaussianProcessPrior::covariance_at(int i, int j) const {
   return kernel_unchecked(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
 }
 
+bool GaussianProcessPrior::reserve_row_cache(std::size_t bytes) const {
+  std::size_t used = row_cache_bytes_.load(std::memory_order_relaxed);
+  do {
+    if (used + bytes > row_cache_limit_) return false;
+  } while (!row_cache_bytes_.compare_exchange_weak(used, used + bytes, std::memory_order_relaxed));
+  return true;
+}
+
+namespace detail {
+
 // Immutable once published; children point at their parent, never the other way round.
-struct GaussianProcessPosterior::Row {
+struct GpRow {
   Eigen::VectorXd values;  // one row of A = L^{-1} K_{M,Q}
   double alpha = 0.0;      // the matching entry of L^{-1} (y - m0)
   int location = 0;        // the measurement itself, for compaction: a point reading's location, or
   std::vector<LinearTerm> terms;  // the functional's terms (empty for a point reading)
   double value = 0.0;
   double noise_variance = 0.0;
-  // Mutable only so that the destructor can unlink the chain; see ~Row.
-  mutable std::shared_ptr<const Row> parent;
+  // At most the number of distinct functionals in the rows up to this one, and exactly that whenever
+  // the compaction test could fire; so that test walks the rows only when it might compact.
+  int distinct_floor = 0;
+  // Mutable only so that the destructor can unlink the chain; see ~GpRow.
+  mutable std::shared_ptr<const GpRow> parent;
 
-  Row() = default;
-  Row(const Row&) = delete;
-  Row& operator=(const Row&) = delete;
+  GpRow() = default;
+  GpRow(const GpRow&) = delete;
+  GpRow& operator=(const GpRow&) = delete;
   // Long chains would otherwise be freed by recursion, one stack frame per measurement.
-  ~Row() {
-    std::shared_ptr<const Row> next = std::move(parent);
+  ~GpRow() {
+    std::shared_ptr<const GpRow> next = std::move(parent);
     while (next && next.use_count() == 1) next = std::move(next->parent);
   }
 };
 
+}  // namespace detail
+
 namespace {
+
+using detail::GpRow;
 
 // Smallest pivot, relative to the prior variance, so that noise 0 at an exactly known point cannot divide
 // by zero; far below the 1e-9 "exact" jitter, so it does not change ordinary results.
@@ -202,7 +221,261 @@ void check_noise(double noise_variance) {
   }
 }
 
+bool is_point(std::span<const LinearTerm> terms) { return terms.size() == 1 && terms[0].weight == 1.0; }
+
+// Compaction is considered from this many rows on.
+constexpr int min_compaction_rows = 8;
+
+// `count` rows from `newest` back (all of them when count < 0), newest first, into `out`.
+void collect_rows(const GpRow* newest, int count, std::vector<const GpRow*>& out) {
+  out.clear();
+  for (const GpRow* row = newest; row != nullptr && count != 0; row = row->parent.get(), --count) out.push_back(row);
+}
+
+// l = A(r, :) w for one row and the functional w.
+inline double functional_of(const GpRow& row, std::span<const LinearTerm> terms, bool point) {
+  if (point) return row.values[terms[0].index];
+  double l = 0.0;
+  for (const auto& t : terms) l += t.weight * row.values[t.index];
+  return l;
+}
+
+// out -= l_r A(r, :) for the rows in `newest_first`, applied oldest first, with |l|^2 and l . alpha summed
+// in the same order. Always this order and this arithmetic, so that a cached partial result continued
+// here gives the same bits as the whole computation. Four rows share one pass over `out`.
+void apply_rows(const std::vector<const GpRow*>& newest_first, std::span<const LinearTerm> terms, double* out,
+                Eigen::Index n, double& l_norm_sq, double& l_dot_alpha) {
+  const bool point = is_point(terms);
+  std::size_t k = newest_first.size();
+  while (k >= 4) {
+    const GpRow& a = *newest_first[k - 1];
+    const GpRow& b = *newest_first[k - 2];
+    const GpRow& c = *newest_first[k - 3];
+    const GpRow& d = *newest_first[k - 4];
+    const double la = functional_of(a, terms, point), lb = functional_of(b, terms, point);
+    const double lc = functional_of(c, terms, point), ld = functional_of(d, terms, point);
+    l_norm_sq += la * la;
+    l_dot_alpha += la * a.alpha;
+    l_norm_sq += lb * lb;
+    l_dot_alpha += lb * b.alpha;
+    l_norm_sq += lc * lc;
+    l_dot_alpha += lc * c.alpha;
+    l_norm_sq += ld * ld;
+    l_dot_alpha += ld * d.alpha;
+    const double *ra = a.values.data(), *rb = b.values.data(), *rc = c.values.data(), *rd = d.values.data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double o = out[i];
+      o -= la * ra[i];
+      o -= lb * rb[i];
+      o -= lc * rc[i];
+      o -= ld * rd[i];
+      out[i] = o;
+    }
+    k -= 4;
+  }
+  while (k > 0) {
+    const GpRow& a = *newest_first[--k];
+    const double la = functional_of(a, terms, point);
+    l_norm_sq += la * la;
+    l_dot_alpha += la * a.alpha;
+    const double* ra = a.values.data();
+    for (Eigen::Index i = 0; i < n; ++i) out[i] -= la * ra[i];
+  }
+}
+
+// Cov(w^T f, f) under the prior into `out` (size n); returns w^T K w.
+double prior_row(const GaussianProcessPrior& prior, std::span<const LinearTerm> terms, double* out) {
+  if (is_point(terms)) {
+    prior.covariance_column(terms[0].index, out);
+    return prior.variance_at(terms[0].index);
+  }
+  thread_local Eigen::VectorXd column;
+  const Eigen::Index n = prior.size();
+  Eigen::Map<Eigen::VectorXd> row(out, n);
+  row.setZero();
+  double prior_variance = 0.0;
+  for (const auto& a : terms) {
+    prior.covariance_column(a.index, column);
+    row.noalias() += a.weight * column;
+    for (const auto& b : terms) prior_variance += a.weight * b.weight * column[b.index];
+  }
+  return prior_variance;
+}
+
+// Rows collected for one computation; per thread, since const posteriors may be shared between threads.
+// Only one computation uses it at a time (an anchor's fill finishes before its caller collects).
+std::vector<const GpRow*>& row_scratch() {
+  thread_local std::vector<const GpRow*> rows;
+  return rows;
+}
+
 }  // namespace
+
+namespace detail {
+
+// An anchor: Sigma(w, :) at one state of the rows (the chain ending at `row`), per functional w, filled
+// when first asked. Entries are immutable once published; a point's entry is published by one
+// compare-and-swap (readers take no lock), a multi-term functional's under the mutex.
+class GpRowCache {
+ public:
+  struct Entry {
+    Eigen::VectorXd row;  // Sigma_anchor(w, :)
+    double l_norm_sq = 0.0;
+    double l_dot_alpha = 0.0;
+    double prior_variance = 0.0;  // w^T K w
+  };
+
+  GpRowCache(std::shared_ptr<const GaussianProcessPrior> prior, std::shared_ptr<const GpRow> row, int row_count,
+             std::shared_ptr<GpRowCache> base)
+      : prior_(std::move(prior)),
+        row_(std::move(row)),
+        row_count_(row_count),
+        base_(std::move(base)),
+        points_(std::make_unique<std::atomic<const Entry*>[]>(static_cast<std::size_t>(prior_->size()))) {}
+  GpRowCache(const GpRowCache&) = delete;
+  GpRowCache& operator=(const GpRowCache&) = delete;
+  ~GpRowCache() {
+    for (std::size_t q = 0; q < static_cast<std::size_t>(prior_->size()); ++q)
+      delete points_[q].load(std::memory_order_relaxed);
+    prior_->release_row_cache(bytes_);
+  }
+
+  int row_count() const { return row_count_; }
+  const GpRow* row() const { return row_.get(); }
+
+  // The entry if it was filled, else null.
+  const Entry* find(std::span<const LinearTerm> terms) const {
+    if (is_point(terms)) return points_[static_cast<std::size_t>(terms[0].index)].load(std::memory_order_acquire);
+    std::lock_guard lock(mutex_);
+    const auto it = functionals_.find(terms);
+    return it == functionals_.end() ? nullptr : it->second.get();
+  }
+
+  // The entry, filled now if it is new; null when the byte budget has no room for it.
+  const Entry* entry(std::span<const LinearTerm> terms) {
+    if (const Entry* e = find(terms)) return e;
+    const Eigen::Index n = prior_->size();
+    const std::size_t bytes = sizeof(Entry) + static_cast<std::size_t>(n) * sizeof(double);
+    if (!prior_->reserve_row_cache(bytes)) return nullptr;
+    auto fresh = std::make_unique<Entry>();
+    fill(terms, *fresh);
+    // Another thread may have filled it meanwhile, with the same bits: keep the first.
+    if (is_point(terms)) {
+      const Entry* expected = nullptr;
+      if (points_[static_cast<std::size_t>(terms[0].index)].compare_exchange_strong(expected, fresh.get(),
+                                                                                     std::memory_order_acq_rel)) {
+        add_bytes(bytes);
+        return fresh.release();
+      }
+      prior_->release_row_cache(bytes);
+      return expected;
+    }
+    std::lock_guard lock(mutex_);
+    auto [it, inserted] = functionals_.try_emplace(std::vector<LinearTerm>(terms.begin(), terms.end()));
+    if (inserted) {
+      it->second = std::move(fresh);
+      bytes_ += bytes;
+    } else {
+      prior_->release_row_cache(bytes);
+    }
+    return it->second.get();
+  }
+
+  // Keeps the chain of anchors short: a new anchor consults its base and the base's base (what the
+  // planner's last two roots cached); anything older would only hold memory, since the real beliefs of an
+  // episode form one long chain of anchors.
+  void drop_base_of_base() {
+    std::shared_ptr<GpRowCache> base = base_anchor();
+    if (!base) return;
+    std::shared_ptr<GpRowCache> base_of_base = base->base_anchor();
+    if (!base_of_base) return;
+    std::shared_ptr<GpRowCache> dropped;
+    {
+      std::lock_guard lock(base_of_base->mutex_);
+      dropped = std::move(base_of_base->base_);
+    }
+    // `dropped`, and whatever only it held, is freed here, outside the lock.
+  }
+
+ private:
+  // Functionals compared term by term (index, then weight), for the map of multi-term entries.
+  struct TermsLess {
+    using is_transparent = void;
+    bool operator()(std::span<const LinearTerm> a, std::span<const LinearTerm> b) const {
+      return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(),
+                                          [](const LinearTerm& s, const LinearTerm& t) {
+                                            return s.index != t.index ? s.index < t.index : s.weight < t.weight;
+                                          });
+    }
+  };
+
+  std::shared_ptr<GpRowCache> base_anchor() const {
+    std::lock_guard lock(mutex_);
+    return base_;
+  }
+
+  void add_bytes(std::size_t bytes) {
+    std::lock_guard lock(mutex_);
+    bytes_ += bytes;
+  }
+
+  // Sigma(w, :) at this anchor's state: from the entry of the nearest earlier anchor (at most two back)
+  // that has one, continued over the rows since; else from the prior over all rows.
+  void fill(std::span<const LinearTerm> terms, Entry& entry) const {
+    const Eigen::Index n = prior_->size();
+    entry.row.resize(n);
+    std::shared_ptr<GpRowCache> earlier = base_anchor();
+    const Entry* from = nullptr;
+    for (int depth = 0; earlier && depth < 2; ++depth) {
+      if ((from = earlier->find(terms)) != nullptr) break;
+      earlier = earlier->base_anchor();
+    }
+    std::vector<const GpRow*>& rows = row_scratch();
+    if (from) {
+      std::copy_n(from->row.data(), n, entry.row.data());
+      entry.l_norm_sq = from->l_norm_sq;
+      entry.l_dot_alpha = from->l_dot_alpha;
+      entry.prior_variance = from->prior_variance;
+      collect_rows(row_.get(), row_count_ - earlier->row_count(), rows);
+    } else {
+      entry.prior_variance = prior_row(*prior_, terms, entry.row.data());
+      collect_rows(row_.get(), -1, rows);
+    }
+    apply_rows(rows, terms, entry.row.data(), n, entry.l_norm_sq, entry.l_dot_alpha);
+  }
+
+  std::shared_ptr<const GaussianProcessPrior> prior_;
+  std::shared_ptr<const GpRow> row_;  // keeps the anchor's rows alive
+  int row_count_;
+  mutable std::mutex mutex_;  // guards base_, functionals_ and bytes_
+  std::shared_ptr<GpRowCache> base_;
+  std::unique_ptr<std::atomic<const Entry*>[]> points_;
+  std::map<std::vector<LinearTerm>, std::unique_ptr<Entry>, TermsLess> functionals_;
+  std::size_t bytes_ = 0;
+};
+
+}  // namespace detail
+
+// ---- GaussianProcessPosterior ----
+
+GaussianProcessPosterior::AnchorSlot& GaussianProcessPosterior::AnchorSlot::operator=(const AnchorSlot& other) {
+  std::shared_ptr<RowCache> cache = other.get();
+  std::lock_guard lock(mutex_);
+  cache_ = std::move(cache);
+  served_ = 0;
+  return *this;
+}
+
+std::shared_ptr<GaussianProcessPosterior::RowCache> GaussianProcessPosterior::AnchorSlot::get() const {
+  std::lock_guard lock(mutex_);
+  return cache_;
+}
+
+void GaussianProcessPosterior::AnchorSlot::set(std::shared_ptr<RowCache> cache) {
+  std::lock_guard lock(mutex_);
+  cache_ = std::move(cache);
+  served_ = 0;
+}
 
 GaussianProcessPosterior::GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior)
     : prior_(std::move(prior)) {
@@ -212,6 +485,12 @@ GaussianProcessPosterior::GaussianProcessPosterior(std::shared_ptr<const Gaussia
   trace_ = variances_.sum();
 }
 
+GaussianProcessPosterior::GaussianProcessPosterior(const GaussianProcessPosterior& parent,
+                                                   std::shared_ptr<RowCache> anchor, ChildTag)
+    : prior_(parent.prior_), newest_row_(parent.newest_row_), measurement_count_(parent.measurement_count_) {
+  anchor_.set(std::move(anchor));
+}
+
 void GaussianProcessPosterior::check_index(int query_index) const {
   if (query_index < 0 || query_index >= prior_->size()) {
     throw std::out_of_range(
@@ -219,17 +498,67 @@ void GaussianProcessPosterior::check_index(int query_index) const {
   }
 }
 
-void GaussianProcessPosterior::unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq,
-                                            double& l_dot_alpha) const {
-  prior_->covariance_column(query_index, out);
-  l_norm_sq = 0.0;
-  l_dot_alpha = 0.0;
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
-    const double l = row->values[query_index];
-    out.noalias() -= l * row->values;
-    l_norm_sq += l * l;
-    l_dot_alpha += l * row->alpha;
+void GaussianProcessPosterior::check_terms(std::span<const LinearTerm> terms) const {
+  if (terms.empty()) throw std::invalid_argument("GP measurement needs at least one term");
+  for (const auto& t : terms) {
+    check_index(t.index);
+    if (!std::isfinite(t.weight)) throw std::invalid_argument("GP measurement weights must be finite");
   }
+}
+
+std::shared_ptr<GaussianProcessPosterior::RowCache> GaussianProcessPosterior::make_anchor(
+    const std::shared_ptr<RowCache>& base) const {
+  auto anchor = std::make_shared<RowCache>(prior_, newest_row_, measurement_count_, base);
+  anchor->drop_base_of_base();
+  return anchor;
+}
+
+std::shared_ptr<GaussianProcessPosterior::RowCache> GaussianProcessPosterior::serve_row() const {
+  std::lock_guard lock(anchor_.mutex_);
+  ++anchor_.served_;
+  if (anchor_.served_ >= anchor_after_requests && measurement_count_ > 0 && prior_->row_cache_limit() > 0) {
+    const int since = measurement_count_ - (anchor_.cache_ ? anchor_.cache_->row_count() : 0);
+    if (since >= anchor_min_distance) anchor_.cache_ = make_anchor(anchor_.cache_);
+  }
+  return anchor_.cache_;
+}
+
+void GaussianProcessPosterior::anchor() const {
+  std::lock_guard lock(anchor_.mutex_);
+  if (measurement_count_ == 0) return;  // the prior's columns are the rows already
+  if (anchor_.cache_ && anchor_.cache_->row_count() == measurement_count_) return;
+  anchor_.cache_ = make_anchor(anchor_.cache_);
+}
+
+int GaussianProcessPosterior::rows_since_anchor() const {
+  const std::shared_ptr<RowCache> anchor = anchor_.get();
+  return measurement_count_ - (anchor ? anchor->row_count() : 0);
+}
+
+double GaussianProcessPosterior::unscaled_row(std::span<const LinearTerm> terms, RowCache* anchor,
+                                              Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const {
+  const Eigen::Index n = prior_->size();
+  out.resize(n);
+  const RowCache::Entry* cached = anchor ? anchor->entry(terms) : nullptr;
+  double prior_variance;
+  int newer_rows;
+  if (cached) {
+    std::copy_n(cached->row.data(), n, out.data());
+    l_norm_sq = cached->l_norm_sq;
+    l_dot_alpha = cached->l_dot_alpha;
+    prior_variance = cached->prior_variance;
+    newer_rows = measurement_count_ - anchor->row_count();
+  } else {
+    prior_variance = prior_row(*prior_, terms, out.data());
+    l_norm_sq = 0.0;
+    l_dot_alpha = 0.0;
+    newer_rows = -1;
+  }
+  std::vector<const GpRow*>& rows = row_scratch();
+  collect_rows(newest_row_.get(), newer_rows, rows);
+  assert(!cached || (rows.empty() ? newest_row_.get() : rows.back()->parent.get()) == anchor->row());
+  apply_rows(rows, terms, out.data(), n, l_norm_sq, l_dot_alpha);
+  return prior_variance;
 }
 
 void GaussianProcessPosterior::condition(int query_index, double value, double noise_variance) {
@@ -241,115 +570,71 @@ void GaussianProcessPosterior::condition(std::span<const LinearTerm> terms, doub
   check_terms(terms);
   check_noise(noise_variance);
   if (!std::isfinite(value)) throw std::invalid_argument("GP measurement value must be finite");
-  append(terms, value, noise_variance);
+  // The anchor stays valid (its rows are still this posterior's oldest), but rows served before were
+  // served by another state.
+  const std::shared_ptr<RowCache> anchor = anchor_.get();
+  anchor_.set(anchor);
+  append(terms, value, noise_variance, anchor.get(), *this);
   compact_if_repetitive();
 }
 
-void GaussianProcessPosterior::check_terms(std::span<const LinearTerm> terms) const {
-  if (terms.empty()) throw std::invalid_argument("GP measurement needs at least one term");
-  for (const auto& t : terms) {
-    check_index(t.index);
-    if (!std::isfinite(t.weight)) throw std::invalid_argument("GP measurement weights must be finite");
-  }
+GaussianProcessPosterior GaussianProcessPosterior::conditioned(int query_index, double value,
+                                                               double noise_variance) const {
+  const LinearTerm term{query_index, 1.0};
+  return conditioned(std::span<const LinearTerm>(&term, 1), value, noise_variance);
+}
+
+GaussianProcessPosterior GaussianProcessPosterior::conditioned(std::span<const LinearTerm> terms, double value,
+                                                               double noise_variance) const {
+  check_terms(terms);
+  check_noise(noise_variance);
+  if (!std::isfinite(value)) throw std::invalid_argument("GP measurement value must be finite");
+  std::shared_ptr<RowCache> anchor = serve_row();
+  GaussianProcessPosterior child(*this, anchor, ChildTag{});
+  child.append(terms, value, noise_variance, anchor.get(), *this);
+  child.compact_if_repetitive();
+  return child;
 }
 
 namespace {
-bool is_point(std::span<const LinearTerm> terms) { return terms.size() == 1 && terms[0].weight == 1.0; }
+
+// The distinct functionals measured in the rows from `newest` back (a point reading's location, or a
+// multi-term functional compared term by term; footprints are few and short).
+int count_distinct(const GpRow* newest, int n) {
+  // Stamps instead of a cleared array: this runs on the planner's transitions, where n may be large.
+  thread_local std::vector<unsigned> stamps;
+  thread_local unsigned stamp = 0;
+  thread_local std::vector<const GpRow*> functionals;
+  if (stamps.size() < static_cast<std::size_t>(n)) stamps.resize(static_cast<std::size_t>(n), 0);
+  if (++stamp == 0) {
+    std::fill(stamps.begin(), stamps.end(), 0);
+    stamp = 1;
+  }
+  functionals.clear();
+  int points = 0;
+  for (const GpRow* row = newest; row != nullptr; row = row->parent.get()) {
+    if (row->terms.empty()) {
+      unsigned& s = stamps[static_cast<std::size_t>(row->location)];
+      if (s != stamp) {
+        s = stamp;
+        ++points;
+      }
+      continue;
+    }
+    if (std::none_of(functionals.begin(), functionals.end(), [&](const GpRow* f) { return f->terms == row->terms; }))
+      functionals.push_back(row);
+  }
+  return points + static_cast<int>(functionals.size());
+}
+
 }  // namespace
 
-double GaussianProcessPosterior::unscaled_row(std::span<const LinearTerm> terms, Eigen::VectorXd& out,
-                                              double& l_norm_sq, double& l_dot_alpha) const {
-  if (is_point(terms)) {
-    // A point reading: exactly the arithmetic of the one-location row.
-    unscaled_row(terms[0].index, out, l_norm_sq, l_dot_alpha);
-    return prior_->variance_at(terms[0].index);
-  }
-  thread_local Eigen::VectorXd column;
-  out.setZero(prior_->size());
-  double prior_variance = 0.0;
-  for (const auto& a : terms) {
-    prior_->covariance_column(a.index, column);
-    out.noalias() += a.weight * column;
-    for (const auto& b : terms) prior_variance += a.weight * b.weight * column[b.index];
-  }
-  l_norm_sq = 0.0;
-  l_dot_alpha = 0.0;
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
-    double l = 0.0;
-    for (const auto& t : terms) l += t.weight * row->values[t.index];
-    out.noalias() -= l * row->values;
-    l_norm_sq += l * l;
-    l_dot_alpha += l * row->alpha;
-  }
-  return prior_variance;
-}
-
-void GaussianProcessPosterior::compact_if_repetitive() {
-  if (measurement_count_ < 8) return;
-  const int n = prior_->size();
-  // A functional's key: a point reading's location (>= 0), or -(k + 1) for the k-th distinct multi-term
-  // functional (compared term by term; footprints are few and short).
-  thread_local std::vector<double> precision, weighted;
-  thread_local std::vector<int> order, seen;
-  thread_local std::vector<const Row*> functionals;  // the k-th distinct multi-term functional's first row
-  auto key_of = [&](const Row& row) {
-    if (row.terms.empty()) return row.location;
-    for (std::size_t k = 0; k < functionals.size(); ++k)
-      if (functionals[k]->terms == row.terms) return -static_cast<int>(k) - 1;
-    functionals.push_back(&row);
-    return -static_cast<int>(functionals.size());
-  };
-  auto slot = [n](int key) { return key >= 0 ? key : n - key - 1; };
-  functionals.clear();
-  seen.assign(n, 0);
-  int distinct = 0;
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) {
-    const int key = key_of(*row);
-    if (key >= 0) {
-      if (!seen[key]) ++distinct;
-      seen[key] = 1;
-    }
-  }
-  distinct += static_cast<int>(functionals.size());
-  if (2 * distinct > measurement_count_) return;
-  // Oldest first, so the rebuilt rows come in the order the functionals were first measured.
-  std::vector<const Row*> rows;
-  rows.reserve(measurement_count_);
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get()) rows.push_back(row);
-  functionals.clear();
-  precision.assign(n + rows.size(), 0.0);
-  weighted.assign(n + rows.size(), 0.0);
-  order.clear();
-  std::vector<const Row*> first_row(n + rows.size(), nullptr);
-  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
-    const Row& row = **it;
-    const int s = slot(key_of(row));
-    // A zero noise (allowed) would make the precision infinite; a floor far below the 1e-9 jitter keeps
-    // it an ordinary, dominant weight.
-    const double p = 1.0 / std::max(row.noise_variance, 1e-15);
-    if (precision[s] == 0.0) {
-      order.push_back(s);
-      first_row[s] = &row;
-    }
-    precision[s] += p;
-    weighted[s] += p * row.value;
-  }
-  GaussianProcessPosterior rebuilt(prior_);
-  for (int s : order) {
-    const Row& row = *first_row[s];
-    const LinearTerm point{row.location, 1.0};
-    const std::span<const LinearTerm> terms =
-        row.terms.empty() ? std::span<const LinearTerm>(&point, 1) : std::span<const LinearTerm>(row.terms);
-    rebuilt.append(terms, weighted[s] / precision[s], 1.0 / precision[s]);
-  }
-  *this = std::move(rebuilt);
-}
-
-void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double value, double noise_variance) {
+void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double value, double noise_variance,
+                                      RowCache* anchor, const GaussianProcessPosterior& source) {
   // The new row is computed in place in its final storage: one node, no temporaries.
-  auto row = std::make_shared<Row>();
+  auto row = std::make_shared<GpRow>();
   double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  const double prior_variance = unscaled_row(terms, row->values, l_norm_sq, l_dot_alpha);
+  const double prior_variance = unscaled_row(terms, anchor, row->values, l_norm_sq, l_dot_alpha);
   double weight_sum = 0.0;
   for (const auto& t : terms) weight_sum += t.weight;
   const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance));
@@ -362,21 +647,77 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   row->value = value;
   row->noise_variance = noise_variance;
 
-  means_.noalias() += row->alpha * row->values;
-  variances_ = (variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
+  if (&source == this) {
+    means_.noalias() += row->alpha * row->values;
+    variances_ = (variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
+  } else {
+    // A child: its vectors are written once, from the parent's.
+    means_ = source.means_ + row->alpha * row->values;
+    variances_ = (source.variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
+  }
   // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
   trace_ = variances_.sum();
 
+  const int count = measurement_count_ + 1;
+  row->distinct_floor = newest_row_ ? newest_row_->distinct_floor : 0;
   row->parent = std::move(newest_row_);
+  // Only when it could compact: at least twice as many rows as (at least) distinct functionals.
+  if (count >= min_compaction_rows && 2 * row->distinct_floor <= count)
+    row->distinct_floor = count_distinct(row.get(), prior_->size());
   newest_row_ = std::move(row);
-  ++measurement_count_;
+  measurement_count_ = count;
 }
 
-GaussianProcessPosterior GaussianProcessPosterior::conditioned(int query_index, double value,
-                                                               double noise_variance) const {
-  GaussianProcessPosterior child(*this);
-  child.condition(query_index, value, noise_variance);
-  return child;
+void GaussianProcessPosterior::compact_if_repetitive() {
+  if (measurement_count_ < min_compaction_rows) return;
+  // append() made the floor exact whenever this test can pass.
+  if (2 * newest_row_->distinct_floor > measurement_count_) return;
+  const int n = prior_->size();
+  // A functional's key: a point reading's location (>= 0), or -(k + 1) for the k-th distinct multi-term
+  // functional (compared term by term).
+  thread_local std::vector<double> precision, weighted;
+  thread_local std::vector<int> order;
+  thread_local std::vector<const GpRow*> functionals;  // the k-th distinct multi-term functional's first row
+  auto key_of = [&](const GpRow& row) {
+    if (row.terms.empty()) return row.location;
+    for (std::size_t k = 0; k < functionals.size(); ++k)
+      if (functionals[k]->terms == row.terms) return -static_cast<int>(k) - 1;
+    functionals.push_back(&row);
+    return -static_cast<int>(functionals.size());
+  };
+  auto slot = [n](int key) { return key >= 0 ? key : n - key - 1; };
+  // Oldest first, so the rebuilt rows come in the order the functionals were first measured.
+  std::vector<const GpRow*> rows;
+  rows.reserve(measurement_count_);
+  for (const GpRow* row = newest_row_.get(); row != nullptr; row = row->parent.get()) rows.push_back(row);
+  functionals.clear();
+  precision.assign(n + rows.size(), 0.0);
+  weighted.assign(n + rows.size(), 0.0);
+  order.clear();
+  std::vector<const GpRow*> first_row(n + rows.size(), nullptr);
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
+    const GpRow& row = **it;
+    const int s = slot(key_of(row));
+    // A zero noise (allowed) would make the precision infinite; a floor far below the 1e-9 jitter keeps
+    // it an ordinary, dominant weight.
+    const double p = 1.0 / std::max(row.noise_variance, 1e-15);
+    if (precision[s] == 0.0) {
+      order.push_back(s);
+      first_row[s] = &row;
+    }
+    precision[s] += p;
+    weighted[s] += p * row.value;
+  }
+  // The rebuilt rows are new, so no anchor of the old ones applies to them.
+  GaussianProcessPosterior rebuilt(prior_);
+  for (int s : order) {
+    const GpRow& row = *first_row[s];
+    const LinearTerm point{row.location, 1.0};
+    const std::span<const LinearTerm> terms =
+        row.terms.empty() ? std::span<const LinearTerm>(&point, 1) : std::span<const LinearTerm>(row.terms);
+    rebuilt.append(terms, weighted[s] / precision[s], 1.0 / precision[s], nullptr, rebuilt);
+  }
+  *this = std::move(rebuilt);
 }
 
 double GaussianProcessPosterior::trace_reduction(int query_index, double noise_variance) const {
@@ -387,11 +728,12 @@ double GaussianProcessPosterior::trace_reduction(int query_index, double noise_v
 double GaussianProcessPosterior::trace_reduction(std::span<const LinearTerm> terms, double noise_variance) const {
   check_terms(terms);
   check_noise(noise_variance);
+  const std::shared_ptr<RowCache> anchor = serve_row();
   // Per-thread scratch: planners call this for every candidate action, and a const posterior may be
   // shared between threads.
   thread_local Eigen::VectorXd scratch;
   double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  const double prior_variance = unscaled_row(terms, scratch, l_norm_sq, l_dot_alpha);
+  const double prior_variance = unscaled_row(terms, anchor.get(), scratch, l_norm_sq, l_dot_alpha);
   const double d_sq = pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance);
   // The same clamped update condition() applies, so the two agree to rounding.
   return (variances_ - (variances_ - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
@@ -429,7 +771,7 @@ void GaussianProcessPosterior::sample(std::span<const int> indices, Rng& rng, st
   // triangle is formed (half the work); LLT and the eigen solver read nothing else.
   Eigen::MatrixXd a_columns(measurement_count_, k);
   Eigen::Index m = 0;
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
+  for (const GpRow* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
     for (Eigen::Index j = 0; j < k; ++j) a_columns(m, j) = row->values[indices[j]];
   }
   Eigen::MatrixXd covariance(k, k);
@@ -462,7 +804,7 @@ Eigen::MatrixXd GaussianProcessPosterior::covariance() const {
   const Eigen::Index n = prior_->size();
   Eigen::MatrixXd a(measurement_count_, n);
   Eigen::Index m = 0;
-  for (const Row* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
+  for (const GpRow* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
     a.row(m) = row->values.transpose();
   }
   Eigen::MatrixXd result = prior_->covariance();

@@ -8,8 +8,9 @@
 //
 // The prior (kernel, length scale, constant mean) is the problem's suggested_gp_prior() unless the
 // parameters override it. It is built once per problem instance and shared by every belief of a trial;
-// a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows, so conditioned()
-// costs one allocation for the belief, the posterior's two n-vectors and one row per measurement.
+// a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows (and the anchor
+// the posterior computes new rows from), so conditioned() costs one allocation for the belief, the
+// posterior's two n-vectors and one row per measurement.
 #include <charconv>
 #include <cstdint>
 #include <memory>
@@ -56,15 +57,23 @@ class GpBelief final : public FieldBelief {
   }
   std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent,
                                                  std::span<const Measurement> measurements) const override {
-    // The child starts as a copy of this posterior (shares the rows) and is conditioned in place in its
-    // final storage; this belief is left as it was.
-    auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
+    // The first measurement makes the child's posterior from this one (a row this posterior serves, which
+    // is what lets a planner's root anchor itself: see gaussian_process.hpp); the rest condition the
+    // child in place. This belief is left as it was.
     thread_local std::vector<aippms::LinearTerm> terms;
-    for (const Measurement& m : measurements) {
+    auto terms_of = [](const Measurement& m) -> std::span<const aippms::LinearTerm> {
       terms.clear();
       for (const auto& t : m.terms) terms.push_back({t.location, t.weight});
-      child->posterior_.condition(terms, m.reading, m.noise.gaussian_variance());
-    }
+      return terms;
+    };
+    if (measurements.empty())
+      return std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
+    const Measurement& first = measurements.front();
+    auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent),
+                                            posterior_.conditioned(terms_of(first), first.reading,
+                                                                   first.noise.gaussian_variance()));
+    for (const Measurement& m : measurements.subspan(1))
+      child->posterior_.condition(terms_of(m), m.reading, m.noise.gaussian_variance());
     return child;
   }
 

@@ -7,6 +7,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -675,6 +676,257 @@ TEST(GaussianProcessLattice, OtherPointSetsAreEvaluatedDirectly) {
     for (int i = 0; i < 30; ++i)
       for (int j = 0; j < 30; ++j)
         ASSERT_EQ(prior.covariance_at(i, j), kernel_value(kernel, points(i, 0), points(i, 1), points(j, 0), points(j, 1)));
+  }
+}
+
+// ---- Anchors: the cached path gives the unanchored numbers ----
+
+struct Reading {
+  std::vector<LinearTerm> terms;
+  double value;
+  double noise_variance;
+};
+
+// Point readings, footprint averages, differences, exact readings and, in steps 10 to 49, repeats of four
+// functionals, so that compaction rebuilds the rows along the way.
+std::vector<Reading> mixed_readings(int count, int n, Rng& rng) {
+  std::vector<Reading> readings;
+  const std::vector<std::vector<LinearTerm>> repeated{{{3, 1.0}}, {{10, 0.5}, {11, 0.5}}, {{20, 1.0}, {2, -1.0}}, {{7, 1.0}}};
+  for (int step = 0; step < count; ++step) {
+    Reading r;
+    if (step >= 10 && step < 50) {
+      r.terms = repeated[static_cast<std::size_t>(step % 4)];
+    } else {
+      switch (step % 5) {
+        case 0: r.terms = {{rng.uniform_int(n), 1.0}}; break;
+        case 1: r.terms = {{rng.uniform_int(n), 1.0 / 3}, {rng.uniform_int(n), 1.0 / 3}, {rng.uniform_int(n), 1.0 / 3}}; break;
+        case 2: r.terms = {{rng.uniform_int(n), 1.0}, {rng.uniform_int(n), -1.0}}; break;
+        case 3: r.terms = {{rng.uniform_int(n), 2.0}}; break;  // a weighted single term is a functional
+        default: r.terms = {{rng.uniform_int(n), 1.0}}; break;
+      }
+    }
+    r.value = rng.normal(0.3, 1.0);
+    r.noise_variance = step % 7 == 3 ? 1e-9 : rng.uniform(0.01, 0.5);
+    readings.push_back(std::move(r));
+  }
+  return readings;
+}
+
+// The largest relative difference between two posteriors' means, variances and trace.
+double posterior_difference(const GaussianProcessPosterior& a, const GaussianProcessPosterior& b) {
+  double worst = relative_difference(a.trace(), b.trace());
+  for (Eigen::Index i = 0; i < a.means().size(); ++i) {
+    worst = std::max(worst, relative_difference(a.means()[i], b.means()[i]));
+    worst = std::max(worst, relative_difference(a.variances()[i], b.variances()[i]));
+  }
+  return worst;
+}
+
+// The functionals whose trace reductions are compared at every depth.
+std::vector<std::vector<LinearTerm>> probes(int n) {
+  return {{{0, 1.0}}, {{n / 2, 1.0}}, {{n - 1, 1.0}}, {{3, 1.0}}, {{10, 0.5}, {11, 0.5}}, {{5, 1.0}, {6, -1.0}}, {{9, 0.25}}};
+}
+
+std::shared_ptr<const GaussianProcessPrior> prior_with_limit(const Eigen::MatrixX2d& points, KernelSpec kernel,
+                                                             std::size_t limit) {
+  auto prior = std::make_shared<GaussianProcessPrior>(points, kernel, 0.3);
+  prior->set_row_cache_limit(limit);
+  return prior;
+}
+
+class GaussianProcessAnchor : public ::testing::TestWithParam<KernelKind> {};
+
+// A deep chain of children (as a planner makes them), anchored at several depths by hand and by the
+// automatic rule, against the same readings conditioned in place (which never anchors) and against a
+// chain whose prior has caching off.
+TEST_P(GaussianProcessAnchor, DeepChainEqualsTheUnanchoredComputation) {
+  const KernelSpec kernel{GetParam(), 1.5, 1.0};
+  const Eigen::MatrixX2d points = grid_points(8);
+  const auto cached = prior_with_limit(points, kernel, GaussianProcessPrior::default_row_cache_limit);
+  const auto uncached = prior_with_limit(points, kernel, 0);
+  const int n = cached->size();
+  Rng rng(2718);
+  const std::vector<Reading> readings = mixed_readings(60, n, rng);
+  const std::vector<int> anchored_depths{2, 5, 6, 13, 21, 30, 31, 44};
+
+  std::vector<GaussianProcessPosterior> chain{GaussianProcessPosterior(cached)};
+  chain.reserve(readings.size() + 1);
+  // The reference conditions in place and the plain chain has caching off: neither ever uses an anchor.
+  GaussianProcessPosterior reference(uncached), plain(uncached);
+  bool compacted = false;
+  int max_rows_since_anchor = 0;
+  for (std::size_t step = 0; step < readings.size(); ++step) {
+    SCOPED_TRACE(testing::Message() << "depth " << step + 1);
+    const Reading& r = readings[step];
+    const GaussianProcessPosterior& parent = chain.back();
+    // A sibling first, as a tree would: it must not disturb the parent or the next child.
+    const GaussianProcessPosterior sibling = parent.conditioned(r.terms, r.value + 1.0, r.noise_variance);
+    chain.push_back(parent.conditioned(r.terms, r.value, r.noise_variance));
+    reference.condition(r.terms, r.value, r.noise_variance);
+    plain = plain.conditioned(r.terms, r.value, r.noise_variance);
+    GaussianProcessPosterior& child = chain.back();
+    compacted |= child.measurement_count() < static_cast<int>(step) + 1;
+    if (std::find(anchored_depths.begin(), anchored_depths.end(), static_cast<int>(step) + 1) != anchored_depths.end()) {
+      child.anchor();
+      EXPECT_EQ(child.rows_since_anchor(), 0);
+    }
+    if (step % 9 == 4) {
+      // Rows served as a const parent: the automatic rule anchors once there are enough.
+      const int before = child.rows_since_anchor();
+      for (int k = 0; k < GaussianProcessPosterior::anchor_after_requests; ++k) (void)child.trace_reduction(k, 0.1);
+      EXPECT_EQ(child.rows_since_anchor(), before >= GaussianProcessPosterior::anchor_min_distance ? 0 : before);
+    }
+    max_rows_since_anchor = std::max(max_rows_since_anchor, child.rows_since_anchor());
+
+    ASSERT_EQ(child.measurement_count(), reference.measurement_count());
+    EXPECT_LE(posterior_difference(child, reference), 1e-12);
+    EXPECT_LE(posterior_difference(plain, reference), 1e-12);
+    // Rows are applied oldest first on every path, so the cache changes no bit.
+    EXPECT_EQ(child.means(), reference.means());
+    EXPECT_EQ(child.variances(), reference.variances());
+    EXPECT_EQ(child.trace(), reference.trace());
+    // Probed through a copy, whose own requests may anchor the copy but leave the chain's anchors as
+    // they are, so that the chain sees long distances from its anchors too.
+    const GaussianProcessPosterior probed = child;
+    for (const auto& probe : probes(n)) {
+      const double expected = reference.trace_reduction(probe, 0.05);
+      EXPECT_LE(relative_difference(probed.trace_reduction(probe, 0.05), expected), 1e-12);
+      EXPECT_EQ(probed.trace_reduction(probe, 0.05), expected);
+      EXPECT_EQ(plain.trace_reduction(probe, 0.05), expected);
+    }
+    GaussianProcessPosterior sibling_reference = chain[chain.size() - 2];
+    sibling_reference.condition(r.terms, r.value + 1.0, r.noise_variance);
+    EXPECT_EQ(sibling.means(), sibling_reference.means());
+    EXPECT_EQ(sibling.variances(), sibling_reference.variances());
+  }
+  EXPECT_TRUE(compacted) << "the readings were meant to make compaction rebuild the rows";
+  EXPECT_LT(max_rows_since_anchor, 40) << "anchors should have been in use";
+  // Every depth still holds what it held when it was made (the cache never changes a posterior).
+  GaussianProcessPosterior again(cached);
+  for (std::size_t step = 0; step < readings.size(); ++step) {
+    again.condition(readings[step].terms, readings[step].value, readings[step].noise_variance);
+    EXPECT_EQ(chain[step + 1].means(), again.means()) << "depth " << step + 1;
+  }
+  EXPECT_GT(cached->row_cache_bytes(), 0u);
+  EXPECT_EQ(uncached->row_cache_bytes(), 0u);
+  chain.clear();
+  EXPECT_EQ(cached->row_cache_bytes(), 0u) << "the caches die with the posteriors";
+}
+
+INSTANTIATE_TEST_SUITE_P(GaussianProcess, GaussianProcessAnchor,
+                         ::testing::Values(KernelKind::squared_exponential, KernelKind::matern52),
+                         [](const auto& info) {
+                           return info.param == KernelKind::squared_exponential ? "SquaredExponential"
+                                                                                : "Matern52";
+                         });
+
+TEST(GaussianProcessAnchor, ARootThatServesManyRowsAnchorsItself) {
+  const auto prior = grid_prior(6, KernelKind::squared_exponential);
+  GaussianProcessPosterior root(prior);
+  for (int i = 0; i < 5; ++i) root.condition(i * 7, 0.1 * i, 0.1);  // in place: no rows served
+  EXPECT_EQ(root.rows_since_anchor(), 5);
+  const GaussianProcessPosterior& parent = root;
+  std::vector<GaussianProcessPosterior> children;
+  for (int k = 0; k < GaussianProcessPosterior::anchor_after_requests; ++k) {
+    EXPECT_EQ(parent.rows_since_anchor(), 5) << k;
+    children.push_back(parent.conditioned(k, 0.5, 0.1));
+  }
+  EXPECT_EQ(parent.rows_since_anchor(), 0);
+  const GaussianProcessPosterior late = parent.conditioned(30, 0.5, 0.1);
+  EXPECT_EQ(late.rows_since_anchor(), 1);
+  EXPECT_EQ(children[0].rows_since_anchor(), 6);  // made before the anchor: the prior is its anchor
+  // A grandchild a row below the anchor does not anchor itself (fewer than anchor_min_distance rows).
+  for (int k = 0; k < 2 * GaussianProcessPosterior::anchor_after_requests; ++k) (void)late.conditioned(k, 0.0, 0.1);
+  EXPECT_EQ(late.rows_since_anchor(), 1);
+  // Conditioning in place keeps the anchor and counts afresh.
+  GaussianProcessPosterior copy = late;
+  copy.condition(2, 0.3, 0.1);
+  EXPECT_EQ(copy.rows_since_anchor(), 2);
+  GaussianProcessPosterior expected(prior);
+  for (int i = 0; i < 5; ++i) expected.condition(i * 7, 0.1 * i, 0.1);
+  expected.condition(30, 0.5, 0.1);
+  expected.condition(2, 0.3, 0.1);
+  EXPECT_EQ(copy.means(), expected.means());
+  EXPECT_EQ(copy.variances(), expected.variances());
+}
+
+// A byte limit that holds only a few rows: requests past it are computed in full, with the same result,
+// and the limit is never exceeded.
+TEST(GaussianProcessAnchor, AFullCacheFallsBackToTheFullComputation) {
+  const Eigen::MatrixX2d points = grid_points(7);
+  const KernelSpec kernel{KernelKind::squared_exponential, 1.0, 1.0};
+  const std::size_t limit = 3 * (49 * sizeof(double) + 64);
+  const auto small = prior_with_limit(points, kernel, limit);
+  GaussianProcessPosterior root(small), reference(small);
+  Rng rng(6);
+  for (int i = 0; i < 12; ++i) {
+    const int q = rng.uniform_int(49);
+    root.condition(q, rng.normal(), 0.1);
+  }
+  reference = root;
+  root.anchor();
+  for (int q = 0; q < 49; ++q) {
+    const GaussianProcessPosterior child = root.conditioned(q, 0.2, 0.05);
+    GaussianProcessPosterior expected = reference;
+    expected.condition(q, 0.2, 0.05);
+    EXPECT_EQ(child.means(), expected.means()) << q;
+    EXPECT_EQ(child.variances(), expected.variances()) << q;
+    EXPECT_LE(small->row_cache_bytes(), limit);
+  }
+  EXPECT_GT(small->row_cache_bytes(), 0u);
+}
+
+// The planner's roots over an episode: each real belief anchors, the next one is a row below it. The
+// anchors behind the newest two are dropped, so the memory stays that of a few anchors' rows.
+TEST(GaussianProcessAnchor, AnEpisodeOfAnchorsHoldsBoundedMemory) {
+  const auto prior = grid_prior(8, KernelKind::matern52);
+  GaussianProcessPosterior belief(prior), reference(prior);
+  Rng rng(12);
+  const std::size_t entry_bytes_bound = 64 * sizeof(double) + 128;
+  for (int step = 0; step < 40; ++step) {
+    for (int k = 0; k < GaussianProcessPosterior::anchor_after_requests + 4; ++k) {
+      const int q = (step + k) % 64;
+      const GaussianProcessPosterior child = belief.conditioned(q, 0.0, 0.1);
+      GaussianProcessPosterior expected = reference;
+      expected.condition(q, 0.0, 0.1);
+      ASSERT_EQ(child.means(), expected.means()) << step << ", " << q;
+    }
+    const int q = rng.uniform_int(64);
+    const double value = rng.normal();
+    belief = belief.conditioned(q, value, 0.1);
+    reference.condition(q, value, 0.1);
+    // Without the drop, an anchor every other step would keep 20 anchors by the end; with it at most
+    // three are alive (the belief's and two behind it), each with at most the 16 rows asked in its steps.
+    EXPECT_LE(prior->row_cache_bytes(), 3 * 16 * entry_bytes_bound) << step;
+  }
+  EXPECT_EQ(belief.means(), reference.means());
+}
+
+// A const posterior read by two threads at once: the lazily filled cache gives both the same rows.
+TEST(GaussianProcessAnchor, TwoThreadsShareOneConstPosterior) {
+  const auto prior = grid_prior(9, KernelKind::squared_exponential);
+  GaussianProcessPosterior root(prior);
+  Rng rng(3);
+  for (int i = 0; i < 20; ++i) root.condition(rng.uniform_int(81), rng.normal(), 0.1);
+  const GaussianProcessPosterior reference = root;
+  root.anchor();
+  const GaussianProcessPosterior& shared = root;
+  std::vector<double> first(81), second(81), expected(81);
+  for (int q = 0; q < 81; ++q) expected[q] = GaussianProcessPosterior(reference).trace_reduction(q, 0.05);
+  auto work = [&](std::vector<double>& out, int offset) {
+    for (int round = 0; round < 20; ++round)
+      for (int i = 0; i < 81; ++i) {
+        const int q = (i + offset) % 81;
+        out[q] = shared.conditioned(q, 0.1, 0.05).trace() + shared.trace_reduction(q, 0.05) - shared.trace();
+      }
+  };
+  std::thread a(work, std::ref(first), 0), b(work, std::ref(second), 40);
+  a.join();
+  b.join();
+  for (int q = 0; q < 81; ++q) {
+    EXPECT_EQ(first[q], second[q]) << q;
+    EXPECT_NEAR(first[q], 0.0, 1e-9) << q;  // trace after - trace before + reduction
+    EXPECT_EQ(shared.trace_reduction(q, 0.05), expected[q]) << q;
   }
 }
 

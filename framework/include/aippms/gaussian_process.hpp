@@ -2,12 +2,26 @@
 // Gaussian process over a fixed set of 2-D query points, conditioned one measurement at a time.
 //
 // The posterior is kept as Sigma = K - A^T A and mean = m0 + A^T alpha, where A = L^{-1} K_{M,Q} and
-// L = chol(K_MM + diag(noise)). Conditioning appends one row to A in O(m n); the rows live in a persistent
-// list of immutable nodes, so copying a posterior copies two n-vectors and a pointer, and the planner can
-// branch thousands of beliefs from one parent without touching it.
+// L = chol(K_MM + diag(noise)). Conditioning appends one row to A; the rows live in a persistent list of
+// immutable nodes, so copying a posterior copies two n-vectors and a pointer, and the planner can branch
+// thousands of beliefs from one parent without touching it.
+//
+// The new row needs Sigma(q, :) = K(q, :) - sum_r A(r, q) A(r, :) over all m rows, O(m n). A planner
+// conditions many children of one root belief, each a few rows deeper, so a posterior can be anchored: a
+// cache, shared by its copies and descendants, of Sigma_anchor(q, :) (with the matching |l|^2 and l.alpha)
+// per functional q, filled when first asked. A descendant d rows below its anchor starts from the cached
+// row and applies only its own d rows: O(n d) instead of O(n m). Rows are always applied oldest first, the
+// cache holds exactly the partial result at the anchor, so anchored and unanchored results are the same
+// bits; the cache changes the time, never the value. A const posterior anchors itself once it has served
+// anchor_after_requests rows (children made by conditioned(), or trace_reduction()) while at least
+// anchor_min_distance rows newer than its anchor; anchor() does it on request. Anchors filling a new
+// row look first in the two anchors before them (what the planner's previous root cached). All caches of
+// one prior together hold at most row_cache_limit() bytes; past it a request is computed in full.
 //
 // Kernels on a regular lattice (the grids of the rover and ISRS) depend only on the index offset: the
 // prior detects such point sets and tabulates k by (dx, dy), so a prior column is a few memcpys.
+#include <atomic>
+#include <cstddef>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -65,6 +79,16 @@ class AIPPMS_API GaussianProcessPrior {
   // bit for bit, without evaluating exp.
   bool is_lattice() const { return lattice_columns_ > 0; }
 
+  // The posterior row caches over this prior (see the header comment) together hold at most this many
+  // bytes; 0 turns caching off. Set it before sharing the prior.
+  static constexpr std::size_t default_row_cache_limit = std::size_t{128} << 20;
+  std::size_t row_cache_limit() const { return row_cache_limit_; }
+  void set_row_cache_limit(std::size_t bytes) { row_cache_limit_ = bytes; }
+  std::size_t row_cache_bytes() const { return row_cache_bytes_.load(std::memory_order_relaxed); }
+  // For the caches: take `bytes` from the budget if it has room (true), and give them back.
+  bool reserve_row_cache(std::size_t bytes) const;
+  void release_row_cache(std::size_t bytes) const { row_cache_bytes_.fetch_sub(bytes, std::memory_order_relaxed); }
+
  private:
   void detect_lattice();
   void build_covariance() const;
@@ -79,7 +103,14 @@ class AIPPMS_API GaussianProcessPrior {
   std::vector<double> lattice_table_;
   mutable std::once_flag covariance_built_;
   mutable Eigen::MatrixXd covariance_;
+  std::size_t row_cache_limit_ = default_row_cache_limit;
+  mutable std::atomic<std::size_t> row_cache_bytes_{0};
 };
+
+namespace detail {
+struct GpRow;      // one row of A with its alpha (gaussian_process.cpp)
+class GpRowCache;  // an anchor's cache of Sigma rows (gaussian_process.cpp)
+}  // namespace detail
 
 // One term of a linear functional of the field: `weight` times the value at query point `index`.
 struct LinearTerm {
@@ -90,8 +121,9 @@ struct LinearTerm {
 
 // The posterior at the prior's query points after measurements of linear functionals of the field at
 // the query points (a point reading is the one-term functional with weight 1).
-// A value type: a copy shares the immutable parts and is independent of the original afterwards.
-// Query indices outside [0, size()) throw std::out_of_range.
+// A value type: a copy shares the immutable parts (and the anchor) and is independent of the original
+// afterwards. A const posterior may be read by several threads at once. Query indices outside
+// [0, size()) throw std::out_of_range.
 class AIPPMS_API GaussianProcessPosterior {
  public:
   explicit GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior);
@@ -104,14 +136,26 @@ class AIPPMS_API GaussianProcessPosterior {
   void condition(int query_index, double value, double noise_variance);
   GaussianProcessPosterior conditioned(int query_index, double value, double noise_variance) const;
   // Condition on `value` = sum_i weight_i f(x_{index_i}) + Gaussian noise (a footprint reading is an
-  // average over its cells). Exact, and one row of A like a point reading: O(n (m + t)) for t terms.
+  // average over its cells). Exact, and one row of A like a point reading: O(n (m + t)) for t terms, or
+  // O(n (d + t)) d rows below an anchor that holds the functional's row.
   // Repeated indices are allowed; the terms must not be empty and their weights must be finite.
   void condition(std::span<const LinearTerm> terms, double value, double noise_variance);
+  // A child conditioned on one functional, this posterior unchanged: the planner's transition. It counts
+  // as a row served by this posterior (see anchoring in the header comment).
+  GaussianProcessPosterior conditioned(std::span<const LinearTerm> terms, double value, double noise_variance) const;
 
   // How much trace() would drop if we conditioned at `query_index` with that noise, without doing it.
-  // The drop does not depend on the measured value. O(m n).
+  // The drop does not depend on the measured value. O(m n), or O(n d) below an anchor; a row served.
   double trace_reduction(int query_index, double noise_variance) const;
   double trace_reduction(std::span<const LinearTerm> terms, double noise_variance) const;
+
+  // Anchors this posterior now (the automatic rule does it after anchor_after_requests rows served): its
+  // copies and descendants compute rows from a cache at this state. Nothing to do without measurements.
+  void anchor() const;
+  static constexpr int anchor_after_requests = 4;
+  static constexpr int anchor_min_distance = 2;
+  // Rows of A newer than this posterior's anchor (measurement_count() when it has none).
+  int rows_since_anchor() const;
 
   double mean(int query_index) const;
   double variance(int query_index) const;  // >= 0
@@ -130,14 +174,38 @@ class AIPPMS_API GaussianProcessPosterior {
   Eigen::MatrixXd covariance() const;
 
  private:
-  // One row of A with its alpha; defined in the source file.
-  struct Row;
-  // Sigma(q, :) = K(q, :) - l^T A into `out`, with l = A(:, q); also returns |l|^2 and l . alpha.
-  void unscaled_row(int query_index, Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const;
-  // The same for the functional w^T f: Cov(w^T f, f) into `out`, l = A w; returns the prior variance w^T K w.
-  double unscaled_row(std::span<const LinearTerm> terms, Eigen::VectorXd& out, double& l_norm_sq,
-                      double& l_dot_alpha) const;
-  void append(std::span<const LinearTerm> terms, double value, double noise_variance);
+  using Row = detail::GpRow;
+  using RowCache = detail::GpRowCache;
+
+  // The mutable part of a const posterior: its anchor and the rows it served since it last changed,
+  // behind a lock because a const posterior may be shared by threads. A copy takes the anchor, not the
+  // count.
+  class AnchorSlot {
+   public:
+    AnchorSlot() = default;
+    AnchorSlot(const AnchorSlot& other) : cache_(other.get()) {}
+    AnchorSlot& operator=(const AnchorSlot& other);
+    std::shared_ptr<RowCache> get() const;
+    void set(std::shared_ptr<RowCache> cache);
+
+   private:
+    friend class GaussianProcessPosterior;
+    mutable std::mutex mutex_;
+    std::shared_ptr<RowCache> cache_;
+    int served_ = 0;
+  };
+
+  // The anchor to compute a row with, after counting the request (and anchoring if the rule says so).
+  std::shared_ptr<RowCache> serve_row() const;
+  std::shared_ptr<RowCache> make_anchor(const std::shared_ptr<RowCache>& base) const;
+  // Sigma(w, :) = Cov(w^T f, f) into `out` for the functional w of `terms`, with l = A w; also returns
+  // |l|^2 and l . alpha, and the prior variance w^T K w. From `anchor`'s cached row when it has one.
+  double unscaled_row(std::span<const LinearTerm> terms, RowCache* anchor, Eigen::VectorXd& out,
+                      double& l_norm_sq, double& l_dot_alpha) const;
+  // Appends the row of the functional; the moments are updated from `source` (this posterior, or the
+  // parent a child is made from, so that the child's vectors are written once).
+  void append(std::span<const LinearTerm> terms, double value, double noise_variance, RowCache* anchor,
+              const GaussianProcessPosterior& source);
   void check_terms(std::span<const LinearTerm> terms) const;
   // Repeated measurements at a few locations (ISRS senses every rock each time) would grow the rows
   // without bound; when there are at least twice as many measurements as distinct functionals measured,
@@ -145,6 +213,9 @@ class AIPPMS_API GaussianProcessPosterior {
   // noise 1 / total precision), which is the same posterior exactly.
   void compact_if_repetitive();
   void check_index(int query_index) const;
+  struct ChildTag {};
+  // A child of `parent` whose moments append() will write: shares the prior and rows, takes `anchor`.
+  GaussianProcessPosterior(const GaussianProcessPosterior& parent, std::shared_ptr<RowCache> anchor, ChildTag);
 
   std::shared_ptr<const GaussianProcessPrior> prior_;
   std::shared_ptr<const Row> newest_row_;  // rows of A, newest first; null before any measurement
@@ -152,6 +223,7 @@ class AIPPMS_API GaussianProcessPosterior {
   Eigen::VectorXd variances_;
   double trace_ = 0.0;
   int measurement_count_ = 0;
+  mutable AnchorSlot anchor_;  // changed by const requests: see serve_row()
 };
 
 }  // namespace aippms
