@@ -638,7 +638,6 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   double weight_sum = 0.0;
   for (const auto& t : terms) weight_sum += t.weight;
   const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance));
-  row->values /= d;
   // The prior mean of the functional is m0 * sum(w) (a constant prior mean).
   const double prior_mean = is_point(terms) ? prior_->prior_mean() : prior_->prior_mean() * weight_sum;
   row->alpha = (value - prior_mean - l_dot_alpha) / d;
@@ -647,13 +646,24 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   row->value = value;
   row->noise_variance = noise_variance;
 
-  if (&source == this) {
-    means_.noalias() += row->alpha * row->values;
-    variances_ = (variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
-  } else {
-    // A child: its vectors are written once, from the parent's.
-    means_ = source.means_ + row->alpha * row->values;
-    variances_ = (source.variances_ - row->values.cwiseAbs2()).cwiseMax(0.0);
+  // One pass: the row scaled by 1/d (a multiplication; a division per element cost more than all the
+  // rest of the update), and the moments from `source`'s (a child's vectors are written once).
+  const Eigen::Index n = prior_->size();
+  if (&source != this) {
+    means_.resize(n);
+    variances_.resize(n);
+  }
+  const double inverse_d = 1.0 / d, alpha = row->alpha;
+  double* values = row->values.data();
+  const double* source_means = source.means_.data();
+  const double* source_variances = source.variances_.data();
+  double* means = means_.data();
+  double* variances = variances_.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double a = values[i] * inverse_d;
+    values[i] = a;
+    means[i] = source_means[i] + alpha * a;
+    variances[i] = std::max(source_variances[i] - a * a, 0.0);
   }
   // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
   trace_ = variances_.sum();
