@@ -226,12 +226,6 @@ bool is_point(std::span<const LinearTerm> terms) { return terms.size() == 1 && t
 // Compaction is considered from this many rows on.
 constexpr int min_compaction_rows = 8;
 
-// `count` rows from `newest` back (all of them when count < 0), newest first, into `out`.
-void collect_rows(const GpRow* newest, int count, std::vector<const GpRow*>& out) {
-  out.clear();
-  for (const GpRow* row = newest; row != nullptr && count != 0; row = row->parent.get(), --count) out.push_back(row);
-}
-
 // l = A(r, :) w for one row and the functional w.
 inline double functional_of(const GpRow& row, std::span<const LinearTerm> terms, bool point) {
   if (point) return row.values[terms[0].index];
@@ -240,47 +234,121 @@ inline double functional_of(const GpRow& row, std::span<const LinearTerm> terms,
   return l;
 }
 
-// out -= l_r A(r, :) for the rows in `newest_first`, applied oldest first, with |l|^2 and l . alpha summed
-// in the same order. Always this order and this arithmetic, so that a cached partial result continued
-// here gives the same bits as the whole computation. Four rows share one pass over `out`.
-void apply_rows(const std::vector<const GpRow*>& newest_first, std::span<const LinearTerm> terms, double* out,
-                Eigen::Index n, double& l_norm_sq, double& l_dot_alpha) {
+// The rows one computation subtracts, oldest first, with their l; per thread, since const posteriors may
+// be shared between threads. One computation uses it at a time (an anchor's fill finishes before its
+// caller walks its own rows).
+struct RowWalk {
+  std::vector<const GpRow*> rows;
+  std::vector<double> l;
+};
+RowWalk& row_walk() {
+  thread_local RowWalk walk;
+  return walk;
+}
+
+// Collects `count` rows from `newest` back (all of them when count < 0) into `walk`, oldest first, with
+// their l, and adds l^2 and l alpha to the sums in that order.
+void walk_rows(const GpRow* newest, int count, std::span<const LinearTerm> terms, RowWalk& walk, double& l_norm_sq,
+               double& l_dot_alpha) {
+  walk.rows.clear();
+  for (const GpRow* row = newest; row != nullptr && count != 0; row = row->parent.get(), --count) walk.rows.push_back(row);
+  std::reverse(walk.rows.begin(), walk.rows.end());
   const bool point = is_point(terms);
-  std::size_t k = newest_first.size();
-  while (k >= 4) {
-    const GpRow& a = *newest_first[k - 1];
-    const GpRow& b = *newest_first[k - 2];
-    const GpRow& c = *newest_first[k - 3];
-    const GpRow& d = *newest_first[k - 4];
-    const double la = functional_of(a, terms, point), lb = functional_of(b, terms, point);
-    const double lc = functional_of(c, terms, point), ld = functional_of(d, terms, point);
-    l_norm_sq += la * la;
-    l_dot_alpha += la * a.alpha;
-    l_norm_sq += lb * lb;
-    l_dot_alpha += lb * b.alpha;
-    l_norm_sq += lc * lc;
-    l_dot_alpha += lc * c.alpha;
-    l_norm_sq += ld * ld;
-    l_dot_alpha += ld * d.alpha;
-    const double *ra = a.values.data(), *rb = b.values.data(), *rc = c.values.data(), *rd = d.values.data();
+  walk.l.resize(walk.rows.size());
+  for (std::size_t k = 0; k < walk.rows.size(); ++k) {
+    const double l = functional_of(*walk.rows[k], terms, point);
+    walk.l[k] = l;
+    l_norm_sq += l * l;
+    l_dot_alpha += l * walk.rows[k]->alpha;
+  }
+}
+
+// The scaling and the moment update that the last pass over a new row of A folds in.
+struct MomentUpdate {
+  double inverse_d;  // a multiplication: a division per element cost more than all the rest
+  double alpha;
+  const double* source_means;
+  const double* source_variances;
+  double* means;
+  double* variances;
+};
+
+// One pass: out[i] = from[i] - l_0 r_0[i] - ... - l_{G-1} r_{G-1}[i], subtracted in that order (`from`
+// may be `out`); with an update, out[i] is then scaled by 1/d and the moments written from it (the
+// source moments may be the moments themselves).
+//
+// The vectors may alias only index for index (a read of i before the write of i), so no iteration
+// depends on another: ivdep lets the compiler vectorize without proving that for every pointer pair.
+#if defined(__clang__)
+#define AIPPMS_INDEPENDENT_ITERATIONS _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define AIPPMS_INDEPENDENT_ITERATIONS _Pragma("GCC ivdep")
+#else
+#define AIPPMS_INDEPENDENT_ITERATIONS
+#endif
+template <int G, bool Update>
+void row_pass(const double* from, double* out, Eigen::Index n, const GpRow* const* rows, const double* l,
+              const MomentUpdate* u) {
+  const double* r[G > 0 ? G : 1];
+  double lr[G > 0 ? G : 1];
+  for (int j = 0; j < G; ++j) r[j] = rows[j]->values.data(), lr[j] = l[j];
+  if constexpr (Update) {
+    const double inverse_d = u->inverse_d, alpha = u->alpha;
+    const double* source_means = u->source_means;
+    const double* source_variances = u->source_variances;
+    double* means = u->means;
+    double* variances = u->variances;
+    AIPPMS_INDEPENDENT_ITERATIONS
     for (Eigen::Index i = 0; i < n; ++i) {
-      double o = out[i];
-      o -= la * ra[i];
-      o -= lb * rb[i];
-      o -= lc * rc[i];
-      o -= ld * rd[i];
+      double o = from[i];
+      for (int j = 0; j < G; ++j) o -= lr[j] * r[j][i];
+      const double a = o * inverse_d;
+      out[i] = a;
+      means[i] = source_means[i] + alpha * a;
+      variances[i] = std::max(source_variances[i] - a * a, 0.0);
+    }
+  } else {
+    AIPPMS_INDEPENDENT_ITERATIONS
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double o = from[i];
+      for (int j = 0; j < G; ++j) o -= lr[j] * r[j][i];
       out[i] = o;
     }
-    k -= 4;
   }
-  while (k > 0) {
-    const GpRow& a = *newest_first[--k];
-    const double la = functional_of(a, terms, point);
-    l_norm_sq += la * la;
-    l_dot_alpha += la * a.alpha;
-    const double* ra = a.values.data();
-    for (Eigen::Index i = 0; i < n; ++i) out[i] -= la * ra[i];
+}
+#undef AIPPMS_INDEPENDENT_ITERATIONS
+
+template <bool Update>
+void row_pass(int g, const double* from, double* out, Eigen::Index n, const GpRow* const* rows, const double* l,
+              const MomentUpdate* u) {
+  switch (g) {
+    case 0: return row_pass<0, Update>(from, out, n, rows, l, u);
+    case 1: return row_pass<1, Update>(from, out, n, rows, l, u);
+    case 2: return row_pass<2, Update>(from, out, n, rows, l, u);
+    case 3: return row_pass<3, Update>(from, out, n, rows, l, u);
+    default: return row_pass<4, Update>(from, out, n, rows, l, u);
   }
+}
+
+// out = from - sum_r l_r A(r, :) over the walked rows, oldest first, four rows per pass over the vector;
+// with an update, the last pass also scales the row and writes the moments. Every path to a row of A goes
+// through here in this order with this arithmetic, so a cached partial result continued here gives the
+// same bits as the whole computation.
+void subtract_rows(const RowWalk& walk, const double* from, double* out, Eigen::Index n,
+                   const MomentUpdate* update = nullptr) {
+  const std::size_t count = walk.rows.size();
+  std::size_t k = 0;
+  do {
+    const int g = static_cast<int>(std::min<std::size_t>(4, count - k));
+    const bool last = k + static_cast<std::size_t>(g) == count;
+    if (last && update) {
+      row_pass<true>(g, from, out, n, walk.rows.data() + k, walk.l.data() + k, update);
+    } else if (g > 0 || from != out) {
+      row_pass<false>(g, from, out, n, walk.rows.data() + k, walk.l.data() + k, nullptr);
+    }
+    from = out;
+    k += static_cast<std::size_t>(g);
+  } while (k < count);
 }
 
 // Cov(w^T f, f) under the prior into `out` (size n); returns w^T K w.
@@ -300,13 +368,6 @@ double prior_row(const GaussianProcessPrior& prior, std::span<const LinearTerm> 
     for (const auto& b : terms) prior_variance += a.weight * b.weight * column[b.index];
   }
   return prior_variance;
-}
-
-// Rows collected for one computation; per thread, since const posteriors may be shared between threads.
-// Only one computation uses it at a time (an anchor's fill finishes before its caller collects).
-std::vector<const GpRow*>& row_scratch() {
-  thread_local std::vector<const GpRow*> rows;
-  return rows;
 }
 
 }  // namespace
@@ -430,18 +491,18 @@ class GpRowCache {
       if ((from = earlier->find(terms)) != nullptr) break;
       earlier = earlier->base_anchor();
     }
-    std::vector<const GpRow*>& rows = row_scratch();
+    RowWalk& walk = row_walk();
     if (from) {
-      std::copy_n(from->row.data(), n, entry.row.data());
       entry.l_norm_sq = from->l_norm_sq;
       entry.l_dot_alpha = from->l_dot_alpha;
       entry.prior_variance = from->prior_variance;
-      collect_rows(row_.get(), row_count_ - earlier->row_count(), rows);
+      walk_rows(row_.get(), row_count_ - earlier->row_count(), terms, walk, entry.l_norm_sq, entry.l_dot_alpha);
+      subtract_rows(walk, from->row.data(), entry.row.data(), n);
     } else {
       entry.prior_variance = prior_row(*prior_, terms, entry.row.data());
-      collect_rows(row_.get(), -1, rows);
+      walk_rows(row_.get(), -1, terms, walk, entry.l_norm_sq, entry.l_dot_alpha);
+      subtract_rows(walk, entry.row.data(), entry.row.data(), n);
     }
-    apply_rows(rows, terms, entry.row.data(), n, entry.l_norm_sq, entry.l_dot_alpha);
   }
 
   std::shared_ptr<const GaussianProcessPrior> prior_;
@@ -535,31 +596,31 @@ int GaussianProcessPosterior::rows_since_anchor() const {
   return measurement_count_ - (anchor ? anchor->row_count() : 0);
 }
 
-double GaussianProcessPosterior::unscaled_row(std::span<const LinearTerm> terms, RowCache* anchor,
-                                              Eigen::VectorXd& out, double& l_norm_sq, double& l_dot_alpha) const {
-  const Eigen::Index n = prior_->size();
-  out.resize(n);
-  const RowCache::Entry* cached = anchor ? anchor->entry(terms) : nullptr;
+namespace {
+
+// Where a new row Sigma(w, :) starts and which rows it subtracts, at the state of `count` rows ending at
+// `newest`: `anchor`'s entry and the rows since it, or (no anchor, or no room for an entry) the prior's
+// row, written into `out`, and every row.
+struct RowPlan {
+  const double* start;
   double prior_variance;
-  int newer_rows;
-  if (cached) {
-    std::copy_n(cached->row.data(), n, out.data());
-    l_norm_sq = cached->l_norm_sq;
-    l_dot_alpha = cached->l_dot_alpha;
-    prior_variance = cached->prior_variance;
-    newer_rows = measurement_count_ - anchor->row_count();
-  } else {
-    prior_variance = prior_row(*prior_, terms, out.data());
-    l_norm_sq = 0.0;
-    l_dot_alpha = 0.0;
-    newer_rows = -1;
+  double l_norm_sq = 0.0;
+  double l_dot_alpha = 0.0;
+};
+RowPlan plan_row(const GaussianProcessPrior& prior, const GpRow* newest, int count, std::span<const LinearTerm> terms,
+                 detail::GpRowCache* anchor, double* out, RowWalk& walk) {
+  if (const detail::GpRowCache::Entry* cached = anchor ? anchor->entry(terms) : nullptr) {
+    RowPlan plan{cached->row.data(), cached->prior_variance, cached->l_norm_sq, cached->l_dot_alpha};
+    walk_rows(newest, count - anchor->row_count(), terms, walk, plan.l_norm_sq, plan.l_dot_alpha);
+    assert((walk.rows.empty() ? newest : walk.rows.front()->parent.get()) == anchor->row());
+    return plan;
   }
-  std::vector<const GpRow*>& rows = row_scratch();
-  collect_rows(newest_row_.get(), newer_rows, rows);
-  assert(!cached || (rows.empty() ? newest_row_.get() : rows.back()->parent.get()) == anchor->row());
-  apply_rows(rows, terms, out.data(), n, l_norm_sq, l_dot_alpha);
-  return prior_variance;
+  RowPlan plan{out, prior_row(prior, terms, out)};
+  walk_rows(newest, -1, terms, walk, plan.l_norm_sq, plan.l_dot_alpha);
+  return plan;
 }
+
+}  // namespace
 
 void GaussianProcessPosterior::condition(int query_index, double value, double noise_variance) {
   const LinearTerm term{query_index, 1.0};
@@ -631,40 +692,33 @@ int count_distinct(const GpRow* newest, int n) {
 
 void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double value, double noise_variance,
                                       RowCache* anchor, const GaussianProcessPosterior& source) {
-  // The new row is computed in place in its final storage: one node, no temporaries.
+  // The new row is computed in its final storage: one node, no temporaries.
   auto row = std::make_shared<GpRow>();
-  double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  const double prior_variance = unscaled_row(terms, anchor, row->values, l_norm_sq, l_dot_alpha);
+  const Eigen::Index n = prior_->size();
+  row->values.resize(n);
+  RowWalk& walk = row_walk();
+  const RowPlan plan = plan_row(*prior_, newest_row_.get(), measurement_count_, terms, anchor, row->values.data(), walk);
   double weight_sum = 0.0;
   for (const auto& t : terms) weight_sum += t.weight;
-  const double d = std::sqrt(pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance));
+  const double d =
+      std::sqrt(pivot_squared(plan.prior_variance, plan.l_norm_sq, noise_variance, prior_->kernel().signal_variance));
   // The prior mean of the functional is m0 * sum(w) (a constant prior mean).
   const double prior_mean = is_point(terms) ? prior_->prior_mean() : prior_->prior_mean() * weight_sum;
-  row->alpha = (value - prior_mean - l_dot_alpha) / d;
+  row->alpha = (value - prior_mean - plan.l_dot_alpha) / d;
   row->location = terms[0].index;
   if (!is_point(terms)) row->terms.assign(terms.begin(), terms.end());
   row->value = value;
   row->noise_variance = noise_variance;
 
-  // One pass: the row scaled by 1/d (a multiplication; a division per element cost more than all the
-  // rest of the update), and the moments from `source`'s (a child's vectors are written once).
-  const Eigen::Index n = prior_->size();
+  // The last pass over the row also scales it and writes the moments from `source`'s (a child's vectors
+  // are written once).
   if (&source != this) {
     means_.resize(n);
     variances_.resize(n);
   }
-  const double inverse_d = 1.0 / d, alpha = row->alpha;
-  double* values = row->values.data();
-  const double* source_means = source.means_.data();
-  const double* source_variances = source.variances_.data();
-  double* means = means_.data();
-  double* variances = variances_.data();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double a = values[i] * inverse_d;
-    values[i] = a;
-    means[i] = source_means[i] + alpha * a;
-    variances[i] = std::max(source_variances[i] - a * a, 0.0);
-  }
+  const MomentUpdate update{1.0 / d, row->alpha, source.means_.data(), source.variances_.data(), means_.data(),
+                            variances_.data()};
+  subtract_rows(walk, plan.start, row->values.data(), n, &update);
   // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
   trace_ = variances_.sum();
 
@@ -742,9 +796,11 @@ double GaussianProcessPosterior::trace_reduction(std::span<const LinearTerm> ter
   // Per-thread scratch: planners call this for every candidate action, and a const posterior may be
   // shared between threads.
   thread_local Eigen::VectorXd scratch;
-  double l_norm_sq = 0.0, l_dot_alpha = 0.0;
-  const double prior_variance = unscaled_row(terms, anchor.get(), scratch, l_norm_sq, l_dot_alpha);
-  const double d_sq = pivot_squared(prior_variance, l_norm_sq, noise_variance, prior_->kernel().signal_variance);
+  scratch.resize(prior_->size());
+  RowWalk& walk = row_walk();
+  const RowPlan plan = plan_row(*prior_, newest_row_.get(), measurement_count_, terms, anchor.get(), scratch.data(), walk);
+  subtract_rows(walk, plan.start, scratch.data(), scratch.size());
+  const double d_sq = pivot_squared(plan.prior_variance, plan.l_norm_sq, noise_variance, prior_->kernel().signal_variance);
   // The same clamped update condition() applies, so the two agree to rounding.
   return (variances_ - (variances_ - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
 }

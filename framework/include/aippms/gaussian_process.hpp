@@ -198,12 +198,10 @@ class AIPPMS_API GaussianProcessPosterior {
   // The anchor to compute a row with, after counting the request (and anchoring if the rule says so).
   std::shared_ptr<RowCache> serve_row() const;
   std::shared_ptr<RowCache> make_anchor(const std::shared_ptr<RowCache>& base) const;
-  // Sigma(w, :) = Cov(w^T f, f) into `out` for the functional w of `terms`, with l = A w; also returns
-  // |l|^2 and l . alpha, and the prior variance w^T K w. From `anchor`'s cached row when it has one.
-  double unscaled_row(std::span<const LinearTerm> terms, RowCache* anchor, Eigen::VectorXd& out,
-                      double& l_norm_sq, double& l_dot_alpha) const;
-  // Appends the row of the functional; the moments are updated from `source` (this posterior, or the
-  // parent a child is made from, so that the child's vectors are written once).
+  // Appends the row of the functional w: Sigma(w, :) = Cov(w^T f, f) - sum_r l_r A(r, :) with l = A w,
+  // from `anchor`'s cached row when it has one, divided by the pivot. The moments are updated from
+  // `source`'s (this posterior, or the parent a child is made from, so that the child's vectors are
+  // written once, in the same pass).
   void append(std::span<const LinearTerm> terms, double value, double noise_variance, RowCache* anchor,
               const GaussianProcessPosterior& source);
   void check_terms(std::span<const LinearTerm> terms) const;
