@@ -1,6 +1,7 @@
 #include "aippms/gaussian_process.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <map>
 #include <cmath>
@@ -234,34 +235,53 @@ inline double functional_of(const GpRow& row, std::span<const LinearTerm> terms,
   return l;
 }
 
-// The rows one computation subtracts, oldest first, with their l; per thread, since const posteriors may
-// be shared between threads. One computation uses it at a time (an anchor's fill finishes before its
-// caller walks its own rows).
-struct RowWalk {
-  std::vector<const GpRow*> rows;
-  std::vector<double> l;
-};
-RowWalk& row_walk() {
-  thread_local RowWalk walk;
-  return walk;
-}
+// The rows one computation subtracts, oldest first, with their l. A planner's transition walks a few rows
+// below its anchor, which fit the inline arrays (no allocation, no thread-local lookup); longer walks
+// (a full computation, O(m n) anyway) use the heap.
+class RowWalk {
+ public:
+  RowWalk() = default;
+  RowWalk(const RowWalk&) = delete;
+  RowWalk& operator=(const RowWalk&) = delete;
+  std::size_t size() const { return size_; }
+  const GpRow* const* rows() const { return rows_; }
+  const double* l() const { return l_; }
 
-// Collects `count` rows from `newest` back (all of them when count < 0) into `walk`, oldest first, with
-// their l, and adds l^2 and l alpha to the sums in that order.
-void walk_rows(const GpRow* newest, int count, std::span<const LinearTerm> terms, RowWalk& walk, double& l_norm_sq,
-               double& l_dot_alpha) {
-  walk.rows.clear();
-  for (const GpRow* row = newest; row != nullptr && count != 0; row = row->parent.get(), --count) walk.rows.push_back(row);
-  std::reverse(walk.rows.begin(), walk.rows.end());
-  const bool point = is_point(terms);
-  walk.l.resize(walk.rows.size());
-  for (std::size_t k = 0; k < walk.rows.size(); ++k) {
-    const double l = functional_of(*walk.rows[k], terms, point);
-    walk.l[k] = l;
-    l_norm_sq += l * l;
-    l_dot_alpha += l * walk.rows[k]->alpha;
+  // `count` rows from `newest` back, oldest first, with their l for the functional; adds l^2 and
+  // l alpha to the sums in that order.
+  void walk(const GpRow* newest, int count, std::span<const LinearTerm> terms, double& l_norm_sq,
+            double& l_dot_alpha) {
+    size_ = static_cast<std::size_t>(std::max(count, 0));
+    if (size_ <= inline_capacity) {
+      rows_ = inline_rows_.data();
+      l_ = inline_l_.data();
+    } else {
+      heap_rows_.resize(size_);
+      heap_l_.resize(size_);
+      rows_ = heap_rows_.data();
+      l_ = heap_l_.data();
+    }
+    std::size_t k = size_;
+    for (const GpRow* row = newest; k > 0; row = row->parent.get()) rows_[--k] = row;
+    const bool point = is_point(terms);
+    for (k = 0; k < size_; ++k) {
+      const double l = functional_of(*rows_[k], terms, point);
+      l_[k] = l;
+      l_norm_sq += l * l;
+      l_dot_alpha += l * rows_[k]->alpha;
+    }
   }
-}
+
+ private:
+  static constexpr std::size_t inline_capacity = 32;
+  std::size_t size_ = 0;
+  const GpRow** rows_ = nullptr;
+  double* l_ = nullptr;
+  std::array<const GpRow*, inline_capacity> inline_rows_;
+  std::array<double, inline_capacity> inline_l_;
+  std::vector<const GpRow*> heap_rows_;
+  std::vector<double> heap_l_;
+};
 
 // The scaling and the moment update that the last pass over a new row of A folds in.
 struct MomentUpdate {
@@ -336,15 +356,15 @@ void row_pass(int g, const double* from, double* out, Eigen::Index n, const GpRo
 // same bits as the whole computation.
 void subtract_rows(const RowWalk& walk, const double* from, double* out, Eigen::Index n,
                    const MomentUpdate* update = nullptr) {
-  const std::size_t count = walk.rows.size();
+  const std::size_t count = walk.size();
   std::size_t k = 0;
   do {
     const int g = static_cast<int>(std::min<std::size_t>(4, count - k));
     const bool last = k + static_cast<std::size_t>(g) == count;
     if (last && update) {
-      row_pass<true>(g, from, out, n, walk.rows.data() + k, walk.l.data() + k, update);
+      row_pass<true>(g, from, out, n, walk.rows() + k, walk.l() + k, update);
     } else if (g > 0 || from != out) {
-      row_pass<false>(g, from, out, n, walk.rows.data() + k, walk.l.data() + k, nullptr);
+      row_pass<false>(g, from, out, n, walk.rows() + k, walk.l() + k, nullptr);
     }
     from = out;
     k += static_cast<std::size_t>(g);
@@ -491,16 +511,16 @@ class GpRowCache {
       if ((from = earlier->find(terms)) != nullptr) break;
       earlier = earlier->base_anchor();
     }
-    RowWalk& walk = row_walk();
+    RowWalk walk;
     if (from) {
       entry.l_norm_sq = from->l_norm_sq;
       entry.l_dot_alpha = from->l_dot_alpha;
       entry.prior_variance = from->prior_variance;
-      walk_rows(row_.get(), row_count_ - earlier->row_count(), terms, walk, entry.l_norm_sq, entry.l_dot_alpha);
+      walk.walk(row_.get(), row_count_ - earlier->row_count(), terms, entry.l_norm_sq, entry.l_dot_alpha);
       subtract_rows(walk, from->row.data(), entry.row.data(), n);
     } else {
       entry.prior_variance = prior_row(*prior_, terms, entry.row.data());
-      walk_rows(row_.get(), -1, terms, walk, entry.l_norm_sq, entry.l_dot_alpha);
+      walk.walk(row_.get(), row_count_, terms, entry.l_norm_sq, entry.l_dot_alpha);
       subtract_rows(walk, entry.row.data(), entry.row.data(), n);
     }
   }
@@ -518,6 +538,14 @@ class GpRowCache {
 }  // namespace detail
 
 // ---- GaussianProcessPosterior ----
+
+GaussianProcessPosterior::AnchorSlot& GaussianProcessPosterior::AnchorSlot::operator=(AnchorSlot&& other) noexcept {
+  std::shared_ptr<RowCache> cache = std::move(other.cache_);
+  std::lock_guard lock(mutex_);
+  cache_ = std::move(cache);
+  served_ = 0;
+  return *this;
+}
 
 GaussianProcessPosterior::AnchorSlot& GaussianProcessPosterior::AnchorSlot::operator=(const AnchorSlot& other) {
   std::shared_ptr<RowCache> cache = other.get();
@@ -548,9 +576,10 @@ GaussianProcessPosterior::GaussianProcessPosterior(std::shared_ptr<const Gaussia
 
 GaussianProcessPosterior::GaussianProcessPosterior(const GaussianProcessPosterior& parent,
                                                    std::shared_ptr<RowCache> anchor, ChildTag)
-    : prior_(parent.prior_), newest_row_(parent.newest_row_), measurement_count_(parent.measurement_count_) {
-  anchor_.set(std::move(anchor));
-}
+    : prior_(parent.prior_),
+      newest_row_(parent.newest_row_),
+      measurement_count_(parent.measurement_count_),
+      anchor_(std::move(anchor)) {}
 
 void GaussianProcessPosterior::check_index(int query_index) const {
   if (query_index < 0 || query_index >= prior_->size()) {
@@ -611,12 +640,12 @@ RowPlan plan_row(const GaussianProcessPrior& prior, const GpRow* newest, int cou
                  detail::GpRowCache* anchor, double* out, RowWalk& walk) {
   if (const detail::GpRowCache::Entry* cached = anchor ? anchor->entry(terms) : nullptr) {
     RowPlan plan{cached->row.data(), cached->prior_variance, cached->l_norm_sq, cached->l_dot_alpha};
-    walk_rows(newest, count - anchor->row_count(), terms, walk, plan.l_norm_sq, plan.l_dot_alpha);
-    assert((walk.rows.empty() ? newest : walk.rows.front()->parent.get()) == anchor->row());
+    walk.walk(newest, count - anchor->row_count(), terms, plan.l_norm_sq, plan.l_dot_alpha);
+    assert((walk.size() == 0 ? newest : walk.rows()[0]->parent.get()) == anchor->row());
     return plan;
   }
   RowPlan plan{out, prior_row(prior, terms, out)};
-  walk_rows(newest, -1, terms, walk, plan.l_norm_sq, plan.l_dot_alpha);
+  walk.walk(newest, count, terms, plan.l_norm_sq, plan.l_dot_alpha);
   return plan;
 }
 
@@ -696,7 +725,7 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   auto row = std::make_shared<GpRow>();
   const Eigen::Index n = prior_->size();
   row->values.resize(n);
-  RowWalk& walk = row_walk();
+  RowWalk walk;
   const RowPlan plan = plan_row(*prior_, newest_row_.get(), measurement_count_, terms, anchor, row->values.data(), walk);
   double weight_sum = 0.0;
   for (const auto& t : terms) weight_sum += t.weight;
@@ -797,7 +826,7 @@ double GaussianProcessPosterior::trace_reduction(std::span<const LinearTerm> ter
   // shared between threads.
   thread_local Eigen::VectorXd scratch;
   scratch.resize(prior_->size());
-  RowWalk& walk = row_walk();
+  RowWalk walk;
   const RowPlan plan = plan_row(*prior_, newest_row_.get(), measurement_count_, terms, anchor.get(), scratch.data(), walk);
   subtract_rows(walk, plan.start, scratch.data(), scratch.size());
   const double d_sq = pivot_squared(plan.prior_variance, plan.l_norm_sq, noise_variance, prior_->kernel().signal_variance);

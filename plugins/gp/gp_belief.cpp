@@ -11,6 +11,7 @@
 // a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows (and the anchor
 // the posterior computes new rows from), so conditioned() costs one allocation for the belief, the
 // posterior's two n-vectors and one row per measurement.
+#include <array>
 #include <charconv>
 #include <cstdint>
 #include <memory>
@@ -60,11 +61,18 @@ class GpBelief final : public FieldBelief {
     // The first measurement makes the child's posterior from this one (a row this posterior serves, which
     // is what lets a planner's root anchor itself: see gaussian_process.hpp); the rest condition the
     // child in place. This belief is left as it was.
-    thread_local std::vector<aippms::LinearTerm> terms;
-    auto terms_of = [](const Measurement& m) -> std::span<const aippms::LinearTerm> {
-      terms.clear();
-      for (const auto& t : m.terms) terms.push_back({t.location, t.weight});
-      return terms;
+    // The terms in the GP's type: on the stack for the few a reading has, on the heap past that.
+    std::array<aippms::LinearTerm, 8> few;
+    std::vector<aippms::LinearTerm> many;
+    auto terms_of = [&](const Measurement& m) -> std::span<const aippms::LinearTerm> {
+      aippms::LinearTerm* out = few.data();
+      if (m.terms.size() > few.size()) {
+        many.resize(m.terms.size());
+        out = many.data();
+      }
+      std::size_t k = 0;
+      for (const auto& t : m.terms) out[k++] = {t.location, t.weight};
+      return {out, k};
     };
     if (measurements.empty())
       return std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);

@@ -3,8 +3,8 @@
 //
 // The posterior is kept as Sigma = K - A^T A and mean = m0 + A^T alpha, where A = L^{-1} K_{M,Q} and
 // L = chol(K_MM + diag(noise)). Conditioning appends one row to A; the rows live in a persistent list of
-// immutable nodes, so copying a posterior copies two n-vectors and a pointer, and the planner can branch
-// thousands of beliefs from one parent without touching it.
+// immutable nodes, so copying a posterior copies two n-vectors and a few pointers, and the planner can
+// branch thousands of beliefs from one parent without touching it.
 //
 // The new row needs Sigma(q, :) = K(q, :) - sum_r A(r, q) A(r, :) over all m rows, O(m n). A planner
 // conditions many children of one root belief, each a few rows deeper, so a posterior can be anchored: a
@@ -183,8 +183,12 @@ class AIPPMS_API GaussianProcessPosterior {
   class AnchorSlot {
    public:
     AnchorSlot() = default;
+    explicit AnchorSlot(std::shared_ptr<RowCache> cache) : cache_(std::move(cache)) {}
     AnchorSlot(const AnchorSlot& other) : cache_(other.get()) {}
+    // A posterior being moved from is not shared, so no lock.
+    AnchorSlot(AnchorSlot&& other) noexcept : cache_(std::move(other.cache_)) {}
     AnchorSlot& operator=(const AnchorSlot& other);
+    AnchorSlot& operator=(AnchorSlot&& other) noexcept;
     std::shared_ptr<RowCache> get() const;
     void set(std::shared_ptr<RowCache> cache);
 
