@@ -14,9 +14,10 @@
 // cache holds exactly the partial result at the anchor, so anchored and unanchored results are the same
 // bits; the cache changes the time, never the value. A const posterior anchors itself once it has served
 // anchor_after_requests rows (children made by conditioned(), or trace_reduction()) while at least
-// anchor_min_distance rows newer than its anchor; anchor() does it on request. Anchors filling a new
-// row look first in the two anchors before them (what the planner's previous root cached). All caches of
-// one prior together hold at most row_cache_limit() bytes; past it a request is computed in full.
+// anchor_min_distance rows newer than its anchor; anchor() does it on request. An anchor fills a new
+// entry from the entry of one of the two anchors before it when they have one (what the planner's
+// previous roots cached), else from the prior; anchors further back are dropped. All caches of one prior
+// together hold at most row_cache_limit() bytes; past it a request is computed in full.
 //
 // Kernels on a regular lattice (the grids of the rover and ISRS) depend only on the index offset: the
 // prior detects such point sets and tabulates k by (dx, dy), so a prior column is a few memcpys.
@@ -152,7 +153,9 @@ class AIPPMS_API GaussianProcessPosterior {
   // Anchors this posterior now (the automatic rule does it after anchor_after_requests rows served): its
   // copies and descendants compute rows from a cache at this state. Nothing to do without measurements.
   void anchor() const;
-  static constexpr int anchor_after_requests = 4;
+  // A planner's root serves 10 to 30 rows per planning step, most tree nodes a few: an anchor's rows pay
+  // for their fill only when they are used several times (measured on the rover: 8 beat 4 and 16).
+  static constexpr int anchor_after_requests = 8;
   static constexpr int anchor_min_distance = 2;
   // Rows of A newer than this posterior's anchor (measurement_count() when it has none).
   int rows_since_anchor() const;
