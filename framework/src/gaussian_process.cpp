@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <new>
 #include <utility>
 
 #include <Eigen/Dense>
@@ -171,11 +172,119 @@ bool GaussianProcessPrior::reserve_row_cache(std::size_t bytes) const {
   return true;
 }
 
+namespace {
+
+// Freed GpVector buffers of one thread, by size. Only sizes of 4 KiB and more are kept: below that
+// malloc's own per-thread caches are as fast.
+class VectorShelves {
+ public:
+  static constexpr Eigen::Index min_kept_size = 512;           // doubles
+  static constexpr std::size_t max_kept_bytes = std::size_t{64} << 20;
+
+  VectorShelves() = default;
+  VectorShelves(const VectorShelves&) = delete;
+  VectorShelves& operator=(const VectorShelves&) = delete;
+  ~VectorShelves() {
+    destroyed() = true;
+    for (Shelf& shelf : shelves_)
+      for (double* p : shelf.free) ::operator delete(p);
+  }
+
+  // True once this thread's shelves are destroyed: a vector freed later (by another thread-local's or a
+  // static's destructor) goes to the heap.
+  static bool& destroyed() {
+    thread_local bool flag = false;
+    return flag;
+  }
+
+  double* take(Eigen::Index size) {
+    for (Shelf& shelf : shelves_) {
+      if (shelf.size != size || shelf.free.empty()) continue;
+      double* p = shelf.free.back();
+      shelf.free.pop_back();
+      bytes_ -= bytes_of(size);
+      return p;
+    }
+    return nullptr;
+  }
+
+  bool give(double* p, Eigen::Index size) {
+    if (bytes_ + bytes_of(size) > max_kept_bytes) return false;
+    Shelf* shelf = nullptr;
+    for (Shelf& s : shelves_)
+      if (s.size == size) shelf = &s;
+    if (!shelf) shelf = &shelves_.emplace_back(Shelf{size, {}});
+    shelf->free.push_back(p);
+    bytes_ += bytes_of(size);
+    return true;
+  }
+
+ private:
+  struct Shelf {
+    Eigen::Index size;
+    std::vector<double*> free;
+  };
+  static std::size_t bytes_of(Eigen::Index size) { return static_cast<std::size_t>(size) * sizeof(double); }
+
+  std::vector<Shelf> shelves_;  // a thread sees one or two sizes (the planner's prior, the evaluation's)
+  std::size_t bytes_ = 0;
+};
+
+VectorShelves& vector_shelves() {
+  thread_local VectorShelves shelves;
+  return shelves;
+}
+
+double* allocate_vector(Eigen::Index size) {
+  if (size >= VectorShelves::min_kept_size && !VectorShelves::destroyed())
+    if (double* p = vector_shelves().take(size)) return p;
+  // operator new aligns to 16 bytes (__STDCPP_DEFAULT_NEW_ALIGNMENT__ on the platforms we build for).
+  static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 16);
+  return static_cast<double*>(::operator new(static_cast<std::size_t>(size) * sizeof(double)));
+}
+
+void free_vector(double* p, Eigen::Index size) {
+  if (!p) return;
+  if (size >= VectorShelves::min_kept_size && !VectorShelves::destroyed() && vector_shelves().give(p, size)) return;
+  ::operator delete(p);
+}
+
+}  // namespace
+
+namespace detail {
+
+GpVector::GpVector(Eigen::Index size) : data_(size > 0 ? allocate_vector(size) : nullptr), size_(size) {}
+
+GpVector::GpVector(const GpVector& other) : GpVector(other.size_) {
+  if (size_ > 0) std::copy_n(other.data_, size_, data_);
+}
+
+GpVector& GpVector::operator=(const GpVector& other) {
+  if (this == &other) return *this;
+  if (size_ != other.size_) *this = GpVector(other.size_);
+  if (size_ > 0) std::copy_n(other.data_, size_, data_);
+  return *this;
+}
+
+GpVector& GpVector::operator=(GpVector&& other) noexcept {
+  if (this == &other) return *this;
+  free_vector(data_, size_);
+  data_ = std::exchange(other.data_, nullptr);
+  size_ = std::exchange(other.size_, 0);
+  return *this;
+}
+
+GpVector::~GpVector() { free_vector(data_, size_); }
+
+}  // namespace detail
+
+using detail::GpVector;
+
 namespace detail {
 
 // Immutable once published; children point at their parent, never the other way round.
 struct GpRow {
-  Eigen::VectorXd values;  // one row of A = L^{-1} K_{M,Q}
+  GpVector values;  // one row of A = L^{-1} K_{M,Q}
   double alpha = 0.0;      // the matching entry of L^{-1} (y - m0)
   int location = 0;        // the measurement itself, for compaction: a point reading's location, or
   std::vector<LinearTerm> terms;  // the functional's terms (empty for a point reading)
@@ -400,7 +509,7 @@ namespace detail {
 class GpRowCache {
  public:
   struct Entry {
-    Eigen::VectorXd row;  // Sigma_anchor(w, :)
+    GpVector row;  // Sigma_anchor(w, :)
     double l_norm_sq = 0.0;
     double l_dot_alpha = 0.0;
     double prior_variance = 0.0;  // w^T K w
@@ -504,7 +613,7 @@ class GpRowCache {
   // that has one, continued over the rows since; else from the prior over all rows.
   void fill(std::span<const LinearTerm> terms, Entry& entry) const {
     const Eigen::Index n = prior_->size();
-    entry.row.resize(n);
+    entry.row = GpVector(n);
     std::shared_ptr<GpRowCache> earlier = base_anchor();
     const Entry* from = nullptr;
     for (int depth = 0; earlier && depth < 2; ++depth) {
@@ -569,10 +678,20 @@ void GaussianProcessPosterior::AnchorSlot::set(std::shared_ptr<RowCache> cache) 
 GaussianProcessPosterior::GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior)
     : prior_(std::move(prior)) {
   if (!prior_) throw std::invalid_argument("GaussianProcessPosterior needs a prior");
-  means_ = Eigen::VectorXd::Constant(prior_->size(), prior_->prior_mean());
-  variances_ = Eigen::VectorXd::Constant(prior_->size(), prior_->variance_at(0));
-  trace_ = variances_.sum();
+  const Eigen::Index n = prior_->size();
+  means_ = GpVector(n);
+  variances_ = GpVector(n);
+  means_.map().setConstant(prior_->prior_mean());
+  variances_.map().setConstant(prior_->variance_at(0));
+  trace_ = variances_.map().sum();
 }
+
+// Out of line, so that the vectors' recycling stays inside the library.
+GaussianProcessPosterior::GaussianProcessPosterior(const GaussianProcessPosterior& other) = default;
+GaussianProcessPosterior::GaussianProcessPosterior(GaussianProcessPosterior&& other) noexcept = default;
+GaussianProcessPosterior& GaussianProcessPosterior::operator=(const GaussianProcessPosterior& other) = default;
+GaussianProcessPosterior& GaussianProcessPosterior::operator=(GaussianProcessPosterior&& other) noexcept = default;
+GaussianProcessPosterior::~GaussianProcessPosterior() = default;
 
 GaussianProcessPosterior::GaussianProcessPosterior(const GaussianProcessPosterior& parent,
                                                    std::shared_ptr<RowCache> anchor, ChildTag)
@@ -724,7 +843,7 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   // The new row is computed in its final storage: one node, no temporaries.
   auto row = std::make_shared<GpRow>();
   const Eigen::Index n = prior_->size();
-  row->values.resize(n);
+  row->values = GpVector(n);
   RowWalk walk;
   const RowPlan plan = plan_row(*prior_, newest_row_.get(), measurement_count_, terms, anchor, row->values.data(), walk);
   double weight_sum = 0.0;
@@ -742,14 +861,14 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
   // The last pass over the row also scales it and writes the moments from `source`'s (a child's vectors
   // are written once).
   if (&source != this) {
-    means_.resize(n);
-    variances_.resize(n);
+    means_ = GpVector(n);
+    variances_ = GpVector(n);
   }
   const MomentUpdate update{1.0 / d, row->alpha, source.means_.data(), source.variances_.data(), means_.data(),
                             variances_.data()};
   subtract_rows(walk, plan.start, row->values.data(), n, &update);
   // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
-  trace_ = variances_.sum();
+  trace_ = variances_.map().sum();
 
   const int count = measurement_count_ + 1;
   row->distinct_floor = newest_row_ ? newest_row_->distinct_floor : 0;
@@ -831,7 +950,8 @@ double GaussianProcessPosterior::trace_reduction(std::span<const LinearTerm> ter
   subtract_rows(walk, plan.start, scratch.data(), scratch.size());
   const double d_sq = pivot_squared(plan.prior_variance, plan.l_norm_sq, noise_variance, prior_->kernel().signal_variance);
   // The same clamped update condition() applies, so the two agree to rounding.
-  return (variances_ - (variances_ - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
+  const auto variances = variances_.map();
+  return (variances - (variances - scratch.cwiseAbs2() / d_sq).cwiseMax(0.0)).sum();
 }
 
 double GaussianProcessPosterior::mean(int query_index) const {
@@ -900,7 +1020,7 @@ Eigen::MatrixXd GaussianProcessPosterior::covariance() const {
   Eigen::MatrixXd a(measurement_count_, n);
   Eigen::Index m = 0;
   for (const GpRow* row = newest_row_.get(); row != nullptr; row = row->parent.get(), ++m) {
-    a.row(m) = row->values.transpose();
+    a.row(m) = row->values.map().transpose();
   }
   Eigen::MatrixXd result = prior_->covariance();
   result.noalias() -= a.transpose() * a;

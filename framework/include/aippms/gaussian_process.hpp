@@ -111,6 +111,34 @@ class AIPPMS_API GaussianProcessPrior {
 namespace detail {
 struct GpRow;      // one row of A with its alpha (gaussian_process.cpp)
 class GpRowCache;  // an anchor's cache of Sigma rows (gaussian_process.cpp)
+
+// A vector of doubles whose storage is recycled: a planning step makes and drops thousands of posteriors,
+// each with three n-vectors, and for large n malloc hands freed blocks back to the kernel and faults
+// them in again (up to half the time of a step at 100 x 100). Freed buffers of 4 KiB and more are kept
+// per thread (at most 64 MiB) for the next vector of that size; smaller ones go to malloc, which is
+// fast for them. The members are defined in gaussian_process.cpp.
+class GpVector {
+ public:
+  GpVector() = default;
+  explicit GpVector(Eigen::Index size);  // uninitialised values
+  GpVector(const GpVector& other);
+  GpVector(GpVector&& other) noexcept : data_(other.data_), size_(other.size_) { other.data_ = nullptr, other.size_ = 0; }
+  GpVector& operator=(const GpVector& other);
+  GpVector& operator=(GpVector&& other) noexcept;
+  ~GpVector();
+
+  Eigen::Index size() const { return size_; }
+  double* data() { return data_; }
+  const double* data() const { return data_; }
+  double operator[](Eigen::Index i) const { return data_[i]; }
+  // Buffers are 16-byte aligned, as Eigen's own vectors.
+  Eigen::Map<const Eigen::VectorXd, Eigen::Aligned16> map() const { return {data_, size_}; }
+  Eigen::Map<Eigen::VectorXd, Eigen::Aligned16> map() { return {data_, size_}; }
+
+ private:
+  double* data_ = nullptr;
+  Eigen::Index size_ = 0;
+};
 }  // namespace detail
 
 // One term of a linear functional of the field: `weight` times the value at query point `index`.
@@ -128,6 +156,11 @@ struct LinearTerm {
 class AIPPMS_API GaussianProcessPosterior {
  public:
   explicit GaussianProcessPosterior(std::shared_ptr<const GaussianProcessPrior> prior);
+  GaussianProcessPosterior(const GaussianProcessPosterior& other);
+  GaussianProcessPosterior(GaussianProcessPosterior&& other) noexcept;
+  GaussianProcessPosterior& operator=(const GaussianProcessPosterior& other);
+  GaussianProcessPosterior& operator=(GaussianProcessPosterior&& other) noexcept;
+  ~GaussianProcessPosterior();
 
   const std::shared_ptr<const GaussianProcessPrior>& prior() const { return prior_; }
 
@@ -162,8 +195,9 @@ class AIPPMS_API GaussianProcessPosterior {
 
   double mean(int query_index) const;
   double variance(int query_index) const;  // >= 0
-  const Eigen::VectorXd& means() const { return means_; }
-  const Eigen::VectorXd& variances() const { return variances_; }
+  // Views of the posterior's vectors, valid while it lives and is not conditioned again.
+  Eigen::Map<const Eigen::VectorXd, Eigen::Aligned16> means() const { return means_.map(); }
+  Eigen::Map<const Eigen::VectorXd, Eigen::Aligned16> variances() const { return variances_.map(); }
   // TrSigma, the sum of the variances; kept up to date by condition(), so O(1).
   double trace() const { return trace_; }
   // Measurements the posterior holds as rows (repeats at one location may have been merged into one).
@@ -224,8 +258,8 @@ class AIPPMS_API GaussianProcessPosterior {
 
   std::shared_ptr<const GaussianProcessPrior> prior_;
   std::shared_ptr<const Row> newest_row_;  // rows of A, newest first; null before any measurement
-  Eigen::VectorXd means_;
-  Eigen::VectorXd variances_;
+  detail::GpVector means_;
+  detail::GpVector variances_;
   double trace_ = 0.0;
   int measurement_count_ = 0;
   mutable AnchorSlot anchor_;  // changed by const requests: see serve_row()
