@@ -174,11 +174,10 @@ bool GaussianProcessPrior::reserve_row_cache(std::size_t bytes) const {
 
 namespace {
 
-// Freed GpVector buffers of one thread, by size. Only sizes of 4 KiB and more are kept: below that
-// malloc's own per-thread caches are as fast.
+// Freed GpVector buffers of one thread, by size. Small ones too: malloc's per-thread cache holds only a
+// few blocks of a size, and a planning step frees hundreds at once (10 % of a step at 10 x 10).
 class VectorShelves {
  public:
-  static constexpr Eigen::Index min_kept_size = 512;           // doubles
   static constexpr std::size_t max_kept_bytes = std::size_t{64} << 20;
 
   VectorShelves() = default;
@@ -236,7 +235,7 @@ VectorShelves& vector_shelves() {
 }
 
 double* allocate_vector(Eigen::Index size) {
-  if (size >= VectorShelves::min_kept_size && !VectorShelves::destroyed())
+  if (!VectorShelves::destroyed())
     if (double* p = vector_shelves().take(size)) return p;
   // operator new aligns to 16 bytes (__STDCPP_DEFAULT_NEW_ALIGNMENT__ on the platforms we build for).
   static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 16);
@@ -245,7 +244,7 @@ double* allocate_vector(Eigen::Index size) {
 
 void free_vector(double* p, Eigen::Index size) {
   if (!p) return;
-  if (size >= VectorShelves::min_kept_size && !VectorShelves::destroyed() && vector_shelves().give(p, size)) return;
+  if (!VectorShelves::destroyed() && vector_shelves().give(p, size)) return;
   ::operator delete(p);
 }
 

@@ -113,10 +113,9 @@ struct GpRow;      // one row of A with its alpha (gaussian_process.cpp)
 class GpRowCache;  // an anchor's cache of Sigma rows (gaussian_process.cpp)
 
 // A vector of doubles whose storage is recycled: a planning step makes and drops thousands of posteriors,
-// each with three n-vectors, and for large n malloc hands freed blocks back to the kernel and faults
-// them in again (up to half the time of a step at 100 x 100). Freed buffers of 4 KiB and more are kept
-// per thread (at most 64 MiB) for the next vector of that size; smaller ones go to malloc, which is
-// fast for them. The members are defined in gaussian_process.cpp.
+// each with three n-vectors, and malloc hands large freed blocks back to the kernel and faults them in
+// again (up to half the time of a step at 100 x 100) and keeps few small ones at hand. Freed buffers are
+// kept per thread (at most 64 MiB) for the next vector of that size. Members in gaussian_process.cpp.
 class GpVector {
  public:
   GpVector() = default;
