@@ -183,18 +183,7 @@ class VectorShelves {
   VectorShelves() = default;
   VectorShelves(const VectorShelves&) = delete;
   VectorShelves& operator=(const VectorShelves&) = delete;
-  ~VectorShelves() {
-    destroyed() = true;
-    for (Shelf& shelf : shelves_)
-      for (double* p : shelf.free) ::operator delete(p);
-  }
-
-  // True once this thread's shelves are destroyed: a vector freed later (by another thread-local's or a
-  // static's destructor) goes to the heap.
-  static bool& destroyed() {
-    thread_local bool flag = false;
-    return flag;
-  }
+  ~VectorShelves();
 
   double* take(Eigen::Index size) {
     for (Shelf& shelf : shelves_) {
@@ -229,14 +218,29 @@ class VectorShelves {
   std::size_t bytes_ = 0;
 };
 
-VectorShelves& vector_shelves() {
-  thread_local VectorShelves shelves;
-  return shelves;
+// The calling thread's shelves, made on first use; null once they are destroyed at thread exit (a vector
+// freed later, by another thread-local's or a static's destructor, goes to the heap). Plain pointers and
+// flags, so that the hot path reads them without a thread-local guard.
+thread_local VectorShelves* thread_shelves = nullptr;
+thread_local bool thread_shelves_destroyed = false;
+
+VectorShelves::~VectorShelves() {
+  thread_shelves = nullptr;
+  thread_shelves_destroyed = true;
+  for (Shelf& shelf : shelves_)
+    for (double* p : shelf.free) ::operator delete(p);
+}
+
+VectorShelves* vector_shelves() {
+  if (thread_shelves || thread_shelves_destroyed) return thread_shelves;
+  thread_local VectorShelves shelves;  // destroyed at thread exit
+  thread_shelves = &shelves;
+  return thread_shelves;
 }
 
 double* allocate_vector(Eigen::Index size) {
-  if (!VectorShelves::destroyed())
-    if (double* p = vector_shelves().take(size)) return p;
+  if (VectorShelves* shelves = vector_shelves())
+    if (double* p = shelves->take(size)) return p;
   // operator new aligns to 16 bytes (__STDCPP_DEFAULT_NEW_ALIGNMENT__ on the platforms we build for).
   static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 16);
   return static_cast<double*>(::operator new(static_cast<std::size_t>(size) * sizeof(double)));
@@ -244,7 +248,7 @@ double* allocate_vector(Eigen::Index size) {
 
 void free_vector(double* p, Eigen::Index size) {
   if (!p) return;
-  if (!VectorShelves::destroyed() && vector_shelves().give(p, size)) return;
+  if (VectorShelves* shelves = vector_shelves(); shelves && shelves->give(p, size)) return;
   ::operator delete(p);
 }
 
