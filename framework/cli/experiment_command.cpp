@@ -15,14 +15,6 @@ namespace aippms::cli {
 
 namespace {
 
-std::vector<std::string> read_lines(const std::filesystem::path& file) {
-  std::vector<std::string> lines;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
 // The figures of the last cell (`aippms plot OUT`). They are derived from trials.jsonl and can be redrawn at
 // any time, so a problem with them is reported and does not change the sweep's exit code.
 void draw_figures(const Experiment& experiment, const std::filesystem::path& out, const Registry& registry) {
@@ -45,7 +37,7 @@ void draw_figures(const Experiment& experiment, const std::filesystem::path& out
 int experiment_command(const std::vector<std::string>& args) {
   po::options_description options("experiment options");
   options.add_options()("file", po::value<std::string>(), "the experiment file (TOML; see docs/experiments.md)")
-      ("jobs", po::value<int>()->default_value(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
+      ("jobs", po::value<std::string>()->default_value(default_jobs()),
        "parallel trials (results do not depend on it)")
       ("out", po::value<std::string>(), "results folder (default: results/<file name>)")
       ("resume", "keep the finished trials already in the folder and run only the rest")
@@ -56,8 +48,7 @@ int experiment_command(const std::vector<std::string>& args) {
   po::variables_map values;
   if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]", options, positional, args, values)) return 0;
   if (!values.count("file")) throw UsageError("experiment needs a file (see experiments/*.toml)");
-  const int jobs = values["jobs"].as<int>();
-  if (jobs < 1) throw UsageError(fmt::format("--jobs {} is not allowed: expected an integer >= 1", jobs));
+  const int jobs = static_cast<int>(integer_option(values, "jobs", 1, 4096));
   if (values.count("resume") && values.count("fresh")) throw UsageError("--resume and --fresh exclude each other");
 
   const std::filesystem::path file = values["file"].as<std::string>();
@@ -138,7 +129,7 @@ int experiment_command(const std::vector<std::string>& args) {
     return interrupted_exit_status();
   }
 
-  const std::string table = experiment_table(experiment, read_lines(trials_file));
+  const std::string table = experiment_table(experiment, trials_file);
   write_whole_file(out / "table.md", "# " + experiment.name + "\n\n" + table);
   fmt::print("{}\n\n{}", experiment.name, table);
   fmt::print("results: {}\n", out.string());
