@@ -69,8 +69,10 @@ EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : proble
     point_of_location_[v] = r * columns + c;
   }
   const auto suggestion = problem.suggested_gp_prior();
-  auto prior = std::make_shared<const GaussianProcessPrior>(std::move(points), kernel_of(suggestion),
-                                                            suggestion.prior_mean);
+  auto prior = std::make_shared<GaussianProcessPrior>(std::move(points), kernel_of(suggestion), suggestion.prior_mean);
+  // Conditioned in place, it never anchors: the reference row order costs nothing and keeps the
+  // published TrSigma and RMSE figures bit for bit.
+  prior->set_row_cache_limit(0);
   posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
 }
 

@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "aippms/error.hpp"
+#include "gp_common.hpp"
 
 namespace aippms {
 
@@ -109,6 +110,7 @@ GaussianProcessPrior::GaussianProcessPrior(Eigen::MatrixX2d points, KernelSpec k
                                  std::max(min_kernel_scale, std::sqrt(5.0 * span_sq) / max_kernel_scale)));
   }
   detect_lattice();
+  row_cache_limit_ = size() > reference_order_max_points ? default_row_cache_limit : 0;
 }
 
 void GaussianProcessPrior::detect_lattice() {
@@ -203,6 +205,16 @@ double GaussianProcessPrior::covariance_at(int i, int j) const {
   }
   if (stores_covariance()) return covariance()(i, j);
   return kernel_unchecked(kernel_, points_(i, 0), points_(i, 1), points_(j, 0), points_(j, 1));
+}
+
+void GaussianProcessPrior::lattice_window(int q, int c0, int r0, int c1, int r1, double* out) const {
+  if (!is_lattice()) throw Error("GP prior: lattice_window needs a lattice");
+  const int columns = lattice_columns_, width = 2 * lattice_columns_ - 1;
+  const int cq = q % columns, rq = q / columns;
+  for (int r = r0; r < r1; ++r) {
+    const double* from = lattice_table_.data() + static_cast<std::size_t>(std::abs(r - rq)) * width + (columns - 1 - cq) + c0;
+    out = std::copy_n(from, c1 - c0, out);
+  }
 }
 
 bool GaussianProcessPrior::reserve_row_cache(std::size_t bytes) const {
@@ -356,24 +368,8 @@ namespace {
 
 using detail::GpRow;
 
-// Smallest pivot, relative to the prior variance, so that noise 0 at an exactly known point cannot divide
-// by zero; far below the 1e-9 "exact" jitter, so it does not change ordinary results.
-constexpr double min_pivot_ratio = 1e-12;
-
-// d^2 = K(q,q) + s2 - |l|^2, with the posterior variance clamped at 0 first: rounding can make it slightly
-// negative after repeated exact measurements, and then the noise alone must carry the pivot.
-// `scale` is the kernel's signal variance: a functional's prior variance may be ~0 (the difference of
-// two nearly identical points), and the floor must not vanish with it.
-double pivot_squared(double prior_variance, double l_norm_sq, double noise_variance, double scale) {
-  const double d_sq = std::max(prior_variance - l_norm_sq, 0.0) + noise_variance;
-  return std::max(d_sq, min_pivot_ratio * std::max(prior_variance, scale));
-}
-
-void check_noise(double noise_variance) {
-  if (!(noise_variance >= 0.0) || !std::isfinite(noise_variance)) {
-    throw UsageError(fmt::format("GP noise variance must be a finite number >= 0, got {}", noise_variance));
-  }
-}
+using detail::check_noise;
+using detail::pivot_squared;
 
 bool is_point(std::span<const LinearTerm> terms) { return terms.size() == 1 && terms[0].weight == 1.0; }
 
@@ -400,10 +396,10 @@ class RowWalk {
   const GpRow* const* rows() const { return rows_; }
   const double* l() const { return l_; }
 
-  // `count` rows from `newest` back, oldest first, with their l for the functional; adds l^2 and
-  // l alpha to the sums in that order.
+  // `count` rows from `newest` back, oldest first (newest first in the reference order), with their l for
+  // the functional; adds l^2 and l alpha to the sums in that order.
   void walk(const GpRow* newest, int count, std::span<const LinearTerm> terms, double& l_norm_sq,
-            double& l_dot_alpha) {
+            double& l_dot_alpha, bool newest_first = false) {
     size_ = static_cast<std::size_t>(std::max(count, 0));
     if (size_ <= inline_capacity) {
       rows_ = inline_rows_.data();
@@ -415,7 +411,12 @@ class RowWalk {
       l_ = heap_l_.data();
     }
     std::size_t k = size_;
-    for (const GpRow* row = newest; k > 0; row = row->parent.get()) rows_[--k] = row;
+    if (newest_first) {
+      std::size_t j = 0;
+      for (const GpRow* row = newest; j < size_; row = row->parent.get()) rows_[j++] = row;
+    } else {
+      for (const GpRow* row = newest; k > 0; row = row->parent.get()) rows_[--k] = row;
+    }
     const bool point = is_point(terms);
     for (k = 0; k < size_; ++k) {
       const double l = functional_of(*rows_[k], terms, point);
@@ -439,6 +440,8 @@ class RowWalk {
 // The scaling and the moment update that the last pass over a new row of A folds in.
 struct MomentUpdate {
   double inverse_d;  // a multiplication: a division per element cost more than all the rest
+  double d;          // the reference order divides, as version 0.2 did
+  bool divide;
   double alpha;
   const double* source_means;
   const double* source_variances;
@@ -471,6 +474,19 @@ void row_pass(const double* from, double* out, Eigen::Index n, const GpRow* cons
     const double* source_variances = u->source_variances;
     double* means = u->means;
     double* variances = u->variances;
+    if (u->divide) {
+      const double d = u->d;
+      AIPPMS_INDEPENDENT_ITERATIONS
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double o = from[i];
+        for (int j = 0; j < G; ++j) o -= lr[j] * r[j][i];
+        const double a = o / d;
+        out[i] = a;
+        means[i] = source_means[i] + alpha * a;
+        variances[i] = std::max(source_variances[i] - a * a, 0.0);
+      }
+      return;
+    }
     AIPPMS_INDEPENDENT_ITERATIONS
     for (Eigen::Index i = 0; i < n; ++i) {
       double o = from[i];
@@ -808,7 +824,7 @@ RowPlan plan_row(const GaussianProcessPrior& prior, const GpRow* newest, int cou
     return plan;
   }
   RowPlan plan{out, prior_row(prior, terms, out)};
-  walk.walk(newest, count, terms, plan.l_norm_sq, plan.l_dot_alpha);
+  walk.walk(newest, count, terms, plan.l_norm_sq, plan.l_dot_alpha, prior.reference_row_order());
   return plan;
 }
 
@@ -908,8 +924,10 @@ void GaussianProcessPosterior::append(std::span<const LinearTerm> terms, double 
     means_ = GpVector(n);
     variances_ = GpVector(n);
   }
-  const MomentUpdate update{1.0 / d, row->alpha, source.means_.data(), source.variances_.data(), means_.data(),
-                            variances_.data()};
+  const MomentUpdate update{1.0 / d,          d,
+                            prior_->reference_row_order(), row->alpha,
+                            source.means_.data(), source.variances_.data(),
+                            means_.data(),    variances_.data()};
   subtract_rows(walk, plan.start, row->values.data(), n, &update);
   // Summing the clamped variances keeps trace() equal to variances().sum() and never below zero.
   trace_ = variances_.map().sum();
@@ -1041,21 +1059,7 @@ void GaussianProcessPosterior::sample(std::span<const int> indices, Rng& rng, st
     covariance.selfadjointView<Eigen::Lower>().rankUpdate(a_columns.transpose(), -1.0);
   }
 
-  Eigen::VectorXd z(k);
-  for (Eigen::Index j = 0; j < k; ++j) z[j] = rng.normal();
-  Eigen::VectorXd draw;
-  const Eigen::VectorXd diagonal = covariance.diagonal();
-  for (double jitter = first_jitter; jitter <= 1e-4 * scale && draw.size() == 0; jitter *= 100.0) {
-    covariance.diagonal() = diagonal.array() + jitter;
-    const Eigen::LLT<Eigen::MatrixXd> llt(covariance);
-    if (llt.info() == Eigen::Success) draw = llt.matrixL() * z;
-  }
-  if (draw.size() == 0) {
-    // Last resort for a badly conditioned request: a symmetric square root with negative modes dropped.
-    covariance.diagonal() = diagonal;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(covariance);
-    draw = eigen.eigenvectors() * (eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().cwiseProduct(z));
-  }
+  const Eigen::VectorXd draw = detail::joint_draw(covariance, scale, rng);
   for (Eigen::Index j = 0; j < k; ++j) out[j] = means_[indices[j]] + draw[j];
 }
 

@@ -785,6 +785,17 @@ double posterior_difference(const GaussianProcessPosterior& a, const GaussianPro
   return worst;
 }
 
+// The largest absolute difference of means and variances, and of the traces relative to theirs: the two
+// row orders agree to rounding, which near an exactly measured point (variance ~1e-9) is large relatively.
+double posterior_absolute_difference(const GaussianProcessPosterior& a, const GaussianProcessPosterior& b) {
+  double worst = relative_difference(a.trace(), b.trace());
+  for (Eigen::Index i = 0; i < a.means().size(); ++i) {
+    worst = std::max(worst, std::abs(a.means()[i] - b.means()[i]));
+    worst = std::max(worst, std::abs(a.variances()[i] - b.variances()[i]));
+  }
+  return worst;
+}
+
 // The functionals whose trace reductions are compared at every depth.
 std::vector<std::vector<LinearTerm>> probes(int n) {
   return {{{0, 1.0}}, {{n / 2, 1.0}}, {{n - 1, 1.0}}, {{3, 1.0}}, {{10, 0.5}, {11, 0.5}}, {{5, 1.0}, {6, -1.0}}, {{9, 0.25}}};
@@ -797,11 +808,16 @@ std::shared_ptr<const GaussianProcessPrior> prior_with_limit(const Eigen::Matrix
   return prior;
 }
 
+// The same prior with row caching on (small priors have it off by default: the reference order).
+std::shared_ptr<const GaussianProcessPrior> caching(const std::shared_ptr<const GaussianProcessPrior>& prior) {
+  return prior_with_limit(prior->points(), prior->kernel(), GaussianProcessPrior::default_row_cache_limit);
+}
+
 class GaussianProcessAnchor : public ::testing::TestWithParam<KernelKind> {};
 
 // A deep chain of children (as a planner makes them), anchored at several depths by hand and by the
-// automatic rule, against the same readings conditioned in place (which never anchors) and against a
-// chain whose prior has caching off.
+// automatic rule, against the same readings conditioned in place (the same row order, bit for bit) and
+// against a chain whose prior has caching off (the reference order: the same to rounding).
 TEST_P(GaussianProcessAnchor, DeepChainEqualsTheUnanchoredComputation) {
   const KernelSpec kernel{GetParam(), 1.5, 1.0};
   const Eigen::MatrixX2d points = grid_points(8);
@@ -814,8 +830,8 @@ TEST_P(GaussianProcessAnchor, DeepChainEqualsTheUnanchoredComputation) {
 
   std::vector<GaussianProcessPosterior> chain{GaussianProcessPosterior(cached)};
   chain.reserve(readings.size() + 1);
-  // The reference conditions in place and the plain chain has caching off: neither ever uses an anchor.
-  GaussianProcessPosterior reference(uncached), plain(uncached);
+  // The reference conditions in place (no rows served, so never anchored); the plain chain has caching off.
+  GaussianProcessPosterior reference(cached), plain(uncached);
   bool compacted = false;
   int max_rows_since_anchor = 0;
   for (std::size_t step = 0; step < readings.size(); ++step) {
@@ -843,8 +859,9 @@ TEST_P(GaussianProcessAnchor, DeepChainEqualsTheUnanchoredComputation) {
 
     ASSERT_EQ(child.measurement_count(), reference.measurement_count());
     EXPECT_LE(posterior_difference(child, reference), 1e-12);
-    EXPECT_LE(posterior_difference(plain, reference), 1e-12);
-    // Rows are applied oldest first on every path, so the cache changes no bit.
+    // Exact readings (noise 1e-9) among these amplify rounding by up to ~1e9: the orders agree to ~1e-7.
+    EXPECT_LE(posterior_absolute_difference(plain, reference), 1e-6);
+    // Rows are applied oldest first on every path of a caching prior, so the cache changes no bit.
     EXPECT_EQ(child.means(), reference.means());
     EXPECT_EQ(child.variances(), reference.variances());
     EXPECT_EQ(child.trace(), reference.trace());
@@ -855,7 +872,7 @@ TEST_P(GaussianProcessAnchor, DeepChainEqualsTheUnanchoredComputation) {
       const double expected = reference.trace_reduction(probe, 0.05);
       EXPECT_LE(relative_difference(probed.trace_reduction(probe, 0.05), expected), 1e-12);
       EXPECT_EQ(probed.trace_reduction(probe, 0.05), expected);
-      EXPECT_EQ(plain.trace_reduction(probe, 0.05), expected);
+      EXPECT_NEAR(plain.trace_reduction(probe, 0.05), expected, 1e-6);
     }
     GaussianProcessPosterior sibling_reference = chain[chain.size() - 2];
     sibling_reference.condition(r.terms, r.value + 1.0, r.noise_variance);
@@ -884,7 +901,7 @@ INSTANTIATE_TEST_SUITE_P(GaussianProcess, GaussianProcessAnchor,
                          });
 
 TEST(GaussianProcessAnchor, ARootThatServesManyRowsAnchorsItself) {
-  const auto prior = grid_prior(6, KernelKind::squared_exponential);
+  const auto prior = caching(grid_prior(6, KernelKind::squared_exponential));
   GaussianProcessPosterior root(prior);
   for (int i = 0; i < 5; ++i) root.condition(i * 7, 0.1 * i, 0.1);  // in place: no rows served
   EXPECT_EQ(root.rows_since_anchor(), 5);
@@ -942,7 +959,7 @@ TEST(GaussianProcessAnchor, AFullCacheFallsBackToTheFullComputation) {
 // The planner's roots over an episode: each real belief anchors, the next one is a row below it. The
 // anchors behind the newest two are dropped, so the memory stays that of a few anchors' rows.
 TEST(GaussianProcessAnchor, AnEpisodeOfAnchorsHoldsBoundedMemory) {
-  const auto prior = grid_prior(8, KernelKind::matern52);
+  const auto prior = caching(grid_prior(8, KernelKind::matern52));
   GaussianProcessPosterior belief(prior), reference(prior);
   Rng rng(12);
   const std::size_t entry_bytes_bound = 64 * sizeof(double) + 128;
@@ -967,7 +984,7 @@ TEST(GaussianProcessAnchor, AnEpisodeOfAnchorsHoldsBoundedMemory) {
 
 // A const posterior read by two threads at once: the lazily filled cache gives both the same rows.
 TEST(GaussianProcessAnchor, TwoThreadsShareOneConstPosterior) {
-  const auto prior = grid_prior(9, KernelKind::squared_exponential);
+  const auto prior = caching(grid_prior(9, KernelKind::squared_exponential));
   GaussianProcessPosterior root(prior);
   Rng rng(3);
   for (int i = 0; i < 20; ++i) root.condition(rng.uniform_int(81), rng.normal(), 0.1);
@@ -990,6 +1007,64 @@ TEST(GaussianProcessAnchor, TwoThreadsShareOneConstPosterior) {
     EXPECT_EQ(first[q], second[q]) << q;
     EXPECT_NEAR(first[q], 0.0, 1e-9) << q;  // trace after - trace before + reduction
     EXPECT_EQ(shared.trace_reduction(q, 0.05), expected[q]) << q;
+  }
+}
+
+}  // namespace
+}  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// Version 0.2's arithmetic written out with Eigen: rows newest first, each subtracted whole, the row
+// divided by its pivot. A prior with caching off (by default every prior of up to
+// reference_order_max_points points: the paper's maps) must give these bits, which are the bits of every
+// published result.
+TEST(GaussianProcessReferenceOrder, SmallPriorsReproduceTheVersion02ArithmeticBitForBit) {
+  const auto prior = grid_prior(10, KernelKind::squared_exponential, 1.3);
+  ASSERT_TRUE(prior->reference_row_order());
+  const int n = prior->size();
+  const Eigen::MatrixXd& k = prior->covariance();
+  GaussianProcessPosterior posterior(prior);
+  std::vector<Eigen::VectorXd> rows;
+  std::vector<double> alphas;
+  Eigen::VectorXd means = Eigen::VectorXd::Constant(n, 0.3), variances = k.diagonal();
+  Rng rng(44);
+  for (int step = 0; step < 40; ++step) {
+    std::vector<LinearTerm> terms{{rng.uniform_int(n), 1.0}};
+    if (step % 3 == 1) terms = {{rng.uniform_int(n), 0.5}, {rng.uniform_int(n), 0.5}};
+    const bool point = terms.size() == 1;
+    const double value = rng.normal(), noise = step % 5 == 2 ? 1e-9 : 0.01 * (1 + step % 4);
+    Eigen::VectorXd out = Eigen::VectorXd::Zero(n);
+    double prior_variance = 0.0, weight_sum = 0.0;
+    for (const auto& a : terms) {
+      out.noalias() += a.weight * k.col(a.index);
+      for (const auto& b : terms) prior_variance += a.weight * b.weight * k(b.index, a.index);
+      weight_sum += a.weight;
+    }
+    double l_norm_sq = 0.0, l_dot_alpha = 0.0;
+    for (std::size_t r = rows.size(); r-- > 0;) {
+      double l = 0.0;
+      for (const auto& t : terms) l += t.weight * rows[r][t.index];
+      if (point) l = rows[r][terms[0].index];
+      out.noalias() -= l * rows[r];
+      l_norm_sq += l * l;
+      l_dot_alpha += l * alphas[r];
+    }
+    const double d = std::sqrt(
+        std::max(std::max(prior_variance - l_norm_sq, 0.0) + noise, 1e-12 * std::max(prior_variance, 1.0)));
+    out /= d;
+    const double alpha = (value - (point ? 0.3 : 0.3 * weight_sum) - l_dot_alpha) / d;
+    means.noalias() += alpha * out;
+    variances = (variances - out.cwiseAbs2()).cwiseMax(0.0);
+    rows.push_back(out);
+    alphas.push_back(alpha);
+
+    posterior.condition(terms, value, noise);
+    ASSERT_EQ(posterior.measurement_count(), static_cast<int>(rows.size())) << "no compaction in this test";
+    EXPECT_EQ(Eigen::VectorXd(posterior.means()), means) << step;
+    EXPECT_EQ(Eigen::VectorXd(posterior.variances()), variances) << step;
+    EXPECT_EQ(posterior.trace(), variances.sum()) << step;
   }
 }
 

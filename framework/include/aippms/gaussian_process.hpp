@@ -79,11 +79,25 @@ class AIPPMS_API GaussianProcessPrior {
   // are exact in floating point, so that k is tabulated by index offset: the same values as kernel_value,
   // bit for bit, without evaluating exp.
   bool is_lattice() const { return lattice_columns_ > 0; }
+  // The lattice's points per row (x) and rows (y); 0 when it is not a lattice.
+  int lattice_columns() const { return lattice_columns_; }
+  int lattice_rows() const { return lattice_rows_; }
+  // k(q, x) for the lattice points x in columns [c0, c1) of rows [r0, r1), row by row, into `out`
+  // (room for (c1 - c0) (r1 - r0) values): the table's values, so the same bits as kernel_value. Lattices only.
+  void lattice_window(int q, int c0, int r0, int c1, int r1, double* out) const;
 
   // The posterior row caches over this prior (see the header comment) together hold at most this many
-  // bytes; 0 turns caching off. Set it before sharing the prior.
+  // bytes; 0 turns caching off. Set it before sharing the prior. The default is 0 up to
+  // reference_order_max_points points (the paper's 10 x 10 maps, whose rows cost little) and
+  // default_row_cache_limit above.
   static constexpr std::size_t default_row_cache_limit = std::size_t{128} << 20;
+  static constexpr int reference_order_max_points = max_stored_points;
   std::size_t row_cache_limit() const { return row_cache_limit_; }
+  // With caching off, posteriors subtract rows newest first and divide by the pivot: the arithmetic of
+  // version 0.2, so that every published result is reproduced bit for bit. With caching on they subtract
+  // oldest first (an anchor's cached partial result is then continued exactly) and multiply by 1/d; the
+  // two orders differ by rounding only.
+  bool reference_row_order() const { return row_cache_limit_ == 0; }
   void set_row_cache_limit(std::size_t bytes) { row_cache_limit_ = bytes; }
   std::size_t row_cache_bytes() const { return row_cache_bytes_.load(std::memory_order_relaxed); }
   // For the caches: take `bytes` from the budget if it has room (true), and give them back.
@@ -104,7 +118,7 @@ class AIPPMS_API GaussianProcessPrior {
   std::vector<double> lattice_table_;
   mutable std::once_flag covariance_built_;
   mutable Eigen::MatrixXd covariance_;
-  std::size_t row_cache_limit_ = default_row_cache_limit;
+  std::size_t row_cache_limit_ = 0;  // set by the constructor
   mutable std::atomic<std::size_t> row_cache_bytes_{0};
 };
 
