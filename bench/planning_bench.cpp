@@ -74,21 +74,29 @@ BENCHMARK(BM_MctsDpwRoverMidEpisode)->Unit(benchmark::kMillisecond);
 
 // MCTS-DPW on larger rovers (budget 6 x size), mid-episode: after 2 x size real steps planned by the
 // planner itself, so the belief holds about 2 x size measurements. The setup is made once per size and
-// kept (at 100 x 100 it plans 200 steps), so repeated runs of the benchmark reuse it.
+// kept (at 100 x 100 it plans 200 steps), so repeated runs of the benchmark reuse it. The second argument
+// is the gp belief's conditioning: 0 auto (the default: exact up to 10000 cells, local above), 1 exact,
+// 2 local.
 void BM_MctsDpwRoverScale(benchmark::State& state) {
   const int size = static_cast<int>(state.range(0));
-  static std::map<int, Setup> setups;
-  auto it = setups.find(size);
+  const int mode = static_cast<int>(state.range(1));
+  static std::map<std::pair<int, int>, Setup> setups;
+  auto it = setups.find({size, mode});
   if (it == setups.end()) {
+    const char* conditioning[] = {"auto", "exact", "local"};
     Setup s = make_setup("rover", "gp", "mcts_dpw",
-                         {"size=" + std::to_string(size), "budget=" + std::to_string(6 * size)});
+                         {"size=" + std::to_string(size), "budget=" + std::to_string(6 * size),
+                          std::string("belief.conditioning=") + conditioning[mode]});
     advance(s, 2 * size);
-    it = setups.emplace(size, std::move(s)).first;
+    it = setups.emplace(std::pair{size, mode}, std::move(s)).first;
   }
   Setup& s = it->second;
   for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
 }
-BENCHMARK(BM_MctsDpwRoverScale)->Arg(10)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MctsDpwRoverScale)
+    ->Args({10, 0})->Args({50, 0})->Args({100, 0})->Args({200, 0})
+    ->Args({10, 2})->Args({50, 2})->Args({100, 2})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_MctsDpwRoverDiscrete(benchmark::State& state) {
   Setup s = make_setup("rover", "discrete", "mcts_dpw", {});

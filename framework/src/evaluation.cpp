@@ -6,6 +6,7 @@
 
 #include "aippms/error.hpp"
 #include "aippms/gaussian_process.hpp"
+#include "aippms/local_gaussian_process.hpp"
 
 namespace aippms {
 
@@ -73,7 +74,10 @@ EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : proble
   // Conditioned in place, it never anchors: the reference row order costs nothing and keeps the
   // published TrSigma and RMSE figures bit for bit.
   prior->set_row_cache_limit(0);
-  posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
+  if (prior->size() > local_above_points && prior->is_grid())
+    local_ = std::make_unique<LocalGaussianProcessPosterior>(std::move(prior));
+  else
+    posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
 }
 
 EvaluationGp::~EvaluationGp() = default;
@@ -84,14 +88,20 @@ void EvaluationGp::add(std::span<const Measurement> measurements) {
   for (const auto& m : measurements) {
     terms.clear();
     for (const auto& t : m.terms) terms.push_back({point_of_location_.at(static_cast<std::size_t>(t.location)), t.weight});
-    posterior_->condition(terms, m.reading, m.noise.gaussian_variance());
+    if (local_) local_->condition(terms, m.reading, m.noise.gaussian_variance());
+    else posterior_->condition(terms, m.reading, m.noise.gaussian_variance());
   }
 }
 
-double EvaluationGp::trace_sigma() const { return posterior_->trace(); }
+double EvaluationGp::trace_sigma() const { return local_ ? local_->trace() : posterior_->trace(); }
 
 double EvaluationGp::rmse(const FieldState& world) const {
-  const auto& means = posterior_->means();
+  if (local_) return rmse_of(local_->means(), world);
+  return rmse_of(posterior_->means(), world);
+}
+
+template <class Means>
+double EvaluationGp::rmse_of(const Means& means, const FieldState& world) const {
   double sum = 0.0;
   for (std::size_t i = 0; i < location_of_point_.size(); ++i) {
     const double error = means[static_cast<Eigen::Index>(i)] - problem_->evaluation_value(world, location_of_point_[i]);
@@ -103,11 +113,13 @@ double EvaluationGp::rmse(const FieldState& world) const {
 int EvaluationGp::point_count() const { return static_cast<int>(location_of_point_.size()); }
 
 std::vector<double> EvaluationGp::means() const {
+  if (local_) return local_->means();
   const auto& m = posterior_->means();
   return {m.data(), m.data() + m.size()};
 }
 
 std::vector<double> EvaluationGp::variances() const {
+  if (local_) return local_->variances();
   const auto& v = posterior_->variances();
   return {v.data(), v.data() + v.size()};
 }

@@ -119,12 +119,28 @@ void GaussianProcessPrior::detect_lattice() {
   while (columns < n && points_(columns, 1) == points_(0, 1)) ++columns;
   if (n % columns != 0) return;
   const Eigen::Index rows = n / columns;
-  if (columns > max_lattice_side || rows > max_lattice_side) return;
-  if (static_cast<std::size_t>(rows) * static_cast<std::size_t>(2 * columns - 1) > max_lattice_table) return;
   auto x = [&](Eigen::Index c) { return points_(c, 0); };
   auto y = [&](Eigen::Index r) { return points_(r * columns, 1); };
   for (Eigen::Index i = 0; i < n; ++i)
     if (points_(i, 0) != x(i % columns) || points_(i, 1) != y(i / columns)) return;
+  // A regular grid, to rounding (the evaluation GP's 0.1 spacing is not exact in binary).
+  auto regular = [](auto coordinate, Eigen::Index count, double& spacing) {
+    spacing = count > 1 ? coordinate(1) - coordinate(0) : 1.0;
+    if (!(spacing > 0.0)) return false;
+    for (Eigen::Index a = 1; a < count; ++a)
+      if (std::abs(coordinate(a) - coordinate(0) - static_cast<double>(a) * spacing) > 1e-9 * spacing * static_cast<double>(a))
+        return false;
+    return true;
+  };
+  double dx = 0.0, dy = 0.0;
+  if (regular(x, columns, dx) && regular(y, rows, dy)) {
+    grid_columns_ = static_cast<int>(columns);
+    grid_rows_ = static_cast<int>(rows);
+    grid_spacing_x_ = dx;
+    grid_spacing_y_ = dy;
+  }
+  if (columns > max_lattice_side || rows > max_lattice_side) return;
+  if (static_cast<std::size_t>(rows) * static_cast<std::size_t>(2 * columns - 1) > max_lattice_table) return;
   // kernel_value reads a pair only through |a - b| on each axis; when every difference equals the one
   // from the first point at the same index offset, the table below holds kernel_value of every pair
   // exactly. Irregular spacings usually fail at the first pairs.
@@ -208,7 +224,15 @@ double GaussianProcessPrior::covariance_at(int i, int j) const {
 }
 
 void GaussianProcessPrior::lattice_window(int q, int c0, int r0, int c1, int r1, double* out) const {
-  if (!is_lattice()) throw Error("GP prior: lattice_window needs a lattice");
+  if (!is_lattice()) {
+    if (!is_grid()) throw Error("GP prior: lattice_window needs a regular grid");
+    // k by the offsets in grid steps (not the points' own differences, which differ by rounding).
+    const int cq = q % grid_columns_, rq = q / grid_columns_;
+    for (int r = r0; r < r1; ++r)
+      for (int c = c0; c < c1; ++c)
+        *out++ = kernel_unchecked(kernel_, 0.0, 0.0, (c - cq) * grid_spacing_x_, (r - rq) * grid_spacing_y_);
+    return;
+  }
   const int columns = lattice_columns_, width = 2 * lattice_columns_ - 1;
   const int cq = q % columns, rq = q / columns;
   for (int r = r0; r < r1; ++r) {

@@ -11,8 +11,13 @@
 // a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows (and the anchor
 // the posterior computes new rows from), so conditioned() costs one allocation for the belief, the
 // posterior's two n-vectors and one row per measurement.
+//
+// On grids of more than 10000 cells (conditioning = auto) or on request (local), the belief is a
+// LocalGaussianProcessPosterior instead: each measurement's row kept within `cutoff` length scales, so a
+// transition costs the same whatever the map's size (local_gaussian_process.hpp has the error bound).
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -29,6 +34,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/gaussian_process.hpp"
+#include "aippms/local_gaussian_process.hpp"
 #include "aippms/plugin.hpp"
 
 namespace {
@@ -38,17 +44,20 @@ using aippms::FieldBelief;
 using aippms::FieldProblem;
 using aippms::GaussianProcessPosterior;
 using aippms::GaussianProcessPrior;
+using aippms::LocalGaussianProcessPosterior;
 using aippms::Measurement;
 
 constexpr const char* plugin_name = "gp";
 constexpr const char* use_problem = "problem";
 
+// Posterior: GaussianProcessPosterior (exact) or LocalGaussianProcessPosterior (local conditioning).
+template <class Posterior>
 class GpBelief final : public FieldBelief {
  public:
-  GpBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, GaussianProcessPosterior posterior)
+  GpBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, Posterior posterior)
       : FieldBelief(std::move(problem), std::move(agent)), posterior_(std::move(posterior)) {}
 
-  const GaussianProcessPosterior& posterior() const { return posterior_; }
+  const Posterior& posterior() const { return posterior_; }
 
   double mean(int location) const override { return posterior_.mean(location); }
   double variance(int location) const override { return posterior_.variance(location); }
@@ -86,7 +95,7 @@ class GpBelief final : public FieldBelief {
   }
 
  private:
-  GaussianProcessPosterior posterior_;
+  Posterior posterior_;
 };
 
 // The parameters as given: empty optionals mean "what the problem suggests".
@@ -94,6 +103,8 @@ struct GpSettings {
   std::optional<aippms::KernelKind> kernel;
   std::optional<double> length_scale;
   std::optional<double> prior_mean;
+  std::string conditioning = "auto";  // auto, exact or local
+  double cutoff = LocalGaussianProcessPosterior::default_cutoff;
 };
 
 aippms::KernelKind kernel_kind(const std::string& name, const std::string& source) {
@@ -124,6 +135,12 @@ GpSettings read_settings(const aippms::ParamValues& values) {
   if (kernel != use_problem) s.kernel = kernel_kind(kernel, "parameter kernel");
   s.length_scale = number_or_problem(values, "length_scale");
   s.prior_mean = number_or_problem(values, "prior_mean");
+  s.conditioning = values.text("conditioning");
+  s.cutoff = values.real("cutoff");
+  // The schema refuses these already; direct construction is checked here too.
+  if (!(s.cutoff > 0.0) || !std::isfinite(s.cutoff))
+    throw aippms::UsageError(fmt::format("{}: parameter 'cutoff' = {} is not allowed: expected a number > 0",
+                                         plugin_name, s.cutoff));
   return s;
 }
 
@@ -134,11 +151,31 @@ class GpBeliefModel final : public aippms::BeliefModel {
   std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
                                                       aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
-    GaussianProcessPosterior posterior(prior_for(field));
-    return std::make_shared<GpBelief>(field, field->initial_agent(), std::move(posterior));
+    auto prior = prior_for(field);
+    if (local_for(*prior, *field))
+      return std::make_shared<GpBelief<LocalGaussianProcessPosterior>>(
+          field, field->initial_agent(), LocalGaussianProcessPosterior(std::move(prior), settings_.cutoff));
+    return std::make_shared<GpBelief<GaussianProcessPosterior>>(field, field->initial_agent(),
+                                                                GaussianProcessPosterior(std::move(prior)));
   }
 
  private:
+  // auto: local on lattices of more than 100 x 100 cells. Up to there the exact posterior with anchors
+  // plans as fast (BM_MctsDpwRoverScale, CPU ms/step: 50 x 50 exact 2.2, local 16; 100 x 100 exact 7.6,
+  // local 8.6); beyond it its memory grows with n times the measurements.
+  static constexpr int local_above_points = 10000;
+  bool local_for(const GaussianProcessPrior& prior, const FieldProblem& problem) const {
+    if (settings_.conditioning == "exact") return false;
+    if (settings_.conditioning == "local") {
+      if (!prior.is_grid())
+        throw aippms::UsageError(fmt::format("{}: conditioning = local needs a grid problem; problem '{}' is not a "
+                                             "regular grid (use conditioning = exact)",
+                                             plugin_name, problem.name()));
+      return true;
+    }
+    return prior.is_grid() && prior.size() > local_above_points;
+  }
+
   // One prior per problem instance. The model is made once per trial and asked for one initial belief,
   // but a solver may ask again (a root re-initialised per planning step, say); the last prior is kept.
   std::shared_ptr<const GaussianProcessPrior> prior_for(const std::shared_ptr<const FieldProblem>& problem) const {
@@ -212,6 +249,14 @@ aippms::PluginDescriptor describe() {
                         min_length_scale, max_length_scale),
       problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", -max_prior_mean,
                         max_prior_mean),
+      aippms::ParamSpec::choice("conditioning", "auto", {"auto", "exact", "local"},
+                                "exact: every measurement conditions the whole map; local: only within cutoff "
+                                "length scales of it (grids only); auto: local on grids of more than 10000 cells"),
+      aippms::ParamSpec::real("cutoff", LocalGaussianProcessPosterior::default_cutoff,
+                              "local conditioning's reach, in length scales (squared exponential: the prior "
+                              "covariance it drops is below exp(-cutoff^2 / 2) of the variance; matern52 "
+                              "needs about 14 for the default's accuracy)")
+          .above(0.0),
   };
   d.field_belief = true;
   d.requirements.field_problem = true;

@@ -7,7 +7,9 @@
 // variance at b is 1 - k(a, b)^2 / (1 + s2). With s2 = 1 and y = m0 + 2 the mean at b is m0 + k(a, b).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -57,10 +59,12 @@ const ParamSpec& gp_parameter(const std::string& name) {
   throw std::runtime_error("gp has no parameter " + name);
 }
 
-TEST(GpBelief, IsABeliefPluginWithThreeParameters) {
+TEST(GpBelief, IsABeliefPluginWithFiveParameters) {
   const auto& d = test::plugins().require("gp", PluginKind::belief).descriptor;
   EXPECT_EQ(d.kind, PluginKind::belief);
-  ASSERT_EQ(d.parameters.size(), 3u);
+  ASSERT_EQ(d.parameters.size(), 5u);
+  EXPECT_EQ(std::get<std::string>(gp_parameter("conditioning").default_value), "auto");
+  EXPECT_EQ(std::get<double>(gp_parameter("cutoff").default_value), 8.0);
   EXPECT_EQ(gp_parameter("kernel").type, ParamType::choice);
   EXPECT_EQ(std::get<std::string>(gp_parameter("kernel").default_value), "problem");
   EXPECT_EQ(std::get<std::string>(gp_parameter("length_scale").default_value), "problem");
@@ -258,6 +262,38 @@ TEST(GpBelief, OnTheRover) {
   // A rover drill is exact: the variance there goes to ~0.
   const std::vector<Measurement> drill{Measurement::point(0, 0.0, SensorNoise::exact())};
   EXPECT_LT(b->conditioned(b->agent(), drill)->variance(0), 1e-8);
+}
+
+// conditioning = local gives the exact posterior's numbers to the local posterior's bound (a 3 x 3 grid
+// is inside every window at cutoff 9, so only the row tolerance separates them); auto is exact on small grids.
+TEST(GpBelief, LocalConditioningOnRequestAgreesWithTheExactBelief) {
+  auto problem = grid();
+  auto exact = gp_belief(problem), automatic = gp_belief(problem, {"conditioning=auto"});
+  auto local = gp_belief(problem, {"conditioning=local", "cutoff=9"});
+  const std::vector<Measurement> ms{Measurement::point(0, 1.0, SensorNoise::gaussian(0.1)),
+                                    Measurement::point(4, -0.5, SensorNoise::exact())};
+  auto a = exact->conditioned(exact->agent(), ms), b = local->conditioned(local->agent(), ms),
+       c = automatic->conditioned(automatic->agent(), ms);
+  for (int v = 0; v < 9; ++v) {
+    EXPECT_NEAR(a->mean(v), b->mean(v), 1e-6) << v;
+    EXPECT_NEAR(a->variance(v), b->variance(v), 1e-6) << v;
+    EXPECT_EQ(a->mean(v), c->mean(v)) << v;
+  }
+  EXPECT_NEAR(a->total_variance(), b->total_variance(), 1e-6);
+}
+
+// A cutoff of 0 or below, or not a number: one line and exit 2, before any trial.
+TEST(GpBelief, RefusesACutoffThatIsNotAPositiveNumber) {
+  const ParamSpec& cutoff = gp_parameter("cutoff");
+  for (const char* bad : {"0", "-1", "nan", "inf", "abc"}) EXPECT_THROW(cutoff.parse("gp", bad), UsageError) << bad;
+  EXPECT_NO_THROW(cutoff.parse("gp", "0.5"));
+  for (const char* bad : {"0", "-3", "nan"}) {
+    const auto r = test::run_cli(std::string("run --trials 1 --jobs 1 --set belief.cutoff=") + bad + " --out " +
+                                 (std::filesystem::temp_directory_path() / "aippms_gp_cutoff").string());
+    EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("cutoff"), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace

@@ -2,7 +2,10 @@
 // The evaluation GP: the same for every solver whatever belief it planned with. The
 // problem's kernel, conditioned on every measurement the agent received, evaluated on a fine grid with
 // spacing 0.1 over the locations' bounding box; the truth at a grid point is the value of the location
-// it lies in (the nearest location).
+// it lies in (the nearest location). A fine grid of more than local_above_points points (maps larger than
+// about 32 x 32) is conditioned locally (LocalGaussianProcessPosterior at its default cutoff: mean and
+// variance within 1e-6 of the exact ones), so that its memory is that of the measurements' windows, not
+// N_eval values per measurement; smaller grids, the paper's 10 x 10 among them, stay exact.
 #include <memory>
 #include <vector>
 
@@ -11,9 +14,11 @@
 namespace aippms {
 
 class GaussianProcessPosterior;
+class LocalGaussianProcessPosterior;
 
 class AIPPMS_API EvaluationGp {
  public:
+  static constexpr int local_above_points = 100000;
   explicit EvaluationGp(const FieldProblem& problem, double spacing = 0.1);
   ~EvaluationGp();
   EvaluationGp(EvaluationGp&&) noexcept;
@@ -24,10 +29,15 @@ class AIPPMS_API EvaluationGp {
   // The posterior mean and variance at every fine-grid point, row-major from the bottom-left (for plots).
   std::vector<double> means() const;
   std::vector<double> variances() const;
+  bool is_local() const { return local_ != nullptr; }
 
  private:
+  template <class Means>
+  double rmse_of(const Means& means, const FieldState& world) const;
+
   const FieldProblem* problem_;
-  std::unique_ptr<GaussianProcessPosterior> posterior_;
+  std::unique_ptr<GaussianProcessPosterior> posterior_;         // exact, or
+  std::unique_ptr<LocalGaussianProcessPosterior> local_;        // local
   std::vector<int> location_of_point_;  // the location each fine-grid point lies in
   std::vector<int> point_of_location_;  // the fine-grid point at each location's coordinates
 };

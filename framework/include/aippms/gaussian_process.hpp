@@ -82,8 +82,16 @@ class AIPPMS_API GaussianProcessPrior {
   // The lattice's points per row (x) and rows (y); 0 when it is not a lattice.
   int lattice_columns() const { return lattice_columns_; }
   int lattice_rows() const { return lattice_rows_; }
-  // k(q, x) for the lattice points x in columns [c0, c1) of rows [r0, r1), row by row, into `out`
-  // (room for (c1 - c0) (r1 - r0) values): the table's values, so the same bits as kernel_value. Lattices only.
+  // Whether the points are a row-major grid with regular spacing to rounding (every lattice is one; the
+  // evaluation GP's 0.1 grid is one but not a lattice), its shape and spacings.
+  bool is_grid() const { return grid_columns_ > 0; }
+  int grid_columns() const { return grid_columns_; }
+  int grid_rows() const { return grid_rows_; }
+  double grid_spacing_x() const { return grid_spacing_x_; }
+  double grid_spacing_y() const { return grid_spacing_y_; }
+  // k(q, x) for the grid points x in columns [c0, c1) of rows [r0, r1), row by row, into `out` (room for
+  // (c1 - c0) (r1 - r0) values): on a lattice the table's values (the same bits as kernel_value), on
+  // another regular grid the kernel at the offsets in grid steps times the spacings. Grids only.
   void lattice_window(int q, int c0, int r0, int c1, int r1, double* out) const;
 
   // The posterior row caches over this prior (see the header comment) together hold at most this many
@@ -115,6 +123,8 @@ class AIPPMS_API GaussianProcessPrior {
   // position dx + columns - 1, for dx in (-columns, columns), so a column of K is `rows` contiguous copies.
   int lattice_columns_ = 0;
   int lattice_rows_ = 0;
+  int grid_columns_ = 0, grid_rows_ = 0;
+  double grid_spacing_x_ = 0.0, grid_spacing_y_ = 0.0;
   std::vector<double> lattice_table_;
   mutable std::once_flag covariance_built_;
   mutable Eigen::MatrixXd covariance_;
