@@ -96,7 +96,11 @@ void EvaluationGp::add(std::span<const Measurement> measurements) {
 double EvaluationGp::trace_sigma() const { return local_ ? local_->trace() : posterior_->trace(); }
 
 double EvaluationGp::rmse(const FieldState& world) const {
-  if (local_) return rmse_of(local_->means(), world);
+  if (local_) {
+    thread_local std::vector<double> means;  // 32 MB at 200 x 200: kept, not reallocated every step
+    local_->means_into(means);
+    return rmse_of(means, world);
+  }
   return rmse_of(posterior_->means(), world);
 }
 

@@ -1,7 +1,9 @@
 #include "aippms/local_gaussian_process.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 #include <utility>
 
@@ -50,9 +52,16 @@ struct LocalMoments {
   std::vector<double> means, variances;
 };
 
+struct LocalFold {
+  std::atomic<int> served{0};
+  std::once_flag once;
+  std::shared_ptr<const LocalMoments> base;
+};
+
 }  // namespace detail
 
 using detail::LatticeWindow;
+using detail::LocalFold;
 using detail::LocalMoments;
 using detail::LocalPatch;
 using detail::LocalRow;
@@ -109,6 +118,7 @@ LocalGaussianProcessPosterior::LocalGaussianProcessPosterior(std::shared_ptr<con
   moments->variances.assign(n, prior_->kernel().signal_variance);
   prior_moments_ = moments;
   base_ = prior_moments_;
+  fold_ = std::make_shared<LocalFold>();
   trace_ = static_cast<double>(n) * prior_->kernel().signal_variance;
 }
 
@@ -203,6 +213,14 @@ std::vector<double> LocalGaussianProcessPosterior::means() const {
   return m;
 }
 
+void LocalGaussianProcessPosterior::means_into(std::vector<double>& out) const {
+  const LatticeWindow all{0, 0, prior_->grid_columns(), prior_->grid_rows()};
+  thread_local std::vector<double> variances;
+  out.resize(static_cast<std::size_t>(prior_->size()));
+  variances.resize(out.size());
+  gather(all, out.data(), variances.data());
+}
+
 std::vector<double> LocalGaussianProcessPosterior::variances() const {
   std::vector<double> v;
   materialize(nullptr, &v);
@@ -226,6 +244,17 @@ void LocalGaussianProcessPosterior::condition(std::span<const LinearTerm> terms,
 LocalGaussianProcessPosterior LocalGaussianProcessPosterior::conditioned(std::span<const LinearTerm> terms,
                                                                          double value, double noise_variance) const {
   LocalGaussianProcessPosterior child(*this);
+  const int served = fold_->served.fetch_add(1, std::memory_order_relaxed) + 1;
+  if (patch_depth_ >= max_patch_depth || (patch_depth_ >= fold_min_depth && served >= fold_after_children)) {
+    std::call_once(fold_->once, [&] {
+      auto folded = std::make_shared<LocalMoments>();
+      materialize(&folded->means, &folded->variances);
+      fold_->base = std::move(folded);
+    });
+    child.base_ = fold_->base;
+    child.patch_.reset();
+    child.patch_depth_ = 0;
+  }
   child.condition(terms, value, noise_variance);
   return child;
 }
@@ -320,6 +349,7 @@ void LocalGaussianProcessPosterior::append(std::span<const LinearTerm> terms, do
   trace_ = std::max(trace_ + change, 0.0);
   patch->parent = std::move(patch_);
   patch_ = std::move(patch);
+  fold_ = std::make_shared<LocalFold>();  // a new state
   if (++patch_depth_ > max_patch_depth) {
     auto folded = std::make_shared<LocalMoments>();
     materialize(&folded->means, &folded->variances);

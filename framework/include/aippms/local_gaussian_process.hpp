@@ -23,8 +23,11 @@
 // readings of grid problems.
 //
 // Means and variances: a shared base vector (n values) and a chain of patches, each the window one
-// measurement changed; a read walks the chain (at most max_patch_depth patches), and a posterior whose
-// chain grows past that folds it into a new base. TrSigma is kept up to date from each window's change.
+// measurement changed; a read walks the chain. Conditioning in place folds a chain longer than
+// max_patch_depth into a new base. A const posterior that has served fold_after_children children while
+// at least fold_min_depth patches deep (a planner's root) folds once for all its later children, so
+// that a tree's nodes are a few patches deep and do not each fold (an O(n) copy); past max_patch_depth
+// every child starts from its parent folded. TrSigma is kept up to date from each window's change.
 #include <memory>
 #include <span>
 #include <vector>
@@ -39,6 +42,7 @@ namespace detail {
 struct LocalRow;      // one truncated row of A (local_gaussian_process.cpp)
 struct LocalPatch;    // the means and variances of one window after a measurement
 struct LocalMoments;  // a full base of means and variances
+struct LocalFold;     // one state's children served, and its moments folded into a base for them
 
 // Columns [c0, c1) of rows [r0, r1) of a lattice.
 struct LatticeWindow {
@@ -54,6 +58,8 @@ class AIPPMS_API LocalGaussianProcessPosterior {
   static constexpr double default_cutoff = 8.0;  // length scales
   // A patch chain longer than this is folded into a new base (a read walks at most this many patches).
   static constexpr int max_patch_depth = 64;
+  static constexpr int fold_after_children = 8;
+  static constexpr int fold_min_depth = 16;
   // A row keeps the box of its entries above this, times sqrt(s2): every entry dropped is below it.
   static constexpr double row_tolerance = 1e-13;
 
@@ -83,6 +89,8 @@ class AIPPMS_API LocalGaussianProcessPosterior {
   // Every point's mean and variance: O(n) plus the patches.
   std::vector<double> means() const;
   std::vector<double> variances() const;
+  // means() into `out`, reusing its storage (the evaluation GP reads them every step).
+  void means_into(std::vector<double>& out) const;
 
  private:
   void append(std::span<const LinearTerm> terms, double value, double noise_variance);
@@ -102,6 +110,7 @@ class AIPPMS_API LocalGaussianProcessPosterior {
   std::shared_ptr<const detail::LocalMoments> base_;
   std::shared_ptr<const detail::LocalPatch> patch_;  // newest first; null: the base as it is
   int patch_depth_ = 0;
+  std::shared_ptr<detail::LocalFold> fold_;  // this state's; copies at the same state share it
   std::shared_ptr<const detail::LocalRow> newest_row_;
   double trace_ = 0.0;
   int measurement_count_ = 0;
