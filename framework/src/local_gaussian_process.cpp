@@ -310,6 +310,8 @@ void LocalGaussianProcessPosterior::append(std::span<const LinearTerm> terms, do
     window = {std::min(window.c0, r->window.c0), std::min(window.r0, r->window.r0), std::max(window.c1, r->window.c1),
               std::max(window.r1, r->window.r1)};
   }
+  // Bounded at twice the cutoff: along a path of readings the union would otherwise grow with the path.
+  window = intersect(window, window_of(terms, max_window_reach));
   const double d = compute(window);
   // Kept: the box of the entries above the tolerance (and the measured points); what is dropped is below it.
   const double threshold = row_tolerance * std::sqrt(prior_->kernel().signal_variance) * d;

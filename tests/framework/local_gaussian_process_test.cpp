@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "aippms/error.hpp"
@@ -141,8 +142,8 @@ TEST(LocalGaussianProcess, DefaultCutoffIsWithin1e6OfTheExactPosteriorOnRandomIn
     EXPECT_LT(local.measurement_count(), static_cast<int>(readings.size())) << "compaction was meant to fire";
     EXPECT_EQ(local.measurement_count(), exact.measurement_count());
   }
-  RecordProperty("worst_mean_difference", std::to_string(worst_mean));
-  RecordProperty("worst_variance_difference", std::to_string(worst_variance));
+  RecordProperty("worst_mean_difference", fmt::format("{:.3g}", worst_mean));
+  RecordProperty("worst_variance_difference", fmt::format("{:.3g}", worst_variance));
 }
 
 // The evaluation GP's grid: spacing 0.1, regular only to rounding (not a lattice, so no table): the

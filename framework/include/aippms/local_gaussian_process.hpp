@@ -11,8 +11,8 @@
 //       squared exponential: s2 exp(-c^2 / 2)            (1.3e-14 s2 at the default c = 8)
 //       Matern 5/2:          s2 (1 + t + t^2/3) exp(-t)  with t = sqrt5 c (2e-6 s2 at 8, 9e-12 s2 at 14: use ~14);
 //   - a row keeps the box of its entries above row_tolerance sqrt(s2) (1e-13 sqrt(s2)); it is first
-//     computed over that box united with the windows of the earlier rows it subtracts, since a row's
-//     support lies within those.
+//     computed over that box united with the windows of the earlier rows it subtracts (a row's support
+//     lies within those), clipped to max_window_reach times the cutoff around the terms.
 // Errors in the rows enter the mean through alpha (the standardised innovations), which exact readings
 // (noise 1e-9) make large: the cutoff must leave the dropped covariance far below the noise. Tested
 // against GaussianProcessPosterior on random instances (points, exact points, footprints, neighbour
@@ -62,6 +62,9 @@ class AIPPMS_API LocalGaussianProcessPosterior {
   static constexpr int fold_min_depth = 16;
   // A row keeps the box of its entries above this, times sqrt(s2): every entry dropped is below it.
   static constexpr double row_tolerance = 1e-13;
+  // A row's window reaches at most this many cutoffs from its terms (1 breaks the 1e-6 bound in the
+  // tests; 2 keeps their errors as they were without a clip, 2.8e-9 in mean).
+  static constexpr int max_window_reach = 2;
 
   // The prior must be a regular grid (GaussianProcessPrior::is_grid()); cutoff, in length scales, must be a
   // finite number > 0. Both throw UsageError otherwise.
