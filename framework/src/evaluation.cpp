@@ -6,6 +6,7 @@
 
 #include "aippms/error.hpp"
 #include "aippms/gaussian_process.hpp"
+#include "aippms/local_gaussian_process.hpp"
 
 namespace aippms {
 
@@ -69,9 +70,14 @@ EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : proble
     point_of_location_[v] = r * columns + c;
   }
   const auto suggestion = problem.suggested_gp_prior();
-  auto prior = std::make_shared<const GaussianProcessPrior>(std::move(points), kernel_of(suggestion),
-                                                            suggestion.prior_mean);
-  posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
+  auto prior = std::make_shared<GaussianProcessPrior>(std::move(points), kernel_of(suggestion), suggestion.prior_mean);
+  // Conditioned in place, it never anchors: the reference row order costs nothing and keeps the
+  // published TrSigma and RMSE figures bit for bit.
+  prior->set_row_cache_limit(0);
+  if (prior->size() > local_above_points && prior->is_grid())
+    local_ = std::make_unique<LocalGaussianProcessPosterior>(std::move(prior));
+  else
+    posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));
 }
 
 EvaluationGp::~EvaluationGp() = default;
@@ -82,14 +88,24 @@ void EvaluationGp::add(std::span<const Measurement> measurements) {
   for (const auto& m : measurements) {
     terms.clear();
     for (const auto& t : m.terms) terms.push_back({point_of_location_.at(static_cast<std::size_t>(t.location)), t.weight});
-    posterior_->condition(terms, m.reading, m.noise.gaussian_variance());
+    if (local_) local_->condition(terms, m.reading, m.noise.gaussian_variance());
+    else posterior_->condition(terms, m.reading, m.noise.gaussian_variance());
   }
 }
 
-double EvaluationGp::trace_sigma() const { return posterior_->trace(); }
+double EvaluationGp::trace_sigma() const { return local_ ? local_->trace() : posterior_->trace(); }
 
 double EvaluationGp::rmse(const FieldState& world) const {
-  const auto& means = posterior_->means();
+  if (local_) {
+    thread_local std::vector<double> means;  // 32 MB at 200 x 200: kept, not reallocated every step
+    local_->means_into(means);
+    return rmse_of(means, world);
+  }
+  return rmse_of(posterior_->means(), world);
+}
+
+template <class Means>
+double EvaluationGp::rmse_of(const Means& means, const FieldState& world) const {
   double sum = 0.0;
   for (std::size_t i = 0; i < location_of_point_.size(); ++i) {
     const double error = means[static_cast<Eigen::Index>(i)] - problem_->evaluation_value(world, location_of_point_[i]);
@@ -101,11 +117,13 @@ double EvaluationGp::rmse(const FieldState& world) const {
 int EvaluationGp::point_count() const { return static_cast<int>(location_of_point_.size()); }
 
 std::vector<double> EvaluationGp::means() const {
+  if (local_) return local_->means();
   const auto& m = posterior_->means();
   return {m.data(), m.data() + m.size()};
 }
 
 std::vector<double> EvaluationGp::variances() const {
+  if (local_) return local_->variances();
   const auto& v = posterior_->variances();
   return {v.data(), v.data() + v.size()};
 }

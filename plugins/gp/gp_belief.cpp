@@ -8,9 +8,16 @@
 //
 // The prior (kernel, length scale, constant mean) is the problem's suggested_gp_prior() unless the
 // parameters override it. It is built once per problem instance and shared by every belief of a trial;
-// a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows, so conditioned()
-// costs one allocation for the belief, the posterior's two n-vectors and one row per measurement.
+// a belief holds a GaussianProcessPosterior, whose copy shares the measurement rows (and the anchor
+// the posterior computes new rows from), so conditioned() costs one allocation for the belief, the
+// posterior's two n-vectors and one row per measurement.
+//
+// On grids of more than 10000 cells (conditioning = auto) or on request (local), the belief is a
+// LocalGaussianProcessPosterior instead: each measurement's row kept within `cutoff` length scales, so a
+// transition costs the same whatever the map's size (local_gaussian_process.hpp has the error bound).
+#include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -27,6 +34,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/gaussian_process.hpp"
+#include "aippms/local_gaussian_process.hpp"
 #include "aippms/plugin.hpp"
 
 namespace {
@@ -36,17 +44,20 @@ using aippms::FieldBelief;
 using aippms::FieldProblem;
 using aippms::GaussianProcessPosterior;
 using aippms::GaussianProcessPrior;
+using aippms::LocalGaussianProcessPosterior;
 using aippms::Measurement;
 
 constexpr const char* plugin_name = "gp";
 constexpr const char* use_problem = "problem";
 
+// Posterior: GaussianProcessPosterior (exact) or LocalGaussianProcessPosterior (local conditioning).
+template <class Posterior>
 class GpBelief final : public FieldBelief {
  public:
-  GpBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, GaussianProcessPosterior posterior)
+  GpBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, Posterior posterior)
       : FieldBelief(std::move(problem), std::move(agent)), posterior_(std::move(posterior)) {}
 
-  const GaussianProcessPosterior& posterior() const { return posterior_; }
+  const Posterior& posterior() const { return posterior_; }
 
   double mean(int location) const override { return posterior_.mean(location); }
   double variance(int location) const override { return posterior_.variance(location); }
@@ -56,20 +67,35 @@ class GpBelief final : public FieldBelief {
   }
   std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent,
                                                  std::span<const Measurement> measurements) const override {
-    // The child starts as a copy of this posterior (shares the rows) and is conditioned in place in its
-    // final storage; this belief is left as it was.
-    auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
-    thread_local std::vector<aippms::LinearTerm> terms;
-    for (const Measurement& m : measurements) {
-      terms.clear();
-      for (const auto& t : m.terms) terms.push_back({t.location, t.weight});
-      child->posterior_.condition(terms, m.reading, m.noise.gaussian_variance());
-    }
+    // The first measurement makes the child's posterior from this one (a row this posterior serves, which
+    // is what lets a planner's root anchor itself: see gaussian_process.hpp); the rest condition the
+    // child in place. This belief is left as it was.
+    // The terms in the GP's type: on the stack for the few a reading has, on the heap past that.
+    std::array<aippms::LinearTerm, 8> few;
+    std::vector<aippms::LinearTerm> many;
+    auto terms_of = [&](const Measurement& m) -> std::span<const aippms::LinearTerm> {
+      aippms::LinearTerm* out = few.data();
+      if (m.terms.size() > few.size()) {
+        many.resize(m.terms.size());
+        out = many.data();
+      }
+      std::size_t k = 0;
+      for (const auto& t : m.terms) out[k++] = {t.location, t.weight};
+      return {out, k};
+    };
+    if (measurements.empty())
+      return std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent), posterior_);
+    const Measurement& first = measurements.front();
+    auto child = std::make_shared<GpBelief>(problem_pointer(), std::move(next_agent),
+                                            posterior_.conditioned(terms_of(first), first.reading,
+                                                                   first.noise.gaussian_variance()));
+    for (const Measurement& m : measurements.subspan(1))
+      child->posterior_.condition(terms_of(m), m.reading, m.noise.gaussian_variance());
     return child;
   }
 
  private:
-  GaussianProcessPosterior posterior_;
+  Posterior posterior_;
 };
 
 // The parameters as given: empty optionals mean "what the problem suggests".
@@ -77,6 +103,8 @@ struct GpSettings {
   std::optional<aippms::KernelKind> kernel;
   std::optional<double> length_scale;
   std::optional<double> prior_mean;
+  std::string conditioning = "auto";  // auto, exact or local
+  double cutoff = LocalGaussianProcessPosterior::default_cutoff;
 };
 
 aippms::KernelKind kernel_kind(const std::string& name, const std::string& source) {
@@ -107,6 +135,12 @@ GpSettings read_settings(const aippms::ParamValues& values) {
   if (kernel != use_problem) s.kernel = kernel_kind(kernel, "parameter kernel");
   s.length_scale = number_or_problem(values, "length_scale");
   s.prior_mean = number_or_problem(values, "prior_mean");
+  s.conditioning = values.text("conditioning");
+  s.cutoff = values.real("cutoff");
+  // The schema refuses these already; direct construction is checked here too.
+  if (!(s.cutoff > 0.0) || !std::isfinite(s.cutoff))
+    throw aippms::UsageError(fmt::format("{}: parameter 'cutoff' = {} is not allowed: expected a number > 0",
+                                         plugin_name, s.cutoff));
   return s;
 }
 
@@ -117,11 +151,31 @@ class GpBeliefModel final : public aippms::BeliefModel {
   std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
                                                       aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
-    GaussianProcessPosterior posterior(prior_for(field));
-    return std::make_shared<GpBelief>(field, field->initial_agent(), std::move(posterior));
+    auto prior = prior_for(field);
+    if (local_for(*prior, *field))
+      return std::make_shared<GpBelief<LocalGaussianProcessPosterior>>(
+          field, field->initial_agent(), LocalGaussianProcessPosterior(std::move(prior), settings_.cutoff));
+    return std::make_shared<GpBelief<GaussianProcessPosterior>>(field, field->initial_agent(),
+                                                                GaussianProcessPosterior(std::move(prior)));
   }
 
  private:
+  // auto: local on lattices of more than 100 x 100 cells. Up to there the exact posterior with anchors
+  // plans as fast (BM_MctsDpwRoverScale, CPU ms/step: 50 x 50 exact 2.2, local 16; 100 x 100 exact 7.6,
+  // local 8.6); beyond it its memory grows with n times the measurements.
+  static constexpr int local_above_points = 10000;
+  bool local_for(const GaussianProcessPrior& prior, const FieldProblem& problem) const {
+    if (settings_.conditioning == "exact") return false;
+    if (settings_.conditioning == "local") {
+      if (!prior.is_grid())
+        throw aippms::UsageError(fmt::format("{}: conditioning = local needs a grid problem; problem '{}' is not a "
+                                             "regular grid (use conditioning = exact)",
+                                             plugin_name, problem.name()));
+      return true;
+    }
+    return prior.is_grid() && prior.size() > local_above_points;
+  }
+
   // One prior per problem instance. The model is made once per trial and asked for one initial belief,
   // but a solver may ask again (a root re-initialised per planning step, say); the last prior is kept.
   std::shared_ptr<const GaussianProcessPrior> prior_for(const std::shared_ptr<const FieldProblem>& problem) const {
@@ -195,6 +249,14 @@ aippms::PluginDescriptor describe() {
                         min_length_scale, max_length_scale),
       problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", -max_prior_mean,
                         max_prior_mean),
+      aippms::ParamSpec::choice("conditioning", "auto", {"auto", "exact", "local"},
+                                "exact: every measurement conditions the whole map; local: only within cutoff "
+                                "length scales of it (grids only); auto: local on grids of more than 10000 cells"),
+      aippms::ParamSpec::real("cutoff", LocalGaussianProcessPosterior::default_cutoff,
+                              "local conditioning's reach, in length scales (squared exponential: the prior "
+                              "covariance it drops is below exp(-cutoff^2 / 2) of the variance; matern52 "
+                              "needs about 14 for the default's accuracy)")
+          .above(0.0),
   };
   d.field_belief = true;
   d.requirements.field_problem = true;
