@@ -134,6 +134,12 @@ cli_runs() {
       args+=(--out "$out_dir" --fresh)
       rc=0
       retry_tracer_crash "$build/sanitizer-logs" "$out_dir.log" "$aippms" "${args[@]}" || rc=$?
+      if ((rc == 2)) && grep -q "cannot run on problem.*planner_model = oracle" "$out_dir.log"; then
+        # A solver that plans with the true world (a perfect-information bound) runs as the oracle it is.
+        args+=(--planner-model oracle)
+        rc=0
+        retry_tracer_crash "$build/sanitizer-logs" "$out_dir.log" "$aippms" "${args[@]}" || rc=$?
+      fi
       if ((rc == 2)) && grep -q "cannot run on problem" "$out_dir.log"; then
         say "$label: $solver on $name: refused, as it should be: $(grep -o "cannot run on problem.*" "$out_dir.log" | head -1)"
         continue
