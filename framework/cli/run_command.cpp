@@ -1,4 +1,5 @@
 // `aippms run`: trials of one configuration, in parallel, with a summary on stdout.
+#include <algorithm>
 #include <limits>
 #include <chrono>
 #include <ctime>
@@ -33,12 +34,9 @@ int run_command(const std::vector<std::string>& args) {
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
   const RunConfiguration config = configuration_from(values, registry);
-  // Create the components once up front, so that a parameter combination a plugin refuses (a budget
-  // that cannot reach the goal, say) is one usage error rather than fifty failed trials.
-  make_problem(config.problem, 0);
-  make_belief_model(config.belief);
-  make_solver(config.solver);
-  if (config.rollout) make_rollout(*config.rollout);
+  // Up front, so that a parameter combination a plugin refuses (a budget that cannot reach the goal, say)
+  // or a size the memory cannot hold is one usage error rather than fifty failed trials.
+  check_before_trials(config, std::min(jobs, trials));
 
   std::filesystem::path out;
   if (values.count("out")) {

@@ -21,18 +21,38 @@ KernelSpec kernel_of(const GaussianProcessSuggestion& suggestion) {
 
 }  // namespace
 
-EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : problem_(&problem) {
-  const LocationGraph& graph = problem.graph();
-  const int n = graph.size();
+namespace {
+
+struct FineGrid {
+  double min_x, min_y;
+  std::int64_t columns, rows;
+};
+
+FineGrid fine_grid(const LocationGraph& graph, double spacing) {
   double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
-  for (int v = 0; v < n; ++v) {
+  for (int v = 0; v < graph.size(); ++v) {
     const Point2 p = graph.coordinates(v);
     min_x = std::min(min_x, p.x), max_x = std::max(max_x, p.x);
     min_y = std::min(min_y, p.y), max_y = std::max(max_y, p.y);
   }
   // Round so that 1 + 90 * 0.1 lands on 10 exactly enough to count 91 points.
-  const int columns = static_cast<int>(std::floor((max_x - min_x) / spacing + 1e-6)) + 1;
-  const int rows = static_cast<int>(std::floor((max_y - min_y) / spacing + 1e-6)) + 1;
+  return {min_x, min_y, static_cast<std::int64_t>(std::floor((max_x - min_x) / spacing + 1e-6)) + 1,
+          static_cast<std::int64_t>(std::floor((max_y - min_y) / spacing + 1e-6)) + 1};
+}
+
+}  // namespace
+
+std::int64_t EvaluationGp::point_count_for(const FieldProblem& problem, double spacing) {
+  const FineGrid grid = fine_grid(problem.graph(), spacing);
+  return grid.columns * grid.rows;
+}
+
+EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : problem_(&problem) {
+  const LocationGraph& graph = problem.graph();
+  const int n = graph.size();
+  const FineGrid grid = fine_grid(graph, spacing);
+  const double min_x = grid.min_x, min_y = grid.min_y;
+  const int columns = static_cast<int>(grid.columns), rows = static_cast<int>(grid.rows);
   Eigen::MatrixX2d points(static_cast<Eigen::Index>(rows) * columns, 2);
   location_of_point_.resize(static_cast<std::size_t>(rows) * columns);
   for (int r = 0; r < rows; ++r) {

@@ -14,6 +14,7 @@
 #include <toml++/toml.h>
 
 #include "aippms/error.hpp"
+#include "aippms/simulator.hpp"
 
 namespace aippms {
 
@@ -351,12 +352,9 @@ ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry) {
       try {
         auto config = std::make_unique<RunConfiguration>(
             resolve_configuration(registry, x.problem, c.belief, c.solver, settings));
-        // Create each component once, so that a refusal (a budget that cannot reach the goal) is
-        // reported now, with the line, rather than as failed trials.
-        make_problem(config->problem, 0);
-        make_belief_model(config->belief);
-        make_solver(config->solver);
-        if (config->rollout) make_rollout(*config->rollout);
+        // Create each component once, so that a refusal (a budget that cannot reach the goal, a size one
+        // trial's memory cannot hold) is reported now, with the line, rather than as failed trials.
+        check_before_trials(*config);
         plan.configurations.push_back(std::move(config));
       } catch (const UsageError& e) {
         const std::string what = e.what();

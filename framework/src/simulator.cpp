@@ -6,8 +6,11 @@
 #include <limits>
 #include <fmt/format.h>
 #include <optional>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "aippms/error.hpp"
+#include "aippms/random.hpp"
 #include "aippms/evaluation.hpp"
 #include "aippms/stop.hpp"
 
@@ -178,6 +181,61 @@ TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, i
     result.success = false;
   }
   return result;
+}
+
+double available_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  double bytes = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+      (bytes == 0.0 || static_cast<double>(limit.rlim_cur) < bytes))
+    bytes = static_cast<double>(limit.rlim_cur);
+  return bytes;
+}
+
+double estimated_trial_bytes(const Problem& problem) {
+  const auto* field = dynamic_cast<const FieldProblem*>(&problem);
+  if (!field) return 0.0;
+  const LocationGraph& graph = field->graph();
+  double directed_edges = 0.0;
+  for (int v = 0; v < graph.size(); ++v) directed_edges += static_cast<double>(graph.neighbours(v).size());
+  return EvaluationGp::estimated_bytes(*field) + 64.0 * (graph.size() + directed_edges);
+}
+
+namespace {
+std::string gigabytes(double bytes) { return fmt::format("{:.1f} GB", bytes / 1e9); }
+}  // namespace
+
+void check_before_trials(const RunConfiguration& config, int parallel_trials) {
+  const auto problem = make_problem(config.problem, 0);
+  const auto belief_model = make_belief_model(config.belief);
+  make_solver(config.solver);
+  if (config.rollout) make_rollout(*config.rollout);
+
+  // A trial that allocates past what the machine has fails mid-run (or, with overcommit, is killed or
+  // swaps for hours); the sizes known now say so before the first trial.
+  const double per_trial = estimated_trial_bytes(*problem);
+  const double available = available_memory();
+  rlimit limit{};
+  const bool by_limit = ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+                        static_cast<double>(limit.rlim_cur) == available;
+  const double needed = per_trial * std::max(1, parallel_trials);
+  if (available > 0.0 && needed > available) {
+    const auto* field = dynamic_cast<const FieldProblem*>(problem.get());
+    std::string lower = config.problem.values.has("size") ? "a smaller size (--set size=)" : "a smaller problem";
+    if (parallel_trials > 1) lower += " or fewer --jobs";
+    throw UsageError(fmt::format(
+        "{}: {} needs about {} ({} locations, an evaluation grid of {} points), more than the {} {}; use {}",
+        config.label(),
+        parallel_trials > 1 ? fmt::format("{} trials at once ({} each)", parallel_trials, gigabytes(per_trial))
+                            : std::string("a trial"),
+        gigabytes(needed), field->graph().size(), EvaluationGp::point_count_for(*field), gigabytes(available),
+        by_limit ? "the address-space limit (ulimit -v) allows" : "of physical memory", lower));
+  }
+
+  // The trial's belief stream of instance 0 is as good as any: the belief is dropped.
+  Rng rng(derive_seed(0, 0, SeedStream::belief));
+  call_plugin(config.belief.name(), "initial_belief", [&] { return belief_model->initial_belief(problem, rng); });
 }
 
 }  // namespace aippms

@@ -1,6 +1,7 @@
 // `aippms run` end to end: reproducibility across --jobs, the results files, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
 #include <fstream>
@@ -344,4 +345,53 @@ TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
 }
 
 }  // namespace
+
+// A map whose trial cannot fit in the memory the process may have: one line with the estimate and what
+// lowers it, exit 2, and no trial started. The address-space limit stands in for a small machine: at
+// 1.5 GB a 600 x 600 rover (an evaluation grid of 36 million points, about 2.2 GB) is refused, while a
+// 200 x 200 one (about 0.25 GB) still runs.
+TEST(CliRun, ASizeTheMemoryCannotHoldIsRefusedBeforeAnyTrial) {
+  const auto dir = fresh_dir("memory");
+  const std::string limit = "ulimit -v 1500000;";
+  const auto r = run_cli("run --problem rover --set size=600 --set budget=1800 --trials 3 --jobs 1 --out " +
+                             dir.string(), limit);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("a trial needs about 2.2 GB"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ulimit -v"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--set size="), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+
+  const auto fits = run_cli("run --problem rover --set size=200 --set budget=400 --set max_steps=2 --set iterations=20 "
+                            "--trials 1 --jobs 1 --out " + dir.string(), limit);
+  EXPECT_EQ(fits.exit_code, 0) << fits.err;
+  std::filesystem::remove_all(dir);
+}
+
+// Trials run at once multiply the estimate, and the message says so.
+TEST(CliRun, TheMemoryEstimateCountsTrialsRunAtOnce) {
+  const auto dir = fresh_dir("memory_jobs");
+  // 0.25 GB a trial: one fits in 1.5 GB, eight at once do not.
+  const auto r = run_cli("run --problem rover --set size=200 --set budget=400 --trials 8 --jobs 8 --out " + dir.string(),
+                         "ulimit -v 1500000;");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("8 trials at once"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("fewer --jobs"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  std::filesystem::remove_all(dir);
+}
+
+// A belief model that cannot represent the problem (local conditioning needs a grid) is refused up front,
+// not once per trial in trials.jsonl.
+TEST(CliRun, LocalConditioningOnAProblemThatIsNotAGridIsRefusedBeforeAnyTrial) {
+  const auto dir = fresh_dir("local_survey");
+  const auto r = run_cli("run --problem survey --set gp.conditioning=local --trials 2 --jobs 1 --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("conditioning = local needs a grid problem"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace aippms::test

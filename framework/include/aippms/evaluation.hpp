@@ -6,6 +6,7 @@
 // about 32 x 32) is conditioned locally (LocalGaussianProcessPosterior at its default cutoff: mean and
 // variance within 1e-6 of the exact ones), so that its memory is that of the measurements' windows, not
 // N_eval values per measurement; smaller grids, the paper's 10 x 10 among them, stay exact.
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -20,6 +21,15 @@ class AIPPMS_API EvaluationGp {
  public:
   static constexpr int local_above_points = 100000;
   explicit EvaluationGp(const FieldProblem& problem, double spacing = 0.1);
+  // The fine grid's points for this problem, without building it (the locations' bounding box).
+  static std::int64_t point_count_for(const FieldProblem& problem, double spacing = 0.1);
+  // What the evaluation GP of this problem holds, roughly: per fine-grid point its coordinates, its
+  // location, the mean and variance, and a second base of them while a local posterior folds; an exact
+  // one (at most local_above_points points) also one row per measurement, not counted here.
+  static constexpr int bytes_per_point = 56;
+  static double estimated_bytes(const FieldProblem& problem) {
+    return static_cast<double>(point_count_for(problem)) * bytes_per_point;
+  }
   ~EvaluationGp();
   EvaluationGp(EvaluationGp&&) noexcept;
   void add(std::span<const Measurement> measurements);

@@ -72,4 +72,18 @@ struct TrialOptions {
 AIPPMS_API TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, int trial,
                                  const TrialOptions& options = {});
 
+// Before any trial: creates each component once and asks the belief model for instance 0's initial
+// belief, so that a combination a plugin refuses (a budget that cannot reach the goal, local conditioning
+// on a problem that is not a grid) is one usage error rather than a failed trial each; and refuses, with
+// the estimate, a run whose `parallel_trials` trials at once would need more memory than the process can
+// have (available_memory()). Throws UsageError.
+AIPPMS_API void check_before_trials(const RunConfiguration& config, int parallel_trials = 1);
+
+// The bytes one trial of a field problem holds whatever it plans: the evaluation GP's fine grid and the
+// location graph (adjacency lists twice, at about 64 bytes per vertex and per directed edge). A lower
+// bound of what a trial uses: the planner's tree comes on top. 0 for other problems.
+AIPPMS_API double estimated_trial_bytes(const Problem& problem);
+// Physical memory, or the address-space limit (ulimit -v) if lower; 0 if neither is known.
+AIPPMS_API double available_memory();
+
 }  // namespace aippms
