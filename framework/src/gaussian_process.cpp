@@ -380,10 +380,7 @@ struct GpRow {
   GpRow(const GpRow&) = delete;
   GpRow& operator=(const GpRow&) = delete;
   // Long chains would otherwise be freed by recursion, one stack frame per measurement.
-  ~GpRow() {
-    std::shared_ptr<const GpRow> next = std::move(parent);
-    while (next && next.use_count() == 1) next = std::move(next->parent);
-  }
+  ~GpRow() { detail::release_chain(parent); }
 };
 
 }  // namespace detail

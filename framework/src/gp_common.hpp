@@ -3,6 +3,7 @@
 // (local_gaussian_process.cpp), so that the two agree wherever the local one keeps every entry.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -52,6 +53,14 @@ inline Eigen::VectorXd joint_draw(Eigen::MatrixXd& covariance, double scale, Rng
     draw = eigen.eigenvectors() * (eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().cwiseProduct(z));
   }
   return draw;
+}
+
+// Drops a row's link to its parent chain iteratively: freeing a long chain of measurement rows by
+// recursion would take one stack frame per measurement. For the destructors of the rows.
+template <class Row>
+void release_chain(std::shared_ptr<const Row>& parent) {
+  std::shared_ptr<const Row> next = std::move(parent);
+  while (next && next.use_count() == 1) next = std::move(next->parent);
 }
 
 }  // namespace aippms::detail

@@ -32,10 +32,7 @@ struct LocalRow {
   LocalRow(const LocalRow&) = delete;
   LocalRow& operator=(const LocalRow&) = delete;
   // Long chains would otherwise be freed by recursion.
-  ~LocalRow() {
-    std::shared_ptr<const LocalRow> next = std::move(parent);
-    while (next && next.use_count() == 1) next = std::move(next->parent);
-  }
+  ~LocalRow() { detail::release_chain(parent); }
   double at(int c, int r) const {
     return window.contains(c, r) ? values[static_cast<std::size_t>((r - window.r0) * window.width() + c - window.c0)]
                                  : 0.0;

@@ -110,7 +110,7 @@ TEST(Clairvoyant, RoverPlanCollectsTheHandWorkedOptimum) {
 }
 
 TEST(Clairvoyant, RoverPlanEqualsExhaustiveSearchOnRandomSmallFields) {
-  for (const std::string& budget : {"budget=7", "budget=10", "budget=13"}) {
+  for (const std::string budget : {"budget=7", "budget=10", "budget=13"}) {
     const auto problem = test::make_field_problem("rover", {"size=3", "sample_types=4", budget});
     for (std::uint64_t seed = 1; seed <= 6; ++seed) {
       const auto world = world_of(*problem, seed);
@@ -125,7 +125,7 @@ TEST(Clairvoyant, RoverPlanEqualsExhaustiveSearchOnRandomSmallFields) {
 
 TEST(Clairvoyant, IsrsPlanEqualsExhaustiveSearchOnSmallBoards) {
   int exact = 0, boards = 0;
-  for (const std::string& budget : {"budget=6", "budget=10"}) {
+  for (const std::string budget : {"budget=6", "budget=10"}) {
     for (std::uint64_t instance = 1; instance <= 4; ++instance) {
       const auto problem = test::make_field_problem(
           "isrs", {"size=4", "rocks=4", "beacons=1", "good_probability=0.6", budget}, instance);

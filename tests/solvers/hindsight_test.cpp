@@ -72,7 +72,7 @@ FieldState world_of(const FieldProblem& problem, std::uint64_t seed) {
 }
 
 TEST(Hindsight, WithAKnownFieldItCollectsThePerfectInformationOptimum) {
-  for (const std::string& budget : {"budget=12", "budget=20", "budget=30"}) {
+  for (const std::string budget : {"budget=12", "budget=20", "budget=30"}) {
     const auto problem = test::make_field_problem("rover", {"size=5", budget});
     for (std::uint64_t seed = 1; seed <= 4; ++seed) {
       const FieldState world = world_of(*problem, seed);
@@ -94,7 +94,7 @@ TEST(Hindsight, WithAKnownFieldItCollectsThePerfectInformationOptimum) {
 }
 
 TEST(Hindsight, RoverActionValuesEqualSteppingAndSolvingEachSuccessor) {
-  for (const std::string& budget : {"budget=9", "budget=16", "budget=40"}) {
+  for (const std::string budget : {"budget=9", "budget=16", "budget=40"}) {
     const auto problem = test::make_field_problem("rover", {"size=5", budget});
     for (std::uint64_t seed = 1; seed <= 5; ++seed) {
       FieldState world = world_of(*problem, seed);
