@@ -1,7 +1,8 @@
 // `discrete`: the discrete-per-cell field belief (Choudhury-style; what POMCP and POMCP-GCB use).
 //
 // Every location holds an independent probability vector over problem.value_support(location), uniform at
-// the start; a location whose support has a single value is known and holds no vector. A point reading
+// the start (parameter `prior = uniform`) or the problem's own prior FieldProblem::value_prior
+// (`prior = problem`: the rover's exact marginal of its field generator); a location whose support has a single value is known and holds no vector. A point reading
 // of location c (one term, weight w) updates c alone, by the reading's noise model:
 //   exact        collapses c onto the support value v whose w v is nearest the reading (the nearest one
 //                even when none is within 1e-6 of it: the reading is the truth, the support only rounds it);
@@ -61,7 +62,7 @@ struct Layout {
   };
   std::vector<Cell> cells;
   std::vector<double> values;   // support values of the uncertain locations, laid out like the weights
-  std::vector<double> initial;  // uniform weights, laid out like `values`
+  std::vector<double> initial;  // the prior weights (uniform or the problem's), laid out like `values`
   double initial_total = 0.0;
   static constexpr double certain[1] = {1.0};  // probabilities() of a known location
 };
@@ -262,7 +263,22 @@ class DiscreteBelief final : public FieldBelief {
   double total_;
 };
 
-std::shared_ptr<const Layout> build_layout(const FieldProblem& problem) {
+// The prior of location v over its `support`: uniform, or the problem's value_prior (normalised).
+std::vector<double> prior_weights(const FieldProblem& problem, int v, std::span<const double> support,
+                                  bool problem_prior) {
+  std::vector<double> weights(support.size(), 1.0 / static_cast<double>(support.size()));
+  if (!problem_prior) return weights;
+  const std::span<const double> prior = problem.value_prior(v);
+  if (prior.size() != support.size())
+    throw aippms::UsageError(fmt::format("{}: problem '{}' states no value prior (prior = problem needs one)",
+                                         plugin_name, problem.name()));
+  double total = 0.0;
+  for (double p : prior) total += p;
+  for (std::size_t j = 0; j < prior.size(); ++j) weights[j] = prior[j] / total;
+  return weights;
+}
+
+std::shared_ptr<const Layout> build_layout(const FieldProblem& problem, bool problem_prior) {
   auto layout = std::make_shared<Layout>();
   const int n = problem.graph().size();
   layout->cells.resize(static_cast<std::size_t>(n));
@@ -283,7 +299,8 @@ std::shared_ptr<const Layout> build_layout(const FieldProblem& problem) {
     }
     c.offset = static_cast<int>(layout->values.size());
     layout->values.insert(layout->values.end(), support.begin(), support.end());
-    layout->initial.insert(layout->initial.end(), support.size(), 1.0 / static_cast<double>(support.size()));
+    const std::vector<double> prior = prior_weights(problem, v, support, problem_prior);
+    layout->initial.insert(layout->initial.end(), prior.begin(), prior.end());
     layout->initial_total += cell_variance(&layout->initial[c.offset], &layout->values[c.offset], c.size);
   }
   return layout;
@@ -291,6 +308,8 @@ std::shared_ptr<const Layout> build_layout(const FieldProblem& problem) {
 
 class DiscreteBeliefModel final : public aippms::BeliefModel {
  public:
+  explicit DiscreteBeliefModel(bool problem_prior) : problem_prior_(problem_prior) {}
+
   std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
                                                       aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
@@ -309,13 +328,14 @@ class DiscreteBeliefModel final : public aippms::BeliefModel {
           !problem.owner_before(cached_problem_))
         return cached_layout_;
     }
-    auto layout = build_layout(*problem);
+    auto layout = build_layout(*problem, problem_prior_);
     std::lock_guard lock(mutex_);
     cached_problem_ = problem;
     cached_layout_ = layout;
     return layout;
   }
 
+  bool problem_prior_;
   mutable std::mutex mutex_;
   mutable std::weak_ptr<const FieldProblem> cached_problem_;
   mutable std::shared_ptr<const Layout> cached_layout_;
@@ -328,7 +348,14 @@ aippms::PluginDescriptor describe() {
   d.summary = "discrete belief: an independent distribution over each location's value support (Bayes per cell)";
   d.field_belief = true;
   d.requirements.field_problem = true;
-  d.create_belief = [](const aippms::ParamValues&) { return std::make_shared<DiscreteBeliefModel>(); };
+  d.parameters = {
+      aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
+                                "each location's prior: uniform over its values, or the problem's own prior "
+                                "(FieldProblem::value_prior; the rover's exact marginal)"),
+  };
+  d.create_belief = [](const aippms::ParamValues& values) {
+    return std::make_shared<DiscreteBeliefModel>(values.text("prior") == "problem");
+  };
   return d;
 }
 

@@ -41,6 +41,10 @@ constexpr std::array<const char*, rover_action_count> action_names{"up", "down",
 constexpr std::array<int, move_count> move_dx{0, 0, -1, 1, 1, -1, 1, -1};
 constexpr std::array<int, move_count> move_dy{1, -1, 0, 0, 1, 1, -1, -1};
 
+// Field generation: the probability that a cell (other than the start) takes its neighbours' mean
+// rather than 0.0.
+constexpr double neighbour_mean_probability = 0.95;
+
 // Readings and values compare equal within this tolerance (they are multiples of 0.1 computed exactly,
 // but a belief MDP may hand us values that went through arithmetic).
 constexpr double value_tolerance = 1e-9;
@@ -91,6 +95,7 @@ class RoverProblem final : public aippms::FieldProblem {
       const int x = v % n_ + 1, y = v / n_ + 1;
       for (int m = 0; m < move_count; ++m) next_[v * move_count + m] = graph().vertex_at(x + move_dx[m], y + move_dy[m]);
     }
+    build_value_prior();
     const double shortest = distance_to_goal(start());
     if (!aippms::within_budget(0.0, 0.0, shortest, budget(), budget_rule()))
       throw aippms::UsageError(fmt::format("rover: budget {} cannot reach the goal (shortest path costs {:.6g})",
@@ -184,6 +189,13 @@ class RoverProblem final : public aippms::FieldProblem {
   }
 
   std::span<const double> value_support(int /*location*/) const override { return sample_types_; }
+
+  // The exact marginal of generate_field at each cell (empty when the rounded means are not all sample
+  // types, which happens only for sample_types != 10).
+  std::span<const double> value_prior(int location) const override {
+    if (value_prior_.empty()) return {};
+    return std::span<const double>(value_prior_).subspan(static_cast<std::size_t>(location) * beta_, beta_);
+  }
 
   // A value sampled from a belief (a GP's is continuous) becomes the nearest sample type, so that a
   // simulated drill reads a value the world can hold and "already drilled" can fire in a search tree.
@@ -511,7 +523,7 @@ class RoverProblem final : public aippms::FieldProblem {
     field.assign(cells, 0.0);
     for (int v = 0; v < cells; ++v) {
       if (v == start()) continue;
-      if (!rng.bernoulli(0.95)) continue;
+      if (!rng.bernoulli(neighbour_mean_probability)) continue;
       int sum = 0, count = 0;
       for (int m = up; m <= right; ++m) {
         const int w = next_[v * move_count + m];
@@ -519,11 +531,49 @@ class RoverProblem final : public aippms::FieldProblem {
         sum += init[w];
         ++count;
       }
-      // mean = sum / (beta * count); its 1-decimal rounding is r / 10 for the integer r below, and r / 10.0
-      // is the same double as the sample type r / 10 when beta = 10.
-      const double r = std::round(10.0 * sum / (static_cast<double>(beta_) * count));
-      field[v] = r / 10.0;
+      field[v] = neighbour_mean(sum, count);
     }
+  }
+
+  // The mean of `count` initial types summing to `sum` (as type indices), rounded to 1 decimal: the mean is
+  // sum / (beta * count); its rounding is r / 10 for the integer r below, and r / 10.0 is the same double
+  // as the sample type r / 10 when beta = 10.
+  double neighbour_mean(int sum, int count) const {
+    const double r = std::round(10.0 * sum / (static_cast<double>(beta_) * count));
+    return r / 10.0;
+  }
+
+  // value_prior_: per cell, the probability of each sample type under generate_field: the start holds
+  // 0.0; any other cell 0.0 with probability 1 - neighbour_mean_probability, else the rounded mean of its
+  // in-bounds 4-neighbours' initial types (each uniform, so the sum's law is a convolution).
+  void build_value_prior() {
+    const int cells = n_ * n_;
+    std::vector<double> prior(static_cast<std::size_t>(cells) * beta_, 0.0);
+    for (int v = 0; v < cells; ++v) {
+      double* p = &prior[static_cast<std::size_t>(v) * beta_];
+      if (v == start()) {
+        p[0] = 1.0;
+        continue;
+      }
+      int count = 0;
+      for (int m = up; m <= right; ++m) count += next_[v * move_count + m] >= 0 ? 1 : 0;
+      std::vector<double> sum_law{1.0};  // P(sum of the first i neighbours' types = s)
+      for (int i = 0; i < count; ++i) {
+        std::vector<double> next(sum_law.size() + beta_ - 1, 0.0);
+        for (std::size_t s = 0; s < sum_law.size(); ++s)
+          for (int k = 0; k < beta_; ++k) next[s + k] += sum_law[s] / beta_;
+        sum_law = std::move(next);
+      }
+      p[0] += 1.0 - neighbour_mean_probability;
+      for (std::size_t s = 0; s < sum_law.size(); ++s) {
+        const double value = neighbour_mean(static_cast<int>(s), count);
+        const auto type = std::find_if(sample_types_.begin(), sample_types_.end(),
+                                       [&](double t) { return std::abs(t - value) <= value_tolerance; });
+        if (type == sample_types_.end()) return;  // not representable: the problem states no prior
+        p[type - sample_types_.begin()] += neighbour_mean_probability * sum_law[s];
+      }
+    }
+    value_prior_ = std::move(prior);
   }
 
   int n_;
@@ -533,6 +583,7 @@ class RoverProblem final : public aippms::FieldProblem {
   double drill_cost_;
   double info_weight_;
   std::vector<double> sample_types_;
+  std::vector<double> value_prior_;  // cells x beta, see build_value_prior (empty: none)
   std::vector<int> next_;
 };
 

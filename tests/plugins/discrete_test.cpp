@@ -335,5 +335,62 @@ TEST(DiscreteBelief, OnTheRover) {
   EXPECT_NEAR(post->mean(1), 0.3, 0.03);
 }
 
+// `prior = problem`: the belief starts from the rover's exact marginal of its field generator. Worked by
+// hand for 10 types: the start (1,1) holds 0.0; a corner has 2 neighbours, so P(0.0) = 0.05 + 0.95 x
+// P(both initial types 0) = 0.05 + 0.95 / 100; an edge cell has 3, and its rounded mean is 0.0 for a sum of
+// 0 or 1 (4 of 1000 triples): 0.05 + 0.95 x 0.004; an interior cell reads 0.9 for a sum of 34..36 of 4
+// types (10 + 4 + 1 of 10^4): 0.95 x 0.0015.
+TEST(DiscreteBelief, ProblemPriorIsTheRoversExactMarginal) {
+  const auto problem = test::make_field_problem("rover", {});
+  auto model = make_belief_model(test::component("discrete", {"prior=problem"}));
+  Rng rng(1);
+  const auto b = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem, rng));
+  ASSERT_TRUE(b);
+  const auto start = probabilities(*b, 0);
+  EXPECT_DOUBLE_EQ(start[0], 1.0);
+  EXPECT_DOUBLE_EQ(b->variance(0), 0.0);
+  EXPECT_NEAR(probabilities(*b, 9)[0], 0.05 + 0.95 / 100.0, 1e-12);   // (10,1): a corner
+  EXPECT_NEAR(probabilities(*b, 5)[0], 0.05 + 0.95 * 0.004, 1e-12);   // (6,1): an edge
+  EXPECT_NEAR(probabilities(*b, 55)[9], 0.95 * 0.0015, 1e-12);        // (6,6): interior
+  for (int v = 0; v < 100; ++v) {
+    double total = 0.0;
+    for (double p : probabilities(*b, v)) total += p;
+    EXPECT_NEAR(total, 1.0, 1e-12) << "location " << v;
+  }
+  // The default is still uniform.
+  EXPECT_DOUBLE_EQ(probabilities(*discrete_belief(problem), 55)[9], 0.1);
+}
+
+// The second method: the frequencies of the rover's own generator over many fields agree with the prior.
+TEST(DiscreteBelief, ProblemPriorMatchesTheGeneratorsFrequencies) {
+  const auto problem = test::make_field_problem("rover", {});
+  auto model = make_belief_model(test::component("discrete", {"prior=problem"}));
+  Rng rng(1);
+  const auto b = std::dynamic_pointer_cast<const FieldBelief>(model->initial_belief(problem, rng));
+  constexpr int fields = 20000;
+  const std::vector<int> cells{9, 5, 55};
+  std::vector<std::vector<int>> counts(cells.size(), std::vector<int>(10, 0));
+  Rng world_rng(7);
+  for (int f = 0; f < fields; ++f) {
+    const auto world = problem->initial_state(world_rng);
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      ++counts[c][static_cast<int>(std::lround(10.0 * as_field_state(*world).field[cells[c]]))];
+  }
+  for (std::size_t c = 0; c < cells.size(); ++c)
+    for (int k = 0; k < 10; ++k) {
+      const double p = probabilities(*b, cells[c])[k];
+      const double se = std::sqrt(p * (1.0 - p) / fields);
+      EXPECT_NEAR(counts[c][k] / static_cast<double>(fields), p, 5.0 * se + 1e-12)
+          << "location " << cells[c] << ", type " << k << " (seed 7)";
+    }
+}
+
+// A problem that states no prior is refused with one clear line.
+TEST(DiscreteBelief, ProblemPriorIsRefusedWhereTheProblemHasNone) {
+  auto model = make_belief_model(test::component("discrete", {"prior=problem"}));
+  Rng rng(1);
+  EXPECT_THROW(model->initial_belief(mixed_grid(), rng), UsageError);
+}
+
 }  // namespace
 }  // namespace aippms

@@ -222,6 +222,9 @@ class AIPPMS_API FieldProblem : public Problem {
   virtual void field_from_sample(std::span<const int> /*locations*/, std::span<double> /*values*/) const {}
   // The values a location can hold, for discrete beliefs.
   virtual std::span<const double> value_support(int location) const = 0;
+  // The prior probability of each value of value_support(location) (same length, summing to 1), for a
+  // discrete belief that starts from the problem's own prior. Default: empty (the problem states none).
+  virtual std::span<const double> value_prior(int /*location*/) const { return {}; }
   // Default: squared exponential, length scale 1, prior mean 0.
   virtual GaussianProcessSuggestion suggested_gp_prior() const { return {}; }
   // The belief-dependent reward that MCTS-DPW maximises on the belief MDP.

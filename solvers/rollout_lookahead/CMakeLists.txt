@@ -1,0 +1,1 @@
+aippms_add_plugin(rollout_lookahead SOURCES rollout_lookahead.cpp)

@@ -1,0 +1,416 @@
+// `rollout_lookahead`: one-step lookahead over honest rollouts of a confirm-then-drill policy.
+//
+// The base policy sees only the belief (one probability vector over the values per location, as the
+// `discrete` belief holds it) and its own simulated readings. At the agent's cell it drills (the problem's
+// sample action) when the expected reward of drilling is at least `drill_threshold`; else, when the
+// probability that a drill here pays is at least `confirm_threshold`, it waits to read the cell again,
+// up to `confirm_readings` extra readings; else it walks a shortest path towards the cell of the best
+// p / (distance + drill cost) (p: the probability that drilling there pays, at least `target_threshold`)
+// whose drill still leaves the goal reachable, taking on the way the next cell of highest p; with no
+// such cell it walks to the goal and stops. Every step reads a cell, and the policy conditions on it, so
+// a rollout finds what it passes.
+//
+// The planner scores every feasible action a by
+//   Q(a) = mean over `samples` worlds w drawn from the belief of [ r_w(a) + the base policy's return after a ],
+// the rollout stepping the problem itself on w (its rewards and its sensor noise), the same world and noise
+// seed for every action (common random numbers), and takes the best (ties: the earliest action). It
+// never reads the true world. `samples = 0` acts with the base policy alone.
+//
+// What it needs: a field problem with sweep actions (the sample action and a wait: the rover), one value
+// support shared by every location, and a belief with per-location probabilities (`discrete`); the
+// belief is best calibrated (`discrete` with `prior = problem`). A drill's reward is learnt by stepping
+// the problem on a probe state, so the policy knows which values pay without reading the problem's books.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "aippms/plugin.hpp"
+#include "aippms/stop.hpp"
+
+namespace {
+
+using namespace aippms;
+
+struct Settings {
+  long samples = 16;
+  double max_time_ms = 0.0;
+  double drill_threshold = 0.5;
+  double confirm_threshold = 0.3;
+  long confirm_readings = 2;
+  double target_threshold = 0.3;
+  double override_margin = 3.0;
+};
+
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+// The policy's view of the field: per location a probability vector over the shared support, and under
+// the current reward table (the reward of drilling each value) the probability that a drill there pays
+// and its expected reward.
+class CellBelief {
+ public:
+  CellBelief(const FieldBelief& belief, std::span<const double> support) : support_(support), k_(support.size()) {
+    const int cells = belief.problem().graph().size();
+    weights_.reserve(static_cast<std::size_t>(cells) * k_);
+    for (int v = 0; v < cells; ++v) {
+      const std::span<const double> p = belief.probabilities(v);
+      if (p.size() == k_) {
+        weights_.insert(weights_.end(), p.begin(), p.end());
+        continue;
+      }
+      // A belief without per-location probabilities (a GP): its marginal N(mean, variance) weighed at each
+      // support value (as the rover's expected_reward does), or all weight on the nearest value if certain.
+      const double mean = belief.mean(v), variance = belief.variance(v);
+      std::size_t nearest = 0;
+      for (std::size_t j = 1; j < k_; ++j)
+        if (std::abs(support[j] - mean) < std::abs(support[nearest] - mean)) nearest = j;
+      const std::size_t first = weights_.size();
+      weights_.insert(weights_.end(), k_, 0.0);
+      double total = 0.0;
+      for (std::size_t j = 0; j < k_ && variance > 1e-12; ++j) {
+        const double d = support[j] - mean, closest = support[nearest] - mean;
+        total += weights_[first + j] = std::exp(-0.5 * (d * d - closest * closest) / variance);
+      }
+      if (!(total > 0.0)) {
+        weights_[first + nearest] = 1.0;
+        continue;
+      }
+      for (std::size_t j = 0; j < k_; ++j) weights_[first + j] /= total;
+    }
+    pays_.assign(static_cast<std::size_t>(cells), 0.0);
+    expected_.assign(static_cast<std::size_t>(cells), 0.0);
+  }
+
+  double pays(int v) const { return pays_[v]; }
+  double expected(int v) const { return expected_[v]; }
+
+  void set_rewards(std::span<const double> rewards) {
+    rewards_.assign(rewards.begin(), rewards.end());
+    for (int v = 0; v < static_cast<int>(pays_.size()); ++v) refresh(v);
+  }
+
+  // Bayes on a point reading with the problem's likelihood; an impossible reading leaves the cell as it was.
+  void observe(const FieldProblem& problem, const Measurement& m) {
+    if (m.terms.size() != 1) return;
+    const int v = m.location();
+    double* w = &weights_[v * k_];
+    double posterior[max_values];
+    double total = 0.0;
+    for (std::size_t j = 0; j < k_; ++j)
+      total += posterior[j] = w[j] > 0.0 ? w[j] * problem.reading_likelihood(m, support_[j]) : 0.0;
+    if (!(total > 0.0) || !std::isfinite(total)) return;
+    for (std::size_t j = 0; j < k_; ++j) w[j] = posterior[j] / total;
+    refresh(v);
+  }
+
+  static constexpr std::size_t max_values = 64;
+
+ private:
+  void refresh(int v) {
+    const double* w = &weights_[v * k_];
+    double pays = 0.0, expected = 0.0;
+    for (std::size_t j = 0; j < k_; ++j) {
+      pays += rewards_[j] > 0.0 ? w[j] : 0.0;
+      expected += w[j] * rewards_[j];
+    }
+    pays_[v] = pays;
+    expected_[v] = expected;
+  }
+
+  std::span<const double> support_;
+  std::size_t k_;
+  std::vector<double> weights_;  // locations x k
+  std::vector<double> rewards_;  // the reward of drilling each support value, for the current agent
+  std::vector<double> pays_, expected_;
+};
+
+class LookaheadPlanner final : public Planner {
+ public:
+  LookaheadPlanner(Settings settings, std::shared_ptr<const FieldProblem> problem, SweepActions sweep,
+                   std::uint64_t seed)
+      : settings_(settings), problem_(std::move(problem)), sweep_(sweep), rng_(seed) {
+    const auto support = problem_->value_support(0);
+    support_.assign(support.begin(), support.end());
+    for (int v = 1; v < problem_->graph().size(); ++v) {
+      const auto s = problem_->value_support(v);
+      if (!std::equal(s.begin(), s.end(), support_.begin(), support_.end()))
+        throw UsageError(fmt::format("rollout_lookahead: problem '{}' has different values at different locations",
+                                     problem_->name()));
+    }
+    if (support_.size() > CellBelief::max_values)
+      throw UsageError(fmt::format("rollout_lookahead: at most {} values per location (problem '{}' has {})",
+                                   CellBelief::max_values, problem_->name(), support_.size()));
+  }
+
+  Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
+    const auto started = std::chrono::steady_clock::now();
+    const double cpu_started = thread_cpu_ms();
+    const FieldBelief& b = as_field_belief(belief);
+    if (b.is_terminal()) throw Error("rollout_lookahead: called on a terminal belief (no feasible action remains)");
+    const AgentState& agent = b.agent();
+    if (agent.location != last_location_ || agent.steps < last_steps_) readings_here_ = agent.steps == 0 ? 0 : 1;
+    b.actions(actions_);
+    CellBelief root(b, support_);
+    root.set_rewards(rewards_of(agent));
+
+    // The base policy's own choice; the lookahead replaces it only by an action that does better by
+    // more than override_margin standard errors of the paired difference (the same worlds), since with
+    // few worlds the plain argmax over ten noisy means picks noise and makes the agent dither.
+    const Action own = policy(agent, root, readings_here_);
+    const auto own_it = std::find(actions_.begin(), actions_.end(), own);
+    const std::size_t base =
+        own_it == actions_.end() ? fallback_index() : static_cast<std::size_t>(own_it - actions_.begin());
+    std::size_t best = base;
+    long worlds = 0;
+    const std::size_t n = actions_.size();
+    std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
+    if (settings_.samples > 0) {
+      auto observation = problem_->make_observation();
+      std::vector<double> returns(n);
+      do {
+        for (long k = 0; k < settings_.samples && !stop_requested(); ++k) {
+          const std::unique_ptr<State> world = b.sample(rng_);
+          const std::uint64_t noise_seed = rng_.next();
+          for (std::size_t i = 0; i < n; ++i)
+            returns[i] = rollout(as_field_state(*world), actions_[i], root, noise_seed, *observation);
+          for (std::size_t i = 0; i < n; ++i) {
+            q[i] += returns[i];
+            gain[i] += returns[i] - returns[base];
+            gain_squares[i] += (returns[i] - returns[base]) * (returns[i] - returns[base]);
+          }
+          ++worlds;
+        }
+      } while (settings_.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started < settings_.max_time_ms &&
+               !stop_requested());
+      const double w = static_cast<double>(std::max(worlds, 1L));
+      double best_gain = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        q[i] /= w;
+        const double mean = gain[i] / w;
+        const double se = std::sqrt(std::max(gain_squares[i] / w - mean * mean, 0.0) / std::max(w - 1.0, 1.0));
+        if (mean > settings_.override_margin * se && mean > best_gain) {
+          best_gain = mean;
+          best = i;
+        }
+      }
+    }
+    const Action chosen = actions_[best];
+    readings_here_ = next_readings(chosen, readings_here_);
+    observed_.clear();
+    if (chosen != sweep_.sample) problem_->observed_locations(agent, chosen, observed_);
+    last_location_ = observed_.empty() ? agent.location : observed_.front();
+    last_steps_ = agent.steps + 1;
+    Plan result;
+    result.action = chosen;
+    result.statistics.iterations = std::max(worlds, 1L);
+    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started},
+                                {"q_best", q[best]},
+                                {"overridden", best == base ? 0.0 : 1.0}};
+    result.statistics.wall_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    return result;
+  }
+
+ private:
+  // A wait where the policy has nothing left to do (at the goal), else the first feasible action.
+  std::size_t fallback_index() const {
+    const auto it = std::find(actions_.begin(), actions_.end(), sweep_.wait);
+    return it == actions_.end() ? 0 : static_cast<std::size_t>(it - actions_.begin());
+  }
+
+  // The reward of drilling each support value at the agent's cell, from the problem's own step().
+  std::vector<double> rewards_of(const AgentState& agent) {
+    std::vector<double> rewards(support_.size());
+    FieldState probe;
+    probe.field.assign(static_cast<std::size_t>(problem_->graph().size()), support_[0]);
+    auto observation = problem_->make_observation();
+    Rng unused(0);  // a drill is exact
+    for (std::size_t j = 0; j < support_.size(); ++j) {
+      probe.agent = agent;
+      probe.field[agent.location] = support_[j];
+      rewards[j] = problem_->step(probe, sweep_.sample, unused, *observation);
+    }
+    return rewards;
+  }
+
+  // r(a) plus the base policy's return after it, all on a copy of `world` with its own noise stream.
+  double rollout(const FieldState& world, Action first, const CellBelief& root, std::uint64_t noise_seed,
+                 Observation& observation) {
+    FieldState s = world;
+    CellBelief cells = root;
+    Rng noise(noise_seed);
+    int readings = readings_here_;
+    double total = 0.0;
+    for (Action a = first; a != no_action; a = policy(s.agent, cells, readings)) {
+      total += problem_->step(s, a, noise, observation);
+      for (const Measurement& m : as_field_observation(observation).measurements) cells.observe(*problem_, m);
+      if (a == sweep_.sample) cells.set_rewards(rewards_of(s.agent));
+      readings = next_readings(a, readings);
+      if (problem_->is_terminal(s.agent)) break;
+    }
+    return total;
+  }
+
+  // The base policy (see the header); no_action when it has nothing left to do. `readings`: how often
+  // the agent has read its cell since it arrived (the start counts 0).
+  Action policy(const AgentState& agent, const CellBelief& cells, int readings) {
+    problem_->feasible_actions(agent, feasible_);
+    const auto can = [&](Action a) { return std::find(feasible_.begin(), feasible_.end(), a) != feasible_.end(); };
+    const int here = agent.location;
+    const double drill_cost = problem_->action_cost(agent, sweep_.sample);
+    if (can(sweep_.sample) && cells.expected(here) >= settings_.drill_threshold) return sweep_.sample;
+    if (can(sweep_.wait) && cells.pays(here) >= settings_.confirm_threshold &&
+        readings < 1 + settings_.confirm_readings &&
+        within_budget(agent.spent + problem_->action_cost(agent, sweep_.wait), drill_cost,
+                      problem_->distance_to_goal(here), problem_->budget(), problem_->budget_rule()))
+      return sweep_.wait;
+    // The best target: p / (distance + drill cost), its drill leaving the goal reachable; among the cells of
+    // p >= target_threshold, else (the budget has no better use) among all.
+    const std::vector<double>& to_here = problem_->graph().distances_to(here);
+    const auto best_target = [&](double least_p) {
+      int target = -1;
+      double best_score = 0.0;
+      for (int t = 0; t < static_cast<int>(to_here.size()); ++t) {
+        const double p = cells.pays(t);
+        if (t == here || p < least_p || !(p > 0.0)) continue;
+        if (!within_budget(agent.spent + to_here[t], drill_cost, problem_->distance_to_goal(t), problem_->budget(),
+                           problem_->budget_rule()))
+          continue;
+        const double score = p / (to_here[t] + drill_cost);
+        if (score > best_score) {
+          best_score = score;
+          target = t;
+        }
+      }
+      return target;
+    };
+    int target = best_target(settings_.target_threshold);
+    if (target < 0) target = best_target(0.0);
+    // Nothing left worth a walk: the budget has no other use, so any drill expected to gain is taken.
+    if (target < 0 && can(sweep_.sample) && cells.expected(here) > 0.0) return sweep_.sample;
+    if (target < 0 && here == problem_->goal()) return no_action;
+    return step_towards(agent, target < 0 ? problem_->goal() : target, cells);
+  }
+
+  // Readings of the agent's cell after `action`: a move reads the new cell once, a wait once more.
+  int next_readings(Action action, int readings) const {
+    if (action == sweep_.wait) return readings + 1;
+    if (action == sweep_.sample) return readings;
+    return 1;
+  }
+
+  // A feasible move on a shortest path to `target`, into the cell of highest p (no_action if none).
+  Action step_towards(const AgentState& agent, int target, const CellBelief& cells) {
+    const std::vector<double>& to_target = problem_->graph().distances_to(target);
+    Action best = no_action;
+    double best_value = -1.0;
+    for (Action a : feasible_) {
+      if (a == sweep_.wait || a == sweep_.sample) continue;
+      observed_.clear();
+      problem_->observed_locations(agent, a, observed_);
+      if (observed_.empty()) continue;
+      const int next = observed_.front();
+      if (std::abs(problem_->action_cost(agent, a) + to_target[next] - to_target[agent.location]) > 1e-9) continue;
+      if (cells.pays(next) > best_value) {
+        best_value = cells.pays(next);
+        best = a;
+      }
+    }
+    return best;
+  }
+
+  Settings settings_;
+  std::shared_ptr<const FieldProblem> problem_;
+  SweepActions sweep_;
+  Rng rng_;
+  std::vector<double> support_;
+  std::vector<Action> actions_, feasible_;
+  std::vector<int> observed_;
+  // The agent's readings of its cell, tracked from the planner's own actions (reset when the agent is
+  // not where they would have taken it).
+  int last_location_ = -1, last_steps_ = 0, readings_here_ = 0;
+};
+
+class LookaheadSolver final : public Solver {
+ public:
+  explicit LookaheadSolver(Settings settings) : settings_(settings) {}
+  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
+    auto field = std::dynamic_pointer_cast<const FieldProblem>(context.problem);
+    if (!field) throw UsageError("rollout_lookahead: it plans on a field problem (location graph + hidden field)");
+    const auto sweep = field->sweep_actions();
+    if (!sweep || sweep->sample == no_action || sweep->wait == no_action)
+      throw UsageError(fmt::format("rollout_lookahead: problem '{}' has no sample and wait actions", field->name()));
+    return std::make_unique<LookaheadPlanner>(settings_, std::move(field), *sweep, context.seed);
+  }
+
+ private:
+  Settings settings_;
+};
+
+PluginDescriptor describe() {
+  PluginDescriptor d;
+  d.kind = PluginKind::solver;
+  d.name = "rollout_lookahead";
+  d.summary =
+      "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled from a discrete "
+      "belief (never reads the true world)";
+  d.parameters = {
+      ParamSpec::integer("samples", 16,
+                         "worlds drawn from the belief per planning step, each rolled out after every action "
+                         "(the primary budget); 0 = act with the base policy alone")
+          .at_least(0)
+          .at_most(1000000),
+      ParamSpec::real("max_time_ms", 0.0,
+                      "if > 0: keep drawing batches of `samples` worlds while the step's CPU time is below this")
+          .at_least(0.0),
+      ParamSpec::real("drill_threshold", 0.5, "the policy drills where the expected reward of a drill is at least this")
+          .at_least(-1.0)
+          .at_most(1.0),
+      ParamSpec::real("confirm_threshold", 0.3,
+                      "the policy re-reads (waits) where the probability that a drill pays is at least this")
+          .at_least(0.0)
+          .at_most(1.0),
+      ParamSpec::integer("confirm_readings", 2, "extra readings of one cell the policy takes at most before leaving")
+          .at_least(0)
+          .at_most(100),
+      ParamSpec::real("target_threshold", 0.3,
+                      "the policy heads only for cells where the probability that a drill pays is at least this")
+          .at_least(0.0)
+          .at_most(1.0),
+      ParamSpec::real("override_margin", 3.0,
+                      "the lookahead overrides the policy's action only by one better by more than this many "
+                      "standard errors of the paired difference")
+          .at_least(0.0),
+  };
+  d.requirements.field_problem = true;
+  d.requirements.field_belief = true;
+  d.requirements.sweep = true;
+  d.create_solver = [](const ParamValues& values) {
+    Settings s;
+    s.samples = values.integer("samples");
+    s.max_time_ms = values.real("max_time_ms");
+    s.drill_threshold = values.real("drill_threshold");
+    s.confirm_threshold = values.real("confirm_threshold");
+    s.confirm_readings = values.integer("confirm_readings");
+    s.target_threshold = values.real("target_threshold");
+    s.override_margin = values.real("override_margin");
+    return std::make_shared<LookaheadSolver>(s);
+  };
+  return d;
+}
+
+}  // namespace
+
+AIPPMS_PLUGIN(describe)

@@ -1,0 +1,117 @@
+// The `rollout_lookahead` solver on small rover instances: it drills a cell whose value is certain and new
+// (worked by hand), every action it takes is feasible and every episode ends at the goal, it is
+// reproducible and never reads the true world, and it runs with a GP belief too.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/configuration.hpp"
+#include "aippms/error.hpp"
+#include "aippms/field.hpp"
+#include "support/plugins.hpp"
+
+namespace aippms {
+namespace {
+
+constexpr Action drill = 9;  // the rover's action ids: 0..7 moves, 8 wait, 9 drill
+
+struct Setup {
+  std::shared_ptr<const FieldProblem> problem;
+  std::shared_ptr<const BeliefModel> model;
+  std::shared_ptr<Solver> solver;
+};
+
+Setup setup(const std::string& belief, const std::vector<std::string>& settings) {
+  const RunConfiguration config = test::configure("rover", belief, "rollout_lookahead", settings);
+  Setup s;
+  s.problem = std::dynamic_pointer_cast<const FieldProblem>(make_problem(config.problem, 0));
+  s.model = make_belief_model(config.belief);
+  s.solver = make_solver(config.solver);
+  return s;
+}
+
+struct Episode {
+  std::vector<Action> actions;
+  double reward = 0.0;
+  AgentState end;
+};
+
+// One episode on the world of `world_seed`; checks that every planned action is feasible. `show_world`
+// hands the planner the true world (it must not change what it does).
+Episode play(const Setup& s, std::uint64_t world_seed, std::uint64_t planner_seed, bool show_world = false) {
+  Rng rng(world_seed);
+  auto world = s.problem->initial_state(rng);
+  auto planner = s.solver->planner({s.problem, s.model, nullptr, planner_seed});
+  std::shared_ptr<const Belief> belief = s.model->initial_belief(s.problem, rng);
+  auto observation = s.problem->make_observation();
+  Episode e;
+  std::vector<Action> feasible;
+  while (!s.problem->is_terminal(*world)) {
+    const Action a = planner->plan(*belief, show_world ? world.get() : nullptr).action;
+    s.problem->actions(*world, feasible);
+    EXPECT_NE(std::find(feasible.begin(), feasible.end(), a), feasible.end())
+        << "infeasible action " << a << " at step " << e.actions.size() << " (world seed " << world_seed << ")";
+    e.actions.push_back(a);
+    e.reward += s.problem->step(*world, a, rng, *observation);
+    belief = belief->update(a, *observation, rng);
+  }
+  e.end = as_field_state(*world).agent;
+  return e;
+}
+
+// At the start (1,1) the rover's prior is certain of 0.0 and nothing is drilled yet, so a drill there earns
+// exactly +1: both the base policy and the lookahead drill first; a second drill there would repeat
+// (-1), so the next action is not a drill.
+TEST(RolloutLookahead, DrillsACellWhoseValueIsCertainAndNew) {
+  for (const std::string samples : {"samples=0", "samples=16"}) {
+    const Setup s = setup("discrete", {"size=5", "budget=20", "prior=problem", samples});
+    const Episode e = play(s, 3, 9);
+    ASSERT_GE(e.actions.size(), 2U);
+    EXPECT_EQ(e.actions[0], drill) << samples;
+    EXPECT_NE(e.actions[1], drill) << samples;
+  }
+}
+
+TEST(RolloutLookahead, EveryEpisodeEndsAtTheGoalWithinTheBudget) {
+  for (const std::string budget : {"budget=7", "budget=12", "budget=20"})
+    for (std::uint64_t world = 1; world <= 4; ++world) {
+      const Setup s = setup("discrete", {"size=5", budget, "prior=problem", "samples=4"});
+      const Episode e = play(s, world, 9);
+      EXPECT_EQ(e.end.location, s.problem->goal()) << budget << ", world seed " << world;
+      EXPECT_LT(e.end.spent, s.problem->budget()) << budget << ", world seed " << world;
+    }
+}
+
+TEST(RolloutLookahead, SameSeedSameActionsAndTheWorldIsNeverRead) {
+  const Setup s = setup("discrete", {"size=5", "budget=20", "prior=problem", "samples=8"});
+  const Episode a = play(s, 2, 9);
+  const Episode b = play(s, 2, 9);
+  const Episode shown = play(s, 2, 9, true);
+  EXPECT_EQ(a.actions, b.actions);
+  EXPECT_EQ(a.actions, shown.actions);
+  EXPECT_GT(a.reward, 0.0);  // at least the start's 0.0, drilled first
+}
+
+// Without per-location probabilities (a GP) it weighs each cell's marginal at the sample types and runs.
+TEST(RolloutLookahead, RunsWithAGaussianProcessBelief) {
+  const Setup s = setup("gp", {"size=5", "budget=20", "samples=4"});
+  const Episode e = play(s, 2, 9);
+  EXPECT_EQ(e.end.location, s.problem->goal());
+}
+
+TEST(RolloutLookahead, IsRefusedWhereTheProblemHasNoSampleAndWaitActions) {
+  try {
+    test::configure("isrs", "discrete", "rollout_lookahead");
+    FAIL() << "rollout_lookahead on isrs must be refused";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot run on problem 'isrs'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace aippms
