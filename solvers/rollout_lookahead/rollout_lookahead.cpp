@@ -200,7 +200,8 @@ class LookaheadPlanner final : public Planner {
         q[i] /= w;
         const double mean = gain[i] / w;
         const double se = std::sqrt(std::max(gain_squares[i] / w - mean * mean, 0.0) / std::max(w - 1.0, 1.0));
-        if (mean > settings_.override_margin * se && mean > best_gain) {
+        // One world has no spread to judge by: it never overrides.
+        if (worlds >= 2 && mean > settings_.override_margin * se && mean > best_gain) {
           best_gain = mean;
           best = i;
         }

@@ -42,10 +42,12 @@ std::shared_ptr<const FieldBelief> read(const std::shared_ptr<const FieldBelief>
   return b->conditioned(b->agent(), ms);
 }
 
-TEST(DiscreteBelief, IsABeliefPluginWithoutParameters) {
+TEST(DiscreteBelief, IsABeliefPluginWhoseOnlyParameterIsThePrior) {
   const auto& d = test::plugins().require("discrete", PluginKind::belief).descriptor;
   EXPECT_EQ(d.kind, PluginKind::belief);
-  EXPECT_TRUE(d.parameters.empty());
+  ASSERT_EQ(d.parameters.size(), 1U);
+  EXPECT_EQ(d.parameters[0].name, "prior");
+  EXPECT_EQ(d.parameters[0].choices, (std::vector<std::string>{"uniform", "problem"}));
 }
 
 TEST(DiscreteBelief, StartsUniform) {

@@ -20,15 +20,15 @@ namespace {
 
 constexpr Action drill = 9;  // the rover's action ids: 0..7 moves, 8 wait, 9 drill
 
-struct Setup {
+struct Components {
   std::shared_ptr<const FieldProblem> problem;
   std::shared_ptr<const BeliefModel> model;
   std::shared_ptr<Solver> solver;
 };
 
-Setup setup(const std::string& belief, const std::vector<std::string>& settings) {
+Components components(const std::string& belief, const std::vector<std::string>& settings) {
   const RunConfiguration config = test::configure("rover", belief, "rollout_lookahead", settings);
-  Setup s;
+  Components s;
   s.problem = std::dynamic_pointer_cast<const FieldProblem>(make_problem(config.problem, 0));
   s.model = make_belief_model(config.belief);
   s.solver = make_solver(config.solver);
@@ -43,7 +43,7 @@ struct Episode {
 
 // One episode on the world of `world_seed`; checks that every planned action is feasible. `show_world`
 // hands the planner the true world (it must not change what it does).
-Episode play(const Setup& s, std::uint64_t world_seed, std::uint64_t planner_seed, bool show_world = false) {
+Episode play(const Components& s, std::uint64_t world_seed, std::uint64_t planner_seed, bool show_world = false) {
   Rng rng(world_seed);
   auto world = s.problem->initial_state(rng);
   auto planner = s.solver->planner({s.problem, s.model, nullptr, planner_seed});
@@ -69,7 +69,7 @@ Episode play(const Setup& s, std::uint64_t world_seed, std::uint64_t planner_see
 // (-1), so the next action is not a drill.
 TEST(RolloutLookahead, DrillsACellWhoseValueIsCertainAndNew) {
   for (const std::string samples : {"samples=0", "samples=16"}) {
-    const Setup s = setup("discrete", {"size=5", "budget=20", "prior=problem", samples});
+    const Components s = components("discrete", {"size=5", "budget=20", "prior=problem", samples});
     const Episode e = play(s, 3, 9);
     ASSERT_GE(e.actions.size(), 2U);
     EXPECT_EQ(e.actions[0], drill) << samples;
@@ -80,7 +80,7 @@ TEST(RolloutLookahead, DrillsACellWhoseValueIsCertainAndNew) {
 TEST(RolloutLookahead, EveryEpisodeEndsAtTheGoalWithinTheBudget) {
   for (const std::string budget : {"budget=7", "budget=12", "budget=20"})
     for (std::uint64_t world = 1; world <= 4; ++world) {
-      const Setup s = setup("discrete", {"size=5", budget, "prior=problem", "samples=4"});
+      const Components s = components("discrete", {"size=5", budget, "prior=problem", "samples=4"});
       const Episode e = play(s, world, 9);
       EXPECT_EQ(e.end.location, s.problem->goal()) << budget << ", world seed " << world;
       EXPECT_LT(e.end.spent, s.problem->budget()) << budget << ", world seed " << world;
@@ -88,7 +88,7 @@ TEST(RolloutLookahead, EveryEpisodeEndsAtTheGoalWithinTheBudget) {
 }
 
 TEST(RolloutLookahead, SameSeedSameActionsAndTheWorldIsNeverRead) {
-  const Setup s = setup("discrete", {"size=5", "budget=20", "prior=problem", "samples=8"});
+  const Components s = components("discrete", {"size=5", "budget=20", "prior=problem", "samples=8"});
   const Episode a = play(s, 2, 9);
   const Episode b = play(s, 2, 9);
   const Episode shown = play(s, 2, 9, true);
@@ -99,7 +99,7 @@ TEST(RolloutLookahead, SameSeedSameActionsAndTheWorldIsNeverRead) {
 
 // Without per-location probabilities (a GP) it weighs each cell's marginal at the sample types and runs.
 TEST(RolloutLookahead, RunsWithAGaussianProcessBelief) {
-  const Setup s = setup("gp", {"size=5", "budget=20", "samples=4"});
+  const Components s = components("gp", {"size=5", "budget=20", "samples=4"});
   const Episode e = play(s, 2, 9);
   EXPECT_EQ(e.end.location, s.problem->goal());
 }
