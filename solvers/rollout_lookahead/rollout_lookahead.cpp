@@ -1,25 +1,24 @@
-// `rollout_lookahead`: one-step lookahead over honest rollouts of a confirm-then-drill policy.
+// `rollout_lookahead`: one-step lookahead over honest rollouts of a read-then-drill policy (README.md).
 //
-// The base policy sees only the belief (one probability vector over the values per location, as the
-// `discrete` belief holds it) and its own simulated readings. At the agent's cell it drills (the problem's
-// sample action) when the expected reward of drilling is at least `drill_threshold`; else, when the
-// probability that a drill here pays is at least `confirm_threshold`, it waits to read the cell again,
-// up to `confirm_readings` extra readings; else it walks a shortest path towards the cell of the best
-// p / (distance + drill cost) (p: the probability that drilling there pays, at least `target_threshold`)
-// whose drill still leaves the goal reachable, taking on the way the next cell of highest p; with no
-// such cell it walks to the goal and stops. Every step reads a cell, and the policy conditions on it, so
-// a rollout finds what it passes.
+// The base policy sees only the belief (one probability vector over the values per location: the
+// `discrete` belief's, or a GP's marginals weighed at the values) and its own simulated readings. At the
+// agent's cell it drills (the problem's sample action) when the expected reward of a drill is at least
+// `drill_threshold`; else, when the probability that a drill pays is at least `confirm_threshold`, it waits
+// to read the cell again, up to `confirm_readings` extra readings; else it walks a shortest path towards
+// the cell of the best p / (distance + drill cost) (p: the probability that drilling there pays, at least
+// `target_threshold` if any cell has that much) whose drill leaves the goal reachable, stepping into the
+// cell of highest p on the way; with no such cell it drills if that is expected to gain, else walks to the
+// goal and stops.
 //
-// The planner scores every feasible action a by
-//   Q(a) = mean over `samples` worlds w drawn from the belief of [ r_w(a) + the base policy's return after a ],
-// the rollout stepping the problem itself on w (its rewards and its sensor noise), the same world and noise
-// seed for every action (common random numbers), and takes the best (ties: the earliest action). It
-// never reads the true world. `samples = 0` acts with the base policy alone.
+// The planner rolls out every feasible action a followed by the base policy in `samples` worlds drawn from
+// the belief, stepping the problem itself on each world (its rewards and its sensor noise), the same world
+// and noise seed for every action (common random numbers). It keeps the base policy's action unless
+// another's paired gain exceeds `override_margin` standard errors. It never reads the true world.
+// `samples = 0` acts with the base policy alone.
 //
-// What it needs: a field problem with sweep actions (the sample action and a wait: the rover), one value
-// support shared by every location, and a belief with per-location probabilities (`discrete`); the
-// belief is best calibrated (`discrete` with `prior = problem`). A drill's reward is learnt by stepping
-// the problem on a probe state, so the policy knows which values pay without reading the problem's books.
+// What it needs: a field problem with sweep actions (the sample action and a wait: the rover) and one
+// value support shared by every location. A drill's reward is learnt by stepping the problem on a probe
+// state, so the policy knows which values pay without reading the problem's books.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
