@@ -364,8 +364,8 @@ PluginDescriptor describe() {
   d.kind = PluginKind::solver;
   d.name = "rollout_lookahead";
   d.summary =
-      "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled from a discrete "
-      "belief (never reads the true world)";
+      "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled from the belief "
+      "(best: discrete with prior = problem; never reads the true world)";
   d.parameters = {
       ParamSpec::integer("samples", 16,
                          "worlds drawn from the belief per planning step, each rolled out after every action "
@@ -386,7 +386,8 @@ PluginDescriptor describe() {
           .at_least(0)
           .at_most(100),
       ParamSpec::real("target_threshold", 0.3,
-                      "the policy heads only for cells where the probability that a drill pays is at least this")
+                      "the policy heads first for cells where the probability that a drill pays is at least this "
+                      "(for any other only when none has that much)")
           .at_least(0.0)
           .at_most(1.0),
       ParamSpec::real("override_margin", 3.0,
