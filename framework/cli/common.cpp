@@ -57,7 +57,13 @@ void add_configuration_options(po::options_description& options) {
                                        "suggestion, else 100000)")
       ("planner-model", po::value<std::string>(),
        "belief (default: the planner samples observations from its belief) or oracle (from the true world; "
-       "same as --set run.planner_model=...)");
+       "same as --set run.planner_model=...)")
+      ("evaluation-grid", po::value<std::string>(),
+       "where TrSigma and RMSE are measured: auto (default: fine up to maps of about 32 x 32, cells above), fine "
+       "(a 0.1 grid), cells (the locations) or none (same as --set run.evaluation_grid=...)")
+      ("evaluation-every", po::value<std::string>(),
+       "TrSigma and RMSE after every k-th step and the last, the others null (default 1; 0: the last only; "
+       "same as --set run.evaluation_every=k)");
 }
 
 std::string default_solver(const Registry& registry, const std::string& problem) {
@@ -76,6 +82,12 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   }
   if (values.count("planner-model"))
     settings.push_back(parse_setting("run.planner_model=" + values["planner-model"].as<std::string>(), "--planner-model"));
+  if (values.count("evaluation-grid"))
+    settings.push_back(
+        parse_setting("run.evaluation_grid=" + values["evaluation-grid"].as<std::string>(), "--evaluation-grid"));
+  if (values.count("evaluation-every"))
+    settings.push_back(
+        parse_setting("run.evaluation_every=" + values["evaluation-every"].as<std::string>(), "--evaluation-every"));
   const std::string problem = values["problem"].as<std::string>();
   const std::string belief = values.count("belief") ? values["belief"].as<std::string>() : std::string();
   const std::string solver =

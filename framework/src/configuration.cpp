@@ -39,6 +39,15 @@ const std::vector<ParamSpec>& run_parameters() {
                          "episode cap: a trial stops after this many steps and is recorded as truncated "
                          "(a problem with a horizon suggests its own)")
           .at_least(1),
+      ParamSpec::choice("evaluation_grid", "auto", {"auto", "fine", "cells", "none"},
+                        "where field problems' TrSigma and RMSE are measured: fine = a 0.1 grid over the map (the "
+                        "paper's figures); cells = the locations themselves (grid problems; 1/100 of the fine "
+                        "grid's memory); none = not at all; auto = fine up to 100,000 fine-grid points (maps up to "
+                        "about 32 x 32), cells above"),
+      ParamSpec::integer("evaluation_every", 1,
+                         "TrSigma and RMSE after every k-th step and after the last (the others are null in "
+                         "trials.jsonl); 0 = after the last step only")
+          .at_least(0),
   };
   return specs;
 }
@@ -243,6 +252,8 @@ RunConfiguration resolve_configuration(const Registry& registry, const std::stri
   config.run.planner_model_origin = run.origin("planner_model");
   config.run.max_steps = static_cast<int>(run.values.integer("max_steps"));
   config.run.max_steps_origin = run.origin("max_steps");
+  config.run.evaluation_grid = run.values.text("evaluation_grid");
+  config.run.evaluation_every = static_cast<int>(run.values.integer("evaluation_every"));
 
   check_requirements(config.solver, "solver", config.problem, config.belief);
   if (config.solver.plugin->descriptor.requirements.world && !config.run.oracle)

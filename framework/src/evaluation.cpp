@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
+
 #include "aippms/error.hpp"
 #include "aippms/gaussian_process.hpp"
 #include "aippms/local_gaussian_process.hpp"
@@ -42,12 +44,65 @@ FineGrid fine_grid(const LocationGraph& graph, double spacing) {
 
 }  // namespace
 
-std::int64_t EvaluationGp::point_count_for(const FieldProblem& problem, double spacing) {
-  const FineGrid grid = fine_grid(problem.graph(), spacing);
-  return grid.columns * grid.rows;
+const char* to_string(EvaluationGrid grid) { return grid == EvaluationGrid::fine ? "fine" : "cells"; }
+
+namespace {
+
+// The cells grid is the locations of a grid problem: spacing 1 over their bounding box is every cell,
+// in vertex order (row-major from (1, 1)).
+double spacing_of(const FieldProblem& problem, EvaluationGrid grid) {
+  if (grid == EvaluationGrid::fine) return EvaluationGp::fine_spacing;
+  if (!problem.graph().is_grid())
+    throw UsageError(fmt::format("evaluation_grid = cells needs a grid problem; the locations of problem '{}' are not "
+                                 "a regular grid (use evaluation_grid = fine or none)",
+                                 problem.name()));
+  return 1.0;
 }
 
-EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : problem_(&problem) {
+}  // namespace
+
+std::int64_t EvaluationGp::point_count_for(const FieldProblem& problem, EvaluationGrid grid) {
+  const FineGrid g = fine_grid(problem.graph(), spacing_of(problem, grid));
+  return g.columns * g.rows;
+}
+
+bool EvaluationGp::is_local_for(const FieldProblem& problem, EvaluationGrid grid) {
+  const std::int64_t points = point_count_for(problem, grid);
+  if (grid == EvaluationGrid::cells) return points > cells_local_above_points;
+  // The fine grid's points are a regular grid whenever the locations' bounding box has some extent.
+  return points > local_above_points;
+}
+
+double EvaluationGp::estimated_row_bytes(const FieldProblem& problem, EvaluationGrid grid) {
+  const double points = static_cast<double>(point_count_for(problem, grid));
+  if (!is_local_for(problem, grid)) return 8.0 * points;
+  const FineGrid g = fine_grid(problem.graph(), spacing_of(problem, grid));
+  const double reach =
+      std::floor(LocalGaussianProcessPosterior::default_cutoff * problem.suggested_gp_prior().length_scale /
+                 spacing_of(problem, grid));
+  const double side_x = std::min<double>(static_cast<double>(g.columns), 2.0 * reach + 1.0);
+  const double side_y = std::min<double>(static_cast<double>(g.rows), 2.0 * reach + 1.0);
+  return 8.0 * side_x * side_y;
+}
+
+std::optional<EvaluationGrid> evaluation_grid_for(const FieldProblem& problem, const std::string& setting) {
+  if (setting == "none") return std::nullopt;
+  if (setting == "fine") return EvaluationGrid::fine;
+  if (setting == "cells") {
+    spacing_of(problem, EvaluationGrid::cells);  // refuses a problem that is not a grid
+    return EvaluationGrid::cells;
+  }
+  if (setting != "auto") throw UsageError(fmt::format("evaluation_grid '{}': expected auto, fine, cells or none", setting));
+  // Above this the fine grid would be local and hold a window of about 26,000 values per reading.
+  if (EvaluationGp::point_count_for(problem, EvaluationGrid::fine) <= EvaluationGp::local_above_points ||
+      !problem.graph().is_grid())
+    return EvaluationGrid::fine;
+  return EvaluationGrid::cells;
+}
+
+EvaluationGp::EvaluationGp(const FieldProblem& problem, EvaluationGrid grid_kind)
+    : problem_(&problem), grid_(grid_kind) {
+  const double spacing = spacing_of(problem, grid_kind);
   const LocationGraph& graph = problem.graph();
   const int n = graph.size();
   const FineGrid grid = fine_grid(graph, spacing);
@@ -94,7 +149,7 @@ EvaluationGp::EvaluationGp(const FieldProblem& problem, double spacing) : proble
   // Conditioned in place, it never anchors: the reference row order costs nothing and keeps the
   // published TrSigma and RMSE figures bit for bit.
   prior->set_row_cache_limit(0);
-  if (prior->size() > local_above_points && prior->is_grid())
+  if (is_local_for(problem, grid_kind) && prior->is_grid())
     local_ = std::make_unique<LocalGaussianProcessPosterior>(std::move(prior));
   else
     posterior_ = std::make_unique<GaussianProcessPosterior>(std::move(prior));

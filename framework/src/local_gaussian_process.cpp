@@ -332,24 +332,39 @@ void LocalGaussianProcessPosterior::append(std::span<const LinearTerm> terms, do
   row->value = value;
   row->noise_variance = noise_variance;
 
-  // The window's moments, updated; TrSigma changes by the window's change of variance.
-  auto patch = std::make_shared<LocalPatch>();
-  patch->window = w;
-  patch->means.resize(area);
-  patch->variances.resize(area);
-  gather(w, patch->means.data(), patch->variances.data());
+  // The window's moments, updated; TrSigma changes by the window's change of variance. A base no one
+  // else holds, with no patches over it (a posterior conditioned in place, as the evaluation GP's, once
+  // it has folded), is updated where it is: the same values as a patch, without a patch per measurement.
   double change = 0.0;
-  for (std::size_t i = 0; i < area; ++i) {
-    patch->means[i] += row->alpha * s[i];
-    const double before = patch->variances[i];
-    patch->variances[i] = std::max(before - s[i] * s[i], 0.0);
-    change += patch->variances[i] - before;
-  }
-  trace_ = std::max(trace_ + change, 0.0);
-  patch->parent = std::move(patch_);
-  patch_ = std::move(patch);
+  auto update = [&](double& mean, double& variance, std::size_t i) {
+    mean += row->alpha * s[i];
+    const double before = variance;
+    variance = std::max(before - s[i] * s[i], 0.0);
+    change += variance - before;
+  };
   fold_ = std::make_shared<LocalFold>();  // a new state
-  if (++patch_depth_ > max_patch_depth) {
+  if (!patch_ && base_.use_count() == 1) {
+    auto& base = const_cast<LocalMoments&>(*base_);  // owned by this posterior alone
+    std::size_t i = 0;
+    for (int y = w.r0; y < w.r1; ++y)
+      for (int x = w.c0; x < w.c1; ++x, ++i) {
+        const auto at = static_cast<std::size_t>(y) * columns + x;
+        update(base.means[at], base.variances[at], i);
+      }
+    trace_ = std::max(trace_ + change, 0.0);
+  } else {
+    auto patch = std::make_shared<LocalPatch>();
+    patch->window = w;
+    patch->means.resize(area);
+    patch->variances.resize(area);
+    gather(w, patch->means.data(), patch->variances.data());
+    for (std::size_t i = 0; i < area; ++i) update(patch->means[i], patch->variances[i], i);
+    trace_ = std::max(trace_ + change, 0.0);
+    patch->parent = std::move(patch_);
+    patch_ = std::move(patch);
+    ++patch_depth_;
+  }
+  if (patch_depth_ > max_patch_depth) {
     auto folded = std::make_shared<LocalMoments>();
     materialize(&folded->means, &folded->variances);
     base_ = std::move(folded);

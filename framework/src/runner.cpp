@@ -164,20 +164,33 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
   }
   if (result.field) {
     // Field problems only: where the agent went, what it spent, and the evaluation GP along the way.
+    // A step the evaluation skipped (evaluation_every) is null, as a non-finite value is.
+    auto measured = [](const std::optional<double>& v) { return v ? number(*v) : nlohmann::json(nullptr); };
     nlohmann::json locations = nlohmann::json::array(), spent = nlohmann::json::array(),
-                   trace = nlohmann::json::array({number(result.initial_trace_sigma)}),
-                   rmse = nlohmann::json::array({number(result.initial_rmse)});
+                   trace = nlohmann::json::array({measured(result.initial_trace_sigma)}),
+                   rmse = nlohmann::json::array({measured(result.initial_rmse)});
     for (const auto& s : result.steps) {
       locations.push_back(s.location);
       spent.push_back(number(s.spent));
-      trace.push_back(number(s.trace_sigma));
-      rmse.push_back(number(s.rmse));
+      trace.push_back(measured(s.trace_sigma));
+      rmse.push_back(measured(s.rmse));
     }
     line["locations"] = locations;
     line["spent"] = spent;
-    // trace_sigma and rmse have one more entry than the steps: the value before the first step.
-    line["trace_sigma"] = trace;
-    line["rmse"] = rmse;
+    // Which evaluation made them, unless it is the paper's (the fine grid after every step), which every
+    // earlier record assumed: without an evaluation (grid none) there are no trace_sigma and rmse.
+    if (result.evaluation_grid != "fine" || result.evaluation_every != 1) {
+      nlohmann::json evaluation;
+      evaluation["grid"] = result.evaluation_grid;
+      evaluation["points"] = result.evaluation_points;
+      evaluation["every"] = result.evaluation_every;
+      line["evaluation"] = evaluation;
+    }
+    if (result.evaluation_grid != "none") {
+      // trace_sigma and rmse have one more entry than the steps: the value before the first step.
+      line["trace_sigma"] = trace;
+      line["rmse"] = rmse;
+    }
   }
   line["version"] = AIPPMS_VERSION_STRING;
   line["abi"] = AIPPMS_ABI_TAG;

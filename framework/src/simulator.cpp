@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <fstream>
 #include <optional>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -12,6 +14,7 @@
 #include "aippms/error.hpp"
 #include "aippms/random.hpp"
 #include "aippms/evaluation.hpp"
+#include "aippms/gaussian_process.hpp"
 #include "aippms/stop.hpp"
 
 namespace aippms {
@@ -25,10 +28,10 @@ double TrialResult::planning_ms_mean() const {
 
 namespace {
 
-// The fine grid of the evaluation GP: the locations' bounding box at EvaluationGp's default spacing, with
-// the same rounding as its constructor (checked against point_count()).
+// The evaluation GP's grid: the locations' bounding box at its spacing, with the same rounding as its
+// constructor (checked against point_count()).
 void describe_grid(const FieldProblem& problem, const EvaluationGp& evaluation, FinalField& out) {
-  constexpr double spacing = 0.1;
+  const double spacing = evaluation.spacing();
   const LocationGraph& graph = problem.graph();
   double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
   out.coordinates.resize(static_cast<std::size_t>(graph.size()));
@@ -74,10 +77,16 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
   result.field = field_problem != nullptr;
   std::optional<EvaluationGp> evaluation;
   if (field_problem) {
-    evaluation.emplace(*field_problem);
-    result.initial_trace_sigma = evaluation->trace_sigma();
-    result.initial_rmse = evaluation->rmse(as_field_state(*world));
-    if (options.record_final_field) {
+    const std::optional<EvaluationGrid> grid = evaluation_grid_for(*field_problem, config.run.evaluation_grid);
+    result.evaluation_every = config.run.evaluation_every;
+    result.evaluation_grid = grid ? to_string(*grid) : "none";
+    if (grid) {
+      evaluation.emplace(*field_problem, *grid);
+      result.evaluation_points = evaluation->point_count();
+      result.initial_trace_sigma = evaluation->trace_sigma();
+      result.initial_rmse = evaluation->rmse(as_field_state(*world));
+    }
+    if (options.record_final_field && evaluation) {
       result.final_field.emplace();
       describe_grid(*field_problem, *evaluation, *result.final_field);
       result.final_field->landmarks = call_plugin(problem_name, "landmarks",
@@ -86,8 +95,14 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     }
   }
 
-  // The final field is recorded however the episode ends (a mission failure ends it early).
-  auto record_final_field = [&] {
+  // However the episode ends (a mission failure ends it early): the evaluation after the last step, if
+  // evaluation_every skipped it, and the final field.
+  auto finish_evaluation = [&] {
+    if (!evaluation) return;
+    if (!result.steps.empty() && !result.steps.back().trace_sigma) {
+      result.steps.back().trace_sigma = evaluation->trace_sigma();
+      result.steps.back().rmse = evaluation->rmse(as_field_state(*world));
+    }
     if (!result.final_field) return;
     result.final_field->means = evaluation->means();
     result.final_field->variances = evaluation->variances();
@@ -110,7 +125,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (plan.status == PlanStatus::mission_failure) {
       result.failure = "mission failure: the policy cannot reach the goal within the budget";
-      record_final_field();
+      finish_evaluation();
       return;
     }
     problem->actions(*world, feasible);
@@ -134,7 +149,6 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     weight *= result.discount;
     if (field_problem) {
       const auto& state = as_field_state(*world);
-      evaluation->add(as_field_observation(*observation).measurements);
       if (result.final_field) {
         if (auto mark = field_problem->action_mark(plan.action)) {
           const std::pair<int, std::string> entry{state.agent.location, *mark};
@@ -144,12 +158,19 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       }
       step.location = state.agent.location;
       step.spent = state.agent.spent;
-      step.trace_sigma = evaluation->trace_sigma();
-      step.rmse = evaluation->rmse(state);
+      if (evaluation) {
+        // Conditioned on every step's readings; measured only every k-th step (and after the last).
+        evaluation->add(as_field_observation(*observation).measurements);
+        const int every = config.run.evaluation_every;
+        if (every > 0 && (result.steps.size() + 1) % static_cast<std::size_t>(every) == 0) {
+          step.trace_sigma = evaluation->trace_sigma();
+          step.rmse = evaluation->rmse(state);
+        }
+      }
     }
     result.steps.push_back(std::move(step));
   }
-  record_final_field();
+  finish_evaluation();
   if (field_problem) {
     const auto& agent = as_field_state(*world).agent;
     const bool within = agent.spent <= field_problem->budget() + 1e-9;
@@ -183,9 +204,34 @@ TrialResult run_trial(const RunConfiguration& config, std::uint64_t root_seed, i
   return result;
 }
 
+namespace {
+
+// MemAvailable (what can be had without swapping, other processes' use already taken off), in bytes; 0 if
+// /proc/meminfo does not say.
+double memory_available_now() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kilobytes = 0.0;
+  std::string unit;
+  while (meminfo >> key >> kilobytes >> unit)
+    if (key == "MemAvailable:") return kilobytes * 1024.0;
+  return 0.0;
+}
+
+bool limited_by_address_space(double bytes) {
+  rlimit limit{};
+  return ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+         static_cast<double>(limit.rlim_cur) == bytes;
+}
+
+}  // namespace
+
 double available_memory() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-  double bytes = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+  double bytes = memory_available_now();
+  if (bytes == 0.0) {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    bytes = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+  }
   rlimit limit{};
   if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
       (bytes == 0.0 || static_cast<double>(limit.rlim_cur) < bytes))
@@ -193,13 +239,79 @@ double available_memory() {
   return bytes;
 }
 
-double estimated_trial_bytes(const Problem& problem) {
+namespace {
+
+// The gp belief's storage over a trial: what GaussianProcessPosterior (exact) or
+// LocalGaussianProcessPosterior (local) hold for n locations after `readings` real measurements, while a
+// planner holds a tree of `tree_beliefs` beliefs conditioned from the root.
+double gp_belief_bytes(const Component& belief, const FieldProblem& field, double readings, double tree_beliefs) {
+  const LocationGraph& graph = field.graph();
+  const double n = graph.size();
+  const std::string conditioning = belief.values.text("conditioning");
+  // The gp plugin's rule for auto: local on grids of more than 10000 cells.
+  const bool local = conditioning == "local" || (conditioning == "auto" && graph.is_grid() && n > 10000);
+  // Per n-vector of the means, the variances and an exact row: 8 n bytes.
+  const double vector = 8.0 * n;
+  // The lattice table (k by index offset) of a grid, or the stored K of up to 2048 other points.
+  double bytes = graph.is_grid() ? 8.0 * 2.0 * graph.grid_size() * graph.grid_size()
+                                 : (n <= GaussianProcessPrior::max_stored_points ? 8.0 * n * n : 0.0);
+  if (graph.is_grid() && n <= GaussianProcessPrior::max_stored_points) bytes += 8.0 * n * n;  // K, built on first use
+  if (!local) {
+    // A row of n values per reading, two vectors per belief, the tree's beliefs each with its own row;
+    // above 2048 points the anchors' caches (at most their limit) and the shelves of freed vectors.
+    bytes += readings * vector + 2.0 * vector + tree_beliefs * 3.0 * vector;
+    if (n > GaussianProcessPrior::reference_order_max_points)
+      bytes += static_cast<double>(GaussianProcessPrior::default_row_cache_limit) + 64.0 * 1024 * 1024;
+    return bytes;
+  }
+  // Local: a window of the cutoff around each reading (rows, and a patch of means and variances for a
+  // shared state), a base of means and variances (the prior's, the root's and a fold's), and per tree
+  // belief one window's patch.
+  const double length_scale = belief.values.has("length_scale") && belief.values.text("length_scale") != "problem"
+                                  ? std::stod(belief.values.text("length_scale"))
+                                  : field.suggested_gp_prior().length_scale;
+  const double reach = std::floor(belief.values.real("cutoff") * length_scale);
+  const double side = std::min<double>(graph.is_grid() ? graph.grid_size() : 1.0, 2.0 * reach + 1.0);
+  const double window = 8.0 * side * side;
+  return bytes + readings * 3.0 * window + 3.0 * 2.0 * vector + tree_beliefs * 3.0 * window;
+}
+
+}  // namespace
+
+TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const Problem& problem) {
+  TrialMemoryEstimate estimate;
   const auto* field = dynamic_cast<const FieldProblem*>(&problem);
-  if (!field) return 0.0;
+  if (!field) return estimate;
   const LocationGraph& graph = field->graph();
   double directed_edges = 0.0;
-  for (int v = 0; v < graph.size(); ++v) directed_edges += static_cast<double>(graph.neighbours(v).size());
-  return EvaluationGp::estimated_bytes(*field) + 64.0 * (graph.size() + directed_edges);
+  double cheapest_edge = std::numeric_limits<double>::infinity();
+  for (int v = 0; v < graph.size(); ++v) {
+    directed_edges += static_cast<double>(graph.neighbours(v).size());
+    for (const auto& e : graph.neighbours(v))
+      if (e.cost > 0.0) cheapest_edge = std::min(cheapest_edge, e.cost);
+  }
+  // Adjacency lists twice, at about 64 bytes per vertex and per directed edge.
+  estimate.graph = 64.0 * (graph.size() + directed_edges);
+  // Readings: one per step, the steps as many as the budget allows moves along the cheapest edge (or
+  // the run's cap). A problem that reads several locations a step (ISRS senses every rock) holds more.
+  const double steps = std::min<double>(config.run.max_steps, std::isfinite(cheapest_edge)
+                                                                   ? std::ceil(field->budget() / cheapest_edge) + 1.0
+                                                                   : config.run.max_steps);
+  if (const auto grid = evaluation_grid_for(*field, config.run.evaluation_grid))
+    estimate.evaluation =
+        EvaluationGp::estimated_bytes(*field, *grid) + steps * EvaluationGp::estimated_row_bytes(*field, *grid);
+  if (config.belief.values.has("conditioning") && config.belief.values.has("cutoff")) {
+    // A solver's simulations per step times their depth bound the beliefs its tree holds at once.
+    auto integer_of = [&](std::initializer_list<const char*> keys) {
+      for (const char* key : keys)
+        if (config.solver.values.has(key) && std::holds_alternative<std::int64_t>(config.solver.values.get(key)))
+          return static_cast<double>(config.solver.values.integer(key));
+      return 1.0;
+    };
+    const double tree = integer_of({"iterations", "tree_queries"}) * integer_of({"depth", "max_depth"});
+    estimate.belief = gp_belief_bytes(config.belief, *field, steps, tree);
+  }
+  return estimate;
 }
 
 namespace {
@@ -214,23 +326,36 @@ void check_before_trials(const RunConfiguration& config, int parallel_trials) {
 
   // A trial that allocates past what the machine has fails mid-run (or, with overcommit, is killed or
   // swaps for hours); the sizes known now say so before the first trial.
-  const double per_trial = estimated_trial_bytes(*problem);
+  const TrialMemoryEstimate per_trial = estimated_trial_bytes(config, *problem);
   const double available = available_memory();
-  rlimit limit{};
-  const bool by_limit = ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
-                        static_cast<double>(limit.rlim_cur) == available;
-  const double needed = per_trial * std::max(1, parallel_trials);
+  const double needed = per_trial.total() * std::max(1, parallel_trials);
   if (available > 0.0 && needed > available) {
     const auto* field = dynamic_cast<const FieldProblem*>(problem.get());
-    std::string lower = config.problem.values.has("size") ? "a smaller size (--set size=)" : "a smaller problem";
-    if (parallel_trials > 1) lower += " or fewer --jobs";
+    // What lowers the estimate, its largest term first.
+    std::vector<std::string> lower;
+    if (config.problem.values.has("size")) lower.push_back("a smaller size (--set size=)");
+    if (parallel_trials > 1) lower.push_back("fewer --jobs");
+    std::string evaluation = config.run.evaluation_grid == "none" ? ""
+                             : config.run.evaluation_grid == "cells" || !field->graph().is_grid()
+                                 ? "--evaluation-grid none"
+                                 : "--evaluation-grid cells or none";
+    std::string belief = config.belief.values.has("conditioning") && config.belief.values.text("conditioning") != "local" &&
+                                 field->graph().is_grid()
+                             ? "--set belief.conditioning=local"
+                             : "";
+    if (per_trial.belief >= per_trial.evaluation) std::swap(evaluation, belief);
+    for (const auto& option : {evaluation, belief})
+      if (!option.empty()) lower.push_back(option);
+    if (lower.empty()) lower.push_back("a smaller problem");
     throw UsageError(fmt::format(
-        "{}: {} needs about {} ({} locations, an evaluation grid of {} points), more than the {} {}; use {}",
+        "{}: {} needs about {} ({} locations: evaluation GP {}, belief {}), more than the {} {}; use {}",
         config.label(),
-        parallel_trials > 1 ? fmt::format("{} trials at once ({} each)", parallel_trials, gigabytes(per_trial))
+        parallel_trials > 1 ? fmt::format("{} trials at once ({} each)", parallel_trials, gigabytes(per_trial.total()))
                             : std::string("a trial"),
-        gigabytes(needed), field->graph().size(), EvaluationGp::point_count_for(*field), gigabytes(available),
-        by_limit ? "the address-space limit (ulimit -v) allows" : "of physical memory", lower));
+        gigabytes(needed), field->graph().size(), gigabytes(per_trial.evaluation), gigabytes(per_trial.belief),
+        gigabytes(available),
+        limited_by_address_space(available) ? "the address-space limit (ulimit -v) allows" : "of memory available now",
+        fmt::join(lower, ", or ")));
   }
 
   // The trial's belief stream of instance 0 is as good as any: the belief is dropped.

@@ -305,7 +305,7 @@ TEST(CliPlotRecord, TheFinalFieldIsTheEvaluationGpAfterTheLastStep) {
   ASSERT_EQ(f.means.size(), 41u * 41u);
   ASSERT_EQ(f.variances.size(), 41u * 41u);
   ASSERT_FALSE(recorded.steps.empty());
-  EXPECT_NEAR(std::accumulate(f.variances.begin(), f.variances.end(), 0.0), recorded.steps.back().trace_sigma, 1e-6);
+  EXPECT_NEAR(std::accumulate(f.variances.begin(), f.variances.end(), 0.0), recorded.steps.back().trace_sigma.value(), 1e-6);
   ASSERT_EQ(f.coordinates.size(), 25u);
   EXPECT_EQ(f.coordinates[f.start], (Point2{1.0, 1.0}));
   EXPECT_TRUE(f.landmarks.empty());  // the rover marks its drill sites from the path

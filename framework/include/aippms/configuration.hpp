@@ -34,9 +34,14 @@ struct AIPPMS_API Component {
 struct RunSettings {
   bool oracle = false;      // planner_model = oracle: the planner is handed the true world
   int max_steps = 100000;   // episode cap: a trial stops there and is recorded as truncated
+  // The evaluation GP of field problems (evaluation.hpp): on which points (auto, fine, cells, none) and
+  // after which steps TrSigma and RMSE are recorded (every k-th and the last; 0: the last only).
+  std::string evaluation_grid = "auto";
+  int evaluation_every = 1;
   std::string planner_model_origin = "default", max_steps_origin = "default";
 };
-// The run's parameter schema (planner_model, max_steps), for --set, `aippms describe run` and errors.
+// The run's parameter schema (planner_model, max_steps, evaluation_grid, evaluation_every), for --set,
+// `aippms describe run` and errors.
 AIPPMS_API const std::vector<ParamSpec>& run_parameters();
 
 struct AIPPMS_API RunConfiguration {

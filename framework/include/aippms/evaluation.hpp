@@ -1,13 +1,22 @@
 #pragma once
-// The evaluation GP: the same for every solver whatever belief it planned with. The
-// problem's kernel, conditioned on every measurement the agent received, evaluated on a fine grid with
-// spacing 0.1 over the locations' bounding box; the truth at a grid point is the value of the location
-// it lies in (the nearest location). A fine grid of more than local_above_points points (maps larger than
-// about 32 x 32) is conditioned locally (LocalGaussianProcessPosterior at its default cutoff: mean and
-// variance within 1e-6 of the exact ones), so that its memory is that of the measurements' windows, not
-// N_eval values per measurement; smaller grids, the paper's 10 x 10 among them, stay exact.
+// The evaluation GP: the same for every solver whatever belief it planned with. The problem's kernel,
+// conditioned on every measurement the agent received, evaluated on a grid over the locations' bounding
+// box; the truth at a grid point is the value of the location it lies in (the nearest location).
+//
+// Two grids (the run's evaluation_grid, RunSettings):
+//   - fine: spacing 0.1, about 100 points per cell (the paper's TrSigma and RMSE). A fine grid of more
+//     than local_above_points points (maps larger than about 32 x 32) is conditioned locally
+//     (LocalGaussianProcessPosterior at its default cutoff: mean and variance within 1e-6 of the exact
+//     ones); smaller grids, the paper's 10 x 10 among them, stay exact.
+//   - cells: the locations of a grid problem themselves (spacing 1), 1/100 of the fine grid's points and
+//     of its rows' memory; local above cells_local_above_points (the planner's own bound for an exact
+//     prior table).
+// `auto` picks fine up to local_above_points fine-grid points and cells above (evaluation_grid_for).
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "aippms/field.hpp"
@@ -17,26 +26,38 @@ namespace aippms {
 class GaussianProcessPosterior;
 class LocalGaussianProcessPosterior;
 
+enum class EvaluationGrid { fine, cells };
+AIPPMS_API const char* to_string(EvaluationGrid grid);
+
 class AIPPMS_API EvaluationGp {
  public:
+  static constexpr double fine_spacing = 0.1;
   static constexpr int local_above_points = 100000;
-  explicit EvaluationGp(const FieldProblem& problem, double spacing = 0.1);
-  // The fine grid's points for this problem, without building it (the locations' bounding box).
-  static std::int64_t point_count_for(const FieldProblem& problem, double spacing = 0.1);
-  // What the evaluation GP of this problem holds, roughly: per fine-grid point its coordinates, its
-  // location, the mean and variance, and a second base of them while a local posterior folds; an exact
-  // one (at most local_above_points points) also one row per measurement, not counted here.
+  static constexpr int cells_local_above_points = 2048;
+  // `cells` needs a grid problem (UsageError otherwise).
+  explicit EvaluationGp(const FieldProblem& problem, EvaluationGrid grid = EvaluationGrid::fine);
+  // The grid's points for this problem, without building it.
+  static std::int64_t point_count_for(const FieldProblem& problem, EvaluationGrid grid = EvaluationGrid::fine);
+  // Whether that grid is conditioned locally.
+  static bool is_local_for(const FieldProblem& problem, EvaluationGrid grid);
+  // What the evaluation GP of this problem holds before its first measurement: per point its coordinates,
+  // its location, the prior's and the current mean and variance (bytes_per_point); and per measurement
+  // (estimated_row_bytes) one row of A, N values when exact, a window of the cutoff around the reading when
+  // local (with its patch of means and variances while it is shared).
   static constexpr int bytes_per_point = 56;
-  static double estimated_bytes(const FieldProblem& problem) {
-    return static_cast<double>(point_count_for(problem)) * bytes_per_point;
+  static double estimated_bytes(const FieldProblem& problem, EvaluationGrid grid = EvaluationGrid::fine) {
+    return static_cast<double>(point_count_for(problem, grid)) * bytes_per_point;
   }
+  static double estimated_row_bytes(const FieldProblem& problem, EvaluationGrid grid);
   ~EvaluationGp();
   EvaluationGp(EvaluationGp&&) noexcept;
   void add(std::span<const Measurement> measurements);
   double trace_sigma() const;
   double rmse(const FieldState& world) const;
   int point_count() const;
-  // The posterior mean and variance at every fine-grid point, row-major from the bottom-left (for plots).
+  EvaluationGrid grid() const { return grid_; }
+  double spacing() const { return grid_ == EvaluationGrid::fine ? fine_spacing : 1.0; }
+  // The posterior mean and variance at every grid point, row-major from the bottom-left (for plots).
   std::vector<double> means() const;
   std::vector<double> variances() const;
   bool is_local() const { return local_ != nullptr; }
@@ -46,10 +67,15 @@ class AIPPMS_API EvaluationGp {
   double rmse_of(const Means& means, const FieldState& world) const;
 
   const FieldProblem* problem_;
+  EvaluationGrid grid_;
   std::unique_ptr<GaussianProcessPosterior> posterior_;         // exact, or
   std::unique_ptr<LocalGaussianProcessPosterior> local_;        // local
-  std::vector<int> location_of_point_;  // the location each fine-grid point lies in
-  std::vector<int> point_of_location_;  // the fine-grid point at each location's coordinates
+  std::vector<int> location_of_point_;  // the location each grid point lies in
+  std::vector<int> point_of_location_;  // the grid point at each location's coordinates
 };
+
+// The grid a run's evaluation_grid setting ("auto", "fine" or "cells") means for this problem; nullopt for
+// "none". `cells` on a problem that is not a grid: UsageError naming the problem.
+AIPPMS_API std::optional<EvaluationGrid> evaluation_grid_for(const FieldProblem& problem, const std::string& setting);
 
 }  // namespace aippms

@@ -19,8 +19,10 @@ struct StepRecord {
   double spent = 0.0;     // cost spent after the step
   double reward = 0.0;    // true reward
   double planning_ms = 0.0;
-  double trace_sigma = 0.0;  // evaluation GP after the step (field problems)
-  double rmse = 0.0;
+  // The evaluation GP after the step (field problems), on the steps it was measured (evaluation_every);
+  // empty on the others and without an evaluation (evaluation_grid = none).
+  std::optional<double> trace_sigma;
+  std::optional<double> rmse;
   PlanStatistics statistics;
 };
 
@@ -54,8 +56,13 @@ struct TrialResult {
   bool success = false;       // reached the goal within the budget (field problems) / reached the end
   bool truncated = false;     // stopped by the run's max_steps before the problem ended
   std::string failure;        // why success is false, when it is
-  double initial_trace_sigma = 0.0;
-  double initial_rmse = 0.0;
+  std::optional<double> initial_trace_sigma;  // before the first step (field problems with an evaluation)
+  std::optional<double> initial_rmse;
+  // The evaluation GP (field problems): "fine", "cells" or "none" (RunSettings::evaluation_grid resolved),
+  // its points, and the run's evaluation_every.
+  std::string evaluation_grid;
+  std::int64_t evaluation_points = 0;
+  int evaluation_every = 1;
   std::vector<StepRecord> steps;
   std::optional<FinalField> final_field;  // field problems, with TrialOptions::record_final_field
   double planning_ms_mean() const;
@@ -79,11 +86,18 @@ AIPPMS_API TrialResult run_trial(const RunConfiguration& config, std::uint64_t r
 // have (available_memory()). Throws UsageError.
 AIPPMS_API void check_before_trials(const RunConfiguration& config, int parallel_trials = 1);
 
-// The bytes one trial of a field problem holds whatever it plans: the evaluation GP's fine grid and the
-// location graph (adjacency lists twice, at about 64 bytes per vertex and per directed edge). A lower
-// bound of what a trial uses: the planner's tree comes on top. 0 for other problems.
-AIPPMS_API double estimated_trial_bytes(const Problem& problem);
-// Physical memory, or the address-space limit (ulimit -v) if lower; 0 if neither is known.
+// What one trial of a field problem of `config` holds at its peak, estimated from the sizes known before it
+// runs (memory_estimate in simulator.cpp lists the terms): the location graph, the evaluation GP (its grid
+// and a row per measurement), and a gp belief's storage (the prior's table, a row per measurement, the
+// planner's tree of beliefs and caches, by its `conditioning`). Other beliefs count the graph and the
+// evaluation only. 0 for problems that are not field problems.
+struct TrialMemoryEstimate {
+  double graph = 0.0, evaluation = 0.0, belief = 0.0;
+  double total() const { return graph + evaluation + belief; }
+};
+AIPPMS_API TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const Problem& problem);
+// MemAvailable of /proc/meminfo (else physical memory), or the address-space limit (ulimit -v) if lower;
+// 0 if neither is known.
 AIPPMS_API double available_memory();
 
 }  // namespace aippms
