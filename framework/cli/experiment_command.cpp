@@ -122,7 +122,7 @@ int experiment_command(const std::vector<std::string>& args) {
   const Experiment experiment = load_experiment(paths.file);
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
-  const ExperimentPlan plan = plan_experiment(experiment, registry);
+  const ExperimentPlan plan = plan_experiment(experiment, registry, jobs);
 
   paths.out = values.count("out") ? std::filesystem::path(values["out"].as<std::string>()) : "results" / paths.file.stem();
   const auto& out = paths.out;

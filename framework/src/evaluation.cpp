@@ -73,16 +73,18 @@ bool EvaluationGp::is_local_for(const FieldProblem& problem, EvaluationGrid grid
   return points > local_above_points;
 }
 
-double EvaluationGp::estimated_row_bytes(const FieldProblem& problem, EvaluationGrid grid) {
+double EvaluationGp::estimated_bytes(const FieldProblem& problem, EvaluationGrid grid, double readings) {
   const double points = static_cast<double>(point_count_for(problem, grid));
-  if (!is_local_for(problem, grid)) return 8.0 * points;
+  if (!is_local_for(problem, grid)) return points * bytes_per_point + readings * 8.0 * points;
   const FineGrid g = fine_grid(problem.graph(), spacing_of(problem, grid));
   const double reach =
       std::floor(LocalGaussianProcessPosterior::default_cutoff * problem.suggested_gp_prior().length_scale /
                  spacing_of(problem, grid));
   const double side_x = std::min<double>(static_cast<double>(g.columns), 2.0 * reach + 1.0);
   const double side_y = std::min<double>(static_cast<double>(g.rows), 2.0 * reach + 1.0);
-  return 8.0 * side_x * side_y;
+  const double window = 8.0 * side_x * side_y;
+  return points * bytes_per_point + readings * window +
+         std::min<double>(readings, LocalGaussianProcessPosterior::max_patch_depth) * 2.0 * window;
 }
 
 std::optional<EvaluationGrid> evaluation_grid_for(const FieldProblem& problem, const std::string& setting) {

@@ -330,7 +330,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
   return x;
 }
 
-ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry) {
+ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, int parallel_trials) {
   ExperimentPlan plan;
   for (const auto& cell : x.cells()) {
     const std::string cell_text = x.cell_text(cell);
@@ -354,7 +354,11 @@ ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry) {
             resolve_configuration(registry, x.problem, c.belief, c.solver, settings));
         // Create each component once, so that a refusal (a budget that cannot reach the goal, a size one
         // trial's memory cannot hold) is reported now, with the line, rather than as failed trials.
-        check_before_trials(*config);
+        // Trials at once: the --jobs, or all the trials if fewer; any of them may be this configuration's.
+        check_before_trials(*config, static_cast<int>(std::min<std::int64_t>(
+                                         parallel_trials, static_cast<std::int64_t>(x.trials) *
+                                                              static_cast<std::int64_t>(x.cells().size()) *
+                                                              static_cast<std::int64_t>(x.configurations.size()))));
         plan.configurations.push_back(std::move(config));
       } catch (const UsageError& e) {
         const std::string what = e.what();

@@ -243,30 +243,32 @@ namespace {
 
 // The gp belief's storage over a trial: what GaussianProcessPosterior (exact) or
 // LocalGaussianProcessPosterior (local) hold for n locations after `readings` real measurements, while a
-// planner holds a tree of `tree_beliefs` beliefs conditioned from the root.
-double gp_belief_bytes(const Component& belief, const FieldProblem& field, double readings, double tree_beliefs) {
+// planner's tree holds `tree_beliefs` beliefs `depth` steps deep at most.
+double gp_belief_bytes(const Component& belief, const FieldProblem& field, double readings, double tree_beliefs,
+                       double depth) {
   const LocationGraph& graph = field.graph();
   const double n = graph.size();
   const std::string conditioning = belief.values.text("conditioning");
   // The gp plugin's rule for auto: local on grids of more than 10000 cells.
   const bool local = conditioning == "local" || (conditioning == "auto" && graph.is_grid() && n > 10000);
-  // Per n-vector of the means, the variances and an exact row: 8 n bytes.
-  const double vector = 8.0 * n;
-  // The lattice table (k by index offset) of a grid, or the stored K of up to 2048 other points.
-  double bytes = graph.is_grid() ? 8.0 * 2.0 * graph.grid_size() * graph.grid_size()
-                                 : (n <= GaussianProcessPrior::max_stored_points ? 8.0 * n * n : 0.0);
-  if (graph.is_grid() && n <= GaussianProcessPrior::max_stored_points) bytes += 8.0 * n * n;  // K, built on first use
+  const double vector = 8.0 * n;  // the means, the variances, or an exact row
+  // The lattice table (k by index offset) of a grid; K itself for up to 2048 points (built on first use).
+  double bytes = graph.is_grid() ? 2.0 * vector : 0.0;
+  if (n <= GaussianProcessPrior::max_stored_points) bytes += 8.0 * n * n;
   if (!local) {
-    // A row of n values per reading, two vectors per belief, the tree's beliefs each with its own row;
-    // above 2048 points the anchors' caches (at most their limit) and the shelves of freed vectors.
+    // A row per reading; per tree belief its means, variances and row (freed beliefs' vectors wait on
+    // the shelves for the next step's, so they count once); above 2048 points the anchors' caches, a
+    // row per location the tree measures (within `depth` moves of the root on a grid) for two anchors.
     bytes += readings * vector + 2.0 * vector + tree_beliefs * 3.0 * vector;
-    if (n > GaussianProcessPrior::reference_order_max_points)
-      bytes += static_cast<double>(GaussianProcessPrior::default_row_cache_limit) + 64.0 * 1024 * 1024;
+    if (n > GaussianProcessPrior::reference_order_max_points) {
+      const double measured = graph.is_grid() ? 2.0 * depth * depth + 2.0 * depth + 1.0 : tree_beliefs * depth;
+      bytes += std::min(static_cast<double>(GaussianProcessPrior::default_row_cache_limit),
+                        2.0 * std::min(n, measured) * vector);
+    }
     return bytes;
   }
-  // Local: a window of the cutoff around each reading (rows, and a patch of means and variances for a
-  // shared state), a base of means and variances (the prior's, the root's and a fold's), and per tree
-  // belief one window's patch.
+  // Local: a window of the cutoff around each reading (its row, and a patch of means and variances for a
+  // shared state), bases of means and variances (the prior's, the root's, a fold's), a patch per tree belief.
   const double length_scale = belief.values.has("length_scale") && belief.values.text("length_scale") != "problem"
                                   ? std::stod(belief.values.text("length_scale"))
                                   : field.suggested_gp_prior().length_scale;
@@ -298,8 +300,7 @@ TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const 
                                                                    ? std::ceil(field->budget() / cheapest_edge) + 1.0
                                                                    : config.run.max_steps);
   if (const auto grid = evaluation_grid_for(*field, config.run.evaluation_grid))
-    estimate.evaluation =
-        EvaluationGp::estimated_bytes(*field, *grid) + steps * EvaluationGp::estimated_row_bytes(*field, *grid);
+    estimate.evaluation = EvaluationGp::estimated_bytes(*field, *grid, steps);
   if (config.belief.values.has("conditioning") && config.belief.values.has("cutoff")) {
     // A solver's simulations per step times their depth bound the beliefs its tree holds at once.
     auto integer_of = [&](std::initializer_list<const char*> keys) {
@@ -308,14 +309,17 @@ TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const 
           return static_cast<double>(config.solver.values.integer(key));
       return 1.0;
     };
-    const double tree = integer_of({"iterations", "tree_queries"}) * integer_of({"depth", "max_depth"});
-    estimate.belief = gp_belief_bytes(config.belief, *field, steps, tree);
+    // A tree adds about one belief per simulation that it keeps (rollouts' beliefs are dropped).
+    estimate.belief = gp_belief_bytes(config.belief, *field, steps, integer_of({"iterations", "tree_queries"}),
+                                      integer_of({"depth", "max_depth"}));
   }
   return estimate;
 }
 
 namespace {
-std::string gigabytes(double bytes) { return fmt::format("{:.1f} GB", bytes / 1e9); }
+std::string gigabytes(double bytes) {
+  return bytes < 1e9 ? fmt::format("{:.0f} MB", bytes / 1e6) : fmt::format("{:.1f} GB", bytes / 1e9);
+}
 }  // namespace
 
 void check_before_trials(const RunConfiguration& config, int parallel_trials) {

@@ -40,15 +40,13 @@ class AIPPMS_API EvaluationGp {
   static std::int64_t point_count_for(const FieldProblem& problem, EvaluationGrid grid = EvaluationGrid::fine);
   // Whether that grid is conditioned locally.
   static bool is_local_for(const FieldProblem& problem, EvaluationGrid grid);
-  // What the evaluation GP of this problem holds before its first measurement: per point its coordinates,
-  // its location, the prior's and the current mean and variance (bytes_per_point); and per measurement
-  // (estimated_row_bytes) one row of A, N values when exact, a window of the cutoff around the reading when
-  // local (with its patch of means and variances while it is shared).
-  static constexpr int bytes_per_point = 56;
-  static double estimated_bytes(const FieldProblem& problem, EvaluationGrid grid = EvaluationGrid::fine) {
-    return static_cast<double>(point_count_for(problem, grid)) * bytes_per_point;
-  }
-  static double estimated_row_bytes(const FieldProblem& problem, EvaluationGrid grid);
+  // What the evaluation GP of this problem holds after `readings` measurements, roughly: per point its
+  // coordinates, its location, the prior's and the current mean and variance and the buffer RMSE reads them
+  // into (bytes_per_point); per reading one row of A, N values when exact, a window of the cutoff around
+  // the reading when local, and, local, a patch of means and variances as large for each of the first
+  // max_patch_depth readings (later ones update the base in place).
+  static constexpr int bytes_per_point = 72;
+  static double estimated_bytes(const FieldProblem& problem, EvaluationGrid grid, double readings);
   ~EvaluationGp();
   EvaluationGp(EvaluationGp&&) noexcept;
   void add(std::span<const Measurement> measurements);

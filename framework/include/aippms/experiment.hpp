@@ -52,12 +52,15 @@ struct AIPPMS_API Experiment {
 // Reads and checks an experiment file. Every mistake is a UsageError "FILE:LINE: what; what is allowed".
 AIPPMS_API Experiment load_experiment(const std::filesystem::path& file);
 
-// Every (cell, configuration) resolved against the registry, and one job per trial.
+// Every (cell, configuration) resolved against the registry, and one job per trial. `parallel_trials`
+// (the run's --jobs): a configuration whose trials that many at once would not fit in memory is refused
+// (check_before_trials).
 struct AIPPMS_API ExperimentPlan {
   std::vector<std::unique_ptr<RunConfiguration>> configurations;
   std::vector<TrialJob> jobs;
 };
-AIPPMS_API ExperimentPlan plan_experiment(const Experiment& experiment, const Registry& registry);
+AIPPMS_API ExperimentPlan plan_experiment(const Experiment& experiment, const Registry& registry,
+                                          int parallel_trials = 1);
 
 // The key that identifies a trial for --resume: label, cell, resolved parameters, seed and trial.
 AIPPMS_API std::string trial_key(const std::string& trial_json_line);
