@@ -244,13 +244,18 @@ namespace {
 // The gp belief's storage over a trial: what GaussianProcessPosterior (exact) or
 // LocalGaussianProcessPosterior (local) hold for n locations after `readings` real measurements, while a
 // planner's tree holds `tree_beliefs` beliefs `depth` steps deep at most.
+// Whether a gp belief conditions locally on this graph: the gp plugin's rule (auto: local on grids of
+// more than 10000 cells).
+bool gp_belief_is_local(const Component& belief, const LocationGraph& graph) {
+  const std::string conditioning = belief.values.text("conditioning");
+  return conditioning == "local" || (conditioning == "auto" && graph.is_grid() && graph.size() > 10000);
+}
+
 double gp_belief_bytes(const Component& belief, const FieldProblem& field, double readings, double tree_beliefs,
                        double depth) {
   const LocationGraph& graph = field.graph();
   const double n = graph.size();
-  const std::string conditioning = belief.values.text("conditioning");
-  // The gp plugin's rule for auto: local on grids of more than 10000 cells.
-  const bool local = conditioning == "local" || (conditioning == "auto" && graph.is_grid() && n > 10000);
+  const bool local = gp_belief_is_local(belief, graph);
   const double vector = 8.0 * n;  // the means, the variances, or an exact row
   // The lattice table (k by index offset) of a grid; K itself for up to 2048 points (built on first use).
   double bytes = graph.is_grid() ? 2.0 * vector : 0.0;
@@ -343,8 +348,8 @@ void check_before_trials(const RunConfiguration& config, int parallel_trials) {
                              : config.run.evaluation_grid == "cells" || !field->graph().is_grid()
                                  ? "--evaluation-grid none"
                                  : "--evaluation-grid cells or none";
-    std::string belief = config.belief.values.has("conditioning") && config.belief.values.text("conditioning") != "local" &&
-                                 field->graph().is_grid()
+    std::string belief = config.belief.values.has("conditioning") && field->graph().is_grid() &&
+                                 !gp_belief_is_local(config.belief, field->graph())
                              ? "--set belief.conditioning=local"
                              : "";
     if (per_trial.belief >= per_trial.evaluation) std::swap(evaluation, belief);

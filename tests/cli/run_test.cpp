@@ -348,37 +348,90 @@ TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
 
 // A map whose trial cannot fit in the memory the process may have: one line with the estimate and what
 // lowers it, exit 2, and no trial started. The address-space limit stands in for a small machine: at
-// 1.5 GB a 600 x 600 rover (an evaluation grid of 36 million points, about 2.2 GB) is refused, while a
-// 200 x 200 one (about 0.25 GB) still runs.
+// 1.5 GB a 600 x 600 rover evaluated on the fine grid (36 million points at 72 bytes, 2.6 GB, and a
+// window of 161 x 161 points per reading, 0.4 GB over 1801 readings) is refused, while on the cells
+// grid (the default at that size) it runs, and so does a 200 x 200 one.
 TEST(CliRun, ASizeTheMemoryCannotHoldIsRefusedBeforeAnyTrial) {
   const auto dir = fresh_dir("memory");
   const std::string limit = "ulimit -v 1500000;";
-  const auto r = run_cli("run --problem rover --set size=600 --set budget=1800 --trials 3 --jobs 1 --out " +
-                             dir.string(), limit);
+  const auto r = run_cli("run --problem rover --set size=600 --set budget=1800 --evaluation-grid fine --trials 3 "
+                         "--jobs 1 --out " + dir.string(), limit);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("a trial needs about 2.2 GB"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("a trial needs about 3.2 GB"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("evaluation GP 3.0 GB"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ulimit -v"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--set size="), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--evaluation-grid cells or none"), std::string::npos) << r.err;
+  // The belief is local at 600 x 600 already (auto): nothing to suggest there.
+  EXPECT_EQ(r.err.find("conditioning=local"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
 
-  const auto fits = run_cli("run --problem rover --set size=200 --set budget=400 --set max_steps=2 --set iterations=20 "
-                            "--trials 1 --jobs 1 --out " + dir.string(), limit);
-  EXPECT_EQ(fits.exit_code, 0) << fits.err;
+  for (const std::string map : {"--set size=600 --set budget=1800", "--set size=200 --set budget=400"}) {
+    const auto fits = run_cli("run --problem rover " + map + " --set max_steps=2 --set iterations=20 --trials 1 "
+                              "--jobs 1 --fresh --out " + dir.string(), limit);
+    EXPECT_EQ(fits.exit_code, 0) << map << ": " << fits.err;
+  }
   std::filesystem::remove_all(dir);
 }
 
 // Trials run at once multiply the estimate, and the message says so.
 TEST(CliRun, TheMemoryEstimateCountsTrialsRunAtOnce) {
   const auto dir = fresh_dir("memory_jobs");
-  // 0.25 GB a trial: one fits in 1.5 GB, eight at once do not.
-  const auto r = run_cli("run --problem rover --set size=200 --set budget=400 --trials 8 --jobs 8 --out " + dir.string(),
-                         "ulimit -v 1500000;");
+  // 0.42 GB a trial on the fine grid: one fits in 1.5 GB, eight at once do not.
+  const auto r = run_cli("run --problem rover --set size=200 --set budget=400 --evaluation-grid fine --trials 8 "
+                         "--jobs 8 --out " + dir.string(), "ulimit -v 1500000;");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("8 trials at once"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("8 trials at once (424 MB each)"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("fewer --jobs"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  std::filesystem::remove_all(dir);
+}
+
+// An exact belief on a large map: its rows (10,000 values per reading) are the larger term, and the line
+// names local conditioning first.
+TEST(CliRun, TheRefusalNamesLocalConditioningWhenTheExactBeliefIsTheLargerTerm) {
+  const auto dir = fresh_dir("memory_belief");
+  const auto r = run_cli("run --problem rover --set size=100 --set budget=3000 --set conditioning=exact "
+                         "--evaluation-grid none --trials 1 --jobs 1 --out " + dir.string(), "ulimit -v 200000;");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("evaluation GP 0 MB"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("or --set belief.conditioning=local"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("--evaluation-grid"), std::string::npos) << r.err;  // none already
+  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  std::filesystem::remove_all(dir);
+}
+
+// The run's evaluation options in trials.jsonl: every third step measured, the others null, and the
+// record says which evaluation made them; the default at 10 x 10 adds no key.
+TEST(CliRun, SkippedEvaluationStepsAreNullAndTheRecordNamesTheEvaluation) {
+  const auto dir = fresh_dir("evaluation_every");
+  const auto r = run_cli("run --problem rover --set size=5 --set budget=14 --set iterations=20 --evaluation-every 3 "
+                         "--evaluation-grid cells --trials 1 --jobs 1 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir / "trials.jsonl");
+  std::string text;
+  std::getline(in, text);
+  const auto line = nlohmann::json::parse(text);
+  EXPECT_EQ(line.at("evaluation"), nlohmann::json({{"grid", "cells"}, {"points", 25}, {"every", 3}}));
+  const auto& trace = line.at("trace_sigma");
+  const std::size_t steps = line.at("steps").get<std::size_t>();
+  ASSERT_EQ(trace.size(), steps + 1);
+  EXPECT_EQ(trace[0].get<double>(), 25.0);  // the prior: 25 cells of variance 1
+  for (std::size_t i = 1; i <= steps; ++i)
+    EXPECT_EQ(trace[i].is_number(), i % 3 == 0 || i == steps) << i << ": " << trace.dump();
+
+  const auto plain = run_cli("run --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 1 --jobs 1 "
+                             "--fresh --out " + dir.string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  std::ifstream again(dir / "trials.jsonl");
+  std::getline(again, text);
+  EXPECT_FALSE(nlohmann::json::parse(text).contains("evaluation"));
+  const auto bad = run_cli("run --problem survey --evaluation-grid cells --trials 1 --out " + dir.string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("evaluation_grid = cells needs a grid problem"), std::string::npos) << bad.err;
   std::filesystem::remove_all(dir);
 }
 
