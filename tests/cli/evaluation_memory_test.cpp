@@ -11,6 +11,7 @@ namespace {
 
 TEST(CliExperiment, TheMemoryEstimateCountsTheTrialsRunAtOnce) {
   const auto dir = fresh_dir("evaluation_memory_test", "jobs");
+  std::filesystem::create_directories(dir);
   const auto file = dir / "big.toml";
   std::ofstream(file) << "problem = \"rover\"\ntrials = 8\nseed = 1\nfigures = false\n"
                          "[set]\nsize = 200\nbudget = 400\nevaluation_grid = \"fine\"\n"
