@@ -314,8 +314,11 @@ TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const 
           return static_cast<double>(config.solver.values.integer(key));
       return 1.0;
     };
-    // A tree adds about one belief per simulation that it keeps (rollouts' beliefs are dropped).
-    estimate.belief = gp_belief_bytes(config.belief, *field, steps, integer_of({"iterations", "tree_queries"}),
+    // A tree keeps at most about one belief per simulation (rollouts' beliefs are dropped); progressive
+    // widening makes that sublinear in long searches, so past max_tree_beliefs it is not predicted.
+    constexpr double max_tree_beliefs = 10000;
+    estimate.belief = gp_belief_bytes(config.belief, *field, steps,
+                                      std::min(max_tree_beliefs, integer_of({"iterations", "tree_queries"})),
                                       integer_of({"depth", "max_depth"}));
   }
   return estimate;
