@@ -5,14 +5,56 @@
 #include <ctime>
 #include <fmt/format.h>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include "aippms/error.hpp"
 #include "aippms/runner.hpp"
+#include "aippms/tree_search.hpp"
 #include "cli.hpp"
 #include "progress.hpp"
 
 namespace aippms::cli {
+
+namespace {
+
+// Where --tree-out writes the search trees, and how deep.
+struct TreeOutput {
+  std::filesystem::path folder;
+  int depth_limit = 3;
+};
+
+// --tree-out and --tree-depth, checked: the trees of one trial only (the files are named by step).
+std::optional<TreeOutput> tree_output(const po::variables_map& values, int trials) {
+  if (!values.count("tree-out")) {
+    if (values.count("tree-depth")) throw UsageError("--tree-depth goes with --tree-out");
+    return std::nullopt;
+  }
+  if (trials != 1)
+    throw UsageError(fmt::format("--tree-out writes the search trees of one trial: use --trials 1 (not {})", trials));
+  TreeOutput out;
+  out.folder = values["tree-out"].as<std::string>();
+  if (values.count("tree-depth"))
+    out.depth_limit = static_cast<int>(integer_option(values, "tree-depth", 0, 1000000));
+  std::error_code ec;
+  std::filesystem::create_directories(out.folder, ec);
+  if (ec)
+    throw UsageError(fmt::format("--tree-out '{}': cannot create the folder ({})", out.folder.string(), ec.message()));
+  return out;
+}
+
+// Writes the planner's tree after step `step` as step-NNNN.json and step-NNNN.dot; false if the planner
+// keeps no tree.
+bool write_tree(const TreeOutput& out, int step, const Planner& planner) {
+  SearchTree tree;
+  if (!planner.search_tree(tree, out.depth_limit)) return false;
+  const std::string stem = fmt::format("step-{:04d}", step);
+  write_whole_file(out.folder / (stem + ".json"), search_tree_json(tree) + "\n");
+  write_whole_file(out.folder / (stem + ".dot"), search_tree_dot(tree));
+  return true;
+}
+
+}  // namespace
 
 int run_command(const std::vector<std::string>& args) {
   po::options_description options("run options");
@@ -24,12 +66,18 @@ int run_command(const std::vector<std::string>& args) {
       ("jobs", po::value<std::string>()->default_value(default_jobs()),
        "parallel trials (results do not depend on it)")
       ("out", po::value<std::string>(), "results folder (default: results/run-<time>)")
-      ("fresh", "replace the results of an earlier run in --out (without it, an existing trials.jsonl is refused)");
+      ("fresh", "replace the results of an earlier run in --out (without it, an existing trials.jsonl is refused)")
+      ("tree-out", po::value<std::string>(),
+       "write the solver's search tree after each step to DIR/step-0001.json (and .dot for Graphviz); needs "
+       "--trials 1")
+      ("tree-depth", po::value<std::string>(),
+       "with --tree-out: the deepest tree level written (root = 0; default 3), so that large trees stay small");
   add_common_options(options);
   po::variables_map values;
   if (!parse("aippms run [options]", options, {}, args, values)) return 0;
   const int trials = static_cast<int>(integer_option(values, "trials", 1, std::numeric_limits<int>::max()));
   const int jobs = static_cast<int>(integer_option(values, "jobs", 1, 4096));
+  const std::optional<TreeOutput> trees = tree_output(values, trials);
 
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
@@ -79,6 +127,12 @@ int run_command(const std::vector<std::string>& args) {
     summary.add(job, result);
   };
   run.on_progress = [&](const Progress& p) { progress.update(p); };
+  bool tree_kept = true;
+  if (trees) {
+    run.trial.after_plan = [&](int step, const Planner& planner) {
+      if (tree_kept) tree_kept = write_tree(*trees, step, planner);
+    };
+  }
   const RunOutcome outcome = run_jobs(trial_jobs, run);
   progress.finish();
   if (!outcome.thread_note.empty()) fmt::print(stderr, "aippms: --jobs {}: {}\n", jobs, outcome.thread_note);
@@ -94,6 +148,11 @@ int run_command(const std::vector<std::string>& args) {
                               : std::string());
   }
   fmt::print("results: {}\n", trials_file.string());
+  if (trees && !tree_kept)
+    fmt::print(stderr, "aippms: --tree-out: solver '{}' keeps no search tree; no tree was written\n",
+               config.solver.name());
+  else if (trees)
+    fmt::print("search trees: {}\n", trees->folder.string());
   if (outcome.interrupted) {
     fmt::print(stderr, "aippms: interrupted: {} of {} trials finished, in {}; the summary is partial\n",
                outcome.finished, trials, trials_file.string());

@@ -31,10 +31,6 @@ bool Problem::perfect_information_action_values(const State& state, std::span<co
   return true;
 }
 
-std::string Planner::tree_json() const {
-  throw Error("this solver does not export its search tree");
-}
-
 // ---- MeasurementTerms ----
 
 bool MeasurementTerms::operator==(const MeasurementTerms& other) const {

@@ -40,7 +40,7 @@ RunOutcome run_jobs(const JobSource& jobs, const RunOptions& options) {
       try {
         const TrialJob job = jobs.job(i);
         // The result lives only until it is written: memory does not grow with the number of trials.
-        const TrialResult result = run_trial(*job.config, job.seed, job.trial);
+        const TrialResult result = run_trial(*job.config, job.seed, job.trial, options.trial);
         // A trial cut short by a stop request did not finish; a later --resume runs it again.
         if (result.status == "interrupted") return;
         std::lock_guard lock(mutex);

@@ -108,6 +108,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     // A plan cut short by a stop request is not the plan of the configuration: the trial is not finished.
     if (stop_requested()) throw Interrupted();
     const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (options.after_plan) options.after_plan(static_cast<int>(result.steps.size()) + 1, *planner);
     if (plan.status == PlanStatus::mission_failure) {
       result.failure = "mission failure: the policy cannot reach the goal within the budget";
       record_final_field();

@@ -27,8 +27,11 @@
 // simulate() never modifies its state, so the particles are passed down by reference; the only copies
 // are the clone that becomes s' and, when a rollout starts, the clone the rollout steps in place.
 //
-// The tree: flat vectors of history nodes, action entries (one block of the feasible actions per
-// expanded node, the widened ones first) and particles, indexed by number; the children of an action
+// Written on the framework's tree-search scaffold (aippms/tree_search.hpp: the budget, the root sampling
+// loop, the history tree with action widening and UCB, the statistics and the export); what is POMCPOW's
+// own is simulate(), observation widening and the particle sets. The tree: the scaffold's flat vectors of
+// history nodes and action entries (one block of the feasible actions per expanded node, the widened ones
+// first) and the particles, indexed by number; the children of an action
 // entry are a singly linked list in creation order (there are few: about k_o * n^alpha_o). Each node's
 // particle set is a bucket of particle indices with the running sums of their weights, so the weighted
 // draw is a binary search rather than a scan (a node visited n times holds about n particles, and a
@@ -40,14 +43,12 @@
 // the rollout; any other policy gets belief = nullptr.
 //
 // Statistics: `iterations` queries; `nodes` history nodes (root included); `max_depth` the deepest history
-// node (root = 0); `wall_ms`.
+// node (root = 0); `wall_ms`; keyed values `cpu_ms` (the call's thread CPU time) and, per root action in
+// use, `N:<name>` and `Q:<name>`.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <memory>
-#include <string>
 #include <utility>
 #include <vector>
 
@@ -56,14 +57,13 @@
 #include "aippms/error.hpp"
 #include "aippms/parameters.hpp"
 #include "aippms/pomdp.hpp"
-#include "aippms/stop.hpp"
-#include "aippms/rollout.hpp"
 #include "aippms/random.hpp"
+#include "aippms/rollout.hpp"
+#include "aippms/tree_search.hpp"
 
 namespace aippms::pomcpow {
 
 inline constexpr const char* solver_name = "pomcpow";
-inline constexpr int max_terminal_samples = 1000;
 
 struct Settings {
   long tree_queries = 100;
@@ -102,10 +102,7 @@ inline std::vector<ParamSpec> parameters() {
                                  "a generated observation equal to an existing child reuses that child (off: every "
                                  "generated observation is a new child)"));
   p.push_back(ParamSpec::text("rollout", "gcb", "the rollout policy plugin that values a new tree node"));
-  p.push_back(ParamSpec::real("max_time_ms", 0.0,
-                              "wall-clock limit per planning step in milliseconds, checked after each query (at "
-                              "least one runs); 0 = off")
-                  .at_least(0));
+  p.push_back(max_time_parameter("query"));
   for (auto& spec : preferred_action_parameters()) p.push_back(std::move(spec));
   return p;
 }
@@ -152,73 +149,48 @@ class PomcpowPlanner final : public Planner {
   PomcpowPlanner(Settings settings, std::shared_ptr<const Problem> problem,
                  std::shared_ptr<const RolloutPolicy> rollout, std::uint64_t seed)
       : settings_(settings), problem_(std::move(problem)), rollout_(std::move(rollout)), rng_(seed) {
-    if (!problem_) throw UsageError(fmt::format("{}: no problem given", solver_name));
-    if (!rollout_) throw UsageError(fmt::format("{} needs a rollout policy (parameter 'rollout')", solver_name));
+    require_problem_and_rollout(solver_name, problem_.get(), rollout_.get());
     discount_ = problem_->discount();
     needs_belief_ = rollout_->needs_belief();
-    observations_.reserve(static_cast<std::size_t>(settings_.max_depth) + 1);
-    for (int i = 0; i <= settings_.max_depth; ++i) observations_.push_back(problem_->make_observation());
+    observations_ = make_observations(*problem_, settings_.max_depth);
   }
 
   Plan plan(const Belief& belief, const State* world) override {
-    const auto start = std::chrono::steady_clock::now();
+    const PlanningClock clock;
     if (belief.is_terminal())
       throw Error(fmt::format("{}: cannot plan from a terminal belief (the episode is over)", solver_name));
-    clear_tree();
-    HistoryNode& root = nodes_.emplace_back();
-    root.belief = std::shared_ptr<const Belief>(std::shared_ptr<const Belief>(), &belief);
+    const auto lease = tree_.restart(belief);
+    particles_.clear();
+    buckets_used_ = 0;  // the buckets keep their capacity for the next call
     belief.actions(feasible_);
     if (feasible_.empty())
       throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver_name, problem_->name()));
-    add_actions(0);
+    tree_.add_actions(0, feasible_, true);
+    const PlanningBudget budget{settings_.tree_queries, settings_.max_time_ms, 0.0};
+    iterations_ = run_root_queries(solver_name, *problem_, belief, world, rng_, budget, clock,
+                                   [&](State& state, long query) {
+                                     // The root's actions came from the belief; the first query's state gives
+                                     // them their prior.
+                                     if (query == 0) preferred_.apply(tree_, 0, *problem_, state, settings_.preferred, true);
+                                     simulate(0, state, settings_.max_depth);
+                                   });
+    return tree_.plan_result(*problem_, iterations_, clock);
+  }
 
-    long iterations = 0;
-    int terminal_in_a_row = 0;
-    while (iterations < settings_.tree_queries) {
-      // simulate() does not modify the root state, so the oracle's world is used as it is.
-      std::unique_ptr<State> sample;
-      const State* state = world;
-      if (!state) {
-        sample = belief.sample(rng_);
-        state = sample.get();
-      }
-      if (problem_->is_terminal(*state)) {
-        if (++terminal_in_a_row >= max_terminal_samples) {
-          release_beliefs();
-          throw Error(fmt::format("{}: {} root samples in a row were terminal states of '{}' although the belief "
-                                  "is not terminal",
-                                  solver_name, max_terminal_samples, problem_->name()));
-        }
-        continue;
-      }
-      terminal_in_a_row = 0;
-      // The root's actions came from the belief; the first query's state gives them their prior.
-      if (iterations == 0) apply_preferences(0, *state);
-      simulate(0, *state, settings_.max_depth);
-      ++iterations;
-      if (settings_.max_time_ms > 0.0 && elapsed_ms(start) >= settings_.max_time_ms) break;
-      if (stop_requested()) break;  // the simulator ends the trial as interrupted
-    }
-
-    Plan result;
-    result.action = best_root_action();
-    result.status = PlanStatus::ok;
-    result.statistics.iterations = iterations;
-    result.statistics.nodes = static_cast<long>(nodes_.size());
-    result.statistics.max_depth = max_depth_;
-    release_beliefs();
-    result.statistics.wall_ms = elapsed_ms(start);
-    return result;
+  bool search_tree(SearchTree& out, int depth_limit) const override {
+    if (tree_.nodes.empty()) return false;
+    tree_.export_histories(out, *problem_, solver_name, iterations_, depth_limit);
+    return true;
   }
 
   // Every particle of the last tree, node by node, in creation order.
   template <class Visit>
   void for_each_particle(Visit&& visit) const {
-    for (std::size_t n = 1; n < nodes_.size(); ++n) {
-      const HistoryNode& node = nodes_[n];
+    for (std::size_t n = 1; n < tree_.nodes.size(); ++n) {
+      const Node& node = tree_.nodes[n];
       if (node.bucket < 0) continue;
       for (int p : buckets_[node.bucket].particles)
-        visit(ParticleView{static_cast<int>(n), actions_[node.parent_action].action, *node.observation,
+        visit(ParticleView{static_cast<int>(n), tree_.entries[node.parent_action].action, *node.observation,
                            *particles_[p].state, particles_[p].reward, particles_[p].weight});
     }
   }
@@ -226,10 +198,10 @@ class PomcpowPlanner final : public Planner {
   // The root's widened actions after the last planning call, in the order added.
   std::vector<RootAction> root_actions() const {
     std::vector<RootAction> out;
-    if (nodes_.empty()) return out;
-    const HistoryNode& root = nodes_[0];
+    if (tree_.nodes.empty()) return out;
+    const Node& root = tree_.nodes[0];
     for (int i = 0; i < root.children; ++i) {
-      const ActionNode& a = actions_[root.first_action + i];
+      const Entry& a = tree_.entries[root.first_action + i];
       out.push_back({a.action, a.visits, a.value, a.child_count});
     }
     return out;
@@ -238,25 +210,13 @@ class PomcpowPlanner final : public Planner {
   const Settings& settings() const { return settings_; }
 
  private:
-  struct HistoryNode {
-    std::unique_ptr<Observation> observation;  // null at the root
-    std::size_t hash = 0;                      // observation->hash()
-    std::shared_ptr<const Belief> belief;      // belief-reading rollouts only, computed lazily
-    int parent = -1;
-    int parent_action = -1;  // index into actions_
-    int depth = 0;
-    int first_action = -1;  // block in actions_, -1 until first visited
-    int action_count = 0;   // feasible actions
-    int children = 0;       // widened actions (the block's prefix)
-    long visits = 0;        // N(h)
+  struct Node : HistoryNode {
+    std::size_t hash = 0;   // observation->hash()
     int next_sibling = -1;  // the next child of the same action entry
     long generated = 0;     // generations of this observation (entries in POMCPOW.jl's `generated`)
     int bucket = -1;        // its particle set in buckets_ (-1 at the root)
   };
-  struct ActionNode {
-    Action action = no_action;
-    long visits = 0;     // n(ha)
-    double value = 0.0;  // V(ha)
+  struct Entry : ActionEntry {
     int first_child = -1, last_child = -1;
     int child_count = 0;  // children(ha)
     long generated = 0;   // sum of the children's generations
@@ -273,68 +233,10 @@ class PomcpowPlanner final : public Planner {
     std::vector<double> cumulative;
   };
 
-  static double elapsed_ms(std::chrono::steady_clock::time_point start) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  }
-
-  void clear_tree() {
-    nodes_.clear();
-    actions_.clear();
-    particles_.clear();
-    buckets_used_ = 0;  // the buckets keep their capacity for the next call
-    max_depth_ = 0;
-  }
-
-  void release_beliefs() {
-    if (!needs_belief_) {
-      if (!nodes_.empty()) nodes_[0].belief.reset();
-      return;
-    }
-    for (auto& n : nodes_) n.belief.reset();
-  }
-
-  void add_actions(int node) {
-    HistoryNode& n = nodes_[node];
-    n.first_action = static_cast<int>(actions_.size());
-    n.action_count = static_cast<int>(feasible_.size());
-    for (Action a : feasible_) actions_.push_back(ActionNode{a});
-  }
-
-  // The preferred-action prior for the block of `node`, first expanded with `state` (a no-op when off):
-  // the preferred actions move to the front of the block, already widened, with their prior.
-  void apply_preferences(int node, const State& state) {
-    if (!settings_.preferred.enabled) return;
-    HistoryNode& n = nodes_[node];
-    block_.clear();
-    for (int i = 0; i < n.action_count; ++i) block_.push_back(actions_[n.first_action + i].action);
-    mark_preferred(*problem_, state, block_, preferred_scratch_, preferred_);
-    int front = n.children;
-    for (int i = n.children; i < n.action_count; ++i) {
-      if (!preferred_[static_cast<std::size_t>(i)]) continue;
-      std::swap(actions_[n.first_action + front], actions_[n.first_action + i]);
-      ActionNode& a = actions_[n.first_action + front];
-      a.visits = settings_.preferred.count;
-      a.value = settings_.preferred.value;
-      n.visits += settings_.preferred.count;
-      ++front;
-    }
-    n.children = front;
-  }
-
-  const Belief* belief_of(int node) {
-    if (!nodes_[node].belief) {
-      const Belief* before = belief_of(nodes_[node].parent);
-      const HistoryNode& n = nodes_[node];
-      auto after = before->update(actions_[n.parent_action].action, *n.observation, rng_);
-      nodes_[node].belief = std::move(after);
-    }
-    return nodes_[node].belief.get();
-  }
-
   void add_particle(int node, std::unique_ptr<State> state, double reward, double weight) {
     const int index = static_cast<int>(particles_.size());
     particles_.push_back(Particle{std::move(state), reward, weight});
-    Bucket& b = buckets_[nodes_[node].bucket];
+    Bucket& b = buckets_[tree_.nodes[node].bucket];
     b.cumulative.push_back((b.cumulative.empty() ? 0.0 : b.cumulative.back()) + weight);
     b.particles.push_back(index);
   }
@@ -342,7 +244,7 @@ class PomcpowPlanner final : public Planner {
   // One particle of `node` drawn with probability proportional to its weight (uniformly if every weight is
   // 0): the first whose running weight sum exceeds uniform * total, as Rng::categorical's linear scan.
   int resample(int node) {
-    const Bucket& b = buckets_[nodes_[node].bucket];
+    const Bucket& b = buckets_[tree_.nodes[node].bucket];
     const int count = static_cast<int>(b.particles.size());
     if (count == 1) return b.particles[0];
     const double total = b.cumulative.back();
@@ -357,66 +259,36 @@ class PomcpowPlanner final : public Planner {
   }
 
   // The child of action entry `a` whose observation equals `o`, or -1.
-  int find_child(const ActionNode& a, const Observation& o) const {
+  int find_child(const Entry& a, const Observation& o) const {
     const std::size_t hash = o.hash();
-    for (int c = a.first_child; c >= 0; c = nodes_[c].next_sibling)
-      if (nodes_[c].hash == hash && nodes_[c].observation->equals(o)) return c;
+    for (int c = a.first_child; c >= 0; c = tree_.nodes[c].next_sibling)
+      if (tree_.nodes[c].hash == hash && tree_.nodes[c].observation->equals(o)) return c;
     return -1;
   }
 
   // A child of action entry `a` drawn uniformly among the generated observations.
-  int pick_generated(const ActionNode& a) {
+  int pick_generated(const Entry& a) {
     long k = a.generated == 1 ? 0 : static_cast<long>(rng_.below(static_cast<std::uint64_t>(a.generated)));
     int c = a.first_child;
-    for (; nodes_[c].next_sibling >= 0; c = nodes_[c].next_sibling) {
-      k -= nodes_[c].generated;
+    for (; tree_.nodes[c].next_sibling >= 0; c = tree_.nodes[c].next_sibling) {
+      k -= tree_.nodes[c].generated;
       if (k < 0) break;
     }
     return c;
   }
 
-  int select(const HistoryNode& n) {
-    const int first = n.first_action;
-    const double log_n = n.visits > 0 ? std::log(static_cast<double>(n.visits)) : 0.0;
-    double best = -std::numeric_limits<double>::infinity();
-    int chosen = first, ties = 0;
-    for (int i = 0; i < n.children; ++i) {
-      const ActionNode& a = actions_[first + i];
-      if (a.visits == 0) return first + i;
-      const double score = a.value + settings_.exploration * std::sqrt(log_n / static_cast<double>(a.visits));
-      if (score > best) {
-        best = score;
-        chosen = first + i;
-        ties = 1;
-      } else if (score == best && rng_.uniform_int(++ties) == 0) {
-        chosen = first + i;
-      }
-    }
-    return chosen;
-  }
-
   double simulate(int node, const State& state, int d) {
     if (d == 0 || problem_->is_terminal(state)) return 0.0;
-    if (nodes_[node].first_action < 0) {
+    if (tree_.nodes[node].first_action < 0) {
       problem_->actions(state, feasible_);
-      add_actions(node);
-      apply_preferences(node, state);
+      tree_.add_actions(node, feasible_, true);
+      preferred_.apply(tree_, node, *problem_, state, settings_.preferred, true);
     }
-    {
-      HistoryNode& n = nodes_[node];
-      if (n.action_count == 0) return 0.0;
-      // Action widening: a feasible action not yet a child, uniformly (a partial Fisher-Yates shuffle).
-      if (n.children < n.action_count &&
-          n.children <= settings_.k_action * std::pow(static_cast<double>(n.visits), settings_.alpha_action)) {
-        const int untried = n.action_count - n.children;
-        const int j = n.children + (untried == 1 ? 0 : rng_.uniform_int(untried));
-        std::swap(actions_[n.first_action + n.children].action, actions_[n.first_action + j].action);
-        ++n.children;
-      }
-    }
-    const int chosen = select(nodes_[node]);
-    const Action action = actions_[chosen].action;
-    const int depth = nodes_[node].depth;
+    if (tree_.nodes[node].action_count == 0) return 0.0;
+    tree_.widen(node, settings_.k_action, settings_.alpha_action, rng_, false);
+    const int chosen = tree_.select_ucb(node, settings_.exploration, UntriedChoice::first, TieChoice::random, rng_);
+    const Action action = tree_.entries[chosen].action;
+    const int depth = tree_.nodes[node].depth;
     Observation& observation = *observations_[depth];
     std::unique_ptr<State> next = state.clone();
     const double r = problem_->step(*next, action, rng_, observation);
@@ -424,19 +296,19 @@ class PomcpowPlanner final : public Planner {
     double q = 0.0;
     bool done = false;
     {
-      ActionNode& a = actions_[chosen];
+      Entry& a = tree_.entries[chosen];
       const double allowed = settings_.k_observation * std::pow(static_cast<double>(a.visits), settings_.alpha_observation);
       if (a.child_count <= allowed) {
         const int existing = settings_.check_repeat_obs ? find_child(a, observation) : -1;
         if (existing >= 0) {
-          ++nodes_[existing].generated;
+          ++tree_.nodes[existing].generated;
           ++a.generated;
         } else {
           const double weight = particle_weight(*problem_, state, action, *next, observation);
-          const int child = new_child(node, chosen, observation.clone(), depth + 1);
+          const int child = new_child(node, chosen, observation.clone());
           if (d > 1) {
             add_particle(child, next->clone(), r, weight);
-            q = r + discount_ * rollout(*next, needs_belief_ ? belief_of(child) : nullptr, d - 1);
+            q = r + discount_ * rollout(*next, needs_belief_ ? tree_.belief_of(child, rng_) : nullptr, d - 1);
           } else {
             add_particle(child, std::move(next), r, weight);  // no rollout step left
             q = r;
@@ -446,8 +318,8 @@ class PomcpowPlanner final : public Planner {
       }
     }
     if (!done) {
-      const int child = pick_generated(actions_[chosen]);
-      const double weight = particle_weight(*problem_, state, action, *next, *nodes_[child].observation);
+      const int child = pick_generated(tree_.entries[chosen]);
+      const double weight = particle_weight(*problem_, state, action, *next, *tree_.nodes[child].observation);
       add_particle(child, std::move(next), r, weight);
       const int p = resample(child);
       const Particle& particle = particles_[p];
@@ -456,30 +328,21 @@ class PomcpowPlanner final : public Planner {
       const double reward = particle.reward;
       q = reward + (d > 1 ? discount_ * simulate(child, resampled, d - 1) : 0.0);
     }
-
-    ++nodes_[node].visits;
-    ActionNode& a = actions_[chosen];
-    ++a.visits;
-    a.value += (q - a.value) / static_cast<double>(a.visits);
+    tree_.record(node, chosen, q);
     return q;
   }
 
-  int new_child(int parent, int action_entry, std::unique_ptr<Observation> observation, int depth) {
-    const int child = static_cast<int>(nodes_.size());
-    HistoryNode& c = nodes_.emplace_back();
-    c.observation = std::move(observation);
+  int new_child(int parent, int entry, std::unique_ptr<Observation> observation) {
+    const int child = tree_.add_child(parent, entry, std::move(observation));
+    Node& c = tree_.nodes[child];
     c.hash = c.observation->hash();
-    c.parent = parent;
-    c.parent_action = action_entry;
-    c.depth = depth;
     c.generated = 1;
     if (buckets_used_ == static_cast<int>(buckets_.size())) buckets_.emplace_back();
     c.bucket = buckets_used_++;
     buckets_[c.bucket].particles.clear();
     buckets_[c.bucket].cumulative.clear();
-    if (depth > max_depth_) max_depth_ = depth;
-    ActionNode& a = actions_[action_entry];
-    if (a.last_child >= 0) nodes_[a.last_child].next_sibling = child;
+    Entry& a = tree_.entries[entry];
+    if (a.last_child >= 0) tree_.nodes[a.last_child].next_sibling = child;
     else a.first_child = child;
     a.last_child = child;
     ++a.child_count;
@@ -491,22 +354,6 @@ class PomcpowPlanner final : public Planner {
     return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_[settings_.max_depth]);
   }
 
-  Action best_root_action() const {
-    const HistoryNode& root = nodes_[0];
-    Action best_action = no_action;
-    double best = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < root.children; ++i) {
-      const ActionNode& a = actions_[root.first_action + i];
-      if (a.visits == 0) continue;
-      if (best_action == no_action || a.value > best) {
-        best = a.value;
-        best_action = a.action;
-      }
-    }
-    if (best_action == no_action) best_action = actions_[root.first_action].action;
-    return best_action;
-  }
-
   Settings settings_;
   std::shared_ptr<const Problem> problem_;
   std::shared_ptr<const RolloutPolicy> rollout_;
@@ -514,16 +361,14 @@ class PomcpowPlanner final : public Planner {
   double discount_ = 1.0;
   bool needs_belief_ = false;
 
-  std::vector<HistoryNode> nodes_;
-  std::vector<ActionNode> actions_;
+  HistoryTree<Node, Entry> tree_;
   std::vector<Particle> particles_;
   std::vector<Bucket> buckets_;  // buckets_used_ of them belong to the current tree
   int buckets_used_ = 0;
   std::vector<std::unique_ptr<Observation>> observations_;
   std::vector<Action> feasible_;
-  std::vector<Action> block_, preferred_scratch_;
-  std::vector<char> preferred_;
-  int max_depth_ = 0;
+  PreferredPriorScratch preferred_;
+  long iterations_ = 0;
 };
 
 }  // namespace aippms::pomcpow

@@ -79,7 +79,9 @@ TEST(CliRun, TrialLinesHoldTheConfigurationAndTheTrajectory) {
     EXPECT_GE(t["nodes"][i].get<long>(), 1);
     EXPECT_LE(t["max_depth"][i].get<int>(), 5);
   }
-  EXPECT_FALSE(t.contains("planner_values"));  // mcts_dpw reports no keyed values
+  // Keyed values per step: the step's CPU time and the root's action values (tree_out_test.cpp checks them).
+  ASSERT_EQ(t["planner_values"].size(), steps);
+  EXPECT_TRUE(t["planner_values"][0].contains("cpu_ms"));
   EXPECT_EQ(t["trace_sigma"].size(), steps + 1);
   EXPECT_EQ(t["rmse"].size(), steps + 1);
   EXPECT_EQ(t["locations"].back(), 24);  // the goal (5,5) of a 5 x 5 grid

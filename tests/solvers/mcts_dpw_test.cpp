@@ -272,9 +272,14 @@ TEST(MctsDpw, NeedsARolloutPolicy) {
   EXPECT_THROW(solver->planner(context), UsageError);
 }
 
+// The tree as Planner::search_tree exports it (aippms run --tree-out), parsed from its JSON.
+nlohmann::json exported_tree(const Planner& planner, int depth_limit = 1000) {
+  SearchTree tree;
+  EXPECT_TRUE(planner.search_tree(tree, depth_limit));
+  return nlohmann::json::parse(search_tree_json(tree));
+}
+
 TEST(MctsDpw, TreeExport) {
-  // The tree export lives in the planner (dpw_planner.hpp); the framework has no planner-level hook for it
-  // yet, so this test builds the planner class directly.
   auto problem = test::make_fixture_problem(long_fixture());
   auto belief = test::make_fixture_belief(problem);
   auto rollout = make_rollout(test::component("random"));
@@ -282,24 +287,59 @@ TEST(MctsDpw, TreeExport) {
   settings.iterations = 60;
   settings.keep_tree = true;
   mcts_dpw::DpwPlanner planner(settings, problem, rollout, 9);
-  EXPECT_THROW(planner.tree_json(), Error);  // nothing planned yet
+  SearchTree none;
+  EXPECT_FALSE(planner.search_tree(none, 10));  // nothing planned yet
   const Plan plan = planner.plan(*belief, nullptr);
-  const auto tree = nlohmann::json::parse(planner.tree_json());
+  const auto tree = exported_tree(planner);
   EXPECT_EQ(tree["iterations"], 60);
   ASSERT_EQ(tree["nodes"].size(), static_cast<std::size_t>(plan.statistics.nodes));
+  EXPECT_EQ(tree["tree_nodes"], plan.statistics.nodes);
   const auto& root = tree["nodes"][0];
-  EXPECT_EQ(root["visits"], 60);
+  EXPECT_EQ(root["N"], 60);
   long sum = 0;
-  for (const auto& a : root["actions"]) sum += a["visits"].get<long>();
+  for (const auto& a : root["actions"]) sum += a["N"].get<long>();
   EXPECT_EQ(sum, 60);
   int max_depth = 0;
-  for (const auto& n : tree["nodes"]) max_depth = std::max(max_depth, n["depth"].get<int>());
+  for (const auto& n : tree["nodes"]) {
+    max_depth = std::max(max_depth, n["depth"].get<int>());
+    EXPECT_TRUE(n["values"].contains("total_variance")) << "node " << n["id"];
+  }
   EXPECT_EQ(max_depth, plan.statistics.max_depth);
+  // The root's action values are in the step's statistics too, keyed by the action's name.
+  for (const auto& a : root["actions"]) {
+    const std::string name = a["action"];
+    double n = -1, q = 0;
+    for (const auto& [key, value] : plan.statistics.values) {
+      if (key == "N:" + name) n = value;
+      if (key == "Q:" + name) q = value;
+    }
+    EXPECT_EQ(n, a["N"].get<double>()) << name;
+    EXPECT_DOUBLE_EQ(q, a["Q"].get<double>()) << name;
+  }
 
+  // Without keep_tree the same search is exported without the beliefs' total variance.
   settings.keep_tree = false;
   mcts_dpw::DpwPlanner plain(settings, problem, rollout, 9);
   EXPECT_EQ(plain.plan(*belief, nullptr).action, plan.action);  // same seed, same search
-  EXPECT_THROW(plain.tree_json(), Error);
+  const auto shape = exported_tree(plain);
+  ASSERT_EQ(shape["nodes"].size(), tree["nodes"].size());
+  EXPECT_FALSE(shape["nodes"][0]["values"].contains("total_variance"));
+  EXPECT_EQ(shape["nodes"][0]["actions"], tree["nodes"][0]["actions"]);
+
+  // A depth limit of 1 keeps the root and its children (renumbered in creation order); the children with
+  // children of their own are cut.
+  const auto shallow = exported_tree(planner, 1);
+  for (const auto& n : shallow["nodes"]) EXPECT_LE(n["depth"].get<int>(), 1);
+  ASSERT_EQ(shallow["nodes"][0]["actions"].size(), root["actions"].size());
+  for (std::size_t i = 0; i < root["actions"].size(); ++i) {
+    const auto &a = shallow["nodes"][0]["actions"][i], &b = root["actions"][i];
+    EXPECT_EQ(a["N"], b["N"]);
+    EXPECT_EQ(a["Q"], b["Q"]);
+    EXPECT_EQ(a["children"].size(), b["children"].size());
+  }
+  bool any_cut = false;
+  for (const auto& n : shallow["nodes"]) any_cut |= n.value("cut", false);
+  EXPECT_EQ(any_cut, plan.statistics.max_depth > 1);
 }
 
 // How many children progressive widening allows after `visits` visits: one check per visit, before the
@@ -331,18 +371,18 @@ TEST(MctsDpw, WideningFollowsTheSpec) {
     settings.keep_tree = true;
     mcts_dpw::DpwPlanner planner(settings, problem, rollout, 4);
     planner.plan(*belief, nullptr);
-    const auto tree = nlohmann::json::parse(planner.tree_json());
+    const auto tree = exported_tree(planner);
     for (const auto& node : tree["nodes"]) {
-      const long visits = node["visits"].get<long>();
+      const long visits = node["N"].get<long>();
       long action_visits = 0;
       for (const auto& a : node["actions"]) {
-        action_visits += a["visits"].get<long>();
+        action_visits += a["N"].get<long>();
         EXPECT_EQ(static_cast<long>(a["children"].size()),
-                  widened_children(a["visits"].get<long>(), c.k_state, c.alpha_state, 1L << 40))
-            << "node " << node["id"] << " action " << a["name"];
+                  widened_children(a["N"].get<long>(), c.k_state, c.alpha_state, 1L << 40))
+            << "node " << node["id"] << " action " << a["action"];
       }
       EXPECT_EQ(action_visits, visits) << "node " << node["id"];
-      if (visits == 0 || node["terminal"].get<bool>()) continue;
+      if (visits == 0 || node["values"]["terminal"].get<double>() == 1) continue;
       const long expected = widened_children(visits, c.k_action, c.alpha_action, node["feasible"].get<long>());
       EXPECT_EQ(static_cast<long>(node["actions"].size()), expected) << "node " << node["id"];
     }

@@ -148,7 +148,8 @@ struct PlanStatistics {
   int max_depth = 0;
   double wall_ms = 0.0;
   // Solver-specific keyed values (the clairvoyant solver's bound and whether it is exact, a planner's CPU
-  // time); written to trials.jsonl per step as `planner_values` when any step has some.
+  // time, a tree search's root action values `N:<action>` and `Q:<action>`); written to trials.jsonl per
+  // step as `planner_values` when any step has some.
   std::vector<std::pair<std::string, double>> values;
 };
 enum class PlanStatus {
@@ -161,15 +162,17 @@ struct Plan {
   PlanStatistics statistics;
 };
 
+struct SearchTree;  // tree_search.hpp
+
 class AIPPMS_API Planner {
  public:
   virtual ~Planner() = default;
   // `world` is the true state when the run says planner_model = oracle (reproducing the reference code,
   // whose planner simulates with the real world); otherwise null and the planner must only use `belief`.
   virtual Plan plan(const Belief& belief, const State* world) = 0;
-  // The search tree of the last plan() as JSON, for solvers that keep it (opt-in by a parameter such
-  // as mcts_dpw's keep_tree). The default, and a request while keeping is off, throws Error.
-  virtual std::string tree_json() const;
+  // The search tree of the last plan(), nodes deeper than `depth_limit` left out (tree_search.hpp), for
+  // `aippms run --tree-out`. False: this planner keeps no tree (the default).
+  virtual bool search_tree(SearchTree& out, int depth_limit) const;
 };
 
 struct PlanningContext {

@@ -44,6 +44,7 @@ struct RunOptions {
   // one cut short by a stop request (stop.hpp), which did not finish.
   std::function<void(const TrialJob&, const TrialResult&)> on_result;
   std::function<void(const Progress&)> on_progress;  // likewise
+  TrialOptions trial;  // for every trial (its after_plan hook is called from the trial's worker thread)
 };
 
 struct RunOutcome {

@@ -2,6 +2,7 @@
 // One trial: a seeded instance, the true world, a belief, a planner. Loop plan -> act in the true world
 // -> observe -> update, until the end, recording what the spec's metrics need.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -63,6 +64,9 @@ struct TrialResult {
 
 struct TrialOptions {
   bool record_final_field = false;  // field problems: fill TrialResult::final_field (for `aippms plot`)
+  // Called after every plan() with the step's number (1, 2, ...) and the planner, outside the step's
+  // planning time (for `aippms run --tree-out`, which asks the planner for its search tree).
+  std::function<void(int step, const Planner& planner)> after_plan;
 };
 // The episode cap is the run's max_steps (RunConfiguration::run): a trial that reaches it stops there and
 // is recorded as truncated (a field problem's mission then counts as failed).

@@ -1,0 +1,480 @@
+#pragma once
+// What tree-search solvers share, so that a new one writes only its own algorithm (its node types, how it
+// selects, expands and backs up): the planning budget and clock, the root sampling loop, a flat tree of
+// nodes and action entries with the UCB choice, progressive widening, the best root action, the
+// statistics, the export of the tree for users (`aippms run --tree-out`) and the Solver wrapper.
+// MCTS-DPW, POMCP and POMCPOW are written on it (solvers/*/..._planner.hpp); docs/plugins.md shows how.
+//
+// The tree is indices into two vectors (nodes and action entries), never pointers, since both grow during
+// a query. A node's actions are one contiguous block of entries, appended when the node is first
+// expanded; the first `children` entries of the block are the ones in use (all of them without
+// progressive widening; the widened prefix with it).
+#include <chrono>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/error.hpp"
+#include "aippms/export.hpp"
+#include "aippms/parameters.hpp"
+#include "aippms/plugin.hpp"
+#include "aippms/pomdp.hpp"
+#include "aippms/random.hpp"
+#include "aippms/rollout.hpp"
+#include "aippms/stop.hpp"
+
+namespace aippms {
+
+// ---- Budget and clock ----
+
+// How long one planning call may search: at most `iterations` iterations (queries), and fewer when a
+// time limit is reached or a stop is requested. Limits are checked after each iteration, so at least one
+// always runs.
+struct PlanningBudget {
+  long iterations = 100;
+  double max_wall_ms = 0.0;  // 0: no limit
+  double max_cpu_ms = 0.0;   // this thread's CPU time; 0: no limit
+};
+
+// This thread's CPU time in milliseconds (CLOCK_THREAD_CPUTIME_ID).
+AIPPMS_API double thread_cpu_ms();
+
+// The wall and CPU time of one planning call, from construction.
+class AIPPMS_API PlanningClock {
+ public:
+  PlanningClock();
+  double wall_ms() const;
+  double cpu_ms() const;
+  // After an iteration: whether the call must stop (a time limit reached, or a stop request).
+  bool must_stop(const PlanningBudget& budget) const;
+
+ private:
+  std::chrono::steady_clock::time_point wall_start_;
+  double cpu_start_ms_ = 0.0;
+};
+
+// Runs iteration(i) for i = 0, 1, ... within the budget; returns how many ran.
+template <class Iteration>
+long run_iterations(const PlanningBudget& budget, const PlanningClock& clock, Iteration&& iteration) {
+  long done = 0;
+  while (done < budget.iterations) {
+    iteration(done);
+    ++done;
+    if (clock.must_stop(budget)) break;
+  }
+  return done;
+}
+
+// Terminal root samples in a row before a planning call gives up.
+inline constexpr int max_terminal_samples = 1000;
+
+// The root sampling loop of a particle tree search: each query starts from its own state, drawn from
+// `belief`, or a copy of the true `world` when the run plans with it (planner_model = oracle). Terminal
+// samples are skipped; max_terminal_samples of them in a row is an Error naming `solver`. query(state, i)
+// runs query i and may step `state` in place. Returns the number of queries run.
+template <class Query>
+long run_root_queries(std::string_view solver, const Problem& problem, const Belief& belief, const State* world,
+                      Rng& rng, const PlanningBudget& budget, const PlanningClock& clock, Query&& query) {
+  long done = 0;
+  int terminal_in_a_row = 0;
+  while (done < budget.iterations) {
+    std::unique_ptr<State> state = world ? world->clone() : belief.sample(rng);
+    if (problem.is_terminal(*state)) {
+      if (++terminal_in_a_row >= max_terminal_samples)
+        throw Error(fmt::format("{}: {} root samples in a row were terminal states of '{}' although the belief is "
+                                "not terminal",
+                                solver, max_terminal_samples, problem.name()));
+      continue;
+    }
+    terminal_in_a_row = 0;
+    query(*state, done);
+    ++done;
+    if (clock.must_stop(budget)) break;
+  }
+  return done;
+}
+
+// ---- The exported tree (what users see) ----
+
+struct SearchTreeAction {
+  std::string name;
+  long visits = 0;              // N(h, a)
+  double value = 0.0;           // Q(h, a), the mean return
+  std::vector<int> children;    // ids of the nodes it led to (within the export's depth limit)
+};
+struct SearchTreeNode {
+  int id = 0;
+  int parent = -1;
+  int depth = 0;               // root = 0
+  std::string action;          // the action from the parent (empty at the root)
+  std::string label;           // how the node was reached (an observation, a transition); empty at the root
+  long visits = 0;             // N(h)
+  int feasible = 0;            // feasible actions (0 until the node is first expanded)
+  std::vector<std::pair<std::string, double>> values;  // the solver's own per-node numbers
+  std::vector<SearchTreeAction> actions;               // the entries in use, in the solver's order
+  bool cut = false;            // it has children deeper than the depth limit, which are not listed
+};
+struct SearchTree {
+  std::string solver;
+  long iterations = 0;
+  int depth_limit = 0;    // nodes deeper than this are left out
+  long tree_nodes = 0;    // nodes in the whole tree (the export may hold fewer)
+  std::vector<SearchTreeNode> nodes;  // creation order, the root first (id = index)
+};
+
+// {"solver", "iterations", "depth_limit", "tree_nodes", "nodes": [{"id", "parent", "depth", "action",
+// "label", "N", "feasible", "values": {...}, "actions": [{"action", "N", "Q", "children"}], "cut"}]}.
+AIPPMS_API std::string search_tree_json(const SearchTree& tree);
+// A Graphviz digraph: a box per node (label, N), an edge per (action, child) labelled "action N Q".
+AIPPMS_API std::string search_tree_dot(const SearchTree& tree);
+// A short text for an observation in the export: a field observation's readings ("12: 0.5"), otherwise
+// its hash (observations have no names).
+AIPPMS_API std::string observation_label(const Observation& observation);
+
+// ---- The tree ----
+
+// The fields every tree node has; a solver's node type derives from it.
+struct TreeNode {
+  int parent = -1;         // -1 at the root
+  int parent_action = -1;  // the parent's action entry that led here (-1 at the root)
+  int depth = 0;           // root = 0
+  int first_action = -1;   // the node's block of action entries; -1 until first expanded
+  int action_count = 0;    // feasible actions (the block's size)
+  int children = 0;        // entries in use: the block's prefix (all of it without widening)
+  long visits = 0;         // N(h)
+};
+// The fields every action entry has; a solver's entry type may derive from it.
+struct ActionEntry {
+  Action action = no_action;
+  long visits = 0;     // N(h, a)
+  double value = 0.0;  // Q(h, a): the running mean of the returns
+};
+
+// How select_ucb treats untried entries and exact ties of the score.
+enum class UntriedChoice { first, random };  // the first untried in order, or one uniformly at random
+enum class TieChoice { first, random };      // the earliest entry, or one of the tied uniformly at random
+
+template <std::derived_from<TreeNode> Node, std::derived_from<ActionEntry> Entry>
+class SearchTreeStore {
+ public:
+  std::vector<Node> nodes;
+  std::vector<Entry> entries;
+  int max_depth = 0;  // the deepest node (root = 0)
+
+  // Empties the tree (the vectors keep their capacity) and adds the root.
+  Node& restart() {
+    nodes.clear();
+    entries.clear();
+    max_depth = 0;
+    return nodes.emplace_back();
+  }
+  // A new child of `parent` through its entry `entry`; its index. May reallocate `nodes`.
+  int add_child(int parent, int entry) {
+    const int child = static_cast<int>(nodes.size());
+    const int depth = nodes[parent].depth + 1;
+    Node& c = nodes.emplace_back();
+    c.parent = parent;
+    c.parent_action = entry;
+    c.depth = depth;
+    if (depth > max_depth) max_depth = depth;
+    return child;
+  }
+  // Appends the block of `node`: one entry per action of `feasible`, all in use unless `widened` (then
+  // none is until widen() adds them).
+  void add_actions(int node, std::span<const Action> feasible, bool widened) {
+    Node& n = nodes[node];
+    n.first_action = static_cast<int>(entries.size());
+    n.action_count = static_cast<int>(feasible.size());
+    n.children = widened ? 0 : n.action_count;
+    for (Action a : feasible) {
+      Entry& e = entries.emplace_back();
+      e.action = a;
+    }
+  }
+  // Progressive widening: if children < feasible and children <= k * N(h)^alpha (checked once per visit),
+  // one more feasible action, drawn uniformly among the unused ones, comes into use (a partial
+  // Fisher-Yates shuffle of the block). `draw_for_last`: draw from the generator even when one is left.
+  void widen(int node, double k, double alpha, Rng& rng, bool draw_for_last) {
+    Node& n = nodes[node];
+    if (n.children >= n.action_count || n.children > k * std::pow(static_cast<double>(n.visits), alpha)) return;
+    const int unused = n.action_count - n.children;
+    const int j = n.children + (unused == 1 && !draw_for_last ? 0 : rng.uniform_int(unused));
+    std::swap(entries[n.first_action + n.children].action, entries[n.first_action + j].action);
+    ++n.children;
+  }
+  // The UCB choice among the node's entries in use: the maximiser of Q + c sqrt(ln N(h) / N(h, a)), an
+  // untried entry first. Returns the entry's index in `entries`.
+  int select_ucb(int node, double exploration, UntriedChoice untried, TieChoice ties, Rng& rng) const {
+    const Node& n = nodes[node];
+    const int first = n.first_action;
+    if (untried == UntriedChoice::random) {
+      int count = 0;
+      for (int i = 0; i < n.children; ++i) count += entries[first + i].visits == 0;
+      if (count > 0) {
+        int k = count == 1 ? 0 : rng.uniform_int(count);
+        for (int i = 0; i < n.children; ++i)
+          if (entries[first + i].visits == 0 && k-- == 0) return first + i;
+      }
+    }
+    const double log_n = n.visits > 0 ? std::log(static_cast<double>(n.visits)) : 0.0;
+    double best = -std::numeric_limits<double>::infinity();
+    int chosen = first, tied = 0;
+    for (int i = 0; i < n.children; ++i) {
+      const Entry& a = entries[first + i];
+      if (a.visits == 0) return first + i;
+      const double score = a.value + exploration * std::sqrt(log_n / static_cast<double>(a.visits));
+      if (score > best) {
+        best = score;
+        chosen = first + i;
+        tied = 1;
+      } else if (score == best && ties == TieChoice::random && rng.uniform_int(++tied) == 0) {
+        chosen = first + i;
+      }
+    }
+    return chosen;
+  }
+  // Backs up the return `q` of a query that took entry `entry` at `node`.
+  void record(int node, int entry, double q) {
+    ++nodes[node].visits;
+    Entry& a = entries[entry];
+    ++a.visits;
+    a.value += (q - a.value) / static_cast<double>(a.visits);
+  }
+  // The root entry in use with the highest Q among the tried ones (ties: the first); the first entry if
+  // none was tried (at least one iteration runs, so only a defensive fallback).
+  Action best_root_action() const {
+    const Node& root = nodes[0];
+    Action best_action = no_action;
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < root.children; ++i) {
+      const Entry& a = entries[root.first_action + i];
+      if (a.visits == 0) continue;
+      if (best_action == no_action || a.value > best) {
+        best = a.value;
+        best_action = a.action;
+      }
+    }
+    if (best_action == no_action && root.action_count > 0) best_action = entries[root.first_action].action;
+    return best_action;
+  }
+  // The plan of the call that ran `iterations`: the best root action and the statistics (iterations,
+  // nodes, max_depth, the clock's wall time and CPU time as `cpu_ms`, and each root action's N and Q as
+  // `N:<name>` and `Q:<name>`).
+  Plan plan_result(const Problem& problem, long iterations, const PlanningClock& clock) const {
+    Plan plan;
+    plan.action = best_root_action();
+    plan.status = PlanStatus::ok;
+    PlanStatistics& s = plan.statistics;
+    s.iterations = iterations;
+    s.nodes = static_cast<long>(nodes.size());
+    s.max_depth = max_depth;
+    const Node& root = nodes[0];
+    s.values.reserve(2 * static_cast<std::size_t>(root.children) + 1);
+    for (int i = 0; i < root.children; ++i) {
+      const Entry& a = entries[root.first_action + i];
+      const std::string name = problem.action_name(a.action);
+      s.values.emplace_back("N:" + name, static_cast<double>(a.visits));
+      s.values.emplace_back("Q:" + name, a.value);
+    }
+    s.values.emplace_back("cpu_ms", clock.cpu_ms());
+    s.wall_ms = clock.wall_ms();
+    return plan;
+  }
+  // The tree as users see it, nodes deeper than `depth_limit` left out. describe(node, out) fills the
+  // solver's label and values of one exported node.
+  template <class Describe>
+  void export_to(SearchTree& out, const Problem& problem, std::string_view solver, long iterations,
+                 int depth_limit, Describe&& describe) const {
+    out.solver = std::string(solver);
+    out.iterations = iterations;
+    out.depth_limit = depth_limit;
+    out.tree_nodes = static_cast<long>(nodes.size());
+    out.nodes.clear();
+    std::vector<int> id(nodes.size(), -1);
+    std::vector<std::vector<int>> children_of(entries.size());
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const Node& n = nodes[i];
+      if (n.depth > depth_limit) {
+        if (n.depth == depth_limit + 1) out.nodes[static_cast<std::size_t>(id[static_cast<std::size_t>(n.parent)])].cut = true;
+        continue;
+      }
+      id[i] = static_cast<int>(out.nodes.size());
+      SearchTreeNode& e = out.nodes.emplace_back();
+      e.id = id[i];
+      e.depth = n.depth;
+      e.visits = n.visits;
+      e.feasible = n.action_count;
+      if (n.parent >= 0) {
+        e.parent = id[static_cast<std::size_t>(n.parent)];
+        e.action = problem.action_name(entries[n.parent_action].action);
+        children_of[static_cast<std::size_t>(n.parent_action)].push_back(e.id);
+      }
+      describe(static_cast<int>(i), e);
+    }
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      if (id[i] < 0) continue;
+      const Node& n = nodes[i];
+      SearchTreeNode& e = out.nodes[static_cast<std::size_t>(id[i])];
+      for (int k = 0; k < n.children; ++k) {
+        const int entry = n.first_action + k;
+        const Entry& a = entries[entry];
+        e.actions.push_back({problem.action_name(a.action), a.visits, a.value,
+                             std::move(children_of[static_cast<std::size_t>(entry)])});
+      }
+    }
+  }
+};
+
+// ---- History trees (POMCP, POMCPOW: nodes are action-observation histories) ----
+
+struct HistoryNode : TreeNode {
+  std::unique_ptr<Observation> observation;  // the observation that led here (null at the root)
+  std::shared_ptr<const Belief> belief;      // the root's, or computed on demand by belief_of
+};
+
+template <std::derived_from<HistoryNode> Node, std::derived_from<ActionEntry> Entry>
+class HistoryTree : public SearchTreeStore<Node, Entry> {
+ public:
+  using SearchTreeStore<Node, Entry>::nodes;
+  using SearchTreeStore<Node, Entry>::entries;
+
+  // Releases the tree's beliefs when it goes out of scope (also when a query throws): the root's is the
+  // caller's, which may die after the planning call.
+  class BeliefLease {
+   public:
+    explicit BeliefLease(HistoryTree& tree) : tree_(tree) {}
+    ~BeliefLease() {
+      for (auto& n : tree_.nodes) n.belief.reset();
+    }
+    BeliefLease(const BeliefLease&) = delete;
+    BeliefLease& operator=(const BeliefLease&) = delete;
+
+   private:
+    HistoryTree& tree_;
+  };
+
+  // Empties the tree and adds a root that refers to `belief` (no ownership) until the lease ends.
+  [[nodiscard]] BeliefLease restart(const Belief& belief) {
+    Node& root = SearchTreeStore<Node, Entry>::restart();
+    root.belief = std::shared_ptr<const Belief>(std::shared_ptr<const Belief>(), &belief);
+    return BeliefLease(*this);
+  }
+  // A new child through entry `entry` holding `observation`.
+  int add_child(int parent, int entry, std::unique_ptr<Observation> observation) {
+    const int child = SearchTreeStore<Node, Entry>::add_child(parent, entry);
+    nodes[child].observation = std::move(observation);
+    return child;
+  }
+  // The root belief updated with the actions and observations from the root to `node` (cached in the
+  // nodes on the way; only belief-reading rollouts ask).
+  const Belief* belief_of(int node, Rng& rng) {
+    if (!nodes[node].belief) {
+      const Belief* before = belief_of(nodes[node].parent, rng);
+      const Node& n = nodes[node];
+      auto after = before->update(entries[n.parent_action].action, *n.observation, rng);
+      nodes[node].belief = std::move(after);
+    }
+    return nodes[node].belief.get();
+  }
+  // Exports the tree with each node labelled by its observation.
+  void export_histories(SearchTree& out, const Problem& problem, std::string_view solver, long iterations,
+                        int depth_limit) const {
+    this->export_to(out, problem, solver, iterations, depth_limit, [&](int node, SearchTreeNode& e) {
+      if (nodes[node].observation) e.label = observation_label(*nodes[node].observation);
+    });
+  }
+};
+
+// Silver and Veness's prior for the block of `node`, first expanded with `state` (a no-op when off): the
+// problem's preferred actions get `prior.count` visits of mean `prior.value`. In a widened tree they also
+// come into use first (moved to the front of the unused part); otherwise they stay where they are.
+class PreferredPriorScratch {
+ public:
+  template <class Node, class Entry>
+  void apply(SearchTreeStore<Node, Entry>& tree, int node, const Problem& problem, const State& state,
+             const PreferredActionPrior& prior, bool widened) {
+    if (!prior.enabled) return;
+    Node& n = tree.nodes[node];
+    block_.clear();
+    for (int i = 0; i < n.action_count; ++i) block_.push_back(tree.entries[n.first_action + i].action);
+    mark_preferred(problem, state, block_, scratch_, preferred_);
+    int front = n.children;
+    for (int i = widened ? n.children : 0; i < n.action_count; ++i) {
+      if (!preferred_[static_cast<std::size_t>(i)]) continue;
+      int at = i;
+      if (widened) {
+        std::swap(tree.entries[n.first_action + front], tree.entries[n.first_action + i]);
+        at = front++;
+      }
+      Entry& a = tree.entries[n.first_action + at];
+      a.visits = prior.count;
+      a.value = prior.value;
+      n.visits += prior.count;
+    }
+    if (widened) n.children = front;
+  }
+
+ private:
+  std::vector<Action> block_, scratch_;
+  std::vector<char> preferred_;
+};
+
+// One scratch observation per tree depth 0..max_depth (the last one for rollouts), made once per planner.
+AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Problem& problem, int max_depth);
+
+// ---- Parameters and the Solver wrapper ----
+
+// The parameter `max_time_ms` of a tree search (PlanningBudget::max_wall_ms), with `iteration_word` the
+// name its help gives one iteration ("query", "iteration").
+AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
+
+// The context checks every tree search makes: a problem, and a rollout policy (UsageError naming `solver`).
+AIPPMS_API void require_problem_and_rollout(std::string_view solver, const Problem* problem,
+                                            const RolloutPolicy* rollout);
+
+// The Solver of a tree-search plugin: it holds the settings and makes one planner per trial with
+// make(settings, context), after require_problem_and_rollout.
+template <class Settings, class Make>
+class TreeSearchSolver final : public Solver {
+ public:
+  TreeSearchSolver(std::string name, Settings settings, Make make)
+      : name_(std::move(name)), settings_(std::move(settings)), make_(std::move(make)) {}
+  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
+    require_problem_and_rollout(name_, context.problem.get(), context.rollout.get());
+    return make_(settings_, context);
+  }
+
+ private:
+  std::string name_;
+  Settings settings_;
+  Make make_;
+};
+
+// The descriptor of a tree-search solver plugin that takes a rollout policy: `settings_from` reads the
+// resolved parameters, `make(settings, context)` returns the planner.
+template <class SettingsFrom, class Make>
+PluginDescriptor tree_search_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
+                                        SettingsFrom settings_from, Make make) {
+  PluginDescriptor d;
+  d.kind = PluginKind::solver;
+  d.name = name;
+  d.summary = std::move(summary);
+  d.parameters = std::move(parameters);
+  d.requirements.rollout = true;
+  d.create_solver = [name, settings_from, make](const ParamValues& values) -> std::shared_ptr<Solver> {
+    using Settings = decltype(settings_from(values));
+    return std::make_shared<TreeSearchSolver<Settings, Make>>(name, settings_from(values), make);
+  };
+  return d;
+}
+
+}  // namespace aippms
