@@ -65,15 +65,9 @@ inline std::vector<ParamSpec> parameters() {
                                  "rollout included when rollout_depth = remaining")
                   .at_least(1));
   p.push_back(ParamSpec::real("exploration", 1.0, "UCB constant c in Q + c * sqrt(ln N(b) / N(b,a))").at_least(0));
-  p.push_back(ParamSpec::real("k_action", 10000.0,
-                              "action widening: add an action while children <= k_action * N(b)^alpha_action")
-                  .above(0));
-  p.push_back(ParamSpec::real("alpha_action", 0.5, "action widening exponent").at_least(0).at_most(1));
-  p.push_back(ParamSpec::real("k_state", 0.5,
-                              "state widening: sample a new transition while children(b,a) <= k_state * "
-                              "N(b,a)^alpha_state")
-                  .above(0));
-  p.push_back(ParamSpec::real("alpha_state", 0.5, "state widening exponent").at_least(0).at_most(1));
+  add_widening_parameters(p, "action", 10000.0, 0.5, "add an action while children <= k_action * N(b)^alpha_action");
+  add_widening_parameters(p, "state", 0.5, 0.5,
+                          "sample a new transition while children(b,a) <= k_state * N(b,a)^alpha_state");
   p.push_back(ParamSpec::text("rollout", "random", "the rollout policy plugin that values a new tree node"));
   {
     ParamSpec s = ParamSpec::text("rollout_depth", "remaining",
@@ -96,10 +90,8 @@ inline Settings settings_from(const ParamValues& values) {
   s.iterations = static_cast<long>(values.integer("iterations"));
   s.depth = static_cast<int>(values.integer("depth"));
   s.exploration = values.real("exploration");
-  s.k_action = values.real("k_action");
-  s.alpha_action = values.real("alpha_action");
-  s.k_state = values.real("k_state");
-  s.alpha_state = values.real("alpha_state");
+  read_widening(values, "action", s.k_action, s.alpha_action);
+  read_widening(values, "state", s.k_state, s.alpha_state);
   const std::string& rollout_depth = values.text("rollout_depth");
   if (rollout_depth == "remaining") {
     s.rollout_depth = Settings::remaining;
@@ -121,9 +113,11 @@ inline Settings settings_from(const ParamValues& values) {
 
 class DpwPlanner final : public Planner {
  public:
-  DpwPlanner(Settings settings, std::shared_ptr<const FieldProblem> problem,
+  // A UsageError unless `problem` is a field problem (the belief MDP needs one) and a rollout is given.
+  DpwPlanner(Settings settings, const std::shared_ptr<const Problem>& problem,
              std::shared_ptr<const RolloutPolicy> rollout, std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), rollout_(std::move(rollout)), mdp_(problem_), rng_(seed) {
+      : settings_(settings), problem_(field_problem_of(problem)), rollout_(std::move(rollout)), mdp_(problem_),
+        rng_(seed) {
     require_problem_and_rollout(solver_name, problem_.get(), rollout_.get());
     discount_ = problem_->discount();
   }
@@ -151,8 +145,8 @@ class DpwPlanner final : public Planner {
                               root_belief.agent().location, root_belief.agent().spent));
 
     const PlanningBudget budget{settings_.iterations, settings_.max_time_ms, 0.0};
-    iterations_ = run_iterations(budget, clock, [&](long) { simulate(0, settings_.depth); });
-    Plan result = tree_.plan_result(*problem_, iterations_, clock);
+    const long done = run_iterations(budget, clock, [&](long) { simulate(0, settings_.depth); });
+    Plan result = tree_.plan_result(*problem_, done, clock);
     // The root points at the caller's belief, which may die after this call. The tree's shape, visits and
     // values stay for the export; its beliefs only with keep_tree (for each node's total variance).
     if (settings_.keep_tree) {
@@ -168,7 +162,7 @@ class DpwPlanner final : public Planner {
   // values: reward, location, terminal (1, 0, or -1 if never visited) and, with keep_tree, total_variance.
   bool search_tree(SearchTree& out, int depth_limit) const override {
     if (tree_.nodes.empty()) return false;
-    tree_.export_to(out, *problem_, solver_name, iterations_, depth_limit, [&](int node, SearchTreeNode& e) {
+    tree_.export_to(out, *problem_, solver_name, depth_limit, [&](int node, SearchTreeNode& e) {
       const Node& n = tree_.nodes[node];
       e.label = node == 0 ? fmt::format("at {}", n.location) : fmt::format("at {}, r {:.4g}", n.location, n.reward);
       e.values = {{"reward", n.reward}, {"location", n.location}, {"terminal", n.terminal}};
@@ -181,6 +175,16 @@ class DpwPlanner final : public Planner {
   const Settings& settings() const { return settings_; }
 
  private:
+  static std::shared_ptr<const FieldProblem> field_problem_of(const std::shared_ptr<const Problem>& problem) {
+    if (!problem) throw UsageError(fmt::format("{}: no problem given", solver_name));
+    auto field = std::dynamic_pointer_cast<const FieldProblem>(problem);
+    if (!field)
+      throw UsageError(fmt::format("{} plans on the belief MDP of a field problem (location graph + hidden field); "
+                                   "'{}' is not one",
+                                   solver_name, problem->name()));
+    return field;
+  }
+
   // A belief node: one per stored transition, plus the root. The transitions of one action entry form a
   // singly linked list through `next_sibling`, newest first (there are few: at most k_s * N(b,a)^alpha_s + 1).
   struct Node : TreeNode {
@@ -274,7 +278,6 @@ class DpwPlanner final : public Planner {
 
   SearchTreeStore<Node, Entry> tree_;
   std::vector<Action> feasible_;
-  long iterations_ = 0;
   double root_total_variance_ = 0.0;
 };
 

@@ -52,42 +52,22 @@ namespace aippms::pomcp {
 
 inline constexpr const char* solver_name = "pomcp";
 
-struct Settings {
-  long tree_queries = 100;
-  int max_depth = 5;  // depth of tree plus rollout
-  double exploration = 1.0;
-  double max_time_ms = 0.0;  // 0: no time limit
-  PreferredActionPrior preferred;
-};
+// tree_queries, max_depth, exploration, max_time_ms and the preferred-action prior (all POMCP has).
+struct Settings : HistorySearchSettings {};
 
 inline std::vector<ParamSpec> parameters() {
-  std::vector<ParamSpec> p;
-  p.push_back(ParamSpec::integer("tree_queries", 100, "simulations (queries) per planning step (the primary budget)")
-                  .at_least(1));
-  p.push_back(ParamSpec::integer("max_depth", 5,
-                                 "depth of tree plus rollout: the problem steps one query may take from the root, "
-                                 "the rollout from a new node included")
-                  .at_least(1));
-  p.push_back(ParamSpec::real("exploration", 1.0, "UCB constant c in V + c * sqrt(ln N / n)").at_least(0));
-  p.push_back(ParamSpec::text("rollout", "random",
-                              "the rollout policy plugin that values a new tree node (random = POMCP, gcb = "
-                              "POMCP-GCB)"));
-  p.push_back(max_time_parameter("query"));
-  for (auto& spec : preferred_action_parameters()) p.push_back(std::move(spec));
-  return p;
+  return history_search_parameters("UCB constant c in V + c * sqrt(ln N / n)", "random",
+                                   "the rollout policy plugin that values a new tree node (random = POMCP, gcb = "
+                                   "POMCP-GCB)");
 }
 
 inline Settings settings_from(const ParamValues& values) {
   Settings s;
-  s.tree_queries = static_cast<long>(values.integer("tree_queries"));
-  s.max_depth = static_cast<int>(values.integer("max_depth"));
-  s.exploration = values.real("exploration");
-  s.max_time_ms = values.real("max_time_ms");
-  s.preferred = preferred_action_prior(values);
+  read_history_search_settings(values, s);
   return s;
 }
 
-class PomcpPlanner final : public Planner {
+class PomcpPlanner final : public HistorySearchPlanner<PomcpPlanner, Settings, HistoryNode, ActionEntry> {
  public:
   // What the last planning call left at the root, for tests and diagnostics.
   struct RootAction {
@@ -96,59 +76,22 @@ class PomcpPlanner final : public Planner {
     double value = 0.0;
   };
 
-  PomcpPlanner(Settings settings, std::shared_ptr<const Problem> problem, std::shared_ptr<const RolloutPolicy> rollout,
-               std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), rollout_(std::move(rollout)), rng_(seed) {
-    require_problem_and_rollout(solver_name, problem_.get(), rollout_.get());
-    discount_ = problem_->discount();
-    needs_belief_ = rollout_->needs_belief();
-    observations_ = make_observations(*problem_, settings_.max_depth);
-  }
-
-  Plan plan(const Belief& belief, const State* world) override {
-    const PlanningClock clock;
-    if (belief.is_terminal())
-      throw Error(fmt::format("{}: cannot plan from a terminal belief (the episode is over)", solver_name));
-    // The tree stays after the call (for root_actions() and the export) but lets go of every belief.
-    const auto lease = tree_.restart(belief);
-    children_.clear();
-    belief.actions(feasible_);
-    if (feasible_.empty())
-      throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver_name, problem_->name()));
-    tree_.add_actions(0, feasible_, false);
-    const PlanningBudget budget{settings_.tree_queries, settings_.max_time_ms, 0.0};
-    // `world` (planner_model = oracle): every query starts from the true state, as the reference does.
-    iterations_ = run_root_queries(solver_name, *problem_, belief, world, rng_, budget, clock,
-                                   [&](State& state, long query) {
-                                     // The root's actions came from the belief; the first query's state gives
-                                     // them their prior.
-                                     if (query == 0) preferred_.apply(tree_, 0, *problem_, state, settings_.preferred, false);
-                                     simulate(0, state, settings_.max_depth);
-                                   });
-    return tree_.plan_result(*problem_, iterations_, clock);
-  }
-
-  bool search_tree(SearchTree& out, int depth_limit) const override {
-    if (tree_.nodes.empty()) return false;
-    tree_.export_histories(out, *problem_, solver_name, iterations_, depth_limit);
-    return true;
-  }
+  using HistorySearchPlanner::HistorySearchPlanner;
+  static constexpr const char* name = solver_name;
+  static constexpr bool widened = false;
 
   // The root's action entries after the last planning call (feasible order).
   std::vector<RootAction> root_actions() const {
     std::vector<RootAction> out;
-    if (tree_.nodes.empty()) return out;
-    const Node& root = tree_.nodes[0];
-    for (int i = 0; i < root.action_count; ++i) {
-      const ActionEntry& a = tree_.entries[root.first_action + i];
-      out.push_back({a.action, a.visits, a.value});
-    }
+    for (const ActionEntry& a : tree_.root_entries()) out.push_back({a.action, a.visits, a.value});
     return out;
   }
 
-  const Settings& settings() const { return settings_; }
-
  private:
+  friend HistorySearchPlanner;
+  void forget_tree() {
+    children_.clear();
+  }
   using Node = HistoryNode;
 
   // (action entry, observation) -> child history node. Open addressing with linear probing; a slot is in
@@ -208,12 +151,7 @@ class PomcpPlanner final : public Planner {
 
   double simulate(int node, State& state, int d) {
     if (d == 0 || problem_->is_terminal(state)) return 0.0;
-    if (tree_.nodes[node].first_action < 0) {
-      problem_->actions(state, feasible_);
-      tree_.add_actions(node, feasible_, false);
-      preferred_.apply(tree_, node, *problem_, state, settings_.preferred, false);
-    }
-    if (tree_.nodes[node].action_count == 0) return 0.0;
+    if (!tree_.expand(node, *problem_, state, settings_, false)) return 0.0;
     const int chosen = tree_.select_ucb(node, settings_.exploration, UntriedChoice::random, TieChoice::random, rng_);
     const Action action = tree_.entries[chosen].action;
     const int depth = tree_.nodes[node].depth;
@@ -234,25 +172,8 @@ class PomcpPlanner final : public Planner {
     return q;
   }
 
-  // The discounted return of the rollout policy from `state` (stepped in place) for at most `steps` steps.
-  // `belief` is null unless the policy reads it; it is then updated along the rollout.
-  double rollout(State& state, const Belief* belief, int steps) {
-    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_[settings_.max_depth]);
-  }
 
-  Settings settings_;
-  std::shared_ptr<const Problem> problem_;
-  std::shared_ptr<const RolloutPolicy> rollout_;
-  Rng rng_;
-  double discount_ = 1.0;
-  bool needs_belief_ = false;
-
-  HistoryTree<Node, ActionEntry> tree_;
   ChildTable children_;
-  std::vector<std::unique_ptr<Observation>> observations_;
-  std::vector<Action> feasible_;
-  PreferredPriorScratch preferred_;
-  long iterations_ = 0;
 };
 
 }  // namespace aippms::pomcp

@@ -65,60 +65,33 @@ namespace aippms::pomcpow {
 
 inline constexpr const char* solver_name = "pomcpow";
 
-struct Settings {
-  long tree_queries = 100;
-  int max_depth = 5;
-  double exploration = 1.0;
+struct Settings : HistorySearchSettings {
   double k_action = 10.0;
   double alpha_action = 0.5;
   double k_observation = 0.5;
   double alpha_observation = 0.5;
   bool check_repeat_obs = true;
-  double max_time_ms = 0.0;
-  PreferredActionPrior preferred;
 };
 
 inline std::vector<ParamSpec> parameters() {
-  std::vector<ParamSpec> p;
-  p.push_back(ParamSpec::integer("tree_queries", 100, "simulations (queries) per planning step (the primary budget)")
-                  .at_least(1));
-  p.push_back(ParamSpec::integer("max_depth", 5,
-                                 "depth of tree plus rollout: the problem steps one query may take from the root, "
-                                 "the rollout from a new node included")
-                  .at_least(1));
-  p.push_back(ParamSpec::real("exploration", 1.0,
-                              "UCB constant c in V + c * sqrt(ln N / n) (MaxUCB; an untried action scores +inf)")
-                  .at_least(0));
-  p.push_back(ParamSpec::real("k_action", 10.0,
-                              "action widening: add an action while children <= k_action * N(h)^alpha_action")
-                  .above(0));
-  p.push_back(ParamSpec::real("alpha_action", 0.5, "action widening exponent").at_least(0).at_most(1));
-  p.push_back(ParamSpec::real("k_observation", 0.5,
-                              "observation widening: generate a new observation while children(ha) <= "
-                              "k_observation * n(ha)^alpha_observation")
-                  .above(0));
-  p.push_back(ParamSpec::real("alpha_observation", 0.5, "observation widening exponent").at_least(0).at_most(1));
+  std::vector<ParamSpec> p = history_search_parameters(
+      "UCB constant c in V + c * sqrt(ln N / n) (MaxUCB; an untried action scores +inf)", "gcb",
+      "the rollout policy plugin that values a new tree node");
+  add_widening_parameters(p, "action", 10.0, 0.5, "add an action while children <= k_action * N(h)^alpha_action");
+  add_widening_parameters(p, "observation", 0.5, 0.5,
+                          "generate a new observation while children(ha) <= k_observation * n(ha)^alpha_observation");
   p.push_back(ParamSpec::boolean("check_repeat_obs", true,
                                  "a generated observation equal to an existing child reuses that child (off: every "
                                  "generated observation is a new child)"));
-  p.push_back(ParamSpec::text("rollout", "gcb", "the rollout policy plugin that values a new tree node"));
-  p.push_back(max_time_parameter("query"));
-  for (auto& spec : preferred_action_parameters()) p.push_back(std::move(spec));
   return p;
 }
 
 inline Settings settings_from(const ParamValues& values) {
   Settings s;
-  s.tree_queries = static_cast<long>(values.integer("tree_queries"));
-  s.max_depth = static_cast<int>(values.integer("max_depth"));
-  s.exploration = values.real("exploration");
-  s.k_action = values.real("k_action");
-  s.alpha_action = values.real("alpha_action");
-  s.k_observation = values.real("k_observation");
-  s.alpha_observation = values.real("alpha_observation");
+  read_history_search_settings(values, s);
+  read_widening(values, "action", s.k_action, s.alpha_action);
+  read_widening(values, "observation", s.k_observation, s.alpha_observation);
   s.check_repeat_obs = values.boolean("check_repeat_obs");
-  s.max_time_ms = values.real("max_time_ms");
-  s.preferred = preferred_action_prior(values);
   return s;
 }
 
@@ -128,7 +101,21 @@ inline double particle_weight(const Problem& problem, const State& s, Action a, 
   return problem.observation_likelihood(s, a, next, o);
 }
 
-class PomcpowPlanner final : public Planner {
+// A history node of POMCPOW: its observation children of one action entry form a linked list.
+struct Node : HistoryNode {
+  std::size_t hash = 0;   // observation->hash()
+  int next_sibling = -1;  // the next child of the same action entry
+  long generated = 0;     // generations of this observation (entries in POMCPOW.jl's `generated`)
+  int bucket = -1;        // its particle set in buckets_ (-1 at the root)
+};
+// An action entry of POMCPOW, with its observation children.
+struct Entry : ActionEntry {
+  int first_child = -1, last_child = -1;
+  int child_count = 0;  // children(ha)
+  long generated = 0;   // sum of the children's generations
+};
+
+class PomcpowPlanner final : public HistorySearchPlanner<PomcpowPlanner, Settings, Node, Entry> {
  public:
   // Read-only views of the last tree, for tests and diagnostics.
   struct ParticleView {
@@ -146,42 +133,9 @@ class PomcpowPlanner final : public Planner {
     int children = 0;  // observation children
   };
 
-  PomcpowPlanner(Settings settings, std::shared_ptr<const Problem> problem,
-                 std::shared_ptr<const RolloutPolicy> rollout, std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), rollout_(std::move(rollout)), rng_(seed) {
-    require_problem_and_rollout(solver_name, problem_.get(), rollout_.get());
-    discount_ = problem_->discount();
-    needs_belief_ = rollout_->needs_belief();
-    observations_ = make_observations(*problem_, settings_.max_depth);
-  }
-
-  Plan plan(const Belief& belief, const State* world) override {
-    const PlanningClock clock;
-    if (belief.is_terminal())
-      throw Error(fmt::format("{}: cannot plan from a terminal belief (the episode is over)", solver_name));
-    const auto lease = tree_.restart(belief);
-    particles_.clear();
-    buckets_used_ = 0;  // the buckets keep their capacity for the next call
-    belief.actions(feasible_);
-    if (feasible_.empty())
-      throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver_name, problem_->name()));
-    tree_.add_actions(0, feasible_, true);
-    const PlanningBudget budget{settings_.tree_queries, settings_.max_time_ms, 0.0};
-    iterations_ = run_root_queries(solver_name, *problem_, belief, world, rng_, budget, clock,
-                                   [&](State& state, long query) {
-                                     // The root's actions came from the belief; the first query's state gives
-                                     // them their prior.
-                                     if (query == 0) preferred_.apply(tree_, 0, *problem_, state, settings_.preferred, true);
-                                     simulate(0, state, settings_.max_depth);
-                                   });
-    return tree_.plan_result(*problem_, iterations_, clock);
-  }
-
-  bool search_tree(SearchTree& out, int depth_limit) const override {
-    if (tree_.nodes.empty()) return false;
-    tree_.export_histories(out, *problem_, solver_name, iterations_, depth_limit);
-    return true;
-  }
+  using HistorySearchPlanner::HistorySearchPlanner;
+  static constexpr const char* name = solver_name;
+  static constexpr bool widened = true;
 
   // Every particle of the last tree, node by node, in creation order.
   template <class Visit>
@@ -198,29 +152,16 @@ class PomcpowPlanner final : public Planner {
   // The root's widened actions after the last planning call, in the order added.
   std::vector<RootAction> root_actions() const {
     std::vector<RootAction> out;
-    if (tree_.nodes.empty()) return out;
-    const Node& root = tree_.nodes[0];
-    for (int i = 0; i < root.children; ++i) {
-      const Entry& a = tree_.entries[root.first_action + i];
-      out.push_back({a.action, a.visits, a.value, a.child_count});
-    }
+    for (const Entry& a : tree_.root_entries()) out.push_back({a.action, a.visits, a.value, a.child_count});
     return out;
   }
 
-  const Settings& settings() const { return settings_; }
-
  private:
-  struct Node : HistoryNode {
-    std::size_t hash = 0;   // observation->hash()
-    int next_sibling = -1;  // the next child of the same action entry
-    long generated = 0;     // generations of this observation (entries in POMCPOW.jl's `generated`)
-    int bucket = -1;        // its particle set in buckets_ (-1 at the root)
-  };
-  struct Entry : ActionEntry {
-    int first_child = -1, last_child = -1;
-    int child_count = 0;  // children(ha)
-    long generated = 0;   // sum of the children's generations
-  };
+  friend HistorySearchPlanner;
+  void forget_tree() {
+    particles_.clear();
+    buckets_used_ = 0;  // the buckets keep their capacity for the next call
+  }
   struct Particle {
     std::unique_ptr<State> state;
     double reward = 0.0;
@@ -279,12 +220,7 @@ class PomcpowPlanner final : public Planner {
 
   double simulate(int node, const State& state, int d) {
     if (d == 0 || problem_->is_terminal(state)) return 0.0;
-    if (tree_.nodes[node].first_action < 0) {
-      problem_->actions(state, feasible_);
-      tree_.add_actions(node, feasible_, true);
-      preferred_.apply(tree_, node, *problem_, state, settings_.preferred, true);
-    }
-    if (tree_.nodes[node].action_count == 0) return 0.0;
+    if (!tree_.expand(node, *problem_, state, settings_, true)) return 0.0;
     tree_.widen(node, settings_.k_action, settings_.alpha_action, rng_, false);
     const int chosen = tree_.select_ucb(node, settings_.exploration, UntriedChoice::first, TieChoice::random, rng_);
     const Action action = tree_.entries[chosen].action;
@@ -350,25 +286,10 @@ class PomcpowPlanner final : public Planner {
     return child;
   }
 
-  double rollout(State& state, const Belief* belief, int steps) {
-    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_[settings_.max_depth]);
-  }
 
-  Settings settings_;
-  std::shared_ptr<const Problem> problem_;
-  std::shared_ptr<const RolloutPolicy> rollout_;
-  Rng rng_;
-  double discount_ = 1.0;
-  bool needs_belief_ = false;
-
-  HistoryTree<Node, Entry> tree_;
   std::vector<Particle> particles_;
   std::vector<Bucket> buckets_;  // buckets_used_ of them belong to the current tree
   int buckets_used_ = 0;
-  std::vector<std::unique_ptr<Observation>> observations_;
-  std::vector<Action> feasible_;
-  PreferredPriorScratch preferred_;
-  long iterations_ = 0;
 };
 
 }  // namespace aippms::pomcpow

@@ -25,22 +25,28 @@ using test::TigerProblem;
 // A minimal UCT over action-observation histories: all of it is the scaffold except simulate().
 class TinyUct final : public Planner {
  public:
+  struct Settings {
+    long iterations = 0;
+  };
   TinyUct(std::shared_ptr<const Problem> problem, PlanningBudget budget, int depth, std::uint64_t seed)
       : problem_(std::move(problem)), budget_(budget), depth_(depth), rng_(seed),
         observation_(problem_->make_observation()) {}
+  // What a plugin's descriptor (tree_search_descriptor) constructs, after its context checks.
+  TinyUct(const Settings& settings, std::shared_ptr<const Problem> problem,
+          std::shared_ptr<const RolloutPolicy> /*rollout*/, std::uint64_t seed)
+      : TinyUct(std::move(problem), PlanningBudget{settings.iterations, 0.0, 0.0}, 1, seed) {}
 
   Plan plan(const Belief& belief, const State* world) override {
     const PlanningClock clock;
     const auto lease = tree_.restart(belief);
     belief.actions(feasible_);
     tree_.add_actions(0, feasible_, false);
-    iterations_ = run_root_queries("tiny_uct", *problem_, belief, world, rng_, budget_, clock,
-                                   [&](State& state, long) { simulate(0, state, depth_); });
-    return tree_.plan_result(*problem_, iterations_, clock);
+    const long done = run_root_queries("tiny_uct", *problem_, belief, world, rng_, budget_, clock,
+                                       [&](State& state, long) { simulate(0, state, depth_); });
+    return tree_.plan_result(*problem_, done, clock);
   }
   bool search_tree(SearchTree& out, int depth_limit) const override {
-    tree_.export_histories(out, *problem_, "tiny_uct", iterations_, depth_limit);
-    return true;
+    return tree_.export_histories(out, *problem_, "tiny_uct", depth_limit);
   }
 
  private:
@@ -69,7 +75,6 @@ class TinyUct final : public Planner {
   std::unique_ptr<Observation> observation_;
   HistoryTree<HistoryNode, ActionEntry> tree_;
   std::vector<Action> feasible_;
-  long iterations_ = 0;
 };
 
 std::map<std::string, double> keyed(const Plan& plan) {
@@ -191,14 +196,8 @@ struct NoRollout final : RolloutPolicy {
 };
 
 TEST(TreeSearch, TheSolverWrapperChecksTheContextAndMakesPlanners) {
-  struct Settings {
-    long iterations = 0;
-  };
-  PluginDescriptor d = tree_search_descriptor(
-      "tiny_uct", "a test", {}, [](const ParamValues&) { return Settings{50}; },
-      [](const Settings& s, const PlanningContext& context) {
-        return std::make_unique<TinyUct>(context.problem, PlanningBudget{s.iterations, 0.0, 0.0}, 1, context.seed);
-      });
+  PluginDescriptor d = tree_search_descriptor<TinyUct>("tiny_uct", "a test", {},
+                                                       [](const ParamValues&) { return TinyUct::Settings{50}; });
   EXPECT_EQ(d.kind, PluginKind::solver);
   EXPECT_TRUE(d.requirements.rollout);
   const auto solver = d.create_solver(ParamValues{});

@@ -168,7 +168,8 @@ class SearchTreeStore {
  public:
   std::vector<Node> nodes;
   std::vector<Entry> entries;
-  int max_depth = 0;  // the deepest node (root = 0)
+  int max_depth = 0;    // the deepest node (root = 0)
+  long iterations = 0;  // of the last planning call (set by plan_result)
 
   // Empties the tree (the vectors keep their capacity) and adds the root.
   Node& restart() {
@@ -249,6 +250,11 @@ class SearchTreeStore {
     ++a.visits;
     a.value += (q - a.value) / static_cast<double>(a.visits);
   }
+  // The root's entries in use after the last planning call (none before the first).
+  std::span<const Entry> root_entries() const {
+    if (nodes.empty() || nodes[0].first_action < 0) return {};
+    return {entries.data() + nodes[0].first_action, static_cast<std::size_t>(nodes[0].children)};
+  }
   // The root entry in use with the highest Q among the tried ones (ties: the first); the first entry if
   // none was tried (at least one iteration runs, so only a defensive fallback).
   Action best_root_action() const {
@@ -269,7 +275,8 @@ class SearchTreeStore {
   // The plan of the call that ran `iterations`: the best root action and the statistics (iterations,
   // nodes, max_depth, the clock's wall time and CPU time as `cpu_ms`, and each root action's N and Q as
   // `N:<name>` and `Q:<name>`).
-  Plan plan_result(const Problem& problem, long iterations, const PlanningClock& clock) const {
+  Plan plan_result(const Problem& problem, long iterations_run, const PlanningClock& clock) {
+    iterations = iterations_run;
     Plan plan;
     plan.action = best_root_action();
     plan.status = PlanStatus::ok;
@@ -292,8 +299,8 @@ class SearchTreeStore {
   // The tree as users see it, nodes deeper than `depth_limit` left out. describe(node, out) fills the
   // solver's label and values of one exported node.
   template <class Describe>
-  void export_to(SearchTree& out, const Problem& problem, std::string_view solver, long iterations,
-                 int depth_limit, Describe&& describe) const {
+  void export_to(SearchTree& out, const Problem& problem, std::string_view solver, int depth_limit,
+                 Describe&& describe) const {
     out.solver = std::string(solver);
     out.iterations = iterations;
     out.depth_limit = depth_limit;
@@ -332,6 +339,69 @@ class SearchTreeStore {
       }
     }
   }
+};
+
+// The settings every particle tree search over histories (POMCP, POMCPOW) has.
+struct HistorySearchSettings {
+  long tree_queries = 100;
+  int max_depth = 5;  // depth of tree plus rollout
+  double exploration = 1.0;
+  double max_time_ms = 0.0;  // 0: no time limit
+  PreferredActionPrior preferred;
+  PlanningBudget budget() const { return {tree_queries, max_time_ms, 0.0}; }
+};
+// Their parameters: tree_queries, max_depth, exploration (with `exploration_help`), rollout (default and
+// help given), max_time_ms and the preferred-action prior's.
+AIPPMS_API std::vector<ParamSpec> history_search_parameters(const std::string& exploration_help,
+                                                            const std::string& rollout_default,
+                                                            const std::string& rollout_help);
+AIPPMS_API void read_history_search_settings(const ParamValues& values, HistorySearchSettings& out);
+
+// The two parameters of one progressive widening, children <= k * N^alpha, for `what` ("action",
+// "state", "observation"): k_<what> (above 0; `rule` says what is added when, for the help) and
+// alpha_<what> (in [0, 1]).
+AIPPMS_API void add_widening_parameters(std::vector<ParamSpec>& out, const std::string& what, double k, double alpha,
+                                        const std::string& rule);
+AIPPMS_API void read_widening(const ParamValues& values, const std::string& what, double& k, double& alpha);
+
+// One scratch observation per tree depth 0..max_depth (the last one for rollouts), made once per planner.
+AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Problem& problem, int max_depth);
+// The context checks every tree search makes: a problem, and a rollout policy (UsageError naming `solver`).
+AIPPMS_API void require_problem_and_rollout(std::string_view solver, const Problem* problem,
+                                            const RolloutPolicy* rollout);
+
+// Silver and Veness's prior for the block of `node`, first expanded with `state` (a no-op when off): the
+// problem's preferred actions get `prior.count` visits of mean `prior.value`. In a widened tree they also
+// come into use first (moved to the front of the unused part); otherwise they stay where they are.
+class PreferredPriorScratch {
+ public:
+  template <class Node, class Entry>
+  void apply(SearchTreeStore<Node, Entry>& tree, int node, const Problem& problem, const State& state,
+             const PreferredActionPrior& prior, bool widened) {
+    if (!prior.enabled) return;
+    Node& n = tree.nodes[node];
+    block_.clear();
+    for (int i = 0; i < n.action_count; ++i) block_.push_back(tree.entries[n.first_action + i].action);
+    mark_preferred(problem, state, block_, scratch_, preferred_);
+    int front = n.children;
+    for (int i = widened ? n.children : 0; i < n.action_count; ++i) {
+      if (!preferred_[static_cast<std::size_t>(i)]) continue;
+      int at = i;
+      if (widened) {
+        std::swap(tree.entries[n.first_action + front], tree.entries[n.first_action + i]);
+        at = front++;
+      }
+      Entry& a = tree.entries[n.first_action + at];
+      a.visits = prior.count;
+      a.value = prior.value;
+      n.visits += prior.count;
+    }
+    if (widened) n.children = front;
+  }
+
+ private:
+  std::vector<Action> block_, scratch_;
+  std::vector<char> preferred_;
 };
 
 // ---- History trees (POMCP, POMCPOW: nodes are action-observation histories) ----
@@ -385,51 +455,99 @@ class HistoryTree : public SearchTreeStore<Node, Entry> {
     }
     return nodes[node].belief.get();
   }
-  // Exports the tree with each node labelled by its observation.
-  void export_histories(SearchTree& out, const Problem& problem, std::string_view solver, long iterations,
-                        int depth_limit) const {
-    this->export_to(out, problem, solver, iterations, depth_limit, [&](int node, SearchTreeNode& e) {
+  // Exports the tree with each node labelled by its observation; false if nothing was planned yet.
+  bool export_histories(SearchTree& out, const Problem& problem, std::string_view solver, int depth_limit) const {
+    if (nodes.empty()) return false;
+    this->export_to(out, problem, solver, depth_limit, [&](int node, SearchTreeNode& e) {
       if (nodes[node].observation) e.label = observation_label(*nodes[node].observation);
     });
+    return true;
   }
-};
 
-// Silver and Veness's prior for the block of `node`, first expanded with `state` (a no-op when off): the
-// problem's preferred actions get `prior.count` visits of mean `prior.value`. In a widened tree they also
-// come into use first (moved to the front of the unused part); otherwise they stay where they are.
-class PreferredPriorScratch {
- public:
-  template <class Node, class Entry>
-  void apply(SearchTreeStore<Node, Entry>& tree, int node, const Problem& problem, const State& state,
-             const PreferredActionPrior& prior, bool widened) {
-    if (!prior.enabled) return;
-    Node& n = tree.nodes[node];
-    block_.clear();
-    for (int i = 0; i < n.action_count; ++i) block_.push_back(tree.entries[n.first_action + i].action);
-    mark_preferred(problem, state, block_, scratch_, preferred_);
-    int front = n.children;
-    for (int i = widened ? n.children : 0; i < n.action_count; ++i) {
-      if (!preferred_[static_cast<std::size_t>(i)]) continue;
-      int at = i;
-      if (widened) {
-        std::swap(tree.entries[n.first_action + front], tree.entries[n.first_action + i]);
-        at = front++;
-      }
-      Entry& a = tree.entries[n.first_action + at];
-      a.visits = prior.count;
-      a.value = prior.value;
-      n.visits += prior.count;
+  // One planning call of a particle tree search from `belief`: the root's actions from the belief (all in
+  // use, or widened later), the prior of the preferred actions from the first query's state, then
+  // run_root_queries with simulate(state) per query. The tree is kept after the call without beliefs.
+  template <class Simulate>
+  Plan plan(std::string_view solver, const Problem& problem, const Belief& belief, const State* world, Rng& rng,
+            const HistorySearchSettings& settings, bool widened, Simulate&& simulate) {
+    const PlanningClock clock;
+    if (belief.is_terminal())
+      throw Error(fmt::format("{}: cannot plan from a terminal belief (the episode is over)", solver));
+    const BeliefLease lease = restart(belief);
+    belief.actions(feasible_);
+    if (feasible_.empty())
+      throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver, problem.name()));
+    this->add_actions(0, feasible_, widened);
+    const long done = run_root_queries(solver, problem, belief, world, rng, settings.budget(), clock,
+                                   [&](State& state, long query) {
+                                     if (query == 0) preferred_.apply(*this, 0, problem, state, settings.preferred, widened);
+                                     simulate(state);
+                                   });
+    return this->plan_result(problem, done, clock);
+  }
+  // On a query's first visit of `node` with `state`: its block of actions (from problem.actions) and their
+  // prior. False if the node has no feasible action.
+  bool expand(int node, const Problem& problem, const State& state, const HistorySearchSettings& settings,
+              bool widened) {
+    if (nodes[node].first_action < 0) {
+      problem.actions(state, feasible_);
+      this->add_actions(node, feasible_, widened);
+      preferred_.apply(*this, node, problem, state, settings.preferred, widened);
     }
-    if (widened) n.children = front;
+    return nodes[node].action_count > 0;
   }
 
  private:
-  std::vector<Action> block_, scratch_;
-  std::vector<char> preferred_;
+  std::vector<Action> feasible_;
+  PreferredPriorScratch preferred_;
 };
 
-// One scratch observation per tree depth 0..max_depth (the last one for rollouts), made once per planner.
-AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Problem& problem, int max_depth);
+// The Planner of a particle tree search over histories (POMCP, POMCPOW), written once: it holds the
+// settings, the problem, the rollout policy, the generator, the tree and one scratch observation per tree
+// depth (the last for rollouts), plans (HistoryTree::plan), exports the tree and runs rollouts. `Derived`
+// (CRTP) gives its own algorithm: `static constexpr const char* name`, `static constexpr bool widened`
+// (whether its actions are progressively widened), `void forget_tree()` (clears what it keeps beside the
+// tree, at the start of each planning call) and `double simulate(int node, State& state, int steps_left)`.
+template <class Derived, class Settings, class Node, class Entry>
+class HistorySearchPlanner : public Planner {
+ public:
+  HistorySearchPlanner(Settings settings, std::shared_ptr<const Problem> problem,
+                       std::shared_ptr<const RolloutPolicy> rollout, std::uint64_t seed)
+      : settings_(std::move(settings)), problem_(std::move(problem)), rollout_(std::move(rollout)), rng_(seed) {
+    require_problem_and_rollout(Derived::name, problem_.get(), rollout_.get());
+    discount_ = problem_->discount();
+    needs_belief_ = rollout_->needs_belief();
+    observations_ = make_observations(*problem_, settings_.max_depth);
+  }
+
+  Plan plan(const Belief& belief, const State* world) override {
+    auto& self = static_cast<Derived&>(*this);
+    self.forget_tree();
+    return tree_.plan(Derived::name, *problem_, belief, world, rng_, settings_, Derived::widened,
+                      [&](State& state) { self.simulate(0, state, settings_.max_depth); });
+  }
+  bool search_tree(SearchTree& out, int depth_limit) const override {
+    return tree_.export_histories(out, *problem_, Derived::name, depth_limit);
+  }
+  const Settings& settings() const { return settings_; }
+
+ protected:
+  // The discounted return of the rollout policy from `state` (stepped in place) for at most `steps`
+  // steps; `belief` is null unless the policy reads it, and is then updated along the rollout.
+  double rollout(State& state, const Belief* belief, int steps) {
+    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_.back());
+  }
+
+  Settings settings_;
+  std::shared_ptr<const Problem> problem_;
+  std::shared_ptr<const RolloutPolicy> rollout_;
+  Rng rng_;
+  double discount_ = 1.0;
+  bool needs_belief_ = false;
+  std::vector<std::unique_ptr<Observation>> observations_;
+  HistoryTree<Node, Entry> tree_;
+};
+
 
 // ---- Parameters and the Solver wrapper ----
 
@@ -437,9 +555,6 @@ AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Pro
 // name its help gives one iteration ("query", "iteration").
 AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
 
-// The context checks every tree search makes: a problem, and a rollout policy (UsageError naming `solver`).
-AIPPMS_API void require_problem_and_rollout(std::string_view solver, const Problem* problem,
-                                            const RolloutPolicy* rollout);
 
 // The Solver of a tree-search plugin: it holds the settings and makes one planner per trial with
 // make(settings, context), after require_problem_and_rollout.
@@ -459,20 +574,25 @@ class TreeSearchSolver final : public Solver {
   Make make_;
 };
 
-// The descriptor of a tree-search solver plugin that takes a rollout policy: `settings_from` reads the
-// resolved parameters, `make(settings, context)` returns the planner.
-template <class SettingsFrom, class Make>
+// The descriptor of a tree-search solver plugin that takes a rollout policy (and has `requirements`):
+// `settings_from` reads the resolved parameters into PlannerType's settings, and each trial's planner is
+// PlannerType(settings, problem, rollout, seed) from the context.
+template <class PlannerType, class SettingsFrom>
 PluginDescriptor tree_search_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
-                                        SettingsFrom settings_from, Make make) {
+                                        SettingsFrom settings_from, Requirements requirements = {}) {
   PluginDescriptor d;
   d.kind = PluginKind::solver;
   d.name = name;
   d.summary = std::move(summary);
   d.parameters = std::move(parameters);
+  d.requirements = requirements;
   d.requirements.rollout = true;
-  d.create_solver = [name, settings_from, make](const ParamValues& values) -> std::shared_ptr<Solver> {
+  d.create_solver = [name, settings_from](const ParamValues& values) -> std::shared_ptr<Solver> {
     using Settings = decltype(settings_from(values));
-    return std::make_shared<TreeSearchSolver<Settings, Make>>(name, settings_from(values), make);
+    auto make = [](const Settings& settings, const PlanningContext& context) {
+      return std::make_unique<PlannerType>(settings, context.problem, context.rollout, context.seed);
+    };
+    return std::make_shared<TreeSearchSolver<Settings, decltype(make)>>(name, settings_from(values), make);
   };
   return d;
 }
