@@ -20,7 +20,7 @@ inline std::vector<std::string> lines_of(const std::filesystem::path& file) {
   return lines;
 }
 
-// A trial's outcome without the wall-clock fields, keyed by (label, cell, trial). A shard file's header
+// A trial's outcome without the clock fields (planning times, planner_values' cpu_ms), keyed by (label, cell, trial). A shard file's header
 // line (no "label") is left out.
 inline std::map<std::string, std::string> outcomes(const std::filesystem::path& file) {
   std::map<std::string, std::string> out;
@@ -31,6 +31,8 @@ inline std::map<std::string, std::string> outcomes(const std::filesystem::path& 
                             std::to_string(j["trial"].get<int>());
     j.erase("planning_ms");
     j.erase("planning_ms_mean");
+    if (j.contains("planner_values"))  // a step's CPU time (tree searches, hindsight) is a clock too
+      for (auto& step : j["planner_values"]) step.erase("cpu_ms");
     EXPECT_TRUE(out.emplace(key, j.dump()).second) << "duplicate trial " << key << " in " << file;
   }
   return out;
