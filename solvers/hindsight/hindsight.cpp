@@ -20,7 +20,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +30,7 @@
 #include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
 #include "aippms/stop.hpp"
+#include "aippms/tree_search.hpp"  // thread_cpu_ms
 
 namespace {
 
@@ -42,12 +42,6 @@ struct Settings {
   double information_weight = 0.0;
   double slack_weight = 0.01;
 };
-
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
 
 class HindsightPlanner final : public Planner {
  public:

@@ -22,7 +22,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <memory>
 #include <span>
 #include <string>
@@ -34,6 +33,7 @@
 #include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
 #include "aippms/stop.hpp"
+#include "aippms/tree_search.hpp"  // thread_cpu_ms
 
 namespace {
 
@@ -48,12 +48,6 @@ struct Settings {
   double target_threshold = 0.3;
   double override_margin = 3.0;
 };
-
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
 
 // The policy's view of the field: per location a probability vector over the shared support, and under
 // the current reward table (the reward of drilling each value) the probability that a drill there pays
