@@ -1,6 +1,5 @@
 #include "aippms/tree_search.hpp"
 
-#include <ctime>
 #include <iterator>
 
 #include <nlohmann/json.hpp>
@@ -10,12 +9,6 @@
 namespace aippms {
 
 bool Planner::search_tree(SearchTree& /*out*/, int /*depth_limit*/) const { return false; }
-
-double thread_cpu_ms() {
-  timespec t{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
 
 PlanningClock::PlanningClock() : wall_start_(std::chrono::steady_clock::now()), cpu_start_ms_(thread_cpu_ms()) {}
 

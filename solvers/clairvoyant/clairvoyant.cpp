@@ -26,6 +26,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
+#include "aippms/solver_support.hpp"
 #include "aippms/stop.hpp"
 
 namespace {
@@ -244,27 +245,19 @@ class ClairvoyantPlanner final : public Planner {
   std::vector<Node> nodes_;
 };
 
-class ClairvoyantSolver final : public Solver {
- public:
-  explicit ClairvoyantSolver(Settings settings) : settings_(settings) {}
-  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
-    if (!context.problem) throw UsageError("clairvoyant: no problem given");
-    return std::make_unique<ClairvoyantPlanner>(settings_, context.problem, context.seed);
-  }
+Settings settings_from(const ParamValues& values) {
+  return Settings{.iterations = values.integer("iterations"),
+                  .horizon = static_cast<int>(values.integer("search_horizon")),
+                  .rollout_steps = static_cast<int>(values.integer("rollout_steps")),
+                  .exploration = values.real("exploration")};
+}
 
- private:
-  Settings settings_;
-};
+std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
+  return std::make_unique<ClairvoyantPlanner>(settings, require_problem("clairvoyant", context), context.seed);
+}
 
 PluginDescriptor describe() {
-  PluginDescriptor d;
-  d.kind = PluginKind::solver;
-  d.name = "clairvoyant";
-  d.summary =
-      "oracle: plans with the true world (only with planner_model = oracle); the problem's exact "
-      "perfect-information plan where it has one (rover, isrs), else a search on the fully observed problem "
-      "(a lower bound)";
-  d.parameters = {
+  const std::vector<ParamSpec> parameters = {
       ParamSpec::integer("iterations", 2000,
                          "simulations per step of the search used when the problem has no perfect-information plan")
           .at_least(1),
@@ -277,16 +270,11 @@ PluginDescriptor describe() {
           .at_least(0)
           .at_most(100000),
   };
-  d.requirements.world = true;
-  d.create_solver = [](const ParamValues& values) {
-    Settings s;
-    s.iterations = values.integer("iterations");
-    s.horizon = static_cast<int>(values.integer("search_horizon"));
-    s.exploration = values.real("exploration");
-    s.rollout_steps = static_cast<int>(values.integer("rollout_steps"));
-    return std::make_shared<ClairvoyantSolver>(s);
-  };
-  return d;
+  return solver_descriptor("clairvoyant",
+                           "oracle: plans with the true world (only with planner_model = oracle); the problem's "
+                           "exact perfect-information plan where it has one (rover, isrs), else a search on the "
+                           "fully observed problem (a lower bound)",
+                           parameters, Requirements{.world = true}, settings_from, make_planner);
 }
 
 }  // namespace

@@ -29,16 +29,14 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
-#include "aippms/stop.hpp"
-#include "aippms/tree_search.hpp"  // thread_cpu_ms
+#include "aippms/solver_support.hpp"
 
 namespace {
 
 using namespace aippms;
 
 struct Settings {
-  long samples = 16;
-  double max_time_ms = 0.0;
+  WorldBatches worlds;  // samples, max_time_ms
   double information_weight = 0.0;
   double slack_weight = 0.01;
 };
@@ -57,22 +55,16 @@ class HindsightPlanner final : public Planner {
     if (actions_.empty()) throw Error("hindsight: no feasible action at the belief");
     sum_.assign(actions_.size(), 0.0);
     slack_.assign(actions_.size(), 0.0);
-    long worlds = 0;
-    do {
-      for (long k = 0; k < settings_.samples; ++k) {
-        if (stop_requested()) break;
-        const std::unique_ptr<State> world = b.sample(rng_);
-        if (!problem_->perfect_information_action_values(*world, actions_, values_))
-          throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
-                                       problem_->name()));
-        for (std::size_t i = 0; i < actions_.size(); ++i) {
-          sum_[i] += values_[i].value;
-          slack_[i] += values_[i].slack;
-        }
-        ++worlds;
+    const long worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
+      const std::unique_ptr<State> world = b.sample(rng_);
+      if (!problem_->perfect_information_action_values(*world, actions_, values_))
+        throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
+                                     problem_->name()));
+      for (std::size_t i = 0; i < actions_.size(); ++i) {
+        sum_[i] += values_[i].value;
+        slack_[i] += values_[i].slack;
       }
-    } while (settings_.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started < settings_.max_time_ms &&
-             !stop_requested());
+    });
     std::vector<double> q(actions_.size());
     for (std::size_t i = 0; i < actions_.size(); ++i) q[i] = sum_[i] / static_cast<double>(std::max(worlds, 1L));
     if (settings_.information_weight > 0.0) add_information(b, q);
@@ -115,53 +107,37 @@ class HindsightPlanner final : public Planner {
   std::vector<double> sum_, slack_;
 };
 
-class HindsightSolver final : public Solver {
- public:
-  explicit HindsightSolver(Settings settings) : settings_(settings) {}
-  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
-    auto field = std::dynamic_pointer_cast<const FieldProblem>(context.problem);
-    if (!field) throw UsageError("hindsight: it plans on a field problem (location graph + hidden field)");
-    return std::make_unique<HindsightPlanner>(settings_, std::move(field), context.seed);
-  }
+Settings settings_from(const ParamValues& values) {
+  return Settings{.worlds = world_batches_from(values),
+                  .information_weight = values.real("information_weight"),
+                  .slack_weight = values.real("slack_weight")};
+}
 
- private:
-  Settings settings_;
-};
+std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
+  return std::make_unique<HindsightPlanner>(settings, require_field_problem("hindsight", context), context.seed);
+}
 
 PluginDescriptor describe() {
-  PluginDescriptor d;
-  d.kind = PluginKind::solver;
-  d.name = "hindsight";
-  d.summary =
-      "hindsight optimisation: the action best on average over worlds sampled from the belief, each solved to the "
-      "end of the budget with the problem's perfect-information plan (honest: never reads the true world)";
-  d.parameters = {
+  const std::vector<ParamSpec> parameters = {
       ParamSpec::integer("samples", 16, "worlds drawn from the belief per planning step (the primary budget)")
           .at_least(1)
           .at_most(1000000),
-      ParamSpec::real("max_time_ms", 0.0,
-                      "if > 0: keep drawing batches of `samples` worlds while the step's CPU time is below this")
-          .at_least(0.0),
-      ParamSpec::real("slack_weight", 0.01,
-                      "weight of the mean slack (budget the best continuation leaves unused) added to Q")
-          .at_least(0.0),
+      batch_time_parameter(),
       ParamSpec::real("information_weight", 0.0,
                       "weight of the problem's belief reward (after one simulated reading) added to actions that "
                       "collect no reward (moves, sensing); 0 = pure hindsight")
           .at_least(0.0),
+      ParamSpec::real("slack_weight", 0.01,
+                      "weight of the mean slack (budget the best continuation leaves unused) added to Q")
+          .at_least(0.0),
   };
-  d.requirements.field_problem = true;
-  d.requirements.field_belief = true;
-  d.requirements.perfect_information = true;
-  d.create_solver = [](const ParamValues& values) {
-    Settings s;
-    s.samples = values.integer("samples");
-    s.max_time_ms = values.real("max_time_ms");
-    s.information_weight = values.real("information_weight");
-    s.slack_weight = values.real("slack_weight");
-    return std::make_shared<HindsightSolver>(s);
-  };
-  return d;
+  return solver_descriptor("hindsight",
+                           "hindsight optimisation: the action best on average over worlds sampled from the belief, "
+                           "each solved to the end of the budget with the problem's perfect-information plan "
+                           "(honest: never reads the true world)",
+                           parameters,
+                           Requirements{.field_problem = true, .field_belief = true, .perfect_information = true},
+                           settings_from, make_planner);
 }
 
 }  // namespace

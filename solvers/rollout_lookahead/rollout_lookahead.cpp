@@ -32,6 +32,7 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
+#include "aippms/solver_support.hpp"
 #include "aippms/stop.hpp"
 #include "aippms/tree_search.hpp"  // thread_cpu_ms
 
@@ -337,38 +338,33 @@ class LookaheadPlanner final : public Planner {
   int last_location_ = -1, last_steps_ = 0, readings_here_ = 0;
 };
 
-class LookaheadSolver final : public Solver {
- public:
-  explicit LookaheadSolver(Settings settings) : settings_(settings) {}
-  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
-    auto field = std::dynamic_pointer_cast<const FieldProblem>(context.problem);
-    if (!field) throw UsageError("rollout_lookahead: it plans on a field problem (location graph + hidden field)");
-    const auto sweep = field->sweep_actions();
-    if (!sweep || sweep->sample == no_action || sweep->wait == no_action)
-      throw UsageError(fmt::format("rollout_lookahead: problem '{}' has no sample and wait actions", field->name()));
-    return std::make_unique<LookaheadPlanner>(settings_, std::move(field), *sweep, context.seed);
-  }
+Settings settings_from(const ParamValues& values) {
+  return Settings{.samples = values.integer("samples"),
+                  .max_time_ms = values.real("max_time_ms"),
+                  .drill_threshold = values.real("drill_threshold"),
+                  .confirm_threshold = values.real("confirm_threshold"),
+                  .confirm_readings = values.integer("confirm_readings"),
+                  .target_threshold = values.real("target_threshold"),
+                  .override_margin = values.real("override_margin")};
+}
 
- private:
-  Settings settings_;
-};
+// The planner of a field problem with sample and wait actions (the rover).
+std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
+  auto field = require_field_problem("rollout_lookahead", context);
+  const auto sweep = field->sweep_actions();
+  if (!sweep || sweep->sample == no_action || sweep->wait == no_action)
+    throw UsageError(fmt::format("rollout_lookahead: problem '{}' has no sample and wait actions", field->name()));
+  return std::make_unique<LookaheadPlanner>(settings, std::move(field), *sweep, context.seed);
+}
 
 PluginDescriptor describe() {
-  PluginDescriptor d;
-  d.kind = PluginKind::solver;
-  d.name = "rollout_lookahead";
-  d.summary =
-      "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled from the belief "
-      "(best: discrete with prior = problem; never reads the true world)";
-  d.parameters = {
+  const std::vector<ParamSpec> parameters = {
       ParamSpec::integer("samples", 16,
                          "worlds drawn from the belief per planning step, each rolled out after every action "
                          "(the primary budget); 0 = act with the base policy alone")
           .at_least(0)
           .at_most(1000000),
-      ParamSpec::real("max_time_ms", 0.0,
-                      "if > 0: keep drawing batches of `samples` worlds while the step's CPU time is below this")
-          .at_least(0.0),
+      batch_time_parameter(),
       ParamSpec::real("drill_threshold", 0.5, "the policy drills where the expected reward of a drill is at least this")
           .at_least(-1.0)
           .at_most(1.0),
@@ -389,21 +385,11 @@ PluginDescriptor describe() {
                       "standard errors of the paired difference")
           .at_least(0.0),
   };
-  d.requirements.field_problem = true;
-  d.requirements.field_belief = true;
-  d.requirements.sweep = true;
-  d.create_solver = [](const ParamValues& values) {
-    Settings s;
-    s.samples = values.integer("samples");
-    s.max_time_ms = values.real("max_time_ms");
-    s.drill_threshold = values.real("drill_threshold");
-    s.confirm_threshold = values.real("confirm_threshold");
-    s.confirm_readings = values.integer("confirm_readings");
-    s.target_threshold = values.real("target_threshold");
-    s.override_margin = values.real("override_margin");
-    return std::make_shared<LookaheadSolver>(s);
-  };
-  return d;
+  return solver_descriptor("rollout_lookahead",
+                           "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled "
+                           "from the belief (best: discrete with prior = problem; never reads the true world)",
+                           parameters, Requirements{.field_problem = true, .field_belief = true, .sweep = true},
+                           settings_from, make_planner);
 }
 
 }  // namespace

@@ -2,7 +2,8 @@
 // What tree-search solvers share, so that a new one writes only its own algorithm (its node types, how it
 // selects, expands and backs up): the planning budget and clock, the root sampling loop, a flat tree of
 // nodes and action entries with the UCB choice, progressive widening, the best root action, the
-// statistics, the export of the tree for users (`aippms run --tree-out`) and the Solver wrapper.
+// statistics, the export of the tree for users (`aippms run --tree-out`) and the plugin's descriptor
+// (its Solver is solver_support.hpp's, which the other solvers use too).
 // MCTS-DPW, POMCP and POMCPOW are written on it (solvers/*/..._planner.hpp); docs/plugins.md shows how.
 //
 // The tree is indices into two vectors (nodes and action entries), never pointers, since both grow during
@@ -30,6 +31,7 @@
 #include "aippms/pomdp.hpp"
 #include "aippms/random.hpp"
 #include "aippms/rollout.hpp"
+#include "aippms/solver_support.hpp"
 #include "aippms/stop.hpp"
 
 namespace aippms {
@@ -44,9 +46,6 @@ struct PlanningBudget {
   double max_wall_ms = 0.0;  // 0: no limit
   double max_cpu_ms = 0.0;   // this thread's CPU time; 0: no limit
 };
-
-// This thread's CPU time in milliseconds (CLOCK_THREAD_CPUTIME_ID).
-AIPPMS_API double thread_cpu_ms();
 
 // The wall and CPU time of one planning call, from construction.
 class AIPPMS_API PlanningClock {
@@ -548,53 +547,25 @@ class HistorySearchPlanner : public Planner {
   HistoryTree<Node, Entry> tree_;
 };
 
-
-// ---- Parameters and the Solver wrapper ----
+// ---- Parameters and the descriptor ----
 
 // The parameter `max_time_ms` of a tree search (PlanningBudget::max_wall_ms), with `iteration_word` the
 // name its help gives one iteration ("query", "iteration").
 AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
 
-
-// The Solver of a tree-search plugin: it holds the settings and makes one planner per trial with
-// make(settings, context), after require_problem_and_rollout.
-template <class Settings, class Make>
-class TreeSearchSolver final : public Solver {
- public:
-  TreeSearchSolver(std::string name, Settings settings, Make make)
-      : name_(std::move(name)), settings_(std::move(settings)), make_(std::move(make)) {}
-  std::unique_ptr<Planner> planner(const PlanningContext& context) const override {
-    require_problem_and_rollout(name_, context.problem.get(), context.rollout.get());
-    return make_(settings_, context);
-  }
-
- private:
-  std::string name_;
-  Settings settings_;
-  Make make_;
-};
-
 // The descriptor of a tree-search solver plugin that takes a rollout policy (and has `requirements`):
 // `settings_from` reads the resolved parameters into PlannerType's settings, and each trial's planner is
-// PlannerType(settings, problem, rollout, seed) from the context.
+// PlannerType(settings, problem, rollout, seed) from the context, after require_problem_and_rollout.
 template <class PlannerType, class SettingsFrom>
 PluginDescriptor tree_search_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
                                         SettingsFrom settings_from, Requirements requirements = {}) {
-  PluginDescriptor d;
-  d.kind = PluginKind::solver;
-  d.name = name;
-  d.summary = std::move(summary);
-  d.parameters = std::move(parameters);
-  d.requirements = requirements;
-  d.requirements.rollout = true;
-  d.create_solver = [name, settings_from](const ParamValues& values) -> std::shared_ptr<Solver> {
-    using Settings = decltype(settings_from(values));
-    auto make = [](const Settings& settings, const PlanningContext& context) {
-      return std::make_unique<PlannerType>(settings, context.problem, context.rollout, context.seed);
-    };
-    return std::make_shared<TreeSearchSolver<Settings, decltype(make)>>(name, settings_from(values), make);
+  requirements.rollout = true;
+  auto make = [name](const auto& settings, const PlanningContext& context) {
+    require_problem_and_rollout(name, context.problem.get(), context.rollout.get());
+    return std::make_unique<PlannerType>(settings, context.problem, context.rollout, context.seed);
   };
-  return d;
+  return solver_descriptor(std::move(name), std::move(summary), std::move(parameters), requirements, settings_from,
+                           std::move(make));
 }
 
 }  // namespace aippms
