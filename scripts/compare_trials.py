@@ -8,9 +8,14 @@ Timing fields are left out of the comparison: planning_ms, planning_ms_mean and 
 (and any other name given with --ignore). Values are compared exactly (no tolerance). Keys that only the
 new file has (a new statistic) are listed but do not count as a difference; keys that only the old file has
 do. Exit status: 0 same, 1 a difference (each printed), 2 a usage error.
+
+With --compact-planner-values both files' planner_values are first rounded as trials.jsonl writes them
+now (an integral value exact, any other to 6 significant digits) and compared as numbers (2 equals 2.0),
+so that a file written before that format compares with one written after it.
 """
 import argparse
 import json
+import math
 import re
 import sys
 
@@ -38,6 +43,23 @@ def strip(value, ignore):
     return value
 
 
+def compact(value):
+    """A planner value as the writer writes it (an integral one as an integer, others to 6 digits), then
+    as a number whatever its JSON type, so that a rounded 2.0 and an integral 2 compare equal."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return value
+    if not (float(value).is_integer() and abs(value) < 1e15):
+        value = float(f"{value:.6g}")
+    return int(value) if float(value).is_integer() and abs(value) < 1e15 else value
+
+
+def compact_planner_values(trial):
+    if isinstance(trial.get("planner_values"), list):
+        trial["planner_values"] = [{k: compact(v) for k, v in step.items()} if isinstance(step, dict) else step
+                                   for step in trial["planner_values"]]
+    return trial
+
+
 def compare(old, new, path, differences, added):
     if isinstance(old, dict) and isinstance(new, dict):
         for key in old:
@@ -63,9 +85,15 @@ def main():
     parser.add_argument("old")
     parser.add_argument("new")
     parser.add_argument("--ignore", action="append", default=[], help="another key to leave out (repeatable)")
+    parser.add_argument("--compact-planner-values", action="store_true",
+                        help="compare planner_values as the writer now writes them (integers, 6 significant digits)")
     args = parser.parse_args()
     ignore = TIMING | set(args.ignore)
     old, new = load(args.old), load(args.new)
+    if args.compact_planner_values:
+        for trials in (old, new):
+            for trial in trials.values():
+                compact_planner_values(trial)
     differences, added = [], set()
     for key in sorted(set(old) | set(new), key=str):
         name = f"trial {key[3]} (seed {key[2]}, {key[0]}{' ' + key[1] if key[1] else ''})"

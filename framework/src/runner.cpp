@@ -1,6 +1,8 @@
 #include "aippms/runner.hpp"
 
 #include <cerrno>
+#include <charconv>
+#include <cstdint>
 #include <chrono>
 #include <cstring>
 #include <exception>
@@ -97,6 +99,19 @@ nlohmann::json to_json(const Component& component) {
 // JSON has no NaN or infinity; a non-finite number is written as null.
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+// A planner value (PlanStatistics::values) as trials.jsonl holds it: an integral value (visit counts,
+// flags, integral bounds) as an exact integer, any other with 6 significant digits. They are per-step
+// statistics (Monte Carlo means such as each root action's Q, clocks), whose 17 digits were mostly
+// sampling noise and most of the file's size.
+nlohmann::json planner_value(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  if (std::trunc(v) == v && std::abs(v) < 1e15) return static_cast<std::int64_t>(v);
+  const std::string text = fmt::format("{:.6g}", v);
+  double rounded = v;
+  std::from_chars(text.data(), text.data() + text.size(), rounded);
+  return rounded;  // nlohmann writes the shortest text that reads back as it: the 6 digits
+}
+
 }  // namespace
 
 std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
@@ -157,7 +172,7 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
     nlohmann::json values = nlohmann::json::array();
     for (const auto& s : result.steps) {
       nlohmann::json step = nlohmann::json::object();
-      for (const auto& [key, value] : s.statistics.values) step[key] = number(value);
+      for (const auto& [key, value] : s.statistics.values) step[key] = planner_value(value);
       values.push_back(step);
     }
     line["planner_values"] = values;

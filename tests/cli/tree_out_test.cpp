@@ -56,7 +56,9 @@ TEST(CliTreeOut, EveryStepOfEveryTreeSolverIsWritten) {
       for (const auto& a : root["actions"]) {
         const std::string name = a["action"];
         EXPECT_EQ(values["N:" + name], a["N"]) << "step " << s << " " << name;
-        EXPECT_DOUBLE_EQ(values["Q:" + name].get<double>(), a["Q"].get<double>()) << "step " << s << " " << name;
+        // trials.jsonl holds Q with 6 significant digits, the tree in full.
+        EXPECT_EQ(values["Q:" + name].get<double>(), std::stod(fmt::format("{:.6g}", a["Q"].get<double>())))
+            << "step " << s << " " << name;
         visits += a["N"].get<long>();
       }
       EXPECT_EQ(visits, root["N"].get<long>()) << "step " << s;

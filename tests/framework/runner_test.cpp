@@ -91,6 +91,28 @@ TEST(SummaryBuilder, ATrialLineCountsAsItsResultDoes) {
   EXPECT_EQ(from_lines.summaries()[0].trials, 2);
 }
 
+// Planner values are written compactly: integral ones (counts, flags) as integers, others with 6
+// significant digits, non-finite ones as null; the text is checked, not only what it parses to.
+TEST(TrialJsonLine, PlannerValuesAreIntegersOrSixSignificantDigits) {
+  const RunConfiguration config = configure("tiger", "particles", "pomcp");
+  const TrialJob job{&config, "A", "", 1, 1};
+  TrialResult r = finished(1, 1, true, 2);
+  r.steps[0].statistics.values = {{"N:listen", 12.0},
+                                  {"Q:listen", 0.7431737595694663},
+                                  {"Q:open", -98.76543219},
+                                  {"cpu_ms", 1.555617999999999},
+                                  {"tiny", 1.234567891e-7},
+                                  {"big", 123456789.5},
+                                  {"exact", 1.0},
+                                  {"none", std::nan("")}};
+  r.steps[1].statistics.values = {{"N:listen", 0.0}, {"Q:listen", -2.0}};
+  const std::string line = trial_json_line(job, r);
+  const std::string expected =
+      R"("planner_values":[{"N:listen":12,"Q:listen":0.743174,"Q:open":-98.7654,"big":123457000.0,"cpu_ms":1.55562,)"
+      R"("exact":1,"none":null,"tiny":1.23457e-07},{"N:listen":0,"Q:listen":-2}])";
+  EXPECT_NE(line.find(expected), std::string::npos) << line;
+}
+
 TEST(RunJobs, AStopRequestEndsTheRunWithTheFinishedTrialsOnly) {
   const RunConfiguration config = configure("tiger", "particles", "pomcp", {"tree_queries=50"});
   std::atomic<std::size_t> made{0};
