@@ -135,7 +135,7 @@ class ClairvoyantPlanner final : public Planner {
     Action action = no_action;
     long count = 0;
     double value = 0.0;
-    std::vector<Child> children;
+    std::vector<Child> children = {};
   };
   struct Node {
     std::unique_ptr<State> state;
@@ -148,7 +148,7 @@ class ClairvoyantPlanner final : public Planner {
     Node n;
     std::vector<Action> actions;
     if (!problem_->is_terminal(*state)) problem_->actions(*state, actions);
-    for (Action a : actions) n.edges.push_back(Edge{a});
+    for (Action a : actions) n.edges.push_back(Edge{.action = a});
     n.state = std::move(state);
     n.depth = depth;
     nodes_.push_back(std::move(n));

@@ -240,16 +240,17 @@ TEST(ExperimentTable, TheBoundColumnIsTheOracleAndCellsShowTheirShareOfIt) {
   EXPECT_TRUE(plan.jobs.back().config->run.oracle);
   EXPECT_FALSE(plan.jobs.front().config->run.oracle);
   // A: 1 and 3 (mean 2); the bound: 4 and 4 (mean 4, both proved exact) -> A is 50% of it. At budget 30
-  // one bound trial is not proved exact.
-  auto bound_line = [](const std::string& cell, int trial, double reward, double exact) {
+  // one bound trial is not proved exact. `exact` as trials.jsonl writes it now (an integer) and as files
+  // written before held it (a double).
+  auto bound_line = [](const std::string& cell, int trial, double reward, const nlohmann::json& exact) {
     nlohmann::json j = nlohmann::json::parse(line("bound (oracle)", cell, trial, reward, true));
     j["planner_values"] = nlohmann::json::array({{{"exact", exact}}});
     return j.dump();
   };
   const std::vector<std::string> lines{line("A", "budget=20", 1, 1.0, true),   line("A", "budget=20", 2, 3.0, true),
-                                       bound_line("budget=20", 1, 4.0, 1.0), bound_line("budget=20", 2, 4.0, 1.0),
-                                       line("A", "budget=30", 1, 2.0, true),   bound_line("budget=30", 1, 8.0, 0.0),
-                                       bound_line("budget=30", 2, 8.0, 1.0)};
+                                       bound_line("budget=20", 1, 4.0, 1), bound_line("budget=20", 2, 4.0, 1.0),
+                                       line("A", "budget=30", 1, 2.0, true),   bound_line("budget=30", 1, 8.0, 0),
+                                       bound_line("budget=30", 2, 8.0, 1)};
   const std::string table = experiment_table(x, lines);
   EXPECT_NE(table.find("| 20 | **2.00 ± 1.00** (50%) | 4.00 ± 0.00 (exact) |"), std::string::npos) << table;
   EXPECT_NE(table.find("| 30 | **2.00 ± 0.00** (25%) | 8.00 ± 0.00 (lower bound: 1/2 exact) |"), std::string::npos)
