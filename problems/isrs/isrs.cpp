@@ -30,6 +30,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <span>
 #include <string>
@@ -66,6 +67,9 @@ constexpr double no_rock_value = 0.5;
 constexpr int max_exact_rocks = 16;
 // perfect_information_action_values (hindsight, many calls per step) stops Held-Karp earlier.
 constexpr int hindsight_exact_rocks = 10;
+// A tour may enter this many bad rocks in all (-10 each), e.g. the rock that walls in the start, twice.
+constexpr int max_tour_entries = 2;
+constexpr int entry_levels = max_tour_entries + 1;
 
 // What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
 // may hold 0.5 (no rock); anything else (NaN: a location nobody sampled) counts as no rock.
@@ -138,6 +142,19 @@ class IsrsProblem final : public aippms::FieldProblem {
     beacons_ = pick(std::move(candidates), s.beacons, rng);
     beacon_index_.assign(static_cast<std::size_t>(cells), -1);
     for (std::size_t b = 0; b < beacons_.size(); ++b) beacon_index_[beacons_[b]] = static_cast<int>(b);
+    // Where spare budget can be burned for nothing: a rock-free cell next to another (there and back) or a
+    // beacon whose cheaper sensor costs at most 2 (what a tour burns at a time). A start that is neither
+    // is walled in: coming home with 2 or more left forces a way out through a rock again.
+    burnable_.assign(static_cast<std::size_t>(cells), false);
+    for (int v = 0; v < cells; ++v) {
+      if (rock_index_[v] >= 0) continue;
+      burnable_[v] = beacon_index_[v] >= 0 && std::min(cost_[0], cost_[1]) <= 2.0 * move_cost;
+      for (int m = 0; m < move_count; ++m) {
+        const int w = next_[v * move_count + m];
+        if (w >= 0 && rock_index_[w] < 0) burnable_[v] = true;
+      }
+    }
+    start_walled_ = !burnable_[start()];
 
     // Accuracies at the beacons: accuracy_[(beacon * 2 + sensor) * k + rock].
     const std::size_t k = rocks_.size();
@@ -312,39 +329,33 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   // Perfect information: the best tour from the agent through good rocks and back to the start within
-  // the budget. Rock-free paths (no rock cell entered on the way, so nothing is sampled twice and no bad
-  // rock is entered) between the agent, the good rocks and the start; Held-Karp over subsets of good rocks
-  // (most rocks, then least cost) for up to `max_exact_rocks` good rocks, else a nearest-neighbour tour
-  // improved by 2-opt and shortened by dropping rocks until it fits. After the tour, zero-reward moves
-  // next to the start (or sensing) until the episode ends. The value is what step() pays for the plan.
-  // The bound is the same Held-Karp on plain grid distances (any walk that first enters the rocks S in
-  // some order is at least as long as that tour, and earns at most 10 |S|); with more good rocks than
-  // that, 10 x their number. value == bound proves the plan optimal.
+  // the budget (best_tour: legs that may enter up to max_tour_entries bad rocks in all, each paying -10,
+  // so that a start walled in by rocks can be left and reached; most reward, then fewest entries, then
+  // least length; Held-Karp for up to `max_exact_rocks` good rocks, else a heuristic tour). After the tour,
+  // zero-reward moves next to the start (or sensing) until the episode ends. The value is what step()
+  // pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
+  // (any walk that first enters the rocks S in some order is at least as long as that tour, and earns at
+  // most 10 |S|); with more good rocks than that, 10 x their number. value == bound proves the plan optimal.
   std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
     const auto& world = aippms::as_field_state(state);
-    const int cells = graph().size();
     const double remaining = budget() - world.agent.spent;
     constexpr double tolerance = 1e-9;
     std::vector<int> good;
-    for (int cell : rocks_)
-      if (rock_state(world.field[cell]) == Rock::good) good.push_back(cell);
+    good_rocks(world, good);
     const int g = static_cast<int>(good.size());
-    std::vector<std::vector<int>> blocked, pred;
-    rock_free_paths(world, good, blocked, pred);
-    const double unreachable = std::numeric_limits<double>::infinity();
-    auto rock_free = [&](int p, int q) {  // q: 1..g a good rock, 0 the start
-      const int cell = q == 0 ? start() : good[q - 1];
-      return blocked[p][cell] < 0 ? unreachable : static_cast<double>(blocked[p][cell]);
-    };
+    TourLegs legs;
+    const Tour tour = best_tour(world, good, remaining, max_exact_rocks, legs);
     auto plain = [&](int p, int q) {
       const int from = p == 0 ? world.agent.location : good[p - 1];
       const int to = q == 0 ? start() : good[q - 1];
       return graph().distances_to(to)[from];
     };
-    std::vector<int> order = best_rock_order(g, remaining + tolerance, rock_free, max_exact_rocks);
     double bound = good_reward * g;
-    if (g <= max_exact_rocks)
-      bound = good_reward * static_cast<double>(best_rock_order(g, remaining + tolerance, plain, max_exact_rocks).size());
+    if (g <= max_exact_rocks) {
+      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, [&](int p, int q, int, bool) { return Leg{plain(p, q)}; },
+                                   [](double) { return true; });
+      bound = good_reward * static_cast<double>(most.order.size());
+    }
 
     aippms::PerfectInformationPlan plan;
     plan.upper_bound = bound;
@@ -360,14 +371,25 @@ class IsrsProblem final : public aippms::FieldProblem {
         if (next_[s.agent.location * move_count + mv] == next) return take(mv);
       throw aippms::Error("isrs: a path step is not a move (perfect_information_plan)");
     };
-    auto follow = [&](int p, int target) {  // the rock-free path from point p to `target`
-      std::vector<int> path;
-      for (int v = target; v != (p == 0 ? world.agent.location : good[p - 1]); v = pred[p][v]) path.push_back(v);
-      for (auto it = path.rbegin(); it != path.rend(); ++it) move_towards(*it);
+    // Spare budget burned at the tour's first burnable cell where the start is walled in (coming home
+    // with 2 or more left would force another way out through a rock): there and back to a rock-free
+    // neighbour, or sensing, until the `rest` of the tour arrives with less than that left.
+    auto burn = [&](double rest) {
+      const int here = s.agent.location;
+      auto arrives_done = [&] { return budget() - s.agent.spent - rest < 2.0 * cheapest_start_edge_ - tolerance; };
+      for (int mv = 0; mv < move_count && !arrives_done(); ++mv) {
+        const int w = next_[here * move_count + mv];
+        if (w < 0 || rock_index_[w] >= 0) continue;
+        while (!arrives_done()) {
+          take(mv);
+          move_towards(here);
+        }
+      }
+      const Action cheaper = cost_[0] <= cost_[1] ? sense_near : sense_far;
+      while (beacon_index_[here] >= 0 && !arrives_done() && feasible(s.agent, cost_of(cheaper), here)) take(cheaper);
     };
-    int at = 0;
-    if (order.empty() && rock_free(0, 0) > remaining + tolerance) {
-      // No rock-free way home fits: the plain shortest way home (entering what rocks it must).
+    if (!std::isfinite(tour.length)) {
+      // No way home fits: the plain shortest way home (entering what rocks it must).
       const std::vector<double>& home = graph().distances_to(start());
       while (s.agent.location != start()) {
         int next = -1;
@@ -378,11 +400,22 @@ class IsrsProblem final : public aippms::FieldProblem {
         move_towards(next);
       }
     } else {
-      for (int q : order) {
-        follow(at, good[q - 1]);
-        at = q;
+      std::vector<int> path;
+      double walked = 0.0;
+      bool burned = !start_walled_;
+      for (std::size_t leg = 0; leg <= tour.order.size(); ++leg) {
+        const int from = leg == 0 ? 0 : tour.order[leg - 1];
+        const int to = leg == tour.order.size() ? start() : good[tour.order[leg] - 1];
+        legs.path(from, to, tour.entries[leg], tour.through[leg], path);
+        for (int cell : path) {
+          if (!burned && burnable_[s.agent.location]) {
+            burn(tour.length - walked);
+            burned = true;
+          }
+          move_towards(cell);
+          walked += move_cost;
+        }
       }
-      follow(at, start());
     }
     // Until the end, burning the budget left without entering a bad rock where that can be helped: from
     // the start out to a rock-free neighbour, from a rock-free cell next to the start back to it (so the
@@ -413,16 +446,18 @@ class IsrsProblem final : public aippms::FieldProblem {
     return plan;
   }
 
-  // For hindsight planners, which call this on many sampled worlds: each action's reward plus 10 x the
-  // good rocks of the best rock-free tour from where it leads (the tour part of perfect_information_plan,
-  // without the plan's replay and bound), Held-Karp up to hindsight_exact_rocks good rocks and the
-  // heuristic tour beyond; an approximation of the perfect-information value where the heuristic is
-  // used or only a walk through a rock could get home. Slack: the budget the tour leaves.
+  // For hindsight planners, which call this on many sampled worlds: each action's reward plus the value
+  // of the best tour from where it leads (best_tour, the tour part of perfect_information_plan, without
+  // the plan's replay and bound), Held-Karp up to hindsight_exact_rocks good rocks and the heuristic tour
+  // beyond; an approximation of the perfect-information value where the heuristic is used, where no tour
+  // with at most max_tour_entries bad rocks gets home (then 0), or where a walled-in start's spare budget
+  // cannot be burned on the way home. Slack: the budget the tour leaves.
   bool perfect_information_action_values(const aippms::State& state, std::span<const Action> actions,
                                          std::vector<aippms::PerfectInformationValue>& out) const override {
     out.clear();
     aippms::FieldObservation o;
-    std::vector<std::vector<int>> blocked, pred;
+    std::vector<int> good;
+    TourLegs legs;
     for (Action a : actions) {
       aippms::FieldState next = aippms::as_field_state(state);
       aippms::Rng rng(0);
@@ -431,25 +466,14 @@ class IsrsProblem final : public aippms::FieldProblem {
         out.push_back({reward, budget() - next.agent.spent});
         continue;
       }
-      std::vector<int> good;
-      for (int cell : rocks_)
-        if (rock_state(next.field[cell]) == Rock::good) good.push_back(cell);
-      rock_free_paths(next, good, blocked, pred);
-      auto rock_free = [&](int p, int q) {
-        const int cell = q == 0 ? start() : good[q - 1];
-        return blocked[p][cell] < 0 ? std::numeric_limits<double>::infinity() : static_cast<double>(blocked[p][cell]);
-      };
-      const double allowed = budget() - next.agent.spent + 1e-9;
-      const std::vector<int> order = best_rock_order(static_cast<int>(good.size()), allowed, rock_free, hindsight_exact_rocks);
-      double length = 0.0;
-      int from = 0;
-      for (int q : order) {
-        length += rock_free(from, q);
-        from = q;
+      good_rocks(next, good);
+      const double remaining = budget() - next.agent.spent;
+      const Tour tour = best_tour(next, good, remaining, hindsight_exact_rocks, legs);
+      if (!std::isfinite(tour.length)) {
+        out.push_back({reward, 0.0});
+        continue;
       }
-      length += rock_free(from, 0);
-      out.push_back({reward + good_reward * static_cast<double>(order.size()),
-                     std::isfinite(length) ? allowed - length : 0.0});
+      out.push_back({reward + tour.value(), remaining + 1e-9 - tour.length});
     }
     return true;
   }
@@ -487,82 +511,264 @@ class IsrsProblem final : public aippms::FieldProblem {
     throw aippms::Error(fmt::format("isrs: no action {}", action));
   }
 
-  // Points: 0 the agent, 1..g the good rocks. Rock-free BFS from each point (a rock cell is reached but
-  // never passed through): blocked[p][cell] the distance (-1: unreachable), pred[p] the paths.
-  void rock_free_paths(const aippms::FieldState& world, const std::vector<int>& good,
-                       std::vector<std::vector<int>>& blocked, std::vector<std::vector<int>>& pred) const {
-    const int cells = graph().size();
-    const int g = static_cast<int>(good.size());
-    blocked.assign(static_cast<std::size_t>(g) + 1, {});
-    pred.assign(static_cast<std::size_t>(g) + 1, {});
-    for (int p = 0; p <= g; ++p) {
-      const int source = p == 0 ? world.agent.location : good[p - 1];
-      std::vector<int>& d = blocked[p];
-      d.assign(cells, -1);
-      pred[p].assign(cells, -1);
-      std::vector<int> queue{source};
-      d[source] = 0;
-      for (std::size_t head = 0; head < queue.size(); ++head) {
-        const int v = queue[head];
-        if (v != source && rock_index_[v] >= 0) continue;
-        for (int mv = 0; mv < move_count; ++mv) {
-          const int w = next_[v * move_count + mv];
-          if (w < 0 || d[w] >= 0) continue;
-          d[w] = d[v] + 1;
-          pred[p][w] = v;
-          queue.push_back(w);
-        }
-      }
-    }
+  void good_rocks(const aippms::FieldState& world, std::vector<int>& good) const {
+    good.clear();
+    for (int cell : rocks_)
+      if (rock_state(world.field[cell]) == Rock::good) good.push_back(cell);
   }
 
-  // The order of good rocks 1..g (points; 0 is the agent, and distance(p, 0) the way home) that visits
-  // the most rocks, then at the least cost, with the way home within `allowed`: Held-Karp for up to
-  // exact_limit rocks, else nearest neighbour + 2-opt, dropping the rock that saves most until it fits.
+  // A leg of a tour: its length (infinite: none) and whether it passes a burnable cell (see burnable_).
+  struct Leg {
+    double length = std::numeric_limits<double>::infinity();
+    bool burnable = false;
+  };
+
+  // The legs of tours: from each point (0 the agent, 1..g the good rocks) a breadth-first search over
+  // states (cell, bad rocks entered, burnable cell passed), the last tracked only where the start is
+  // walled in. A path passes rock-free cells and bad rocks (its source too, bad once left) and ends at,
+  // but never passes, a good rock or a "no rock" cell, so entering each cell pays what step() pays: 0, or
+  // -10 per bad rock.
+  struct TourLegs {
+    int cells = 0, layers = 1, points = 0;
+    std::vector<int> source;          // the cell of each point
+    std::vector<int> distance, pred;  // [p * states() + state]: path length (-1: unreached), previous state
+    std::vector<Leg> legs;            // [((p * points + q) * entry_levels + j) * 2 + through], see leg()
+    std::vector<int> queue;
+    int states() const { return cells * entry_levels * layers; }
+    int state(int cell, int entries, int burned) const { return (burned * entry_levels + entries) * cells + cell; }
+    // From point p to q (0: the start) entering at most j bad rocks; through: passing a burnable cell.
+    const Leg& leg(int p, int q, int j, bool through) const {
+      return legs[((static_cast<std::size_t>(p) * points + q) * entry_levels + j) * 2 + (through ? 1 : 0)];
+    }
+    // The last state of that shortest path to `cell` (of equal ones: fewer entries, then burnable), -1: none.
+    int end(int p, int cell, int j, bool through) const {
+      const int* d = distance.data() + static_cast<std::size_t>(p) * states();
+      int best = -1;
+      for (int e = 0; e <= j; ++e)
+        for (int b = layers - 1; b >= (through ? 1 : 0); --b) {
+          const int s = state(cell, e, b);
+          if (d[s] >= 0 && (best < 0 || d[s] < d[best])) best = s;
+        }
+      return best;
+    }
+    // The cells that path enters, in order.
+    void path(int p, int cell, int j, bool through, std::vector<int>& out) const {
+      out.clear();
+      const std::size_t base = static_cast<std::size_t>(p) * states();
+      for (int s = end(p, cell, j, through); s >= 0 && distance[base + s] > 0; s = pred[base + s]) out.push_back(s % cells);
+      std::reverse(out.begin(), out.end());
+    }
+  };
+
+  void tour_legs(const aippms::FieldState& world, const std::vector<int>& good, TourLegs& legs) const {
+    legs.cells = graph().size();
+    legs.layers = start_walled_ ? 2 : 1;
+    legs.points = static_cast<int>(good.size()) + 1;
+    legs.source.assign(1, world.agent.location);
+    legs.source.insert(legs.source.end(), good.begin(), good.end());
+    const std::size_t states = static_cast<std::size_t>(legs.states());
+    legs.distance.assign(static_cast<std::size_t>(legs.points) * states, -1);
+    legs.pred.assign(legs.distance.size(), -1);
+    auto burnable = [&](int cell) { return start_walled_ && burnable_[cell] ? 1 : 0; };
+    for (int p = 0; p < legs.points; ++p) {
+      const int source = legs.source[p];
+      int* d = legs.distance.data() + p * states;
+      int* pred = legs.pred.data() + p * states;
+      legs.queue.assign(1, legs.state(source, 0, burnable(source)));
+      d[legs.queue[0]] = 0;
+      for (std::size_t head = 0; head < legs.queue.size(); ++head) {
+        const int s = legs.queue[head];
+        const int v = s % legs.cells, e = s / legs.cells % entry_levels, b = s / legs.cells / entry_levels;
+        if (v != source && rock_index_[v] >= 0 && rock_state(world.field[v]) != Rock::bad) continue;
+        for (int mv = 0; mv < move_count; ++mv) {
+          const int w = next_[v * move_count + mv];
+          if (w < 0) continue;
+          const int entries = e + (rock_index_[w] >= 0 && (w == source || rock_state(world.field[w]) == Rock::bad) ? 1 : 0);
+          if (entries > max_tour_entries) continue;
+          const int t = legs.state(w, entries, b | burnable(w));
+          if (d[t] >= 0) continue;
+          d[t] = d[s] + 1;
+          pred[t] = s;
+          legs.queue.push_back(t);
+        }
+      }
+    }
+    legs.legs.resize(static_cast<std::size_t>(legs.points) * legs.points * entry_levels * 2);
+    const std::size_t layer_states = static_cast<std::size_t>(legs.cells) * entry_levels;
+    for (int p = 0; p < legs.points; ++p)
+      for (int q = 0; q < legs.points; ++q)
+        for (int j = 0; j < entry_levels; ++j)
+          for (int through = 0; through < 2; ++through) {
+            const int s = legs.end(p, q == 0 ? start() : legs.source[q], j, through == 1);
+            Leg& leg = legs.legs[((static_cast<std::size_t>(p) * legs.points + q) * entry_levels + j) * 2 + through];
+            leg = s < 0 ? Leg{} : Leg{static_cast<double>(legs.distance[p * states + s]), s / layer_states == 1};
+          }
+  }
+
+  // A tour: good rocks (points 1..g) in visiting order and, per leg (the last one home), the bad rocks it
+  // may enter and whether it is the path through a burnable cell.
+  struct Tour {
+    std::vector<int> order;
+    std::vector<int> entries;
+    std::vector<bool> through;
+    double length = std::numeric_limits<double>::infinity();  // infinite: no tour gets home in the budget
+    int total_entries() const { return std::accumulate(entries.begin(), entries.end(), 0); }
+    double value() const { return good_reward * static_cast<double>(order.size()) + bad_reward * total_entries(); }
+  };
+
+  // Of two tours (value, bad rocks entered, length; infinite for none), the first is better: it exists,
+  // then collects more, then enters fewer bad rocks, then is shorter.
+  static bool tour_better(double value, int entries, double length, double other_value, int other_entries,
+                          double other_length) {
+    if (!std::isfinite(other_length)) return std::isfinite(length);
+    if (!std::isfinite(length)) return false;
+    if (value != other_value) return value > other_value;
+    if (entries != other_entries) return entries < other_entries;
+    return length < other_length;
+  }
+  static bool tour_better(const Tour& a, const Tour& b) {
+    return tour_better(a.value(), a.total_entries(), a.length, b.value(), b.total_entries(), b.length);
+  }
+
+  // The best tour (tour_better) from the agent through some of the good rocks and home within the
+  // remaining budget: exact_tour for up to exact_limit good rocks, else the heuristic order on the legs
+  // with the fewest entries, kept only if it beats the heuristic order on rock-free legs.
+  Tour best_tour(const aippms::FieldState& world, const std::vector<int>& good, double remaining, int exact_limit,
+                 TourLegs& legs) const {
+    tour_legs(world, good, legs);
+    const int g = static_cast<int>(good.size());
+    const double allowed = remaining + 1e-9;
+    auto arrives_done = [&](double length) { return remaining - length < 2.0 * cheapest_start_edge_ - 1e-9; };
+    if (g <= exact_limit)
+      return exact_tour(g, max_tour_entries, legs.layers, allowed,
+                        [&](int p, int q, int j, bool through) { return legs.leg(p, q, j, through); }, arrives_done);
+    // The heuristic sees one length per leg, that of the fewest entries (at most `most`); at a walled-in
+    // start the way home always passes a burnable cell.
+    auto fewest = [&](int p, int q, int most) {
+      for (int j = 0; j <= most; ++j)
+        if (const Leg& leg = legs.leg(p, q, j, q == 0 && start_walled_); std::isfinite(leg.length)) return std::pair{leg.length, j};
+      return std::pair{std::numeric_limits<double>::infinity(), 0};
+    };
+    auto heuristic = [&](int most) {
+      Tour tour;
+      tour.order = heuristic_rock_order(g, allowed, [&](int p, int q) { return fewest(p, q, most).first; });
+      double length = 0.0;
+      for (std::size_t i = 0, from = 0; i <= tour.order.size(); ++i) {
+        const int to = i < tour.order.size() ? tour.order[i] : 0;
+        const auto [d, j] = fewest(static_cast<int>(from), to, most);
+        length += d;
+        tour.entries.push_back(j);
+        tour.through.push_back(to == 0 && start_walled_);
+        from = static_cast<std::size_t>(to);
+      }
+      if (length <= allowed) tour.length = length;
+      return tour;
+    };
+    const Tour rock_free = heuristic(0);
+    bool all_rock_free = true;  // then entries cannot shorten any leg the heuristic sees
+    for (int p = 0; p < legs.points; ++p)
+      for (int q = 0; q < legs.points; ++q) all_rock_free = all_rock_free && std::isfinite(fewest(p, q, 0).first);
+    if (all_rock_free) return rock_free;
+    const Tour priced = heuristic(max_tour_entries);
+    return tour_better(priced, rock_free) ? priced : rock_free;
+  }
+
+  // Held-Karp over (good rocks visited, last rock, bad rocks entered, burnable cell passed) for the best
+  // tour (tour_better) within `allowed`. leg(p, q, j, through): the Leg from point p (0 the agent) to q
+  // (1..g a rock, 0 the start) entering at most j bad rocks, through: the one passing a burnable cell.
+  // With layers == 2 (a walled-in start) a tour that has passed no burnable cell must come home with
+  // less than 2 left (arrives_done(length)), else its way home is the one through a burnable cell.
+  template <class LegOf, class ArrivesDone>
+  Tour exact_tour(int g, int max_entries, int layers, double allowed, const LegOf& leg,
+                  const ArrivesDone& arrives_done) const {
+    const double infinity = std::numeric_limits<double>::infinity();
+    const int levels = max_entries + 1;
+    const std::size_t masks = std::size_t{1} << g;
+    auto at = [&](std::size_t mask, int i, int e, int b) {
+      return ((mask * static_cast<std::size_t>(g) + i) * levels + e) * layers + b;
+    };
+    std::vector<double> least(masks * g * levels * layers, infinity);
+    std::vector<long> parent(least.size(), -1);  // the previous state (-1: the agent)
+    std::vector<bool> via(least.size(), false);  // the leg into the state is the one through a burnable cell
+    auto relax = [&](std::size_t k, double length, long from, bool through) {
+      if (length >= least[k]) return;
+      least[k] = length;
+      parent[k] = from;
+      via[k] = through;
+    };
+    double best_value = 0.0, best_length = infinity;
+    int best_total = 0, best_home = 0;
+    bool best_home_through = false;
+    long best_state = -1;
+    auto complete = [&](int p, long k, int count, int e, int b, double cost) {
+      for (int j = 0; e + j <= max_entries; ++j) {
+        const Leg direct = leg(p, 0, j, false);
+        const bool through = layers == 2 && b == 0 && !direct.burnable && !arrives_done(cost + direct.length);
+        const double length = cost + (through ? leg(p, 0, j, true).length : direct.length);
+        const double value = good_reward * count + bad_reward * (e + j);
+        if (length > allowed || !tour_better(value, e + j, length, best_value, best_total, best_length)) continue;
+        best_value = value;
+        best_total = e + j;
+        best_length = length;
+        best_home = j;
+        best_home_through = through;
+        best_state = k;
+      }
+    };
+    auto extend = [&](int p, long k, int e, int b, double cost, std::size_t mask, int q) {
+      for (int j = 0; e + j <= max_entries; ++j)
+        for (int through = 0; through < (layers == 2 && b == 0 ? 2 : 1); ++through) {
+          const Leg l = leg(p, q + 1, j, through == 1);
+          // A prefix that cannot get home is still kept: a later rock may lie on the way.
+          if (l.length == infinity || (j > 0 && l.length >= leg(p, q + 1, j - 1, through == 1).length)) continue;
+          relax(at(mask | (std::size_t{1} << q), q, e + j, b | (l.burnable ? 1 : 0)), cost + l.length, k, through == 1);
+        }
+    };
+    complete(0, -1, 0, 0, 0, 0.0);
+    for (int q = 0; q < g; ++q) extend(0, -1, 0, 0, 0.0, 0, q);
+    for (std::size_t mask = 1; mask < masks; ++mask)
+      for (int i = 0; i < g; ++i)
+        for (int e = 0; e <= max_entries; ++e)
+          for (int b = 0; b < layers; ++b) {
+            const std::size_t k = at(mask, i, e, b);
+            const double cost = least[k];
+            if (cost == infinity) continue;
+            // A state no shorter than one with fewer entries or a burnable cell passed cannot do better.
+            bool dominated = false;
+            for (int e2 = 0; e2 <= e; ++e2)
+              for (int b2 = b; b2 < layers; ++b2)
+                dominated = dominated || ((e2 != e || b2 != b) && least[at(mask, i, e2, b2)] <= cost);
+            if (dominated) continue;
+            complete(i + 1, static_cast<long>(k), std::popcount(mask), e, b, cost);
+            for (int q = 0; q < g; ++q)
+              if (!((mask >> q) & 1U)) extend(i + 1, static_cast<long>(k), e, b, cost, mask, q);
+          }
+    // Back from the last state: each leg's entries are the difference of the entries after and before it.
+    Tour best;
+    best.length = best_length;
+    best.entries.push_back(best_home);
+    best.through.push_back(best_home_through);
+    for (long k = best_state; k >= 0;) {
+      const auto e = static_cast<int>(k / layers % levels);
+      best.order.push_back(static_cast<int>(k / layers / levels % g) + 1);
+      const long previous = parent[k];
+      best.entries.push_back(e - (previous < 0 ? 0 : static_cast<int>(previous / layers % levels)));
+      best.through.push_back(via[k]);
+      k = previous;
+    }
+    std::reverse(best.order.begin(), best.order.end());
+    std::reverse(best.entries.begin(), best.entries.end());
+    std::reverse(best.through.begin(), best.through.end());
+    return best;
+  }
+
+  // The heuristic order of good rocks 1..g (points; 0 is the agent, and distance(p, 0) the way home)
+  // for more rocks than Held-Karp takes: nearest neighbour + 2-opt, dropping the rock that saves most
+  // until the tour fits `allowed`.
   template <class Distance>
-  std::vector<int> best_rock_order(int g, double allowed, const Distance& distance, int exact_limit) const {
+  std::vector<int> heuristic_rock_order(int g, double allowed, const Distance& distance) const {
     const double infinity = std::numeric_limits<double>::infinity();
     std::vector<int> order;
-    if (g <= exact_limit) {
-      const std::size_t masks = std::size_t{1} << g;
-      std::vector<double> least(masks * g, infinity);
-      std::vector<int> parent(masks * g, -1);
-      for (int i = 0; i < g; ++i) least[(std::size_t{1} << i) * g + i] = distance(0, i + 1);
-      int best_count = distance(0, 0) <= allowed ? 0 : -1, best_last = -1;
-      std::size_t best_mask = 0;
-      double best_cost = best_count == 0 ? distance(0, 0) : infinity;
-      for (std::size_t mask = 1; mask < masks; ++mask)
-        for (int i = 0; i < g; ++i) {
-          const double cost = least[mask * g + i];
-          if (cost == infinity) continue;
-          const double total = cost + distance(i + 1, 0);
-          const int count = std::popcount(mask);
-          if (total <= allowed && (count > best_count || (count == best_count && total < best_cost))) {
-            best_count = count;
-            best_cost = total;
-            best_mask = mask;
-            best_last = i;
-          }
-          for (int j = 0; j < g; ++j) {
-            if ((mask >> j) & 1U) continue;
-            const double next = cost + distance(i + 1, j + 1);
-            // A prefix that cannot get home is still kept: a later rock may lie on the way.
-            const std::size_t k = (mask | (std::size_t{1} << j)) * g + j;
-            if (next < least[k]) {
-              least[k] = next;
-              parent[k] = i;
-            }
-          }
-        }
-      for (std::size_t mask = best_mask; best_last >= 0;) {
-        order.push_back(best_last + 1);
-        const int previous = parent[mask * g + best_last];
-        mask &= ~(std::size_t{1} << best_last);
-        best_last = previous;
-      }
-      std::reverse(order.begin(), order.end());
-      return order;
-    }
     auto tour_cost = [&](const std::vector<int>& t) {
       double c = 0.0;
       int from = 0;
@@ -665,6 +871,8 @@ class IsrsProblem final : public aippms::FieldProblem {
   std::vector<int> beacons_;       // beacon cells, increasing
   std::vector<int> beacon_index_;  // per vertex: index into beacons_, or -1
   std::vector<double> accuracy_;
+  std::vector<bool> burnable_;  // per vertex, see the constructor
+  bool start_walled_ = false;
 };
 
 aippms::PluginDescriptor describe() {

@@ -13,7 +13,10 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "aippms/belief_mdp.hpp"
 #include "aippms/configuration.hpp"
@@ -893,6 +896,149 @@ TEST(IsrsBelief, GpBeliefMdpSensesAndEntersRocks) {
     EXPECT_EQ(f[cell(1, 1, 2)], 0.0);
     EXPECT_EQ(f[cell(1, 2, 2)], 0.0);
   }
+}
+
+// ---- Perfect information: tours that may enter bad rocks ----
+
+// The first instance seed below 500 of a board whose rocks include `wanted`.
+std::shared_ptr<const FieldProblem> board_with_rocks(const std::vector<std::string>& settings, const std::vector<int>& wanted) {
+  for (std::uint64_t seed = 1; seed < 500; ++seed) {
+    auto problem = make_isrs(settings, seed);
+    const auto rocks = rock_cells(*problem);
+    if (std::all_of(wanted.begin(), wanted.end(), [&](int r) { return std::binary_search(rocks.begin(), rocks.end(), r); }))
+      return problem;
+  }
+  ADD_FAILURE() << "no instance seed below 500 has the rocks wanted";
+  return nullptr;
+}
+
+// Replays a plan from `world` through feasible actions only; returns what step() pays.
+double replay(const FieldProblem& problem, FieldState world, const std::vector<Action>& actions) {
+  auto obs = problem.make_observation();
+  Rng rng(1);
+  std::vector<Action> feasible;
+  double total = 0.0;
+  for (Action a : actions) {
+    problem.feasible_actions(world.agent, feasible);
+    EXPECT_TRUE(std::find(feasible.begin(), feasible.end(), a) != feasible.end()) << problem.action_name(a);
+    total += problem.step(world, a, rng, *obs);
+  }
+  EXPECT_TRUE(problem.is_terminal(world));
+  return total;
+}
+
+std::vector<PerfectInformationValue> values_at(const FieldProblem& problem, const FieldState& world,
+                                               std::vector<Action>& actions) {
+  problem.actions(world, actions);
+  std::vector<PerfectInformationValue> values;
+  EXPECT_TRUE(problem.perfect_information_action_values(world, actions, values));
+  return values;
+}
+
+// A 4 x 4 board without beacons whose rocks include both neighbours of the start, (2,1) bad and (1,2)
+// good, and two more good ones. Every way out of the start and back in enters (2,1) or (1,2), and (1,2)
+// is bad once sampled, so the best a walk can do is 3 good rocks and one bad entry: 10 x 3 - 10 = 20,
+// whichever way it leaves: up into (1,2) pays +10 and comes back through a bad rock (-10) after the
+// other two (+20); right into (2,1) pays -10 and comes back through (1,2) (+10) after the other two.
+// The old rock-free tours saw no way home from (1,2) (valued 10 for up) and the plan, with no rock-free
+// tour at all, walked the plain way home.
+TEST(IsrsPerfectInformation, AStartWalledInByOneBadRockIsLeftThroughIt) {
+  const auto problem = board_with_rocks({"size=4", "rocks=4", "beacons=0", "budget=30"}, {cell(2, 1, 4), cell(1, 2, 4)});
+  ASSERT_TRUE(problem);
+  FieldState world = world_of(*problem, problem->initial_agent(), 1.0);
+  world.field[cell(2, 1, 4)] = 0.0;
+  const auto plan = problem->perfect_information_plan(world);
+  ASSERT_TRUE(plan);
+  EXPECT_DOUBLE_EQ(plan->value, 20.0);
+  EXPECT_DOUBLE_EQ(replay(*problem, world, plan->actions), 20.0);
+  EXPECT_DOUBLE_EQ(plan->upper_bound, 30.0);  // the bound prices no entry
+  std::vector<Action> actions;
+  const auto values = values_at(*problem, world, actions);
+  ASSERT_EQ(feasible_names(*problem, world.agent), (std::vector<std::string>{"up", "right"}));
+  for (std::size_t i = 0; i < actions.size(); ++i) EXPECT_DOUBLE_EQ(values[i].value, 20.0) << problem->action_name(actions[i]);
+}
+
+// Both neighbours of the start bad: leaving costs -10 and coming back -10, so the good rocks beyond
+// are worth it: 2 of them pay 10 x 2 - 20 = 0, the least any walk pays. And back at the start with 10
+// left (everything sampled), the agent must go out and in again: -20, where the rock-free tours valued
+// each way out at -10 and the plan looped; the burnable cell beyond the wall absorbs the rest.
+TEST(IsrsPerfectInformation, AStartWalledInByTwoBadRocksPaysBothEntries) {
+  const auto problem = board_with_rocks({"size=4", "rocks=4", "beacons=0", "budget=30"}, {cell(2, 1, 4), cell(1, 2, 4)});
+  ASSERT_TRUE(problem);
+  FieldState world = world_of(*problem, problem->initial_agent(), 1.0);
+  world.field[cell(2, 1, 4)] = 0.0;
+  world.field[cell(1, 2, 4)] = 0.0;
+  const auto plan = problem->perfect_information_plan(world);
+  ASSERT_TRUE(plan);
+  EXPECT_DOUBLE_EQ(plan->value, 0.0);
+  EXPECT_DOUBLE_EQ(replay(*problem, world, plan->actions), 0.0);
+  std::vector<Action> actions;
+  for (const auto& v : values_at(*problem, world, actions)) EXPECT_DOUBLE_EQ(v.value, 0.0);
+
+  FieldState home = world_of(*problem, agent_at(problem->start(), 20.0, left_start(*problem)), 0.0);
+  const auto again = problem->perfect_information_plan(home);
+  ASSERT_TRUE(again);
+  EXPECT_DOUBLE_EQ(again->value, -20.0);
+  EXPECT_DOUBLE_EQ(replay(*problem, home, again->actions), -20.0);
+  const auto values = values_at(*problem, home, actions);
+  ASSERT_EQ(actions.size(), 2u);
+  for (const auto& v : values) EXPECT_DOUBLE_EQ(v.value, -20.0);
+}
+
+// Where a rock-free tour exists, nothing changes: a 3 x 3 board with a good rock at (3,3) and a bad one
+// at (2,2) (plus whatever else the instance holds, bad). From (2,1) (after `right`, 1 spent) the rock-free
+// tour (3,1), (3,2), (3,3) and back by (2,3), (1,3), (1,2), (1,1) is 3 + 4 = 7 long: value 10, slack
+// 9 - 7 = 2; `up` is the mirror image. With budget 7 the rock does not fit (8 > 7): value 0, slack 6 - 1.
+TEST(IsrsPerfectInformation, WhereARockFreeTourExistsItIsTheOne) {
+  for (const auto& [budget, value, slack] : std::vector<std::tuple<int, double, double>>{{10, 10.0, 2.0}, {7, 0.0, 5.0}}) {
+    const auto problem = board_with_rocks({"size=3", "rocks=2", "beacons=0", fmt::format("budget={}", budget)},
+                                          {cell(3, 3, 3), cell(2, 2, 3)});
+    ASSERT_TRUE(problem);
+    FieldState world = world_of(*problem, problem->initial_agent(), 0.0);
+    world.field[cell(3, 3, 3)] = 1.0;
+    std::vector<Action> actions;
+    const auto values = values_at(*problem, world, actions);
+    ASSERT_EQ(actions.size(), 2u);
+    for (const auto& v : values) {
+      EXPECT_DOUBLE_EQ(v.value, value) << "budget " << budget;
+      EXPECT_NEAR(v.slack, slack, 1e-6) << "budget " << budget;
+    }
+    const auto plan = problem->perfect_information_plan(world);
+    ASSERT_TRUE(plan);
+    EXPECT_DOUBLE_EQ(plan->value, value);
+    EXPECT_TRUE(plan->exact());
+  }
+}
+
+// The fast action values equal stepping each action and replaying the successor's plan (the framework's
+// Problem::perfect_information_action_values): a tour's value is what step() pays along it, walled-in
+// starts included. Random 4 x 4 boards with 5 rocks and no beacon (walled-in starts are common there).
+TEST(IsrsPerfectInformation, ActionValuesArePaidByThePlan) {
+  int walled = 0, compared = 0;
+  for (std::uint64_t instance = 1; instance <= 12; ++instance) {
+    const auto problem = make_isrs({"size=4", "rocks=5", "beacons=0", "budget=16", "good_probability=0.6"}, instance);
+    const auto rocks = rock_cells(*problem);
+    walled += std::binary_search(rocks.begin(), rocks.end(), cell(2, 1, 4)) &&
+              std::binary_search(rocks.begin(), rocks.end(), cell(1, 2, 4));
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      Rng rng(seed);
+      FieldState world = as_field_state(*problem->initial_state(rng));
+      auto obs = problem->make_observation();
+      std::vector<Action> actions;
+      for (int step = 0; step < 5 && !problem->is_terminal(world); ++step) {
+        problem->actions(world, actions);
+        std::vector<PerfectInformationValue> fast, slow;
+        ASSERT_TRUE(problem->perfect_information_action_values(world, actions, fast));
+        ASSERT_TRUE(problem->Problem::perfect_information_action_values(world, actions, slow));
+        for (std::size_t i = 0; i < actions.size(); ++i, ++compared)
+          EXPECT_DOUBLE_EQ(fast[i].value, slow[i].value) << "instance " << instance << " seed " << seed << " step " << step
+                                                         << " action " << problem->action_name(actions[i]);
+        problem->step(world, actions[rng.below(actions.size())], rng, *obs);
+      }
+    }
+  }
+  EXPECT_GE(walled, 1);
+  EXPECT_GE(compared, 100);
 }
 
 TEST(IsrsProblem, BadParametersAreRejected) {
