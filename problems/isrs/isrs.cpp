@@ -352,7 +352,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     };
     double bound = good_reward * g;
     if (g <= max_exact_rocks) {
-      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, [&](int p, int q, int, bool) { return Leg{plain(p, q)}; },
+      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, [&](int p, int q, bool) { return Leg{plain(p, q)}; },
                                    [](double) { return true; });
       bound = good_reward * static_cast<double>(most.order.size());
     }
@@ -517,9 +517,11 @@ class IsrsProblem final : public aippms::FieldProblem {
       if (rock_state(world.field[cell]) == Rock::good) good.push_back(cell);
   }
 
-  // A leg of a tour: its length (infinite: none) and whether it passes a burnable cell (see burnable_).
+  // A leg of a tour: its length (infinite: none), the bad rocks it enters and whether it passes a
+  // burnable cell (see burnable_).
   struct Leg {
     double length = std::numeric_limits<double>::infinity();
+    int entries = 0;
     bool burnable = false;
   };
 
@@ -530,15 +532,18 @@ class IsrsProblem final : public aippms::FieldProblem {
   // -10 per bad rock.
   struct TourLegs {
     int cells = 0, layers = 1, points = 0;
+    int most_entries = 0;             // over all legs
     std::vector<int> source;          // the cell of each point
     std::vector<int> distance, pred;  // [p * states() + state]: path length (-1: unreached), previous state
-    std::vector<Leg> legs;            // [((p * points + q) * entry_levels + j) * 2 + through], see leg()
+    std::vector<Leg> legs;            // [(p * points + q) * 2 + through], see leg()
     std::vector<int> queue;
     int states() const { return cells * entry_levels * layers; }
     int state(int cell, int entries, int burned) const { return (burned * entry_levels + entries) * cells + cell; }
-    // From point p to q (0: the start) entering at most j bad rocks; through: passing a burnable cell.
-    const Leg& leg(int p, int q, int j, bool through) const {
-      return legs[((static_cast<std::size_t>(p) * points + q) * entry_levels + j) * 2 + (through ? 1 : 0)];
+    // From point p to q (0: the start; through: passing a burnable cell), the shortest that enters no
+    // bad rock, else the shortest of those that enter the fewest. Entering one to save steps would pay
+    // -10 for a rock more only where the budget binds, and tours prefer fewer entries on equal value.
+    const Leg& leg(int p, int q, bool through) const {
+      return legs[(static_cast<std::size_t>(p) * points + q) * 2 + (through ? 1 : 0)];
     }
     // The last state of that shortest path to `cell` (of equal ones: fewer entries, then burnable), -1: none.
     int end(int p, int cell, int j, bool through) const {
@@ -593,15 +598,19 @@ class IsrsProblem final : public aippms::FieldProblem {
         }
       }
     }
-    legs.legs.resize(static_cast<std::size_t>(legs.points) * legs.points * entry_levels * 2);
+    legs.legs.assign(static_cast<std::size_t>(legs.points) * legs.points * 2, Leg{});
+    legs.most_entries = 0;
     const std::size_t layer_states = static_cast<std::size_t>(legs.cells) * entry_levels;
     for (int p = 0; p < legs.points; ++p)
       for (int q = 0; q < legs.points; ++q)
-        for (int j = 0; j < entry_levels; ++j)
-          for (int through = 0; through < 2; ++through) {
+        for (int through = 0; through < legs.layers; ++through)
+          for (int j = 0; j < entry_levels; ++j) {
             const int s = legs.end(p, q == 0 ? start() : legs.source[q], j, through == 1);
-            Leg& leg = legs.legs[((static_cast<std::size_t>(p) * legs.points + q) * entry_levels + j) * 2 + through];
-            leg = s < 0 ? Leg{} : Leg{static_cast<double>(legs.distance[p * states + s]), s / layer_states == 1};
+            if (s < 0) continue;
+            legs.legs[(static_cast<std::size_t>(p) * legs.points + q) * 2 + through] =
+                Leg{static_cast<double>(legs.distance[p * states + s]), j, s / layer_states == 1};
+            legs.most_entries = std::max(legs.most_entries, j);
+            break;
           }
   }
 
@@ -631,23 +640,25 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   // The best tour (tour_better) from the agent through some of the good rocks and home within the
-  // remaining budget: exact_tour for up to exact_limit good rocks, else the heuristic order on the legs
-  // with the fewest entries, kept only if it beats the heuristic order on rock-free legs.
+  // remaining budget: exact_tour for up to exact_limit good rocks, else the heuristic order on rock-free
+  // legs, or where that cannot get home, the better of it and the heuristic order on all legs.
   Tour best_tour(const aippms::FieldState& world, const std::vector<int>& good, double remaining, int exact_limit,
                  TourLegs& legs) const {
     tour_legs(world, good, legs);
     const int g = static_cast<int>(good.size());
     const double allowed = remaining + 1e-9;
     auto arrives_done = [&](double length) { return remaining - length < 2.0 * cheapest_start_edge_ - 1e-9; };
-    if (g <= exact_limit)
-      return exact_tour(g, max_tour_entries, legs.layers, allowed,
-                        [&](int p, int q, int j, bool through) { return legs.leg(p, q, j, through); }, arrives_done);
-    // The heuristic sees one length per leg, that of the fewest entries (at most `most`); at a walled-in
-    // start the way home always passes a burnable cell.
+    if (g <= exact_limit) {
+      // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
+      const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
+      return exact_tour(g, max_entries, legs.layers, allowed,
+                        [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
+    }
+    // The heuristic sees one length per leg (with at most `most` entries); at a walled-in start the way
+    // home is the one through a burnable cell.
     auto fewest = [&](int p, int q, int most) {
-      for (int j = 0; j <= most; ++j)
-        if (const Leg& leg = legs.leg(p, q, j, q == 0 && start_walled_); std::isfinite(leg.length)) return std::pair{leg.length, j};
-      return std::pair{std::numeric_limits<double>::infinity(), 0};
+      const Leg& leg = legs.leg(p, q, q == 0 && start_walled_);
+      return leg.entries <= most ? std::pair{leg.length, leg.entries} : std::pair{std::numeric_limits<double>::infinity(), 0};
     };
     auto heuristic = [&](int most) {
       Tour tour;
@@ -664,18 +675,17 @@ class IsrsProblem final : public aippms::FieldProblem {
       if (length <= allowed) tour.length = length;
       return tour;
     };
+    // Legs that enter bad rocks only where the rock-free tour cannot get home (a walled-in start or
+    // agent): elsewhere they would add rocks worth what their entries cost, or less, for more work.
     const Tour rock_free = heuristic(0);
-    bool all_rock_free = true;  // then entries cannot shorten any leg the heuristic sees
-    for (int p = 0; p < legs.points; ++p)
-      for (int q = 0; q < legs.points; ++q) all_rock_free = all_rock_free && std::isfinite(fewest(p, q, 0).first);
-    if (all_rock_free) return rock_free;
+    if ((std::isfinite(rock_free.length) && !start_walled_) || legs.most_entries == 0) return rock_free;
     const Tour priced = heuristic(max_tour_entries);
     return tour_better(priced, rock_free) ? priced : rock_free;
   }
 
   // Held-Karp over (good rocks visited, last rock, bad rocks entered, burnable cell passed) for the best
-  // tour (tour_better) within `allowed`. leg(p, q, j, through): the Leg from point p (0 the agent) to q
-  // (1..g a rock, 0 the start) entering at most j bad rocks, through: the one passing a burnable cell.
+  // tour (tour_better) within `allowed`, entering at most max_entries bad rocks. leg(p, q, through): the
+  // Leg from point p (0 the agent) to q (1..g a rock, 0 the start), through: the one passing a burnable cell.
   // With layers == 2 (a walled-in start) a tour that has passed no burnable cell must come home with
   // less than 2 left (arrives_done(length)), else its way home is the one through a burnable cell.
   template <class LegOf, class ArrivesDone>
@@ -688,9 +698,9 @@ class IsrsProblem final : public aippms::FieldProblem {
       return ((mask * static_cast<std::size_t>(g) + i) * levels + e) * layers + b;
     };
     std::vector<double> least(masks * g * levels * layers, infinity);
-    std::vector<long> parent(least.size(), -1);  // the previous state (-1: the agent)
+    std::vector<int> parent(least.size(), -1);  // the previous state (-1: the agent)
     std::vector<bool> via(least.size(), false);  // the leg into the state is the one through a burnable cell
-    auto relax = [&](std::size_t k, double length, long from, bool through) {
+    auto relax = [&](std::size_t k, double length, int from, bool through) {
       if (length >= least[k]) return;
       least[k] = length;
       parent[k] = from;
@@ -699,30 +709,30 @@ class IsrsProblem final : public aippms::FieldProblem {
     double best_value = 0.0, best_length = infinity;
     int best_total = 0, best_home = 0;
     bool best_home_through = false;
-    long best_state = -1;
-    auto complete = [&](int p, long k, int count, int e, int b, double cost) {
-      for (int j = 0; e + j <= max_entries; ++j) {
-        const Leg direct = leg(p, 0, j, false);
-        const bool through = layers == 2 && b == 0 && !direct.burnable && !arrives_done(cost + direct.length);
-        const double length = cost + (through ? leg(p, 0, j, true).length : direct.length);
-        const double value = good_reward * count + bad_reward * (e + j);
-        if (length > allowed || !tour_better(value, e + j, length, best_value, best_total, best_length)) continue;
-        best_value = value;
-        best_total = e + j;
-        best_length = length;
-        best_home = j;
-        best_home_through = through;
-        best_state = k;
-      }
+    int best_state = -1;
+    auto complete = [&](int p, int k, int count, int e, int b, double cost) {
+      const Leg direct = leg(p, 0, false);
+      const bool through = layers == 2 && b == 0 && !direct.burnable && !arrives_done(cost + direct.length);
+      const Leg& home = through ? leg(p, 0, true) : direct;
+      const double length = cost + home.length;
+      const int entries = e + home.entries;
+      const double value = good_reward * count + bad_reward * entries;
+      if (entries > max_entries || length > allowed || !tour_better(value, entries, length, best_value, best_total, best_length))
+        return;
+      best_value = value;
+      best_total = entries;
+      best_length = length;
+      best_home = home.entries;
+      best_home_through = through;
+      best_state = k;
     };
-    auto extend = [&](int p, long k, int e, int b, double cost, std::size_t mask, int q) {
-      for (int j = 0; e + j <= max_entries; ++j)
-        for (int through = 0; through < (layers == 2 && b == 0 ? 2 : 1); ++through) {
-          const Leg l = leg(p, q + 1, j, through == 1);
-          // A prefix that cannot get home is still kept: a later rock may lie on the way.
-          if (l.length == infinity || (j > 0 && l.length >= leg(p, q + 1, j - 1, through == 1).length)) continue;
-          relax(at(mask | (std::size_t{1} << q), q, e + j, b | (l.burnable ? 1 : 0)), cost + l.length, k, through == 1);
-        }
+    auto extend = [&](int p, int k, int e, int b, double cost, std::size_t mask, int q) {
+      for (int through = 0; through < (layers == 2 && b == 0 ? 2 : 1); ++through) {
+        const Leg& l = leg(p, q + 1, through == 1);
+        // A prefix that cannot get home is still kept: a later rock may lie on the way.
+        if (l.length == infinity || e + l.entries > max_entries) continue;
+        relax(at(mask | (std::size_t{1} << q), q, e + l.entries, b | (l.burnable ? 1 : 0)), cost + l.length, k, through == 1);
+      }
     };
     complete(0, -1, 0, 0, 0, 0.0);
     for (int q = 0; q < g; ++q) extend(0, -1, 0, 0, 0.0, 0, q);
@@ -739,19 +749,19 @@ class IsrsProblem final : public aippms::FieldProblem {
               for (int b2 = b; b2 < layers; ++b2)
                 dominated = dominated || ((e2 != e || b2 != b) && least[at(mask, i, e2, b2)] <= cost);
             if (dominated) continue;
-            complete(i + 1, static_cast<long>(k), std::popcount(mask), e, b, cost);
+            complete(i + 1, static_cast<int>(k), std::popcount(mask), e, b, cost);
             for (int q = 0; q < g; ++q)
-              if (!((mask >> q) & 1U)) extend(i + 1, static_cast<long>(k), e, b, cost, mask, q);
+              if (!((mask >> q) & 1U)) extend(i + 1, static_cast<int>(k), e, b, cost, mask, q);
           }
     // Back from the last state: each leg's entries are the difference of the entries after and before it.
     Tour best;
     best.length = best_length;
     best.entries.push_back(best_home);
     best.through.push_back(best_home_through);
-    for (long k = best_state; k >= 0;) {
+    for (int k = best_state; k >= 0;) {
       const auto e = static_cast<int>(k / layers % levels);
       best.order.push_back(static_cast<int>(k / layers / levels % g) + 1);
-      const long previous = parent[k];
+      const int previous = parent[k];
       best.entries.push_back(e - (previous < 0 ? 0 : static_cast<int>(previous / layers % levels)));
       best.through.push_back(via[k]);
       k = previous;

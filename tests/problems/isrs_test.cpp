@@ -985,8 +985,8 @@ TEST(IsrsPerfectInformation, AStartWalledInByTwoBadRocksPaysBothEntries) {
   for (const auto& v : values) EXPECT_DOUBLE_EQ(v.value, -20.0);
 }
 
-// Where a rock-free tour exists, nothing changes: a 3 x 3 board with a good rock at (3,3) and a bad one
-// at (2,2) (plus whatever else the instance holds, bad). From (2,1) (after `right`, 1 spent) the rock-free
+// Where a rock-free tour exists, nothing changes: a 3 x 3 board whose two rocks are a good one at (3,3)
+// and a bad one at (2,2). From (2,1) (after `right`, 1 spent) the rock-free
 // tour (3,1), (3,2), (3,3) and back by (2,3), (1,3), (1,2), (1,1) is 3 + 4 = 7 long: value 10, slack
 // 9 - 7 = 2; `up` is the mirror image. With budget 7 the rock does not fit (8 > 7): value 0, slack 6 - 1.
 TEST(IsrsPerfectInformation, WhereARockFreeTourExistsItIsTheOne) {
