@@ -536,7 +536,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     std::vector<int> source;          // the cell of each point
     std::vector<int> distance, pred;  // [p * states() + state]: path length (-1: unreached), previous state
     std::vector<Leg> legs;            // [(p * points + q) * 2 + through], see leg()
-    std::vector<int> queue;
+    std::vector<int> queue, seeds, next_seeds;
     int states() const { return cells * entry_levels * layers; }
     int state(int cell, int entries, int burned) const { return (burned * entry_levels + entries) * cells + cell; }
     // From point p to q (0: the start; through: passing a burnable cell), the shortest that enters no
@@ -565,7 +565,8 @@ class IsrsProblem final : public aippms::FieldProblem {
     }
   };
 
-  void tour_legs(const aippms::FieldState& world, const std::vector<int>& good, TourLegs& legs) const {
+  // The legs with at most max_entries bad rocks each (0: the rock-free ones).
+  void tour_legs(const aippms::FieldState& world, const std::vector<int>& good, int max_entries, TourLegs& legs) const {
     legs.cells = graph().size();
     legs.layers = start_walled_ ? 2 : 1;
     legs.points = static_cast<int>(good.size()) + 1;
@@ -579,23 +580,46 @@ class IsrsProblem final : public aippms::FieldProblem {
       const int source = legs.source[p];
       int* d = legs.distance.data() + p * states;
       int* pred = legs.pred.data() + p * states;
-      legs.queue.assign(1, legs.state(source, 0, burnable(source)));
-      d[legs.queue[0]] = 0;
-      for (std::size_t head = 0; head < legs.queue.size(); ++head) {
-        const int s = legs.queue[head];
-        const int v = s % legs.cells, e = s / legs.cells % entry_levels, b = s / legs.cells / entry_levels;
-        if (v != source && rock_index_[v] >= 0 && rock_state(world.field[v]) != Rock::bad) continue;
-        for (int mv = 0; mv < move_count; ++mv) {
-          const int w = next_[v * move_count + mv];
-          if (w < 0) continue;
-          const int entries = e + (rock_index_[w] >= 0 && (w == source || rock_state(world.field[w]) == Rock::bad) ? 1 : 0);
-          if (entries > max_tour_entries) continue;
-          const int t = legs.state(w, entries, b | burnable(w));
-          if (d[t] >= 0) continue;
-          d[t] = d[s] + 1;
-          pred[t] = s;
-          legs.queue.push_back(t);
+      // Reached with fewer entries (any burned flag at least as set): a state no leg needs.
+      auto dominated = [&](int t) {
+        const int w = t % legs.cells, e = t / legs.cells % entry_levels, b = t / legs.cells / entry_levels;
+        for (int fewer = 0; fewer < e; ++fewer)
+          for (int b2 = b; b2 < legs.layers; ++b2)
+            if (d[legs.state(w, fewer, b2)] >= 0) return true;
+        return false;
+      };
+      // Level by level, fewest entries first: level e starts from the bad rocks entered from level e - 1,
+      // in the order of their distance (breadth first, so already sorted), merged into its own queue.
+      legs.seeds.assign(1, legs.state(source, 0, burnable(source)));
+      d[legs.seeds[0]] = 0;
+      for (int e = 0; e <= max_entries && !legs.seeds.empty(); ++e) {
+        legs.queue.clear();
+        legs.next_seeds.clear();
+        for (std::size_t head = 0, seed = 0;;) {
+          int s;
+          if (seed < legs.seeds.size() && (head == legs.queue.size() || d[legs.seeds[seed]] <= d[legs.queue[head]])) {
+            s = legs.seeds[seed++];
+            if (dominated(s)) continue;
+          } else if (head < legs.queue.size()) {
+            s = legs.queue[head++];
+          } else {
+            break;
+          }
+          const int v = s % legs.cells, b = s / legs.cells / entry_levels;
+          if (v != source && rock_index_[v] >= 0 && rock_state(world.field[v]) != Rock::bad) continue;
+          for (int mv = 0; mv < move_count; ++mv) {
+            const int w = next_[v * move_count + mv];
+            if (w < 0) continue;
+            const bool bad = rock_index_[w] >= 0 && (w == source || rock_state(world.field[w]) == Rock::bad);
+            if (bad && e == max_entries) continue;
+            const int t = legs.state(w, e + (bad ? 1 : 0), b | burnable(w));
+            if (d[t] >= 0 || dominated(t)) continue;
+            d[t] = d[s] + 1;
+            pred[t] = s;
+            (bad ? legs.next_seeds : legs.queue).push_back(t);
+          }
         }
+        std::swap(legs.seeds, legs.next_seeds);
       }
     }
     legs.legs.assign(static_cast<std::size_t>(legs.points) * legs.points * 2, Leg{});
@@ -640,46 +664,46 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   // The best tour (tour_better) from the agent through some of the good rocks and home within the
-  // remaining budget: exact_tour for up to exact_limit good rocks, else the heuristic order on rock-free
-  // legs, or where that cannot get home, the better of it and the heuristic order on all legs.
+  // remaining budget: Held-Karp (exact_tour) for up to exact_limit good rocks, else the heuristic order.
+  // Legs that enter bad rocks are searched for only where no rock-free tour gets home (a walled-in start
+  // or agent): elsewhere they could only add rocks worth what their entries cost, or less, and searching
+  // them everywhere made hindsight's steps 2.4 to 3.3 times slower on Table I.
   Tour best_tour(const aippms::FieldState& world, const std::vector<int>& good, double remaining, int exact_limit,
                  TourLegs& legs) const {
-    tour_legs(world, good, legs);
     const int g = static_cast<int>(good.size());
     const double allowed = remaining + 1e-9;
     auto arrives_done = [&](double length) { return remaining - length < 2.0 * cheapest_start_edge_ - 1e-9; };
-    if (g <= exact_limit) {
-      // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
-      const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
-      return exact_tour(g, max_entries, legs.layers, allowed,
-                        [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
-    }
-    // The heuristic sees one length per leg (with at most `most` entries); at a walled-in start the way
-    // home is the one through a burnable cell.
-    auto fewest = [&](int p, int q, int most) {
-      const Leg& leg = legs.leg(p, q, q == 0 && start_walled_);
-      return leg.entries <= most ? std::pair{leg.length, leg.entries} : std::pair{std::numeric_limits<double>::infinity(), 0};
-    };
-    auto heuristic = [&](int most) {
+    auto search = [&] {
+      if (g <= exact_limit) {
+        // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
+        const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
+        return exact_tour(g, max_entries, legs.layers, allowed,
+                          [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
+      }
+      // At a walled-in start the heuristic's way home is the one through a burnable cell.
+      auto leg = [&](int p, int q) { return legs.leg(p, q, q == 0 && start_walled_); };
       Tour tour;
-      tour.order = heuristic_rock_order(g, allowed, [&](int p, int q) { return fewest(p, q, most).first; });
+      tour.order = heuristic_rock_order(g, allowed, [&](int p, int q) { return leg(p, q).length; });
       double length = 0.0;
       for (std::size_t i = 0, from = 0; i <= tour.order.size(); ++i) {
         const int to = i < tour.order.size() ? tour.order[i] : 0;
-        const auto [d, j] = fewest(static_cast<int>(from), to, most);
-        length += d;
-        tour.entries.push_back(j);
+        length += leg(static_cast<int>(from), to).length;
+        tour.entries.push_back(leg(static_cast<int>(from), to).entries);
         tour.through.push_back(to == 0 && start_walled_);
         from = static_cast<std::size_t>(to);
       }
       if (length <= allowed) tour.length = length;
       return tour;
     };
-    // Legs that enter bad rocks only where the rock-free tour cannot get home (a walled-in start or
-    // agent): elsewhere they would add rocks worth what their entries cost, or less, for more work.
-    const Tour rock_free = heuristic(0);
-    if ((std::isfinite(rock_free.length) && !start_walled_) || legs.most_entries == 0) return rock_free;
-    const Tour priced = heuristic(max_tour_entries);
+    Tour rock_free;
+    if (!start_walled_) {
+      tour_legs(world, good, 0, legs);
+      rock_free = search();
+      if (std::isfinite(rock_free.length)) return rock_free;
+    }
+    tour_legs(world, good, max_tour_entries, legs);
+    if (legs.most_entries == 0 && !start_walled_) return rock_free;
+    const Tour priced = search();
     return tour_better(priced, rock_free) ? priced : rock_free;
   }
 
