@@ -680,19 +680,42 @@ class IsrsProblem final : public aippms::FieldProblem {
         return exact_tour(g, max_entries, legs.layers, allowed,
                           [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
       }
-      // At a walled-in start the heuristic's way home is the one through a burnable cell.
-      auto leg = [&](int p, int q) { return legs.leg(p, q, q == 0 && start_walled_); };
-      Tour tour;
-      tour.order = heuristic_rock_order(g, allowed, [&](int p, int q) { return leg(p, q).length; });
-      double length = 0.0;
-      for (std::size_t i = 0, from = 0; i <= tour.order.size(); ++i) {
-        const int to = i < tour.order.size() ? tour.order[i] : 0;
-        length += leg(static_cast<int>(from), to).length;
-        tour.entries.push_back(leg(static_cast<int>(from), to).entries);
-        tour.through.push_back(to == 0 && start_walled_);
-        from = static_cast<std::size_t>(to);
+      // The tour along an order, its way home as in exact_tour: through a burnable cell where the start
+      // is walled in, none has been passed, and the direct way would arrive with 2 or more left.
+      auto tour_of = [&](std::vector<int> order) {
+        Tour tour;
+        tour.order = std::move(order);
+        double length = 0.0;
+        bool burned = false;
+        for (std::size_t i = 0, from = 0; i <= tour.order.size(); ++i) {
+          const int to = i < tour.order.size() ? tour.order[i] : 0;
+          Leg leg = legs.leg(static_cast<int>(from), to, false);
+          const bool through = to == 0 && start_walled_ && !burned && !leg.burnable && !arrives_done(length + leg.length);
+          if (through) leg = legs.leg(static_cast<int>(from), 0, true);
+          burned = burned || leg.burnable;
+          length += leg.length;
+          tour.entries.push_back(leg.entries);
+          tour.through.push_back(through);
+          from = static_cast<std::size_t>(to);
+        }
+        if (length <= allowed) tour.length = length;
+        return tour;
+      };
+      // The order sees the way home through a burnable cell where the start is walled in (so it fits).
+      Tour tour = tour_of(heuristic_rock_order(
+          g, allowed, [&](int p, int q) { return legs.leg(p, q, q == 0 && start_walled_).length; }));
+      // The heuristic orders by length alone: drop the rocks whose legs' entries cost what they pay, or
+      // more (else a smaller budget, dropping them, could look worth more).
+      for (bool better = tour.total_entries() > 0; better;) {
+        better = false;
+        for (std::size_t i = 0; i < tour.order.size() && !better; ++i) {
+          std::vector<int> fewer = tour.order;
+          fewer.erase(fewer.begin() + static_cast<long>(i));
+          Tour candidate = tour_of(std::move(fewer));
+          better = tour_better(candidate, tour);
+          if (better) tour = std::move(candidate);
+        }
       }
-      if (length <= allowed) tour.length = length;
       return tour;
     };
     Tour rock_free;

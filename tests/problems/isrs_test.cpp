@@ -1012,14 +1012,18 @@ TEST(IsrsPerfectInformation, WhereARockFreeTourExistsItIsTheOne) {
 
 // The fast action values equal stepping each action and replaying the successor's plan (the framework's
 // Problem::perfect_information_action_values): a tour's value is what step() pays along it, walled-in
-// starts included. Random 4 x 4 boards with 5 rocks and no beacon (walled-in starts are common there).
+// starts included. Random 4 x 4 boards with 5 rocks and no beacon (walled-in starts are common there),
+// by Held-Karp; and 10 x 10 boards with 30 rocks, 27 good on average, where both use the heuristic tour.
 TEST(IsrsPerfectInformation, ActionValuesArePaidByThePlan) {
   int walled = 0, compared = 0;
-  for (std::uint64_t instance = 1; instance <= 12; ++instance) {
-    const auto problem = make_isrs({"size=4", "rocks=5", "beacons=0", "budget=16", "good_probability=0.6"}, instance);
+  for (std::uint64_t instance = 1; instance <= 16; ++instance) {
+    const auto problem = make_isrs(instance <= 12 ? std::vector<std::string>{"size=4", "rocks=5", "beacons=0", "budget=16", "good_probability=0.6"}
+                                                  : std::vector<std::string>{"size=10", "rocks=30", "beacons=5", "budget=60", "good_probability=0.9"},
+                                   instance);
     const auto rocks = rock_cells(*problem);
-    walled += std::binary_search(rocks.begin(), rocks.end(), cell(2, 1, 4)) &&
-              std::binary_search(rocks.begin(), rocks.end(), cell(1, 2, 4));
+    const int n = instance <= 12 ? 4 : 10;
+    walled += std::binary_search(rocks.begin(), rocks.end(), cell(2, 1, n)) &&
+              std::binary_search(rocks.begin(), rocks.end(), cell(1, 2, n));
     for (std::uint64_t seed = 1; seed <= 3; ++seed) {
       Rng rng(seed);
       FieldState world = as_field_state(*problem->initial_state(rng));
