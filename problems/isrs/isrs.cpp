@@ -701,12 +701,13 @@ class IsrsProblem final : public aippms::FieldProblem {
         if (length <= allowed) tour.length = length;
         return tour;
       };
-      // The order sees the way home through a burnable cell where the start is walled in (so it fits).
-      Tour tour = tour_of(heuristic_rock_order(
-          g, allowed, [&](int p, int q) { return legs.leg(p, q, q == 0 && start_walled_).length; }));
+      // The order sees the direct ways (the one through a burnable cell is rarely needed: a tour mostly
+      // passes one before).
+      Tour tour = tour_of(heuristic_rock_order(g, allowed, [&](int p, int q) { return legs.leg(p, q, false).length; }));
       // The heuristic orders by length alone: drop the rocks whose legs' entries cost what they pay, or
-      // more (else a smaller budget, dropping them, could look worth more).
-      for (bool better = tour.total_entries() > 0; better;) {
+      // more (else a smaller budget, dropping them, could look worth more), and any that keep the tour
+      // from fitting with its way home.
+      for (bool better = tour.total_entries() > 0 || !std::isfinite(tour.length); better;) {
         better = false;
         for (std::size_t i = 0; i < tour.order.size() && !better; ++i) {
           std::vector<int> fewer = tour.order;
