@@ -69,7 +69,6 @@ constexpr int max_exact_rocks = 16;
 constexpr int hindsight_exact_rocks = 10;
 // A tour may enter this many bad rocks in all (-10 each), e.g. the rock that walls in the start, twice.
 constexpr int max_tour_entries = 2;
-constexpr int entry_levels = max_tour_entries + 1;
 
 // What a field value at a rock cell says about the rock. The world holds 0 or 1; a belief-sampled state
 // may hold 0.5 (no rock); anything else (NaN: a location nobody sampled) counts as no rock.
@@ -531,14 +530,14 @@ class IsrsProblem final : public aippms::FieldProblem {
   // but never passes, a good rock or a "no rock" cell, so entering each cell pays what step() pays: 0, or
   // -10 per bad rock.
   struct TourLegs {
-    int cells = 0, layers = 1, points = 0;
-    int most_entries = 0;             // over all legs
+    int cells = 0, levels = 1, layers = 1, points = 0;  // levels: 1 + the entries searched for
+    int most_entries = 0;                               // over all legs
     std::vector<int> source;          // the cell of each point
     std::vector<int> distance, pred;  // [p * states() + state]: path length (-1: unreached), previous state
     std::vector<Leg> legs;            // [(p * points + q) * 2 + through], see leg()
     std::vector<int> queue, seeds, next_seeds;
-    int states() const { return cells * entry_levels * layers; }
-    int state(int cell, int entries, int burned) const { return (burned * entry_levels + entries) * cells + cell; }
+    int states() const { return cells * levels * layers; }
+    int state(int cell, int entries, int burned) const { return (burned * levels + entries) * cells + cell; }
     // From point p to q (0: the start; through: passing a burnable cell), the shortest that enters no
     // bad rock, else the shortest of those that enter the fewest. Entering one to save steps would pay
     // -10 for a rock more only where the budget binds, and tours prefer fewer entries on equal value.
@@ -568,6 +567,7 @@ class IsrsProblem final : public aippms::FieldProblem {
   // The legs with at most max_entries bad rocks each (0: the rock-free ones).
   void tour_legs(const aippms::FieldState& world, const std::vector<int>& good, int max_entries, TourLegs& legs) const {
     legs.cells = graph().size();
+    legs.levels = max_entries + 1;
     legs.layers = start_walled_ ? 2 : 1;
     legs.points = static_cast<int>(good.size()) + 1;
     legs.source.assign(1, world.agent.location);
@@ -582,7 +582,7 @@ class IsrsProblem final : public aippms::FieldProblem {
       int* pred = legs.pred.data() + p * states;
       // Reached with fewer entries (any burned flag at least as set): a state no leg needs.
       auto dominated = [&](int t) {
-        const int w = t % legs.cells, e = t / legs.cells % entry_levels, b = t / legs.cells / entry_levels;
+        const int w = t % legs.cells, e = t / legs.cells % legs.levels, b = t / legs.cells / legs.levels;
         for (int fewer = 0; fewer < e; ++fewer)
           for (int b2 = b; b2 < legs.layers; ++b2)
             if (d[legs.state(w, fewer, b2)] >= 0) return true;
@@ -605,7 +605,7 @@ class IsrsProblem final : public aippms::FieldProblem {
           } else {
             break;
           }
-          const int v = s % legs.cells, b = s / legs.cells / entry_levels;
+          const int v = s % legs.cells, b = s / legs.cells / legs.levels;
           if (v != source && rock_index_[v] >= 0 && rock_state(world.field[v]) != Rock::bad) continue;
           for (int mv = 0; mv < move_count; ++mv) {
             const int w = next_[v * move_count + mv];
@@ -624,11 +624,11 @@ class IsrsProblem final : public aippms::FieldProblem {
     }
     legs.legs.assign(static_cast<std::size_t>(legs.points) * legs.points * 2, Leg{});
     legs.most_entries = 0;
-    const std::size_t layer_states = static_cast<std::size_t>(legs.cells) * entry_levels;
+    const std::size_t layer_states = static_cast<std::size_t>(legs.cells) * legs.levels;
     for (int p = 0; p < legs.points; ++p)
       for (int q = 0; q < legs.points; ++q)
         for (int through = 0; through < legs.layers; ++through)
-          for (int j = 0; j < entry_levels; ++j) {
+          for (int j = 0; j < legs.levels; ++j) {
             const int s = legs.end(p, q == 0 ? start() : legs.source[q], j, through == 1);
             if (s < 0) continue;
             legs.legs[(static_cast<std::size_t>(p) * legs.points + q) * 2 + through] =
