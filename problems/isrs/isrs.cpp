@@ -328,11 +328,12 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   // Perfect information: the best tour from the agent through good rocks and back to the start within
-  // the budget (best_tour: legs that may enter up to max_tour_entries bad rocks in all, each paying -10,
-  // so that a start walled in by rocks can be left and reached; most reward, then fewest entries, then
-  // least length; Held-Karp for up to `max_exact_rocks` good rocks, else a heuristic tour). After the tour,
-  // zero-reward moves next to the start (or sensing) until the episode ends. The value is what step()
-  // pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
+  // the budget (best_tour: rock-free legs, or where no rock-free tour gets home legs entering up to
+  // max_tour_entries bad rocks in all, -10 each, so that a walled-in start can be left and reached;
+  // most reward, then fewest entries, then least length; Held-Karp for up to `max_exact_rocks` good
+  // rocks, else a heuristic tour). At a walled-in start the spare budget is burned on the way, before
+  // the last entry; after the tour, zero-reward moves next to the start (or sensing) until the episode
+  // ends. The value is what step() pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
   // (any walk that first enters the rocks S in some order is at least as long as that tour, and earns at
   // most 10 |S|); with more good rocks than that, 10 x their number. value == bound proves the plan optimal.
   std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
@@ -667,7 +668,7 @@ class IsrsProblem final : public aippms::FieldProblem {
   // remaining budget: Held-Karp (exact_tour) for up to exact_limit good rocks, else the heuristic order.
   // Legs that enter bad rocks are searched for only where no rock-free tour gets home (a walled-in start
   // or agent): elsewhere they could only add rocks worth what their entries cost, or less, and searching
-  // them everywhere made hindsight's steps 2.4 to 3.3 times slower on Table I.
+  // them everywhere made hindsight's steps 2.3 to 3.3 times slower on Table I.
   Tour best_tour(const aippms::FieldState& world, const std::vector<int>& good, double remaining, int exact_limit,
                  TourLegs& legs) const {
     const int g = static_cast<int>(good.size());
