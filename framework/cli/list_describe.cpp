@@ -22,6 +22,7 @@ std::string requirement_text(const Requirements& r) {
   if (r.sweep) needs.push_back("the problem's sweep actions");
   if (r.perfect_information) needs.push_back("the problem's perfect-information plan");
   if (r.world) needs.push_back("the true world (planner_model = oracle)");
+  if (r.latent_field) needs.push_back("the problem's latent field model");
   if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
   return needs.empty() ? std::string("nothing beyond a problem") : fmt::format("{}", fmt::join(needs, ", "));
 }
@@ -35,6 +36,7 @@ std::string capability_text(const ProblemCapabilities& c) {
   if (c.preferred_actions) has.push_back("preferred_actions");
   if (c.sweep) has.push_back("sweep");
   if (c.perfect_information) has.push_back("perfect_information");
+  if (c.latent_field) has.push_back("latent_field");
   return has.empty() ? std::string("none") : fmt::format("{}", fmt::join(has, ", "));
 }
 

@@ -199,6 +199,9 @@ void check_requirements(const Component& component, const char* role, const Comp
   if (needs.perfect_information && !has.perfect_information)
     refuse("it solves sampled worlds with the problem's perfect-information plan, and this problem provides none "
            "(capability perfect_information)");
+  if (needs.latent_field && !has.latent_field)
+    refuse("it holds the posterior over the problem's latent field generator, and this problem states none "
+           "(capability latent_field)");
   if (needs.sweep && !has.sweep)
     refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions");
 }

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "aippms/error.hpp"
+#include "aippms/latent_field.hpp"
 
 namespace aippms {
 
@@ -29,6 +30,16 @@ bool Problem::perfect_information_action_values(const State& state, std::span<co
     out.push_back({reward + rest, 0.0});
   }
   return true;
+}
+
+// ---- LatentFieldModel ----
+
+// Defined here so that its type information lives in the framework library and a dynamic_cast in one
+// plugin recognises the model of a problem from another.
+LatentFieldModel::~LatentFieldModel() = default;
+
+const LatentFieldModel* latent_field_model(const FieldProblem& problem) {
+  return dynamic_cast<const LatentFieldModel*>(&problem);
 }
 
 // ---- MeasurementTerms ----

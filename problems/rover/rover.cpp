@@ -24,6 +24,7 @@
 
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
+#include "aippms/latent_field.hpp"
 #include "aippms/plugin.hpp"
 
 namespace {
@@ -75,7 +76,7 @@ struct RoverSettings {
   double info_weight = 0.1;
 };
 
-class RoverProblem final : public aippms::FieldProblem {
+class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFieldModel {
  public:
   explicit RoverProblem(const RoverSettings& s)
       : FieldProblem(aippms::LocationGraph::grid(s.size, aippms::GridConnectivity::eight), 0,
@@ -96,6 +97,7 @@ class RoverProblem final : public aippms::FieldProblem {
       for (int m = 0; m < move_count; ++m) next_[v * move_count + m] = graph().vertex_at(x + move_dx[m], y + move_dy[m]);
     }
     build_value_prior();
+    build_latent_model();
     const double shortest = distance_to_goal(start());
     if (!aippms::within_budget(0.0, 0.0, shortest, budget(), budget_rule()))
       throw aippms::UsageError(fmt::format("rover: budget {} cannot reach the goal (shortest path costs {:.6g})",
@@ -535,6 +537,27 @@ class RoverProblem final : public aippms::FieldProblem {
     }
   }
 
+  // ---- LatentFieldModel: the generator above, with each cell's initial type as a latent ----
+  int latent_count() const override { return value_prior_.empty() ? 0 : n_ * n_; }
+  int latent_values() const override { return beta_; }
+  std::span<const int> latent_parents(int location) const override {
+    const auto first = static_cast<std::size_t>(parent_offsets_.at(static_cast<std::size_t>(location)));
+    return std::span<const int>(parents_).subspan(first, parent_offsets_[location + 1] - first);
+  }
+  // The start holds 0.0; another cell 0.0 with probability 1 - 0.95, else the sample type of its
+  // neighbours' rounded mean.
+  void value_given_latents(int location, std::span<const int> parent_values, std::span<double> out) const override {
+    std::fill(out.begin(), out.end(), 0.0);
+    if (parent_values.empty()) {
+      out[0] = 1.0;
+      return;
+    }
+    int sum = 0;
+    for (int k : parent_values) sum += k;
+    out[0] += 1.0 - neighbour_mean_probability;
+    out[mean_type_[parent_values.size()][sum]] += neighbour_mean_probability;
+  }
+
   // The mean of `count` initial types summing to `sum` (as type indices), rounded to 1 decimal: the mean is
   // sum / (beta * count); its rounding is r / 10 for the integer r below, and r / 10.0 is the same double
   // as the sample type r / 10 when beta = 10.
@@ -576,6 +599,28 @@ class RoverProblem final : public aippms::FieldProblem {
     value_prior_ = std::move(prior);
   }
 
+  // parents_: every cell's in-bounds 4-neighbours (none for the start), cell v's at parent_offsets_[v] ..
+  // parent_offsets_[v + 1]; mean_type_[count][sum]: the sample type of neighbour_mean(sum, count). Built
+  // only where value_prior_ is (the rounded means are sample types).
+  void build_latent_model() {
+    if (value_prior_.empty()) return;
+    const int cells = n_ * n_;
+    parent_offsets_.assign(1, 0);
+    for (int v = 0; v < cells; ++v) {
+      for (int m = up; m <= right && v != start(); ++m)
+        if (next_[v * move_count + m] >= 0) parents_.push_back(next_[v * move_count + m]);
+      parent_offsets_.push_back(static_cast<int>(parents_.size()));
+    }
+    mean_type_.assign(5, {});
+    for (int count = 1; count <= 4; ++count)
+      for (int sum = 0; sum <= count * (beta_ - 1); ++sum) {
+        const double value = neighbour_mean(sum, count);
+        const auto type = std::find_if(sample_types_.begin(), sample_types_.end(),
+                                       [&](double t) { return std::abs(t - value) <= value_tolerance; });
+        mean_type_[count].push_back(static_cast<int>(type - sample_types_.begin()));
+      }
+  }
+
   int n_;
   int beta_;
   double sigma_s_;
@@ -585,6 +630,8 @@ class RoverProblem final : public aippms::FieldProblem {
   std::vector<double> sample_types_;
   std::vector<double> value_prior_;  // cells x beta, see build_value_prior (empty: none)
   std::vector<int> next_;
+  std::vector<int> parents_, parent_offsets_;
+  std::vector<std::vector<int>> mean_type_;
 };
 
 aippms::PluginDescriptor describe() {
@@ -612,6 +659,7 @@ aippms::PluginDescriptor describe() {
   d.capabilities.observation_likelihood = true;
   d.capabilities.sweep = true;
   d.capabilities.perfect_information = true;
+  d.capabilities.latent_field = true;
   d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
     // The instance is the grid alone (no randomness); the hidden field is drawn by initial_state.
     RoverSettings s;

@@ -96,7 +96,11 @@ std::optional<std::string> not_applicable(const std::string& belief, const std::
   if (!test::plugins().require(belief, PluginKind::belief).descriptor.field_belief)
     return "belief '" + belief + "' makes no FieldBeliefs (descriptor.field_belief is false): this suite is "
            "about field beliefs";
-  if (problem == "grid3") return std::nullopt;
+  if (problem == "grid3") {
+    if (test::plugins().require(belief, PluginKind::belief).descriptor.requirements.latent_field)
+      return "belief '" + belief + "' needs a latent field model, and grid3 states none";
+    return std::nullopt;
+  }
   std::optional<std::string> why;
   for (const PluginRecord* solver : test::plugins().of_kind(PluginKind::solver)) {
     why = test::refusal(problem, belief, solver->descriptor.name, settings);
@@ -165,7 +169,8 @@ TEST_P(BeliefConformance, UpdateNeverMutatesTheParent) {
 }
 
 TEST_P(BeliefConformance, SiblingsAreIndependent) {
-  const std::vector<Measurement> a_ms{Measurement::point(0, 0.9, SensorNoise::gaussian(0.1))};
+  // Location 1, not the start: a belief may know the start's value (the latent belief knows the rover's).
+  const std::vector<Measurement> a_ms{Measurement::point(1, 0.9, SensorNoise::gaussian(0.1))};
   const std::vector<Measurement> b_ms{Measurement::point(8, 0.1, SensorNoise::gaussian(0.1)), Measurement::point(4, support_value(4), SensorNoise::exact())};
   auto a = prior->conditioned(prior->agent(), a_ms);
   const Snapshot a_alone = snapshot(*a);
@@ -180,7 +185,7 @@ TEST_P(BeliefConformance, SiblingsAreIndependent) {
   std::vector<Measurement> all = b_ms;
   all.insert(all.end(), a_ms.begin(), a_ms.end());
   expect_same(snapshot(*prior->conditioned(prior->agent(), all)), snapshot(*b2), 1e-12, "b then a");
-  EXPECT_NE(a->mean(0), b->mean(0));
+  EXPECT_NE(a->mean(1), b->mean(1));
 }
 
 TEST_P(BeliefConformance, OneAtATimeEqualsAllAtOnce) {

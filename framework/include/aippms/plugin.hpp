@@ -44,6 +44,7 @@ struct Requirements {
   bool rollout = false;                 // solvers: takes a rollout policy (named by its `rollout` parameter)
   bool perfect_information = false;     // the problem's perfect_information_plan (hindsight)
   bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
+  bool latent_field = false;            // the problem's LatentFieldModel (the `latent` belief)
 };
 using SolverRequirements = Requirements;
 

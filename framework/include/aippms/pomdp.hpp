@@ -47,6 +47,8 @@ struct ProblemCapabilities {
                                         // hindsight)
   bool sweep = false;                   // FieldProblem::sweep_actions: a grid sweep from the bottom-left to the
                                         // top-right with up/down/right moves and a sampling action (raster)
+  bool latent_field = false;            // a LatentFieldModel: the field's generator as discrete latents (the
+                                        // `latent` belief)
 };
 
 // What the agent can collect from a state when it knows that state (perfect information), for the

@@ -1,0 +1,1 @@
+aippms_add_plugin(latent SOURCES latent_belief.cpp)
