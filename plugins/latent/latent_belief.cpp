@@ -20,8 +20,8 @@
 // Every belief of a chain of conditionings shares one seed and the chain restarts from it, so a belief
 // depends only on the readings it holds, not on the order of the calls that brought them (the same
 // readings in the same order give the same belief, bit for bit). Cost: a sweep evaluates
-// sum(children) x K conditionals, about 4000 for the 10 x 10 rover (0.1 ms); a belief is about
-// (burn_in + sweeps) of them, so it suits planners that condition a few beliefs per step
+// K conditionals per (latent, read child) pair, at most about 4000 for the 10 x 10 rover (0.1 ms), and a
+// belief is (burn_in + sweeps) of them, so it suits planners that condition a few beliefs per step
 // (rollout_lookahead, hindsight), not a tree search that conditions one per node.
 #include <algorithm>
 #include <cmath>
@@ -52,8 +52,8 @@ constexpr const char* plugin_name = "latent";
 constexpr double evidence_floor = 1e-12;
 
 struct Settings {
-  int sweeps = 100;
-  int burn_in = 20;
+  int sweeps = 1000;
+  int burn_in = 200;
 };
 
 // The model's shape, built once per problem instance and shared by its beliefs.
@@ -223,11 +223,18 @@ class LatentBelief final : public FieldBelief {
     std::vector<std::uint16_t> z(static_cast<std::size_t>(s.latents));
     for (auto& x : z) x = static_cast<std::uint16_t>(rng.uniform_int(s.k));
     std::vector<double> weights(static_cast<std::size_t>(s.k)), scratch, q;
+    // A location without readings explains every value of its parents equally (its evidence is all 1), so
+    // only the read children of a latent weigh its values.
+    std::vector<std::vector<int>> read_children(static_cast<std::size_t>(s.latents));
+    for (int l = 0; l < s.latents; ++l)
+      for (int c : s.children[l])
+        if (std::any_of(&evidence_[s.offset[c]], &evidence_[s.offset[c + 1]], [](double e) { return e != 1.0; }))
+          read_children[l].push_back(c);
     posterior_.marginals.assign(s.values.size(), 0.0);
     posterior_.states.reserve(static_cast<std::size_t>(settings_.sweeps) * s.latents);
     for (int sweep = 0; sweep < settings_.burn_in + settings_.sweeps; ++sweep) {
       for (int l = 0; l < s.latents; ++l) {
-        const auto& children = s.children[l];
+        const auto& children = read_children[l];
         if (children.empty()) {
           z[l] = static_cast<std::uint16_t>(rng.uniform_int(s.k));
           continue;
@@ -305,10 +312,10 @@ aippms::PluginDescriptor describe() {
   d.requirements.field_problem = true;
   d.requirements.latent_field = true;
   d.parameters = {
-      aippms::ParamSpec::integer("sweeps", 100, "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
+      aippms::ParamSpec::integer("sweeps", 1000, "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
           .at_least(1)
           .at_most(1000000),
-      aippms::ParamSpec::integer("burn_in", 20, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000),
+      aippms::ParamSpec::integer("burn_in", 200, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000),
   };
   d.create_belief = [](const aippms::ParamValues& values) {
     Settings s;
