@@ -546,7 +546,7 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   }
   // The start holds 0.0; another cell 0.0 with probability 1 - 0.95, else the sample type of its
   // neighbours' rounded mean.
-  void value_given_latents(int location, std::span<const int> parent_values, std::span<double> out) const override {
+  void value_given_latents(int /*location*/, std::span<const int> parent_values, std::span<double> out) const override {
     std::fill(out.begin(), out.end(), 0.0);
     if (parent_values.empty()) {
       out[0] = 1.0;

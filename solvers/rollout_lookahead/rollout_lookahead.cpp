@@ -34,15 +34,13 @@
 #include "aippms/plugin.hpp"
 #include "aippms/solver_support.hpp"
 #include "aippms/stop.hpp"
-#include "aippms/tree_search.hpp"  // thread_cpu_ms
 
 namespace {
 
 using namespace aippms;
 
 struct Settings {
-  long samples = 16;
-  double max_time_ms = 0.0;
+  WorldBatches worlds;  // samples, max_time_ms
   double drill_threshold = 0.5;
   double confirm_threshold = 0.3;
   long confirm_readings = 2;
@@ -170,24 +168,20 @@ class LookaheadPlanner final : public Planner {
     long worlds = 0;
     const std::size_t n = actions_.size();
     std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
-    if (settings_.samples > 0) {
+    if (settings_.worlds.samples > 0) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
-      do {
-        for (long k = 0; k < settings_.samples && !stop_requested(); ++k) {
-          const std::unique_ptr<State> world = b.sample(rng_);
-          const std::uint64_t noise_seed = rng_.next();
-          for (std::size_t i = 0; i < n; ++i)
-            returns[i] = rollout(as_field_state(*world), actions_[i], root, noise_seed, *observation);
-          for (std::size_t i = 0; i < n; ++i) {
-            q[i] += returns[i];
-            gain[i] += returns[i] - returns[base];
-            gain_squares[i] += (returns[i] - returns[base]) * (returns[i] - returns[base]);
-          }
-          ++worlds;
+      worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
+        const std::unique_ptr<State> world = b.sample(rng_);
+        const std::uint64_t noise_seed = rng_.next();
+        for (std::size_t i = 0; i < n; ++i)
+          returns[i] = rollout(as_field_state(*world), actions_[i], root, noise_seed, *observation);
+        for (std::size_t i = 0; i < n; ++i) {
+          q[i] += returns[i];
+          gain[i] += returns[i] - returns[base];
+          gain_squares[i] += (returns[i] - returns[base]) * (returns[i] - returns[base]);
         }
-      } while (settings_.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started < settings_.max_time_ms &&
-               !stop_requested());
+      });
       const double w = static_cast<double>(std::max(worlds, 1L));
       double best_gain = 0.0;
       for (std::size_t i = 0; i < n; ++i) {
@@ -339,8 +333,7 @@ class LookaheadPlanner final : public Planner {
 };
 
 Settings settings_from(const ParamValues& values) {
-  return Settings{.samples = values.integer("samples"),
-                  .max_time_ms = values.real("max_time_ms"),
+  return Settings{.worlds = world_batches_from(values),
                   .drill_threshold = values.real("drill_threshold"),
                   .confirm_threshold = values.real("confirm_threshold"),
                   .confirm_readings = values.integer("confirm_readings"),
