@@ -181,18 +181,24 @@ class LatentBelief final : public FieldBelief {
     for (int j = 0; j < s.size(c); ++j) e[j] = next[j] / largest;
   }
 
-  // P(x_c = j | the parents' values in z) e_c(j), normalised, into q; all-zero evidence gives the prior part.
-  void conditional(int c, const std::uint16_t* z, std::vector<double>& q) const {
+  // P(x_c = j | the parents' values in z), into out.
+  void given_latents(int c, const std::uint16_t* z, std::vector<double>& out) const {
     const Structure& s = *structure_;
     thread_local std::vector<int> parent_values;
     parent_values.clear();
     for (int p : s.parents[c]) parent_values.push_back(z[p]);
-    q.resize(static_cast<std::size_t>(s.size(c)));
-    s.model->value_given_latents(c, parent_values, q);
+    out.resize(static_cast<std::size_t>(s.size(c)));
+    s.model->value_given_latents(c, parent_values, out);
+  }
+
+  // P(x_c = j | the parents' values in z) e_c(j), normalised, into q; all-zero evidence gives the prior part.
+  void conditional(int c, const std::uint16_t* z, std::vector<double>& q) const {
+    given_latents(c, z, q);
+    const double* e = &evidence_[structure_->offset[c]];
     double total = 0.0;
-    for (int j = 0; j < s.size(c); ++j) total += q[j] *= evidence_[s.offset[c] + j];
+    for (std::size_t j = 0; j < q.size(); ++j) total += q[j] *= e[j];
     if (!(total > 0.0)) {
-      s.model->value_given_latents(c, parent_values, q);
+      given_latents(c, z, q);
       total = 0.0;
       for (double x : q) total += x;
     }
@@ -201,14 +207,10 @@ class LatentBelief final : public FieldBelief {
 
   // sum_x P(x | parents of c, with z as it is) e_c(x), floored.
   double explained(int c, const std::uint16_t* z, std::vector<double>& scratch) const {
-    const Structure& s = *structure_;
-    thread_local std::vector<int> parent_values;
-    parent_values.clear();
-    for (int p : s.parents[c]) parent_values.push_back(z[p]);
-    scratch.resize(static_cast<std::size_t>(s.size(c)));
-    s.model->value_given_latents(c, parent_values, scratch);
+    given_latents(c, z, scratch);
+    const double* e = &evidence_[structure_->offset[c]];
     double total = 0.0;
-    for (int j = 0; j < s.size(c); ++j) total += scratch[j] * evidence_[s.offset[c] + j];
+    for (std::size_t j = 0; j < scratch.size(); ++j) total += scratch[j] * e[j];
     return std::max(total, evidence_floor);
   }
 
