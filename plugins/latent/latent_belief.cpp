@@ -135,7 +135,7 @@ class LatentBelief final : public FieldBelief {
     const Structure& s = *structure_;
     const auto kept = static_cast<std::uint64_t>(p.states.size() / static_cast<std::size_t>(s.latents));
     const std::uint16_t* z = &p.states[rng.below(kept) * static_cast<std::size_t>(s.latents)];
-    std::vector<double> q;
+    thread_local std::vector<double> q;  // scratch: rollout planners draw a world per rollout
     for (std::size_t i = 0; i < locations.size(); ++i) {
       const int c = checked(locations[i]);
       conditional(c, z, q);
