@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -13,8 +15,11 @@ namespace {
 
 const std::filesystem::path fixture_dir = std::filesystem::path(AIPPMS_SOURCE_DIR) / "tests/fixtures/experiments";
 
+// Named after the running test and the process: ctest runs the tests of this file in parallel, and two of
+// them writing one scratch file read each other's text.
 std::filesystem::path write_file(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / name;
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const auto path = std::filesystem::temp_directory_path() / (test + "-" + std::to_string(::getpid()) + "-" + name);
   std::ofstream(path) << text;
   return path;
 }
