@@ -822,12 +822,15 @@ class IsrsProblem final : public aippms::FieldProblem {
   }
 
   // The heuristic order of good rocks 1..g (points; 0 is the agent, and distance(p, 0) the way home)
-  // for more rocks than Held-Karp takes: nearest neighbour + 2-opt, dropping the rock that saves most
-  // until the tour fits `allowed`.
+  // for more rocks than Held-Karp takes, within `allowed`. Every rock pays the same, so the best order
+  // holds the most rocks, then the shortest way. Candidates: nearest neighbour through every rock, cut
+  // down by dropping the rock that saves most until it fits (good when nearly all fit); and cheapest
+  // insertion while a rock fits, from an empty tour and from each rock that fits alone (good when few do:
+  // cutting down a tour through all of them keeps a spread-out choice). Each is shortened by 2-opt and
+  // improved by taking one rock out and inserting again while that gains a rock or length; the best wins.
   template <class Distance>
   std::vector<int> heuristic_rock_order(int g, double allowed, const Distance& distance) const {
     const double infinity = std::numeric_limits<double>::infinity();
-    std::vector<int> order;
     auto tour_cost = [&](const std::vector<int>& t) {
       double c = 0.0;
       int from = 0;
@@ -837,23 +840,19 @@ class IsrsProblem final : public aippms::FieldProblem {
       }
       return c + distance(from, 0);
     };
-    std::vector<bool> used(static_cast<std::size_t>(g) + 1, false);
-    for (int from = 0, step = 0; step < g; ++step) {
-      int next = -1;
-      for (int q = 1; q <= g; ++q)
-        if (!used[q] && distance(from, q) < infinity && (next < 0 || distance(from, q) < distance(from, next))) next = q;
-      if (next < 0) break;
-      used[next] = true;
-      order.push_back(next);
-      from = next;
-    }
-    auto improve = [&] {
+    // Reversing order[i..j] replaces the edges into order[i] and out of order[j]; the legs are
+    // symmetric, so that difference decides, and the full cost confirms.
+    auto two_opt = [&](std::vector<int>& order) {
+      const auto at = [&](std::size_t k) { return k == 0 || k > order.size() ? 0 : order[k - 1]; };
       for (bool better = true; better;) {
         better = false;
-        for (std::size_t i = 0; i + 1 < order.size(); ++i)
-          for (std::size_t j = i + 1; j < order.size(); ++j) {
+        for (std::size_t i = 1; i < order.size(); ++i)
+          for (std::size_t j = i + 1; j <= order.size(); ++j) {
+            const double change = distance(at(i - 1), at(j)) + distance(at(i), at(j + 1)) -
+                                  distance(at(i - 1), at(i)) - distance(at(j), at(j + 1));
+            if (!(change < -1e-9)) continue;
             std::vector<int> candidate = order;
-            std::reverse(candidate.begin() + static_cast<long>(i), candidate.begin() + static_cast<long>(j) + 1);
+            std::reverse(candidate.begin() + static_cast<long>(i) - 1, candidate.begin() + static_cast<long>(j));
             if (tour_cost(candidate) < tour_cost(order) - 1e-9) {
               order = std::move(candidate);
               better = true;
@@ -861,22 +860,101 @@ class IsrsProblem final : public aippms::FieldProblem {
           }
       }
     };
-    improve();
-    while (!order.empty() && tour_cost(order) > allowed) {
+
+    std::vector<int> dropped;
+    std::vector<bool> used(static_cast<std::size_t>(g) + 1, false);
+    for (int from = 0, step = 0; step < g; ++step) {
+      int next = -1;
+      for (int q = 1; q <= g; ++q)
+        if (!used[q] && distance(from, q) < infinity && (next < 0 || distance(from, q) < distance(from, next))) next = q;
+      if (next < 0) break;
+      used[next] = true;
+      dropped.push_back(next);
+      from = next;
+    }
+    two_opt(dropped);
+    while (!dropped.empty() && tour_cost(dropped) > allowed) {
       std::size_t drop = 0;
       double best = infinity;
-      for (std::size_t i = 0; i < order.size(); ++i) {
-        std::vector<int> candidate = order;
+      for (std::size_t i = 0; i < dropped.size(); ++i) {
+        std::vector<int> candidate = dropped;
         candidate.erase(candidate.begin() + static_cast<long>(i));
         if (tour_cost(candidate) < best) {
           best = tour_cost(candidate);
           drop = i;
         }
       }
-      order.erase(order.begin() + static_cast<long>(drop));
-      improve();
+      dropped.erase(dropped.begin() + static_cast<long>(drop));
+      two_opt(dropped);
     }
-    return order;
+
+    // Cheapest insertion of the rocks not in `order` while one fits, 2-opt after each round.
+    auto fill = [&](std::vector<int>& order) {
+      std::vector<bool> in(static_cast<std::size_t>(g) + 1, false);
+      for (int q : order) in[q] = true;
+      double length = tour_cost(order);
+      for (bool grew = true; grew;) {
+        grew = false;
+        for (;;) {
+          int rock = -1;
+          std::size_t at = 0;
+          double least = infinity;
+          for (int q = 1; q <= g; ++q) {
+            if (in[q]) continue;
+            for (std::size_t i = 0; i <= order.size(); ++i) {
+              const int before = i == 0 ? 0 : order[i - 1], after = i == order.size() ? 0 : order[i];
+              const double added = distance(before, q) + distance(q, after) - distance(before, after);
+              if (added < least) {
+                least = added;
+                rock = q;
+                at = i;
+              }
+            }
+          }
+          if (rock < 0 || !(length + least <= allowed)) break;
+          order.insert(order.begin() + static_cast<long>(at), rock);
+          in[rock] = true;
+          length = tour_cost(order);
+          grew = true;
+        }
+        if (grew) {
+          two_opt(order);
+          length = tour_cost(order);
+        }
+      }
+    };
+    const auto better = [&](const std::vector<int>& a, const std::vector<int>& b) {
+      return a.size() > b.size() || (a.size() == b.size() && tour_cost(a) < tour_cost(b) - 1e-9);
+    };
+    // Local search: take one rock out and fill again, while that gains a rock or shortens the tour.
+    auto improve = [&](std::vector<int>& order) {
+      for (bool improved = true; improved;) {
+        improved = false;
+        for (std::size_t i = 0; i < order.size() && !improved; ++i) {
+          std::vector<int> candidate = order;
+          candidate.erase(candidate.begin() + static_cast<long>(i));
+          two_opt(candidate);
+          fill(candidate);
+          if (better(candidate, order)) {
+            order = std::move(candidate);
+            improved = true;
+          }
+        }
+      }
+    };
+    // Insertion from an empty tour and from each first rock that fits on its own; the local search
+    // improves the best of them and the cut-down tour.
+    std::vector<int> inserted;
+    for (int first = 0; first <= g; ++first) {
+      if (first > 0 && !(distance(0, first) + distance(first, 0) <= allowed)) continue;
+      std::vector<int> order;
+      if (first > 0) order.push_back(first);
+      fill(order);
+      if (first == 0 || better(order, inserted)) inserted = std::move(order);
+    }
+    improve(inserted);
+    improve(dropped);
+    return better(dropped, inserted) ? dropped : inserted;
   }
 
   // The cell a move reaches, or -1 for a move off the grid and for any other action.

@@ -1045,6 +1045,38 @@ TEST(IsrsPerfectInformation, ActionValuesArePaidByThePlan) {
   EXPECT_GE(compared, 100);
 }
 
+// The heuristic tour (beyond hindsight_exact_rocks = 10 good rocks) against Held-Karp, which the
+// framework's step-and-replan values use up to 16: random 10 x 10 boards with 11 to 16 good rocks and
+// budgets too small for all of them. The heuristic's value never exceeds the optimum (its tour is one
+// the DP also prices) and equals it for most first actions: 112 of these 120 (the nearest-neighbour tour
+// through every rock, cut down until it fits, which was the heuristic before the insertion and local
+// search: 46 of 120).
+TEST(IsrsPerfectInformation, HeuristicTourIsNearlyOptimal) {
+  int compared = 0, optimal = 0;
+  for (std::uint64_t instance = 1; instance <= 200 && compared < 120; ++instance) {
+    const int budget = 24 + 4 * static_cast<int>(instance % 6);
+    const auto problem = make_isrs({"size=10", "rocks=16", "beacons=0", fmt::format("budget={}", budget),
+                                    "good_probability=0.85"},
+                                   instance);
+    Rng rng(instance);
+    FieldState world = as_field_state(*problem->initial_state(rng));
+    int good = 0;
+    for (int r : rock_cells(*problem)) good += world.field[r] == 1.0;
+    if (good <= 10) continue;
+    std::vector<Action> actions;
+    problem->actions(world, actions);
+    std::vector<PerfectInformationValue> fast, exact;
+    ASSERT_TRUE(problem->perfect_information_action_values(world, actions, fast));
+    ASSERT_TRUE(problem->Problem::perfect_information_action_values(world, actions, exact));
+    for (std::size_t i = 0; i < actions.size(); ++i, ++compared) {
+      EXPECT_LE(fast[i].value, exact[i].value + 1e-9) << "instance " << instance << " action " << i;
+      optimal += std::abs(fast[i].value - exact[i].value) < 1e-9;
+    }
+  }
+  ASSERT_GE(compared, 100);
+  EXPECT_GE(optimal, compared * 9 / 10) << optimal << " of " << compared;
+}
+
 TEST(IsrsProblem, BadParametersAreRejected) {
   const auto& record = test::plugins().require("isrs", PluginKind::problem);
   auto spec = [&](const std::string& name) -> const ParamSpec& {
