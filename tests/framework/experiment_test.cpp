@@ -4,7 +4,11 @@
 
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
+#include <system_error>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "aippms/error.hpp"
@@ -15,12 +19,23 @@ namespace {
 
 const std::filesystem::path fixture_dir = std::filesystem::path(AIPPMS_SOURCE_DIR) / "tests/fixtures/experiments";
 
+// The scratch files this process wrote, removed when it exits.
+struct ScratchFiles {
+  std::vector<std::filesystem::path> paths;
+  ~ScratchFiles() {
+    std::error_code ignored;
+    for (const auto& path : paths) std::filesystem::remove(path, ignored);
+  }
+};
+
 // Named after the running test and the process: ctest runs the tests of this file in parallel, and two of
 // them writing one scratch file read each other's text.
 std::filesystem::path write_file(const std::string& name, const std::string& text) {
+  static ScratchFiles written;
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
   const auto path = std::filesystem::temp_directory_path() / (test + "-" + std::to_string(::getpid()) + "-" + name);
   std::ofstream(path) << text;
+  written.paths.push_back(path);
   return path;
 }
 
