@@ -826,8 +826,9 @@ class IsrsProblem final : public aippms::FieldProblem {
   // holds the most rocks, then the shortest way. Candidates: nearest neighbour through every rock, cut
   // down by dropping the rock that saves most until it fits (good when nearly all fit); and cheapest
   // insertion while a rock fits, from an empty tour and from each rock that fits alone (good when few do:
-  // cutting down a tour through all of them keeps a spread-out choice). Each is shortened by 2-opt and
-  // improved by taking one rock out and inserting again while that gains a rock or length; the best wins.
+  // cutting down a tour through all of them keeps a spread-out choice), all shortened by 2-opt. The best
+  // insertion and the cut-down tour are then improved by taking one rock out and inserting again while
+  // that gains a rock or length; the better of the two wins.
   template <class Distance>
   std::vector<int> heuristic_rock_order(int g, double allowed, const Distance& distance) const {
     const double infinity = std::numeric_limits<double>::infinity();
@@ -840,8 +841,9 @@ class IsrsProblem final : public aippms::FieldProblem {
       }
       return c + distance(from, 0);
     };
-    // Reversing order[i..j] replaces the edges into order[i] and out of order[j]; the legs are
-    // symmetric, so that difference decides, and the full cost confirms.
+    // Positions 1..n along the tour (0 and n + 1: the agent and the way home). Reversing positions
+    // i..j replaces the edges into i and out of j; the legs are symmetric, so that difference decides,
+    // and the full cost confirms.
     auto two_opt = [&](std::vector<int>& order) {
       const auto at = [&](std::size_t k) { return k == 0 || k > order.size() ? 0 : order[k - 1]; };
       for (bool better = true; better;) {
