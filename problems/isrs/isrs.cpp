@@ -331,12 +331,15 @@ class IsrsProblem final : public aippms::FieldProblem {
   // the budget (best_tour: rock-free legs, or where no rock-free tour gets home legs entering up to
   // max_tour_entries bad rocks in all, -10 each, so that a walled-in start can be left and reached;
   // most reward, then fewest entries, then least length; Held-Karp for up to `max_exact_rocks` good
-  // rocks, else a heuristic tour). At a walled-in start the spare budget is burned on the way, before
+  // rocks, or `hindsight_exact_rocks` at PlanEffort::fast, else a heuristic tour). At a walled-in start the spare budget is burned on the way, before
   // the last entry; after the tour, zero-reward moves next to the start (or sensing) until the episode
   // ends. The value is what step() pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
   // (any walk that first enters the rocks S in some order is at least as long as that tour, and earns at
-  // most 10 |S|); with more good rocks than that, 10 x their number. value == bound proves the plan optimal.
-  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
+  // most 10 |S|); with more good rocks than that, or at PlanEffort::fast, 10 x their number. value == bound
+  // proves the plan optimal.
+  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state,
+                                                                         aippms::PlanEffort effort) const override {
+    const bool best = effort == aippms::PlanEffort::best;
     const auto& world = aippms::as_field_state(state);
     const double remaining = budget() - world.agent.spent;
     constexpr double tolerance = 1e-9;
@@ -344,14 +347,14 @@ class IsrsProblem final : public aippms::FieldProblem {
     good_rocks(world, good);
     const int g = static_cast<int>(good.size());
     TourLegs legs;
-    const Tour tour = best_tour(world, good, remaining, max_exact_rocks, legs);
+    const Tour tour = best_tour(world, good, remaining, best ? max_exact_rocks : hindsight_exact_rocks, legs);
     auto plain = [&](int p, int q) {
       const int from = p == 0 ? world.agent.location : good[p - 1];
       const int to = q == 0 ? start() : good[q - 1];
       return graph().distances_to(to)[from];
     };
     double bound = good_reward * g;
-    if (g <= max_exact_rocks) {
+    if (best && g <= max_exact_rocks) {
       const Tour most = exact_tour(g, 0, 1, remaining + tolerance, [&](int p, int q, bool) { return Leg{plain(p, q)}; },
                                    [](double) { return true; });
       bound = good_reward * static_cast<double>(most.order.size());

@@ -258,7 +258,9 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   // last drill leaves dist(site, goal) within the budget (moves along shortest paths then stay feasible
   // by the triangle inequality). Exact for up to `max_exact_values` distinct new values in the field (the
   // generator makes at most 11); beyond that, a greedy plan with the count of new values as the bound.
-  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state) const override {
+  // The DP is what it is at either effort (a few tenths of a ms on the 10 x 10 map).
+  std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state,
+                                                                         aippms::PlanEffort /*effort*/) const override {
     const auto& world = aippms::as_field_state(state);
     const aippms::AgentState& agent = world.agent;
     const int cells = n_ * n_;

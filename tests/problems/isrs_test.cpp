@@ -1077,6 +1077,38 @@ TEST(IsrsPerfectInformation, HeuristicTourIsNearlyOptimal) {
   EXPECT_GE(optimal, compared * 9 / 10) << optimal << " of " << compared;
 }
 
+// PlanEffort::fast (posterior_rollout asks for a plan in every sampled world) is the best plan up to
+// hindsight_exact_rocks = 10 good rocks, and beyond a heuristic tour that step() pays as planned, worth
+// no more than the best plan, under a valid (10 x good rocks) bound. Random 10 x 10 boards with 16 rocks,
+// some with more than 10 good.
+TEST(IsrsPerfectInformation, AFastPlanIsTheBestUpToTenGoodRocksAndPaysWhatItPromises) {
+  int small = 0, large = 0;
+  for (std::uint64_t instance = 1; instance <= 24; ++instance) {
+    const auto problem = make_isrs({"size=10", "rocks=16", "beacons=3", fmt::format("budget={}", 20 + 3 * (instance % 8)),
+                                    fmt::format("good_probability={}", instance % 2 ? 0.5 : 0.9)},
+                                   instance);
+    Rng rng(instance);
+    const FieldState world = as_field_state(*problem->initial_state(rng));
+    int good = 0;
+    for (int r : rock_cells(*problem)) good += world.field[r] == 1.0;
+    const auto best = problem->perfect_information_plan(world, PlanEffort::best);
+    const auto fast = problem->perfect_information_plan(world, PlanEffort::fast);
+    ASSERT_TRUE(best && fast);
+    EXPECT_DOUBLE_EQ(replay(*problem, world, fast->actions), fast->value) << "instance " << instance;
+    EXPECT_LE(fast->value, best->value + 1e-9) << "instance " << instance;
+    EXPECT_GE(fast->upper_bound, best->upper_bound - 1e-9) << "instance " << instance;
+    EXPECT_GE(fast->upper_bound, fast->value) << "instance " << instance;
+    if (good <= 10) {
+      EXPECT_DOUBLE_EQ(fast->value, best->value) << "instance " << instance;
+      ++small;
+    } else {
+      ++large;
+    }
+  }
+  EXPECT_GE(small, 5);
+  EXPECT_GE(large, 5);
+}
+
 TEST(IsrsProblem, BadParametersAreRejected) {
   const auto& record = test::plugins().require("isrs", PluginKind::problem);
   auto spec = [&](const std::string& name) -> const ParamSpec& {

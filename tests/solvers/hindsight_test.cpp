@@ -16,55 +16,12 @@
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
 #include "aippms/simulator.hpp"
+#include "support/honest.hpp"
+#include "support/known_field.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {
 namespace {
-
-// Certain of a given field: mean = the field, variance 0, samples = the field (then the problem's
-// field_from_sample, an identity on values the world holds).
-class KnownFieldBelief final : public FieldBelief {
- public:
-  KnownFieldBelief(std::shared_ptr<const FieldProblem> problem, AgentState agent, std::vector<double> field)
-      : FieldBelief(std::move(problem), std::move(agent)), field_(std::move(field)) {}
-  double mean(int location) const override { return field_[location]; }
-  double variance(int) const override { return 0.0; }
-  double total_variance() const override { return 0.0; }
-  void sample_field(std::span<const int> locations, Rng&, std::span<double> out) const override {
-    for (std::size_t i = 0; i < locations.size(); ++i) out[i] = field_[locations[i]];
-  }
-  std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent, std::span<const Measurement> m) const override {
-    std::vector<double> field = field_;
-    for (const auto& x : m) field[x.location()] = x.reading;  // ISRS: an entered rock reads 0 (now bad)
-    return std::make_shared<KnownFieldBelief>(problem_pointer(), std::move(next_agent), std::move(field));
-  }
-
- private:
-  std::vector<double> field_;
-};
-
-std::unique_ptr<Planner> hindsight(const std::shared_ptr<const FieldProblem>& problem,
-                                   const std::vector<std::string>& settings = {}, std::uint64_t seed = 5) {
-  return make_solver(test::component("hindsight", settings))->planner({problem, nullptr, nullptr, seed});
-}
-
-// Plays an episode on `world` with a belief that knows it; returns the total reward.
-double known_field_episode(const std::shared_ptr<const FieldProblem>& problem, FieldState world) {
-  auto planner = hindsight(problem, {"samples=1"});
-  std::shared_ptr<const Belief> belief = std::make_shared<KnownFieldBelief>(problem, world.agent, world.field);
-  auto observation = problem->make_observation();
-  Rng rng(1);
-  double total = 0.0;
-  while (!problem->is_terminal(world)) {
-    const Action a = planner->plan(*belief, nullptr).action;
-    total += problem->step(world, a, rng, *observation);
-    // A known field learns only from exact readings (a drill, an entered rock); noisy ones would move it.
-    auto& o = as_field_observation(*observation);
-    std::erase_if(o.measurements, [](const Measurement& m) { return m.noise.kind != NoiseKind::exact; });
-    belief = belief->update(a, o, rng);
-  }
-  return total;
-}
 
 FieldState world_of(const FieldProblem& problem, std::uint64_t seed) {
   Rng rng(seed);
@@ -72,25 +29,7 @@ FieldState world_of(const FieldProblem& problem, std::uint64_t seed) {
 }
 
 TEST(Hindsight, WithAKnownFieldItCollectsThePerfectInformationOptimum) {
-  for (const std::string budget : {"budget=12", "budget=20", "budget=30"}) {
-    const auto problem = test::make_field_problem("rover", {"size=5", budget});
-    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
-      const FieldState world = world_of(*problem, seed);
-      const auto plan = problem->perfect_information_plan(world);
-      ASSERT_TRUE(plan && plan->exact());
-      EXPECT_DOUBLE_EQ(known_field_episode(problem, world), plan->value) << budget << " seed " << seed;
-    }
-  }
-  for (std::uint64_t instance = 1; instance <= 3; ++instance) {
-    const auto problem =
-        test::make_field_problem("isrs", {"size=6", "rocks=5", "beacons=2", "budget=24"}, instance);
-    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-      const FieldState world = world_of(*problem, seed);
-      const auto plan = problem->perfect_information_plan(world);
-      ASSERT_TRUE(plan);
-      EXPECT_DOUBLE_EQ(known_field_episode(problem, world), plan->value) << "instance " << instance << " seed " << seed;
-    }
-  }
+  test::expect_perfect_information_optimum("hindsight", {"samples=1"});
 }
 
 TEST(Hindsight, RoverActionValuesEqualSteppingAndSolvingEachSuccessor) {
@@ -118,18 +57,7 @@ TEST(Hindsight, RoverActionValuesEqualSteppingAndSolvingEachSuccessor) {
 }
 
 TEST(Hindsight, NeverReadsTheWorldAndIsReproducible) {
-  const RunConfiguration config = test::configure("rover", "gp", "hindsight", {"size=5", "budget=20", "samples=4"});
-  const auto problem = std::dynamic_pointer_cast<const FieldProblem>(make_problem(config.problem, 0));
-  const auto model = make_belief_model(config.belief);
-  Rng belief_rng(2);
-  const auto belief = model->initial_belief(problem, belief_rng);
-  const FieldState world = world_of(*problem, 3);
-  auto a = make_solver(config.solver)->planner({problem, model, nullptr, 9});
-  auto b = make_solver(config.solver)->planner({problem, model, nullptr, 9});
-  const Plan with_world = a->plan(*belief, &world);
-  const Plan without = b->plan(*belief, nullptr);
-  EXPECT_EQ(with_world.action, without.action);
-  EXPECT_EQ(with_world.statistics.iterations, 4);
+  test::expect_ignores_the_world("rover", "gp", "hindsight", {"size=5", "budget=20", "samples=4"}, 4);
 }
 
 // With a CPU-time budget it draws batches of `samples` worlds until the step has used that much CPU.

@@ -62,6 +62,11 @@ struct PerfectInformationPlan {
   bool exact() const { return value >= upper_bound - 1e-9; }
 };
 
+// How much work Problem::perfect_information_plan may do. `best`: the best plan the problem can find and
+// its tightest bound (the clairvoyant asks once per step). `fast`: a good plan quickly, for planners
+// that ask in many sampled states per step (posterior_rollout); its upper_bound may be loose.
+enum class PlanEffort { best, fast };
+
 // One action's worth under perfect information (Problem::perfect_information_action_values).
 struct PerfectInformationValue {
   double value = 0.0;  // the action's reward plus the perfect-information value of the state it leads to
@@ -93,9 +98,14 @@ class AIPPMS_API Problem {
   // A short name used in messages (the plugin's name).
   virtual std::string name() const = 0;
   // The perfect-information plan from `state` (see PerfectInformationPlan), for problems that can solve
-  // their fully observed problem well. Default: nullopt (the clairvoyant solver then searches instead).
-  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& /*state*/) const {
+  // their fully observed problem well, with the work `effort` allows. Default: nullopt (the clairvoyant
+  // solver then searches instead).
+  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& /*state*/,
+                                                                         PlanEffort /*effort*/) const {
     return std::nullopt;
+  }
+  std::optional<PerfectInformationPlan> perfect_information_plan(const State& state) const {
+    return perfect_information_plan(state, PlanEffort::best);
   }
   // For each of `actions` (feasible in `state`): its reward plus the perfect-information value of the
   // state it leads to, in `out` (one per action); false if the problem has no perfect-information plan.

@@ -1,0 +1,1 @@
+aippms_add_plugin(posterior_rollout SOURCES posterior_rollout.cpp)
