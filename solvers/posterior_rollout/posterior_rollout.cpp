@@ -3,22 +3,23 @@
 //
 // At each step it draws `samples` worlds w from the belief. In each, every feasible action a is stepped
 // (its reward and its observation o in w), the belief is updated with (a, o), a second world w' is drawn
-// from that posterior, and the perfect-information plan of w' (Problem::perfect_information_plan, PlanEffort::fast) is
-// replayed in w to the end of the episode. Q(a) is the mean return; the action of the highest Q wins,
+// from that posterior, and the perfect-information plan of w' (Problem::perfect_information_plan at
+// PlanEffort::fast) is replayed in w to the end of the episode. Q(a) is the mean return, the rewards
+// after the first discounted by `time_discount` per step (so that of two actions whose plans collect the
+// same the sooner wins, and the agent does not dither while the budget is slack); the highest Q wins,
 // ties to the earliest feasible action. All actions share each world and its random stream.
 //
 // Why this and not hindsight: hindsight scores a continuation that knows the world, so sensing is worth
 // nothing to it. Here the continuation is what an agent that acts on its posterior could do (follow the
 // best plan of a world it believes possible), so an action that sharpens the posterior makes the
 // replayed plan fit w better, and a measurement earns what it is worth to that agent. The agent itself
-// replans at every step, so it adapts where the rollouts' plans do not: Q is a lower estimate of what
-// the agent gets after a, and the lookahead improves on the posterior-sampling policy (with the worlds
-// drawn from the exact posterior, as the discrete belief on ISRS is, it can only be better in the limit
-// of many worlds).
+// replans at every step, so it adapts where the rollouts' plans do not. With worlds from the exact
+// posterior (the discrete belief on ISRS, whose rocks are independent) this is a policy-improvement step
+// over that continuation, and more worlds only make the choice more accurate.
 //
 // It never reads the true world. Compute: `samples` worlds per step (the primary budget); with
 // `max_time_ms` > 0 more batches while the step's CPU time is below that. Statistics: iterations = worlds
-// drawn; planner_values: cpu_ms, q_best (the chosen action's mean return).
+// drawn; planner_values: cpu_ms, q_best (the chosen action's Q).
 #include <chrono>
 #include <memory>
 #include <string>
@@ -47,7 +48,8 @@ class PosteriorRolloutPlanner final : public Planner {
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
     const auto started = std::chrono::steady_clock::now();
     const double cpu_started = thread_cpu_ms();
-    if (belief.is_terminal()) throw Error("posterior_rollout: called on a terminal belief (no feasible action remains)");
+    if (belief.is_terminal())
+      throw Error("posterior_rollout: called on a terminal belief (no feasible action remains)");
     belief.actions(actions_);
     if (actions_.empty()) throw Error("posterior_rollout: no feasible action at the belief");
     sum_.assign(actions_.size(), 0.0);
