@@ -65,7 +65,8 @@ constexpr int entry_sensor = 2;
 constexpr double no_rock_value = 0.5;
 // perfect_information_plan's Held-Karp keeps 2^rocks x rocks entries.
 constexpr int max_exact_rocks = 16;
-// perfect_information_action_values (hindsight, many calls per step) stops Held-Karp earlier.
+// perfect_information_action_values (hindsight) and plans at PlanEffort::fast (posterior_rollout), many
+// calls per step, stop Held-Karp earlier.
 constexpr int hindsight_exact_rocks = 10;
 // A tour may enter this many bad rocks in all (-10 each), e.g. the rock that walls in the start, twice.
 constexpr int max_tour_entries = 2;
@@ -331,9 +332,9 @@ class IsrsProblem final : public aippms::FieldProblem {
   // the budget (best_tour: rock-free legs, or where no rock-free tour gets home legs entering up to
   // max_tour_entries bad rocks in all, -10 each, so that a walled-in start can be left and reached;
   // most reward, then fewest entries, then least length; Held-Karp for up to `max_exact_rocks` good
-  // rocks, or `hindsight_exact_rocks` at PlanEffort::fast, else a heuristic tour). At a walled-in start the spare budget is burned on the way, before
-  // the last entry; after the tour, zero-reward moves next to the start (or sensing) until the episode
-  // ends. The value is what step() pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
+  // rocks, or `hindsight_exact_rocks` at PlanEffort::fast, else a heuristic tour). At a walled-in start
+  // the spare budget is burned on the way, before the last entry; after the tour, zero-reward moves next
+  // to the start (or sensing) until the episode ends. The value is what step() pays for the plan. The bound is the same Held-Karp on plain grid distances without the penalties
   // (any walk that first enters the rocks S in some order is at least as long as that tour, and earns at
   // most 10 |S|); with more good rocks than that, or at PlanEffort::fast, 10 x their number. value == bound
   // proves the plan optimal.
