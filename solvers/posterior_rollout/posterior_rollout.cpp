@@ -20,7 +20,9 @@
 // It never reads the true world. Compute: `samples` worlds per step (the primary budget); with
 // `max_time_ms` > 0 more batches while the step's CPU time is below that. Statistics: iterations = worlds
 // drawn; planner_values: cpu_ms, q_best (the chosen action's Q).
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +30,7 @@
 #include <fmt/format.h>
 
 #include "aippms/error.hpp"
+#include "aippms/field.hpp"
 #include "aippms/plugin.hpp"
 #include "aippms/solver_support.hpp"
 
@@ -38,6 +41,9 @@ using namespace aippms;
 struct Settings {
   WorldBatches worlds;  // samples, max_time_ms
   double time_discount = 0.995;
+  int readings = 4;                 // readings the continuation may take (field problems, see below)
+  double reading_confidence = 0.9;  // it reads before a reward whose value its belief holds below this
+  double reading_ratio = 2.0;       // ... with the action whose likelihood ratio for that value is largest, if >= this
 };
 
 class PosteriorRolloutPlanner final : public Planner {
@@ -81,6 +87,12 @@ class PosteriorRolloutPlanner final : public Planner {
     double total = problem_->step(*state, action, rng, *observation_);
     if (problem_->is_terminal(*state)) return total;
     const auto posterior = belief.update(action, *observation_, rng);
+    if (settings_.readings > 0 && field_problem_) {
+      const auto* field_belief = dynamic_cast<const FieldBelief*>(posterior.get());
+      if (field_belief && !field_belief->probabilities(field_belief->agent().location).empty())
+        return total + reading_continuation(std::static_pointer_cast<const FieldBelief>(posterior),
+                                            as_field_state(*state), rng);
+    }
     const std::unique_ptr<State> believed = posterior->sample(rng);
     const auto plan = problem_->perfect_information_plan(*believed, PlanEffort::fast);
     if (!plan)
@@ -96,16 +108,146 @@ class PosteriorRolloutPlanner final : public Planner {
     return total;
   }
 
+  // The continuation that may read (`readings` > 0, a field problem and a belief with per-location
+  // probabilities): it follows the plan of a world w' drawn from its belief, but before a step where
+  // that plan collects a reward at a location whose w' value the belief holds with probability below
+  // `reading_confidence`, it takes the most telling reading of that location feasible where it stands
+  // (likelihood ratio between the location's values at least `reading_ratio`, judged on w' so that the
+  // choice never sees w), conditions on what `state` shows, and replans from a new w'. At most
+  // `readings` readings per rollout. The discounted return from `state` on.
+  double reading_continuation(std::shared_ptr<const FieldBelief> belief, FieldState& state, Rng& rng) {
+    const FieldProblem& problem = *field_problem_;
+    const double per_step = problem.discount() * settings_.time_discount;
+    double discount = 1.0, total = 0.0;
+    int readings_left = settings_.readings;
+    std::vector<Measurement> pending;  // what the steps since the last replan showed
+    std::unique_ptr<State> believed;  // w', drawn from `belief`
+    while (!problem.is_terminal(state)) {
+      if (!believed) believed = belief->sample(rng);
+      FieldState& imagined = as_field_state(*believed);
+      const auto plan = problem.perfect_information_plan(imagined, PlanEffort::fast);
+      if (!plan) throw UsageError(fmt::format("posterior_rollout: problem '{}' has no perfect-information plan",
+                                              problem.name()));
+      if (plan->actions.empty()) break;
+      // Where, and from which step on, the plan expects its next reward in w'.
+      const std::size_t length = plan->actions.size();
+      reward_location_.assign(length, -1);
+      {
+        FieldState replay = imagined;
+        Rng replay_rng(rng.next());
+        for (std::size_t i = 0; i < length && !problem.is_terminal(replay); ++i) {
+          problem.observed_locations(replay.agent, plan->actions[i], locations_);
+          if (problem.step(replay, plan->actions[i], replay_rng, *observation_) > 0.0 && !locations_.empty())
+            reward_location_[i] = locations_.front();
+        }
+        for (std::size_t i = length; i-- > 1;)
+          if (reward_location_[i - 1] < 0) reward_location_[i - 1] = reward_location_[i];
+      }
+      std::unique_ptr<State> next_believed;
+      std::size_t i = 0;
+      while (i < length && !next_believed && !problem.is_terminal(state)) {
+        const int target = reward_location_[i];
+        Action action = plan->actions[i];
+        bool reads = false;
+        if (readings_left > 0 && target >= 0 &&
+            belief_of_value(*belief, target, imagined.field[target]) < settings_.reading_confidence) {
+          const Action reading = most_telling_reading(imagined, state.agent, target, action);
+          if (reading != no_action) {
+            action = reading;
+            --readings_left;
+            reads = true;
+          }
+        }
+        discount *= per_step;
+        total += discount * problem.step(state, action, rng, *observation_);
+        const FieldObservation& seen = as_field_observation(*observation_);
+        pending.insert(pending.end(), seen.measurements.begin(), seen.measurements.end());
+        if (!reads) {
+          problem.step(imagined, action, rng, *observation_);  // keeps w' where the agent is
+          ++i;
+          continue;
+        }
+        // After a reading, a world from the posterior. If it agrees with w' at the location read for, the
+        // plan stays (replanning is what a reading costs: requiring agreement on every reward the plan
+        // counts on doubled the CPU time with 25 rocks and collected no more, measured in the README).
+        belief = belief->conditioned(state.agent, pending);
+        pending.clear();
+        std::unique_ptr<State> drawn = belief->sample(rng);
+        const FieldState& fresh = as_field_state(*drawn);
+        if (std::abs(fresh.field[target] - imagined.field[target]) <= 1e-9)
+          imagined.agent = state.agent;
+        else
+          next_believed = std::move(drawn);
+      }
+      if (problem.is_terminal(state)) break;
+      if (!next_believed) {  // the plan ran out: the posterior of all it saw, and a new world
+        belief = belief->conditioned(state.agent, pending);
+        pending.clear();
+      }
+      believed = std::move(next_believed);
+    }
+    return total;
+  }
+
+  // The belief's probability that `location` holds `value` (one of the problem's values there).
+  static double belief_of_value(const FieldBelief& belief, int location, double value) {
+    const std::span<const double> probabilities = belief.probabilities(location);
+    const std::span<const double> support = belief.problem().value_support(location);
+    for (std::size_t v = 0; v < support.size() && v < probabilities.size(); ++v)
+      if (std::abs(support[v] - value) <= 1e-9) return probabilities[v];
+    return 0.0;
+  }
+
+  // The feasible action other than `planned` that reads `target` with the largest likelihood ratio
+  // between the target's values (at least reading_ratio) and collects nothing in w', or no_action.
+  Action most_telling_reading(const FieldState& imagined, const AgentState& agent, int target, Action planned) {
+    const FieldProblem& problem = *field_problem_;
+    const std::span<const double> support = problem.value_support(target);
+    problem.feasible_actions(agent, candidates_);
+    Action best = no_action;
+    double best_ratio = settings_.reading_ratio;
+    for (const Action a : candidates_) {
+      if (a == planned) continue;
+      problem.observed_locations(agent, a, locations_);
+      if (std::find(locations_.begin(), locations_.end(), target) == locations_.end()) continue;
+      FieldState probe = imagined;
+      probe.agent = agent;
+      Rng probe_rng(0);
+      if (problem.step(probe, a, probe_rng, *observation_) > 0.0) continue;
+      for (const Measurement& m : as_field_observation(*observation_).measurements) {
+        if (m.terms.size() != 1 || m.location() != target) continue;
+        double most = 0.0, least = 1e300;
+        for (const double v : support) {
+          const double likelihood = problem.reading_likelihood(m, v);
+          most = std::max(most, likelihood);
+          least = std::min(least, likelihood);
+        }
+        const double ratio = most / std::max(least, 1e-300);
+        if (ratio > best_ratio) {
+          best_ratio = ratio;
+          best = a;
+        }
+      }
+    }
+    return best;
+  }
+
   Settings settings_;
   std::shared_ptr<const Problem> problem_;
   std::unique_ptr<Observation> observation_;
   Rng rng_;
-  std::vector<Action> actions_;
+  std::shared_ptr<const FieldProblem> field_problem_ = std::dynamic_pointer_cast<const FieldProblem>(problem_);
+  std::vector<Action> actions_, candidates_;
   std::vector<double> sum_;
+  std::vector<int> locations_, reward_location_;
 };
 
 Settings settings_from(const ParamValues& values) {
-  return Settings{.worlds = world_batches_from(values), .time_discount = values.real("time_discount")};
+  return Settings{.worlds = world_batches_from(values),
+                  .time_discount = values.real("time_discount"),
+                  .readings = static_cast<int>(values.integer("readings")),
+                  .reading_confidence = values.real("reading_confidence"),
+                  .reading_ratio = values.real("reading_ratio")};
 }
 
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
@@ -124,6 +266,18 @@ PluginDescriptor describe() {
                       "collect the same, the one that collects sooner wins (1 = none)")
           .at_least(0.0)
           .at_most(1.0),
+      ParamSpec::integer("readings", 4,
+                         "readings the continuation may take per rollout before the rewards its plan counts on "
+                         "(field problems with a per-location belief such as `discrete`; 0 = it never reads)")
+          .at_least(0)
+          .at_most(1000),
+      ParamSpec::real("reading_confidence", 0.9,
+                      "the continuation reads before a reward whose value the belief holds with less than this")
+          .at_least(0.0)
+          .at_most(1.0),
+      ParamSpec::real("reading_ratio", 2.0,
+                      "a reading it takes must tell the location's values apart by at least this likelihood ratio")
+          .at_least(1.0),
   };
   return solver_descriptor("posterior_rollout",
                            "one-step lookahead over rollouts of posterior sampling: each action, then the "
