@@ -9,6 +9,11 @@
 // same the sooner wins, and the agent does not dither while the budget is slack); the highest Q wins,
 // ties to the earliest feasible action. All actions share each world and its random stream.
 //
+// On a field problem with a belief that holds per-location probabilities (`discrete`), the continuation
+// may also read (`readings`, see reading_continuation): before a reward its plan counts on but its belief
+// doubts, it takes the most telling reading feasible where it stands and replans if the posterior now
+// disagrees. A plan that only walks makes every state that still needs a reading look worse than it is.
+//
 // Why this and not hindsight: hindsight scores a continuation that knows the world, so sensing is worth
 // nothing to it. Here the continuation is what an agent that acts on its posterior could do (follow the
 // best plan of a world it believes possible), so an action that sharpens the posterior makes the
@@ -113,8 +118,10 @@ class PosteriorRolloutPlanner final : public Planner {
   // that plan collects a reward at a location whose w' value the belief holds with probability below
   // `reading_confidence`, it takes the most telling reading of that location feasible where it stands
   // (likelihood ratio between the location's values at least `reading_ratio`, judged on w' so that the
-  // choice never sees w), conditions on what `state` shows, and replans from a new w'. At most
-  // `readings` readings per rollout. The discounted return from `state` on.
+  // choice never sees w), conditions on what `state` shows, and draws a world from the posterior: if it
+  // holds the same value there the plan goes on, else the agent replans in that world. At most
+  // `readings` readings per rollout; a plan whose w' holds no reward takes none. The discounted return
+  // from `state` on.
   double reading_continuation(std::shared_ptr<const FieldBelief> belief, FieldState& state, Rng& rng) {
     const FieldProblem& problem = *field_problem_;
     const double per_step = problem.discount() * settings_.time_discount;
