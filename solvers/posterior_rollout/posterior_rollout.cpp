@@ -127,7 +127,7 @@ class PosteriorRolloutPlanner final : public Planner {
     const double per_step = problem.discount() * settings_.time_discount;
     double discount = 1.0, total = 0.0;
     int readings_left = settings_.readings;
-    std::vector<Measurement> pending;  // what the steps since the last replan showed
+    std::vector<Measurement> pending;  // what the steps since the last reading showed
     std::unique_ptr<State> believed;  // w', drawn from `belief`
     while (!problem.is_terminal(state)) {
       if (!believed) believed = belief->sample(rng);
@@ -186,11 +186,9 @@ class PosteriorRolloutPlanner final : public Planner {
         else
           next_believed = std::move(drawn);
       }
-      if (problem.is_terminal(state)) break;
-      if (!next_believed) {  // the plan ran out: the posterior of all it saw, and a new world
-        belief = belief->conditioned(state.agent, pending);
-        pending.clear();
-      }
+      // A plan runs to the end of the episode; one that stops short ends the rollout there, as without
+      // readings (replanning then could loop forever on a problem with free actions).
+      if (problem.is_terminal(state) || !next_believed) break;
       believed = std::move(next_believed);
     }
     return total;
