@@ -176,7 +176,7 @@ class PosteriorRolloutPlanner final : public Planner {
         }
         // After a reading, a world from the posterior. If it agrees with w' at the location read for, the
         // plan stays (replanning is what a reading costs: requiring agreement on every reward the plan
-        // counts on doubled the CPU time with 25 rocks and collected no more, measured in the README).
+        // counts on doubled the CPU time with 25 rocks and collected no more; docs/results.md).
         belief = belief->conditioned(state.agent, pending);
         pending.clear();
         std::unique_ptr<State> drawn = belief->sample(rng);
@@ -287,7 +287,8 @@ PluginDescriptor describe() {
   return solver_descriptor("posterior_rollout",
                            "one-step lookahead over rollouts of posterior sampling: each action, then the "
                            "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
-                           "from the belief (honest: never reads the true world)",
+                           "from the belief, with readings before the rewards the belief doubts (honest: never "
+                           "reads the true world)",
                            parameters, Requirements{.perfect_information = true}, settings_from, make_planner);
 }
 
