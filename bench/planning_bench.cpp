@@ -142,6 +142,15 @@ void BM_MctsDpwIsrsMidEpisode(benchmark::State& state) {
 }
 BENCHMARK(BM_MctsDpwIsrsMidEpisode)->Unit(benchmark::kMillisecond);
 
+// posterior_rollout (64 worlds, readings) on Table I's costliest setting, 25 rocks and 25 beacons with
+// p = 0.5, at the start and after 20 steps of its own; nearly all of it is ISRS's tour search.
+void BM_PosteriorRolloutIsrs25(benchmark::State& state) {
+  Setup s = make_setup("isrs", "discrete", "posterior_rollout", {"rocks=25", "beacons=25", "good_probability=0.5"});
+  advance(s, static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(s.planner->plan(*s.belief, nullptr));
+}
+BENCHMARK(BM_PosteriorRolloutIsrs25)->Arg(0)->Arg(20)->Unit(benchmark::kMillisecond);
+
 // One GP conditioning step on 100 query points after 30 measurements.
 void BM_GpConditionRover(benchmark::State& state) {
   Eigen::MatrixX2d points(100, 2);

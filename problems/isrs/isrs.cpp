@@ -356,7 +356,10 @@ class IsrsProblem final : public aippms::FieldProblem {
     };
     double bound = good_reward * g;
     if (best && g <= max_exact_rocks) {
-      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, [&](int p, int q, bool) { return Leg{plain(p, q)}; },
+      std::vector<int> points{world.agent.location};
+      points.insert(points.end(), good.begin(), good.end());
+      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, tour_bounds(points),
+                                   [&](int p, int q, bool) { return Leg{plain(p, q)}; },
                                    [](double) { return true; });
       bound = good_reward * static_cast<double>(most.order.size());
     }
@@ -534,6 +537,7 @@ class IsrsProblem final : public aippms::FieldProblem {
   // walled in. A path passes rock-free cells and bad rocks (its source too, bad once left) and ends at,
   // but never passes, a good rock or a "no rock" cell, so entering each cell pays what step() pays: 0, or
   // -10 per bad rock.
+  enum class CellKind : unsigned char { open, bad_rock, other_rock };
   struct TourLegs {
     int cells = 0, levels = 1, layers = 1, points = 0;  // levels: 1 + the entries searched for
     int most_entries = 0;                               // over all legs
@@ -541,6 +545,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     std::vector<int> distance, pred;  // [p * states() + state]: path length (-1: unreached), previous state
     std::vector<Leg> legs;            // [(p * points + q) * 2 + through], see leg()
     std::vector<int> queue, seeds, next_seeds;
+    std::vector<CellKind> cell_kind;  // per cell, for the rock-free search
     int states() const { return cells * levels * layers; }
     int state(int cell, int entries, int burned) const { return (burned * levels + entries) * cells + cell; }
     // From point p to q (0: the start; through: passing a burnable cell), the shortest that enters no
@@ -581,7 +586,34 @@ class IsrsProblem final : public aippms::FieldProblem {
     legs.distance.assign(static_cast<std::size_t>(legs.points) * states, -1);
     legs.pred.assign(legs.distance.size(), -1);
     auto burnable = [&](int cell) { return start_walled_ && burnable_[cell] ? 1 : 0; };
-    for (int p = 0; p < legs.points; ++p) {
+    if (legs.levels == 1 && legs.layers == 1) {
+      // Rock-free legs from a start that is not walled in: a plain breadth-first search over cells, the
+      // same paths as the general search below at a fraction of its cost (planners ask for these most).
+      legs.cell_kind.assign(static_cast<std::size_t>(legs.cells), CellKind::open);
+      for (const int r : rocks_)
+        legs.cell_kind[r] = rock_state(world.field[r]) == Rock::bad ? CellKind::bad_rock : CellKind::other_rock;
+      for (int p = 0; p < legs.points; ++p) {
+        const int source = legs.source[p];
+        int* d = legs.distance.data() + p * states;
+        int* pred = legs.pred.data() + p * states;
+        d[source] = 0;
+        legs.queue.assign(1, source);
+        for (std::size_t head = 0; head < legs.queue.size(); ++head) {
+          const int v = legs.queue[head];
+          if (v != source && legs.cell_kind[v] == CellKind::other_rock) continue;
+          for (int mv = 0; mv < move_count; ++mv) {
+            const int w = next_[v * move_count + mv];
+            if (w < 0 || d[w] >= 0 || legs.cell_kind[w] == CellKind::bad_rock ||
+                (w == source && legs.cell_kind[w] != CellKind::open))
+              continue;
+            d[w] = d[v] + 1;
+            pred[w] = v;
+            legs.queue.push_back(w);
+          }
+        }
+      }
+    }
+    for (int p = 0; p < (legs.levels == 1 && legs.layers == 1 ? 0 : legs.points); ++p) {
       const int source = legs.source[p];
       int* d = legs.distance.data() + p * states;
       int* pred = legs.pred.data() + p * states;
@@ -643,6 +675,27 @@ class IsrsProblem final : public aippms::FieldProblem {
           }
   }
 
+  // Grid distances between a tour's points (0 the agent, then the good rocks) and from each to the
+  // start: no walk between them is shorter.
+  struct TourBounds {
+    std::vector<double> home, distance;
+    int points = 0;
+    bool visit_all = false;  // the best tour takes every good rock
+    double between(int p, int q) const { return distance[static_cast<std::size_t>(p) * points + q]; }
+  };
+  TourBounds tour_bounds(const std::vector<int>& cells) const {
+    TourBounds bounds;
+    bounds.points = static_cast<int>(cells.size());
+    const std::vector<double>& to_start = graph().distances_to(start());
+    for (const int from : cells) bounds.home.push_back(to_start[from]);
+    bounds.distance.resize(cells.size() * cells.size());
+    for (std::size_t q = 0; q < cells.size(); ++q) {
+      const std::vector<double>& to = graph().distances_to(cells[q]);
+      for (std::size_t p = 0; p < cells.size(); ++p) bounds.distance[p * cells.size() + q] = to[cells[p]];
+    }
+    return bounds;
+  }
+
   // A tour: good rocks (points 1..g) in visiting order and, per leg (the last one home), the bad rocks it
   // may enter and whether it is the path through a burnable cell.
   struct Tour {
@@ -679,12 +732,6 @@ class IsrsProblem final : public aippms::FieldProblem {
     const double allowed = remaining + 1e-9;
     auto arrives_done = [&](double length) { return remaining - length < 2.0 * cheapest_start_edge_ - 1e-9; };
     auto search = [&] {
-      if (g <= exact_limit) {
-        // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
-        const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
-        return exact_tour(g, max_entries, legs.layers, allowed,
-                          [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
-      }
       // The tour along an order, its way home as in exact_tour: through a burnable cell where the start
       // is walled in, none has been passed, and the direct way would arrive with 2 or more left.
       auto tour_of = [&](std::vector<int> order) {
@@ -706,6 +753,24 @@ class IsrsProblem final : public aippms::FieldProblem {
         if (length <= allowed) tour.length = length;
         return tour;
       };
+      if (g <= exact_limit) {
+        // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
+        const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
+        TourBounds bounds = tour_bounds(legs.source);
+        // Where a rock-free heuristic tour takes every good rock, so does the best tour, and it is no
+        // longer: Held-Karp then keeps only the states that can still do that.
+        double within = allowed;
+        if (max_entries == 0 && legs.layers == 1) {
+          const Tour all =
+              tour_of(heuristic_rock_order(g, allowed, [&](int p, int q) { return legs.leg(p, q, false).length; }, true));
+          if (static_cast<int>(all.order.size()) == g && std::isfinite(all.length)) {
+            within = std::min(allowed, all.length + 1e-9);
+            bounds.visit_all = true;
+          }
+        }
+        return exact_tour(g, max_entries, legs.layers, within, bounds,
+                          [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
+      }
       // The order sees the direct ways (the one through a burnable cell is rarely needed: a tour mostly
       // passes one before).
       Tour tour = tour_of(heuristic_rock_order(g, allowed, [&](int p, int q) { return legs.leg(p, q, false).length; }));
@@ -736,25 +801,57 @@ class IsrsProblem final : public aippms::FieldProblem {
     return tour_better(priced, rock_free) ? priced : rock_free;
   }
 
+  // Held-Karp's tables, kept per thread: planners search hundreds of times a step, and a fresh table of
+  // 2^g states cost more to allocate and fill than the search it served.
+  struct HeldKarpTables {
+    std::vector<double> least;                      // per state: the shortest way there (infinity: unreached)
+    std::vector<int> parent;                        // the previous state (-1: the agent)
+    std::vector<char> via;                          // the leg into the state passes a burnable cell
+    std::vector<std::vector<std::size_t>> reached;  // the states reached, by the number of rocks visited
+  };
+  // Tables larger than this (searches at PlanEffort::best with many rocks) are released after use.
+  static constexpr std::size_t kept_table_states = std::size_t{1} << 17;
+  // Out of line so that a search looks the thread's tables up once, not at every use in its lambdas.
+  [[gnu::noinline]] static HeldKarpTables& held_karp_tables() {
+    thread_local HeldKarpTables tables;
+    return tables;
+  }
+
   // Held-Karp over (good rocks visited, last rock, bad rocks entered, burnable cell passed) for the best
   // tour (tour_better) within `allowed`, entering at most max_entries bad rocks. leg(p, q, through): the
   // Leg from point p (0 the agent) to q (1..g a rock, 0 the start), through: the one passing a burnable cell.
   // With layers == 2 (a walled-in start) a tour that has passed no burnable cell must come home with
   // less than 2 left (arrives_done(length)), else its way home is the one through a burnable cell.
+  // `bounds`: lower bounds on walks between the points (grid distances). A state that cannot get home
+  // within `allowed` (or, with bounds.visit_all, cannot also reach every rock it has not visited) is not
+  // kept: the same tour, found with a fraction of the states.
   template <class LegOf, class ArrivesDone>
-  Tour exact_tour(int g, int max_entries, int layers, double allowed, const LegOf& leg,
+  Tour exact_tour(int g, int max_entries, int layers, double allowed, const TourBounds& bounds, const LegOf& leg,
                   const ArrivesDone& arrives_done) const {
+    const std::vector<double>& least_home = bounds.home;
     const double infinity = std::numeric_limits<double>::infinity();
     const int levels = max_entries + 1;
     const std::size_t masks = std::size_t{1} << g;
     auto at = [&](std::size_t mask, int i, int e, int b) {
       return ((mask * static_cast<std::size_t>(g) + i) * levels + e) * layers + b;
     };
-    std::vector<double> least(masks * g * levels * layers, infinity);
-    std::vector<int> parent(least.size(), -1);  // the previous state (-1: the agent)
-    std::vector<bool> via(least.size(), false);  // the leg into the state is the one through a burnable cell
-    auto relax = [&](std::size_t k, double length, int from, bool through) {
+    // Only the states reached are visited, and reset afterwards.
+    HeldKarpTables& tables = held_karp_tables();
+    std::vector<double>& least = tables.least;
+    std::vector<int>& parent = tables.parent;
+    std::vector<char>& via = tables.via;
+    std::vector<std::vector<std::size_t>>& reached = tables.reached;
+    const std::size_t states = masks * g * levels * layers;
+    if (least.size() < states) {
+      least.resize(states, infinity);
+      parent.resize(states);
+      via.resize(states);
+    }
+    if (reached.size() < static_cast<std::size_t>(g) + 1) reached.resize(static_cast<std::size_t>(g) + 1);
+    for (auto& layer : reached) layer.clear();
+    auto relax = [&](std::size_t k, int count, double length, int from, bool through) {
       if (length >= least[k]) return;
+      if (least[k] == infinity) reached[static_cast<std::size_t>(count)].push_back(k);
       least[k] = length;
       parent[k] = from;
       via[k] = through;
@@ -779,33 +876,45 @@ class IsrsProblem final : public aippms::FieldProblem {
       best_home_through = through;
       best_state = k;
     };
-    auto extend = [&](int p, int k, int e, int b, double cost, std::size_t mask, int q) {
+    auto extend = [&](int p, int k, int e, int b, double cost, std::size_t mask, int count, int q) {
       for (int through = 0; through < (layers == 2 && b == 0 ? 2 : 1); ++through) {
         const Leg& l = leg(p, q + 1, through == 1);
-        // A prefix that cannot get home is still kept: a later rock may lie on the way.
-        if (l.length == infinity || e + l.entries > max_entries) continue;
-        relax(at(mask | (std::size_t{1} << q), q, e + l.entries, b | (l.burnable ? 1 : 0)), cost + l.length, k, through == 1);
+        // A prefix whose leg home would not fit is still kept (a later rock may lie on the way), one that
+        // could not get home even by the grid distance is not.
+        if (l.length == infinity || e + l.entries > max_entries || cost + l.length + least_home[q + 1] > allowed) continue;
+        relax(at(mask | (std::size_t{1} << q), q, e + l.entries, b | (l.burnable ? 1 : 0)), count + 1, cost + l.length, k,
+              through == 1);
       }
     };
     complete(0, -1, 0, 0, 0, 0.0);
-    for (int q = 0; q < g; ++q) extend(0, -1, 0, 0, 0.0, 0, q);
-    for (std::size_t mask = 1; mask < masks; ++mask)
-      for (int i = 0; i < g; ++i)
-        for (int e = 0; e <= max_entries; ++e)
-          for (int b = 0; b < layers; ++b) {
-            const std::size_t k = at(mask, i, e, b);
-            const double cost = least[k];
-            if (cost == infinity) continue;
-            // A state no shorter than one with fewer entries or a burnable cell passed cannot do better.
-            bool dominated = false;
-            for (int e2 = 0; e2 <= e; ++e2)
-              for (int b2 = b; b2 < layers; ++b2)
-                dominated = dominated || ((e2 != e || b2 != b) && least[at(mask, i, e2, b2)] <= cost);
-            if (dominated) continue;
-            complete(i + 1, static_cast<int>(k), std::popcount(mask), e, b, cost);
-            for (int q = 0; q < g; ++q)
-              if (!((mask >> q) & 1U)) extend(i + 1, static_cast<int>(k), e, b, cost, mask, q);
-          }
+    for (int q = 0; q < g; ++q) extend(0, -1, 0, 0, 0.0, 0, 0, q);
+    // Every extension visits one more rock, so a layer is final once the one before is done; within a
+    // layer, the states in the order of a full table's loop (ties go to the same tour).
+    for (int count = 1; count <= g; ++count) {
+      std::vector<std::size_t>& layer = reached[static_cast<std::size_t>(count)];
+      std::sort(layer.begin(), layer.end());
+      for (const std::size_t k : layer) {
+        const int b = static_cast<int>(k % layers), e = static_cast<int>(k / layers % levels);
+        const int i = static_cast<int>(k / layers / levels % g);
+        const std::size_t mask = k / layers / levels / g;
+        const double cost = least[k];
+        // A state no shorter than one with fewer entries or a burnable cell passed cannot do better.
+        bool dominated = false;
+        for (int e2 = 0; e2 <= e; ++e2)
+          for (int b2 = b; b2 < layers; ++b2)
+            dominated = dominated || ((e2 != e || b2 != b) && least[at(mask, i, e2, b2)] <= cost);
+        if (dominated) continue;
+        if (bounds.visit_all) {
+          double farthest = least_home[i + 1];
+          for (int r = 0; r < g; ++r)
+            if (!((mask >> r) & 1U)) farthest = std::max(farthest, bounds.between(i + 1, r + 1) + least_home[r + 1]);
+          if (cost + farthest > allowed) continue;
+        }
+        complete(i + 1, static_cast<int>(k), count, e, b, cost);
+        for (int q = 0; q < g; ++q)
+          if (!((mask >> q) & 1U)) extend(i + 1, static_cast<int>(k), e, b, cost, mask, count, q);
+      }
+    }
     // Back from the last state: each leg's entries are the difference of the entries after and before it.
     Tour best;
     best.length = best_length;
@@ -822,6 +931,9 @@ class IsrsProblem final : public aippms::FieldProblem {
     std::reverse(best.order.begin(), best.order.end());
     std::reverse(best.entries.begin(), best.entries.end());
     std::reverse(best.through.begin(), best.through.end());
+    for (const auto& layer : reached)
+      for (const std::size_t k : layer) least[k] = infinity;
+    if (least.size() > kept_table_states) tables = HeldKarpTables{};
     return best;
   }
 
@@ -833,34 +945,50 @@ class IsrsProblem final : public aippms::FieldProblem {
   // cutting down a tour through all of them keeps a spread-out choice), all shortened by 2-opt. The best
   // insertion and the cut-down tour are then improved by taking one rock out and inserting again while
   // that gains a rock or length; the better of the two wins.
+  // With `through_all`, only the 2-opted nearest-neighbour order through every rock (what Held-Karp
+  // needs as a bound: the caller checks whether it fits).
   template <class Distance>
-  std::vector<int> heuristic_rock_order(int g, double allowed, const Distance& distance) const {
+  std::vector<int> heuristic_rock_order(int g, double allowed, const Distance& distance, bool through_all = false) const {
+    // The legs' lengths in one table: the searches below read them millions of times a step.
+    const int points = g + 1;
+    std::vector<double> lengths(static_cast<std::size_t>(points) * points);
+    for (int p = 0; p < points; ++p)
+      for (int q = 0; q < points; ++q) lengths[static_cast<std::size_t>(p) * points + q] = distance(p, q);
+    const auto leg_length = [&](int p, int q) { return lengths[static_cast<std::size_t>(p) * points + q]; };
     const double infinity = std::numeric_limits<double>::infinity();
     auto tour_cost = [&](const std::vector<int>& t) {
       double c = 0.0;
       int from = 0;
       for (int q : t) {
-        c += distance(from, q);
+        c += leg_length(from, q);
         from = q;
       }
-      return c + distance(from, 0);
+      return c + leg_length(from, 0);
     };
     // Positions 1..n along the tour (0 and n + 1: the agent and the way home). Reversing positions
     // i..j replaces the edges into i and out of j; the legs are symmetric, so that difference decides,
     // and the full cost confirms.
+    std::vector<int> path;  // two_opt's positions 0..n + 1
     auto two_opt = [&](std::vector<int>& order) {
-      const auto at = [&](std::size_t k) { return k == 0 || k > order.size() ? 0 : order[k - 1]; };
+      const auto load = [&] {
+        path.assign(1, 0);
+        path.insert(path.end(), order.begin(), order.end());
+        path.push_back(0);
+      };
+      const auto at = [&](std::size_t k) { return path[k]; };
+      load();
       for (bool better = true; better;) {
         better = false;
         for (std::size_t i = 1; i < order.size(); ++i)
           for (std::size_t j = i + 1; j <= order.size(); ++j) {
-            const double change = distance(at(i - 1), at(j)) + distance(at(i), at(j + 1)) -
-                                  distance(at(i - 1), at(i)) - distance(at(j), at(j + 1));
+            const double change = leg_length(at(i - 1), at(j)) + leg_length(at(i), at(j + 1)) -
+                                  leg_length(at(i - 1), at(i)) - leg_length(at(j), at(j + 1));
             if (!(change < -1e-9)) continue;
             std::vector<int> candidate = order;
             std::reverse(candidate.begin() + static_cast<long>(i) - 1, candidate.begin() + static_cast<long>(j));
             if (tour_cost(candidate) < tour_cost(order) - 1e-9) {
               order = std::move(candidate);
+              load();
               better = true;
             }
           }
@@ -872,13 +1000,14 @@ class IsrsProblem final : public aippms::FieldProblem {
     for (int from = 0, step = 0; step < g; ++step) {
       int next = -1;
       for (int q = 1; q <= g; ++q)
-        if (!used[q] && distance(from, q) < infinity && (next < 0 || distance(from, q) < distance(from, next))) next = q;
+        if (!used[q] && leg_length(from, q) < infinity && (next < 0 || leg_length(from, q) < leg_length(from, next))) next = q;
       if (next < 0) break;
       used[next] = true;
       dropped.push_back(next);
       from = next;
     }
     two_opt(dropped);
+    if (through_all) return dropped;
     while (!dropped.empty() && tour_cost(dropped) > allowed) {
       std::size_t drop = 0;
       double best = infinity;
@@ -909,7 +1038,7 @@ class IsrsProblem final : public aippms::FieldProblem {
             if (in[q]) continue;
             for (std::size_t i = 0; i <= order.size(); ++i) {
               const int before = i == 0 ? 0 : order[i - 1], after = i == order.size() ? 0 : order[i];
-              const double added = distance(before, q) + distance(q, after) - distance(before, after);
+              const double added = leg_length(before, q) + leg_length(q, after) - leg_length(before, after);
               if (added < least) {
                 least = added;
                 rock = q;
@@ -952,7 +1081,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     // improves the best of them and the cut-down tour.
     std::vector<int> inserted;
     for (int first = 0; first <= g; ++first) {
-      if (first > 0 && !(distance(0, first) + distance(first, 0) <= allowed)) continue;
+      if (first > 0 && !(leg_length(0, first) + leg_length(first, 0) <= allowed)) continue;
       std::vector<int> order;
       if (first > 0) order.push_back(first);
       fill(order);

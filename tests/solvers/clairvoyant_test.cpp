@@ -125,10 +125,18 @@ TEST(Clairvoyant, RoverPlanEqualsExhaustiveSearchOnRandomSmallFields) {
 
 TEST(Clairvoyant, IsrsPlanEqualsExhaustiveSearchOnSmallBoards) {
   int exact = 0, boards = 0;
-  for (const std::string budget : {"budget=6", "budget=10"}) {
+  // 4 x 4 with 4 rocks, and 5 x 5 with 6 from a budget that reaches few of them to one that reaches all
+  // (Held-Karp keeps only the states that can still get home, or take every rock where one tour does).
+  const std::vector<std::vector<std::string>> settings = {
+      {"size=4", "rocks=4", "beacons=1", "good_probability=0.6", "budget=6"},
+      {"size=4", "rocks=4", "beacons=1", "good_probability=0.6", "budget=10"},
+      {"size=5", "rocks=6", "beacons=0", "good_probability=0.7", "budget=9"},
+      {"size=5", "rocks=6", "beacons=0", "good_probability=0.7", "budget=14"},
+      {"size=5", "rocks=6", "beacons=0", "good_probability=0.7", "budget=22"}};
+  for (const auto& setting : settings) {
+    const std::string budget = setting.back();
     for (std::uint64_t instance = 1; instance <= 4; ++instance) {
-      const auto problem = test::make_field_problem(
-          "isrs", {"size=4", "rocks=4", "beacons=1", "good_probability=0.6", budget}, instance);
+      const auto problem = test::make_field_problem("isrs", setting, instance);
       for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         const auto world = world_of(*problem, seed);
         const auto plan = problem->perfect_information_plan(*world);
