@@ -7,7 +7,7 @@
 #                CLI runs;
 #   build-tsan/  TSan (-O1, no tests, no benchmarks): the CLI runs.
 # The CLI runs: `aippms run --jobs 2 --trials 4` for every solver plugin the registry lists (`aippms
-# list`), on the default problem and on each problem of AIPPMS_CLI_PROBLEMS (default: tiger) that the
+# list`), on the default problem and on each problem of AIPPMS_CLI_PROBLEMS (default: tiger isrs) that the
 # solver can run on, with small settings (search budgets the solver declares, small problem instances).
 # Any sanitizer report (in a test, in an aippms process a test starts, in a CLI run) fails the script;
 # the reports are printed at the end and kept in build-*/sanitizer-logs/.
@@ -111,9 +111,9 @@ cli_runs() {
     return
   fi
   problems=("")  # "": the default problem of `aippms run`
-  case ${AIPPMS_CLI_PROBLEMS-tiger} in
+  case ${AIPPMS_CLI_PROBLEMS-tiger isrs} in
     all) problems+=("${all_problems[@]}") ;;
-    *) for problem in ${AIPPMS_CLI_PROBLEMS-tiger}; do problems+=("$problem"); done ;;
+    *) for problem in ${AIPPMS_CLI_PROBLEMS-tiger isrs}; do problems+=("$problem"); done ;;
   esac
   default_problem=$("$aippms" run --help | sed -n 's/.*--problem arg (=\([A-Za-z0-9_]*\)).*/\1/p')
   for solver in "${solvers[@]}"; do
