@@ -358,7 +358,7 @@ class IsrsProblem final : public aippms::FieldProblem {
     if (best && g <= max_exact_rocks) {
       std::vector<int> points{world.agent.location};
       points.insert(points.end(), good.begin(), good.end());
-      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, tour_bounds(points),
+      const Tour most = exact_tour(g, 0, 1, remaining + tolerance, tour_bounds(points, false),
                                    [&](int p, int q, bool) { return Leg{plain(p, q)}; },
                                    [](double) { return true; });
       bound = good_reward * static_cast<double>(most.order.size());
@@ -683,11 +683,14 @@ class IsrsProblem final : public aippms::FieldProblem {
     bool visit_all = false;  // the best tour takes every good rock
     double between(int p, int q) const { return distance[static_cast<std::size_t>(p) * points + q]; }
   };
-  TourBounds tour_bounds(const std::vector<int>& cells) const {
+  // The distances between the points only with `visit_all` (no other search reads them).
+  TourBounds tour_bounds(const std::vector<int>& cells, bool visit_all) const {
     TourBounds bounds;
     bounds.points = static_cast<int>(cells.size());
+    bounds.visit_all = visit_all;
     const std::vector<double>& to_start = graph().distances_to(start());
     for (const int from : cells) bounds.home.push_back(to_start[from]);
+    if (!visit_all) return bounds;
     bounds.distance.resize(cells.size() * cells.size());
     for (std::size_t q = 0; q < cells.size(); ++q) {
       const std::vector<double>& to = graph().distances_to(cells[q]);
@@ -756,19 +759,17 @@ class IsrsProblem final : public aippms::FieldProblem {
       if (g <= exact_limit) {
         // Entries counted only as far as some leg has them (none: the Held-Karp of rock-free tours).
         const int max_entries = std::min(max_tour_entries, legs.most_entries * (g + 1));
-        TourBounds bounds = tour_bounds(legs.source);
         // Where a rock-free heuristic tour takes every good rock, so does the best tour, and it is no
         // longer: Held-Karp then keeps only the states that can still do that.
         double within = allowed;
+        bool visit_all = false;
         if (max_entries == 0 && legs.layers == 1) {
           const Tour all =
               tour_of(heuristic_rock_order(g, allowed, [&](int p, int q) { return legs.leg(p, q, false).length; }, true));
-          if (static_cast<int>(all.order.size()) == g && std::isfinite(all.length)) {
-            within = std::min(allowed, all.length + 1e-9);
-            bounds.visit_all = true;
-          }
+          visit_all = static_cast<int>(all.order.size()) == g && std::isfinite(all.length);
+          if (visit_all) within = std::min(allowed, all.length + 1e-9);
         }
-        return exact_tour(g, max_entries, legs.layers, within, bounds,
+        return exact_tour(g, max_entries, legs.layers, within, tour_bounds(legs.source, visit_all),
                           [&](int p, int q, bool through) { return legs.leg(p, q, through); }, arrives_done);
       }
       // The order sees the direct ways (the one through a burnable cell is rarely needed: a tour mostly
