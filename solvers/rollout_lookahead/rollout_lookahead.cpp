@@ -10,17 +10,23 @@
 // cell of highest p on the way; with no such cell it drills if that is expected to gain, else walks to the
 // goal and stops.
 //
-// The planner rolls out every feasible action a followed by the base policy in `samples` worlds drawn from
-// the belief, stepping the problem itself on each world (its rewards and its sensor noise), the same world
-// and noise seed for every action (common random numbers). It keeps the base policy's action unless
-// another's paired gain exceeds `override_margin` standard errors. It never reads the true world.
-// `samples = 0` acts with the base policy alone.
+// The lookahead (`lookahead = policies`, the default) rolls out a family of such policies, the base one and
+// the `alternatives` (other thresholds), each from its own first action to the end of the budget, in
+// `samples` worlds drawn from the belief, stepping the problem itself on each world (its rewards and its
+// sensor noise), the same world and noise seed for every member (common random numbers), and takes the
+// first action of the member with the best mean return: policy switching, as in Chang, Givan and Chong's
+// parallel rollout, which is at least as good as the best member where the worlds are the posterior's.
+// Where every member would take the same action no world is drawn. `lookahead = actions` rolls out every
+// feasible action followed by the base policy instead, and keeps the base policy's action unless another's
+// paired gain exceeds `override_margin` standard errors. It never reads the true world. `samples = 0` acts
+// with the base policy alone.
 //
 // What it needs: a field problem with sweep actions (the sample action and a wait: the rover) and one
 // value support shared by every location. A drill's reward is learnt by stepping the problem on a probe
 // state, so the policy knows which values pay without reading the problem's books.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <memory>
 #include <span>
@@ -39,13 +45,28 @@ namespace {
 
 using namespace aippms;
 
+// The base policy's four thresholds (see the header).
+struct Thresholds {
+  double drill = 0.5;    // drill where the expected reward of a drill is at least this
+  double confirm = 0.3;  // re-read where the probability that a drill pays is at least this
+  long readings = 2;     // extra readings of one cell at most
+  double target = 0.3;   // head first for cells whose probability that a drill pays is at least this
+};
+
+enum class Lookahead { policies, actions };
+
 struct Settings {
   WorldBatches worlds;  // samples, max_time_ms
-  double drill_threshold = 0.5;
-  double confirm_threshold = 0.3;
-  long confirm_readings = 2;
-  double target_threshold = 0.3;
-  double override_margin = 3.0;
+  Thresholds base;
+  std::vector<Thresholds> alternatives;  // the other members of the policy family
+  Lookahead lookahead = Lookahead::policies;
+  double override_margin = 3.0;  // lookahead = actions
+};
+
+// One rollout candidate: the first action, then the policy with these thresholds.
+struct Candidate {
+  Action first;
+  const Thresholds* policy;
 };
 
 // The policy's view of the field: per location a probability vector over the shared support, and under
@@ -157,29 +178,43 @@ class LookaheadPlanner final : public Planner {
     CellBelief root(b, support_);
     root.set_rewards(rewards_of(agent));
 
-    // The base policy's own choice; the lookahead replaces it only by an action that does better by
-    // more than override_margin standard errors of the paired difference (the same worlds), since with
-    // few worlds the plain argmax over ten noisy means picks noise and makes the agent dither.
-    const Action own = policy(agent, root, readings_here_);
-    const auto own_it = std::find(actions_.begin(), actions_.end(), own);
-    const std::size_t base =
-        own_it == actions_.end() ? fallback_index() : static_cast<std::size_t>(own_it - actions_.begin());
-    std::size_t best = base;
+    // The candidates, the base policy's own choice first. With lookahead = actions, every feasible action
+    // followed by the base policy; the base action is replaced only by one better by more than
+    // override_margin standard errors of the paired difference (the same worlds), since with few worlds
+    // the plain argmax over ten noisy means picks noise and makes the agent dither. With lookahead =
+    // policies, each member of the family from its own first action, and the best mean wins.
+    Action own = policy(settings_.base, agent, root, readings_here_);
+    if (own == no_action) own = actions_[fallback_index()];
+    candidates_.assign(1, Candidate{own, &settings_.base});
+    double margin = 0.0;
+    if (settings_.lookahead == Lookahead::actions) {
+      margin = settings_.override_margin;
+      for (Action a : actions_)
+        if (a != own) candidates_.push_back(Candidate{a, &settings_.base});
+    } else {
+      for (const Thresholds& member : settings_.alternatives) {
+        const Action first = policy(member, agent, root, readings_here_);
+        candidates_.push_back(Candidate{first == no_action ? actions_[fallback_index()] : first, &member});
+      }
+    }
+    const bool undecided = std::any_of(candidates_.begin(), candidates_.end(),
+                                       [&](const Candidate& c) { return c.first != own; });
+    std::size_t best = 0;
     long worlds = 0;
-    const std::size_t n = actions_.size();
+    const std::size_t n = candidates_.size();
     std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
-    if (settings_.worlds.samples > 0) {
+    if (settings_.worlds.samples > 0 && undecided) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
       worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
         const std::unique_ptr<State> world = b.sample(rng_);
         const std::uint64_t noise_seed = rng_.next();
         for (std::size_t i = 0; i < n; ++i)
-          returns[i] = rollout(as_field_state(*world), actions_[i], root, noise_seed, *observation);
+          returns[i] = rollout(as_field_state(*world), candidates_[i], root, noise_seed, *observation);
         for (std::size_t i = 0; i < n; ++i) {
           q[i] += returns[i];
-          gain[i] += returns[i] - returns[base];
-          gain_squares[i] += (returns[i] - returns[base]) * (returns[i] - returns[base]);
+          gain[i] += returns[i] - returns[0];
+          gain_squares[i] += (returns[i] - returns[0]) * (returns[i] - returns[0]);
         }
       });
       const double w = static_cast<double>(std::max(worlds, 1L));
@@ -189,13 +224,13 @@ class LookaheadPlanner final : public Planner {
         const double mean = gain[i] / w;
         const double se = std::sqrt(std::max(gain_squares[i] / w - mean * mean, 0.0) / std::max(w - 1.0, 1.0));
         // One world has no spread to judge by: it never overrides.
-        if (worlds >= 2 && mean > settings_.override_margin * se && mean > best_gain) {
+        if (worlds >= 2 && mean > margin * se && mean > best_gain) {
           best_gain = mean;
           best = i;
         }
       }
     }
-    const Action chosen = actions_[best];
+    const Action chosen = candidates_[best].first;
     readings_here_ = next_readings(chosen, readings_here_);
     observed_.clear();
     if (chosen != sweep_.sample) problem_->observed_locations(agent, chosen, observed_);
@@ -206,7 +241,7 @@ class LookaheadPlanner final : public Planner {
     result.statistics.iterations = std::max(worlds, 1L);
     result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started},
                                 {"q_best", q[best]},
-                                {"overridden", best == base ? 0.0 : 1.0}};
+                                {"overridden", chosen == own ? 0.0 : 1.0}};
     result.statistics.wall_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
     return result;
@@ -234,15 +269,15 @@ class LookaheadPlanner final : public Planner {
     return rewards;
   }
 
-  // r(a) plus the base policy's return after it, all on a copy of `world` with its own noise stream.
-  double rollout(const FieldState& world, Action first, const CellBelief& root, std::uint64_t noise_seed,
-                 Observation& observation) {
+  // r(first) plus the candidate policy's return after it, all on a copy of `world` with its own noise stream.
+  double rollout(const FieldState& world, const Candidate& candidate, const CellBelief& root,
+                 std::uint64_t noise_seed, Observation& observation) {
     FieldState s = world;
     CellBelief cells = root;
     Rng noise(noise_seed);
     int readings = readings_here_;
     double total = 0.0;
-    for (Action a = first; a != no_action; a = policy(s.agent, cells, readings)) {
+    for (Action a = candidate.first; a != no_action; a = policy(*candidate.policy, s.agent, cells, readings)) {
       total += problem_->step(s, a, noise, observation);
       for (const Measurement& m : as_field_observation(observation).measurements) cells.observe(*problem_, m);
       if (a == sweep_.sample) cells.set_rewards(rewards_of(s.agent));
@@ -254,14 +289,13 @@ class LookaheadPlanner final : public Planner {
 
   // The base policy (see the header); no_action when it has nothing left to do. `readings`: how often
   // the agent has read its cell since it arrived (the start counts 0).
-  Action policy(const AgentState& agent, const CellBelief& cells, int readings) {
+  Action policy(const Thresholds& thresholds, const AgentState& agent, const CellBelief& cells, int readings) {
     problem_->feasible_actions(agent, feasible_);
     const auto can = [&](Action a) { return std::find(feasible_.begin(), feasible_.end(), a) != feasible_.end(); };
     const int here = agent.location;
     const double drill_cost = problem_->action_cost(agent, sweep_.sample);
-    if (can(sweep_.sample) && cells.expected(here) >= settings_.drill_threshold) return sweep_.sample;
-    if (can(sweep_.wait) && cells.pays(here) >= settings_.confirm_threshold &&
-        readings < 1 + settings_.confirm_readings &&
+    if (can(sweep_.sample) && cells.expected(here) >= thresholds.drill) return sweep_.sample;
+    if (can(sweep_.wait) && cells.pays(here) >= thresholds.confirm && readings < 1 + thresholds.readings &&
         within_budget(agent.spent + problem_->action_cost(agent, sweep_.wait), drill_cost,
                       problem_->distance_to_goal(here), problem_->budget(), problem_->budget_rule()))
       return sweep_.wait;
@@ -285,7 +319,7 @@ class LookaheadPlanner final : public Planner {
       }
       return target;
     };
-    int target = best_target(settings_.target_threshold);
+    int target = best_target(thresholds.target);
     if (target < 0) target = best_target(0.0);
     // Nothing left worth a walk: the budget has no other use, so any drill expected to gain is taken.
     if (target < 0 && can(sweep_.sample) && cells.expected(here) > 0.0) return sweep_.sample;
@@ -326,18 +360,47 @@ class LookaheadPlanner final : public Planner {
   Rng rng_;
   std::vector<double> support_;
   std::vector<Action> actions_, feasible_;
+  std::vector<Candidate> candidates_;
   std::vector<int> observed_;
   // The agent's readings of its cell, tracked from the planner's own actions (reset when the agent is
   // not where they would have taken it).
   int last_location_ = -1, last_steps_ = 0, readings_here_ = 0;
 };
 
+// The family's other members: "drill/confirm/readings/target" entries separated by commas (none: empty).
+std::vector<Thresholds> alternatives_from(const std::string& text) {
+  std::vector<Thresholds> members;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string entry = text.substr(start, end - start);
+    start = end + 1;
+    if (entry.find_first_not_of(' ') == std::string::npos) continue;
+    Thresholds t;
+    char rest = 0;
+    const auto bad = [&](const std::string& why) {
+      return UsageError(fmt::format("rollout_lookahead: alternatives entry '{}' {}", entry, why));
+    };
+    if (std::sscanf(entry.c_str(), " %lf / %lf / %ld / %lf %c", &t.drill, &t.confirm, &t.readings, &t.target, &rest) != 4)
+      throw bad("is not drill/confirm/readings/target (four numbers separated by '/')");
+    if (!(t.drill >= -1.0 && t.drill <= 1.0)) throw bad("has a drill threshold outside [-1, 1]");
+    if (!(t.confirm >= 0.0 && t.confirm <= 1.0)) throw bad("has a confirm threshold outside [0, 1]");
+    if (t.readings < 0 || t.readings > 100) throw bad("has confirm readings outside 0..100");
+    if (!(t.target >= 0.0 && t.target <= 1.0)) throw bad("has a target threshold outside [0, 1]");
+    members.push_back(t);
+  }
+  return members;
+}
+
 Settings settings_from(const ParamValues& values) {
   return Settings{.worlds = world_batches_from(values),
-                  .drill_threshold = values.real("drill_threshold"),
-                  .confirm_threshold = values.real("confirm_threshold"),
-                  .confirm_readings = values.integer("confirm_readings"),
-                  .target_threshold = values.real("target_threshold"),
+                  .base = {.drill = values.real("drill_threshold"),
+                           .confirm = values.real("confirm_threshold"),
+                           .readings = values.integer("confirm_readings"),
+                           .target = values.real("target_threshold")},
+                  .alternatives = alternatives_from(values.text("alternatives")),
+                  .lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies,
                   .override_margin = values.real("override_margin")};
 }
 
@@ -350,10 +413,14 @@ std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningCo
   return std::make_unique<LookaheadPlanner>(settings, std::move(field), *sweep, context.seed);
 }
 
+// Eager (drill at 0.3, one re-reading), careful (drill at 0.7, up to three), never re-reading, and picky
+// about targets (0.5, up to three re-readings).
+constexpr const char* default_alternatives = "0.3/0.3/1/0.3, 0.7/0.2/3/0.3, 0.5/1/0/0.3, 0.5/0.35/3/0.5";
+
 PluginDescriptor describe() {
   const std::vector<ParamSpec> parameters = {
-      ParamSpec::integer("samples", 16,
-                         "worlds drawn from the belief per planning step, each rolled out after every action "
+      ParamSpec::integer("samples", 64,
+                         "worlds drawn from the belief per planning step, each rolled out with every candidate "
                          "(the primary budget); 0 = act with the base policy alone")
           .at_least(0)
           .at_most(1000000),
@@ -373,9 +440,15 @@ PluginDescriptor describe() {
                       "(for any other only when none has that much)")
           .at_least(0.0)
           .at_most(1.0),
+      ParamSpec::choice("lookahead", "policies", {"policies", "actions"},
+                        "policies: take the first action of the best of the policy family (the base policy and "
+                        "the alternatives); actions: the best first action followed by the base policy"),
+      ParamSpec::text("alternatives", default_alternatives,
+                      "the policy family's other members, drill/confirm/readings/target thresholds each, "
+                      "separated by commas (lookahead = policies)"),
       ParamSpec::real("override_margin", 3.0,
-                      "the lookahead overrides the policy's action only by one better by more than this many "
-                      "standard errors of the paired difference")
+                      "lookahead = actions: the policy's action is replaced only by one better by more than this "
+                      "many standard errors of the paired difference")
           .at_least(0.0),
   };
   return solver_descriptor("rollout_lookahead",

@@ -1,6 +1,7 @@
 // The `rollout_lookahead` solver on small rover instances: it drills a cell whose value is certain and new
 // (worked by hand), every action it takes is feasible and every episode ends at the goal, it is
-// reproducible and never reads the true world, and it runs with a GP belief too.
+// reproducible and never reads the true world, it runs with a GP belief too, and its policy switching
+// follows the better member of a family and changes nothing where every member agrees.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -102,6 +103,54 @@ TEST(RolloutLookahead, RunsWithAGaussianProcessBelief) {
   const Components s = components("gp", {"size=5", "budget=20", "samples=4"});
   const Episode e = play(s, 2, 9);
   EXPECT_EQ(e.end.location, s.problem->goal());
+}
+
+// Policy switching with a family whose members all act as the base policy acts exactly as the base
+// policy alone (no world changes a decision every member agrees on).
+TEST(RolloutLookahead, AFamilyOfCopiesOfTheBasePolicyActsAsTheBasePolicy) {
+  for (std::uint64_t world = 1; world <= 3; ++world) {
+    const Components alone = components("discrete", {"size=5", "budget=20", "prior=problem", "samples=0"});
+    const Components copies = components(
+        "discrete", {"size=5", "budget=20", "prior=problem", "samples=8", "alternatives=0.5/0.3/2/0.3, 0.5/0.3/2/0.3"});
+    EXPECT_EQ(play(alone, world, 9).actions, play(copies, world, 9).actions) << "world seed " << world;
+  }
+}
+
+// A timid base policy (a drill must be expected to earn 1: only the start's sure 0.0 qualifies, and later a
+// cell where nothing else is left to walk to) in a family with the default thresholds (drill at 0.5): the
+// lookahead follows the better member and drills and earns about as much as it does alone (on 40 worlds of
+// this 5 x 5 rover: timid 2.77 and 3.0 drills per episode, default 4.00 and 5.0, switching 4.08 and 5.0).
+TEST(RolloutLookahead, PolicySwitchingFollowsTheBetterMember) {
+  double alone_total = 0.0, switching_total = 0.0;
+  long alone_drills = 0, switching_drills = 0;
+  for (std::uint64_t world = 1; world <= 10; ++world) {
+    const std::vector<std::string> base = {"size=5", "budget=30", "prior=problem", "drill_threshold=1",
+                                           "alternatives=0.5/0.3/2/0.3"};
+    std::vector<std::string> alone_settings = base, switching_settings = base;
+    alone_settings.push_back("samples=0");
+    switching_settings.push_back("samples=16");
+    const Episode alone = play(components("discrete", alone_settings), world, 9);
+    const Episode switching = play(components("discrete", switching_settings), world, 9);
+    alone_total += alone.reward;
+    switching_total += switching.reward;
+    alone_drills += std::count(alone.actions.begin(), alone.actions.end(), drill);
+    switching_drills += std::count(switching.actions.begin(), switching.actions.end(), drill);
+  }
+  EXPECT_GT(switching_drills, alone_drills + 10);
+  EXPECT_GT(switching_total, alone_total + 6.0);
+}
+
+// A malformed family is one clear error before any planning.
+TEST(RolloutLookahead, RefusesAMalformedFamily) {
+  for (const std::string bad : {"alternatives=0.3/0.3/1", "alternatives=0.3/0.3/1/0.3/9", "alternatives=0.3/2/1/0.3",
+                                "alternatives=x"}) {
+    try {
+      components("discrete", {bad});
+      FAIL() << bad << " must be refused";
+    } catch (const UsageError& e) {
+      EXPECT_NE(std::string(e.what()).find("rollout_lookahead: alternatives entry"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(RolloutLookahead, IsRefusedWhereTheProblemHasNoSampleAndWaitActions) {
