@@ -3,31 +3,61 @@
 mean per step of every planner value (trials.jsonl `planner_values`, e.g. hindsight's cpu_ms).
 
     scripts/planner_values.py results/hindsight_compute/trials.jsonl
+    scripts/planner_values.py --paired "Lookahead 0" results/lookahead_compute/trials.jsonl
+
+With --paired LABEL every row also shows its paired gain over configuration LABEL: the mean +- standard
+error of the difference of total rewards over the trials both ran in the same cell (the same worlds).
 """
+import argparse
 import collections
 import json
 import math
 import sys
 
+
+def mean_se(xs):
+    n = len(xs)
+    mean = sum(xs) / n
+    se = math.sqrt(sum((x - mean) ** 2 for x in xs) / (n - 1) / n) if n > 1 else 0.0
+    return mean, se
+
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("trials", help="a trials.jsonl")
+parser.add_argument("--paired", metavar="LABEL", help="show each row's paired gain over this configuration")
+args = parser.parse_args()
+
 rows = collections.OrderedDict()
-for line in open(sys.argv[1]):
+try:
+    lines = open(args.trials).readlines()
+except OSError as e:
+    sys.exit(f"planner_values.py: {e}")
+for line in lines:
     try:
         j = json.loads(line)
     except json.JSONDecodeError:
         continue
     if j.get("status") != "ok":
         continue
-    row = rows.setdefault((j.get("cell", ""), j["label"]), {"rewards": [], "values": collections.defaultdict(list)})
-    row["rewards"].append(j["total_reward"])
+    row = rows.setdefault((j.get("cell", ""), j["label"]),
+                          {"rewards": {}, "values": collections.defaultdict(list)})
+    row["rewards"][j["trial"]] = j["total_reward"]
     for step in j.get("planner_values", []):
         for key, value in step.items():
             if value is not None:
                 row["values"][key].append(value)
 
+if args.paired and not any(label == args.paired for _, label in rows):
+    sys.exit(f"planner_values.py: no configuration '{args.paired}' in {args.trials}")
+
 for (cell, label), row in rows.items():
-    r = row["rewards"]
-    n = len(r)
-    mean = sum(r) / n
-    se = math.sqrt(sum((x - mean) ** 2 for x in r) / (n - 1) / n) if n > 1 else 0.0
+    mean, se = mean_se(list(row["rewards"].values()))
+    line = f"{cell} | {label} | n {len(row['rewards'])} | {mean:.2f} +- {se:.2f}"
+    if args.paired:
+        base = rows.get((cell, args.paired))
+        common = sorted(set(row["rewards"]) & set(base["rewards"])) if base else []
+        if common:
+            gain, gain_se = mean_se([row["rewards"][t] - base["rewards"][t] for t in common])
+            line += f" | paired {gain:+.3f} +- {gain_se:.3f} over {len(common)}"
     values = " ".join(f"{k} {sum(v) / len(v):.3g}" for k, v in sorted(row["values"].items()))
-    print(f"{cell} | {label} | n {n} | {mean:.2f} +- {se:.2f} | {values}")
+    print(f"{line} | {values}")

@@ -26,8 +26,8 @@
 // state, so the policy knows which values pay without reading the problem's books.
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <span>
 #include <string>
@@ -240,8 +240,8 @@ class LookaheadPlanner final : public Planner {
     result.action = chosen;
     result.statistics.iterations = std::max(worlds, 1L);
     result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started},
-                                {"q_best", q[best]},
                                 {"overridden", chosen == own ? 0.0 : 1.0}};
+    if (worlds > 0) result.statistics.values.emplace_back("q_best", q[best]);  // no rollout, no estimate
     result.statistics.wall_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
     return result;
