@@ -1,4 +1,4 @@
-// `rollout_lookahead`: one-step lookahead over honest rollouts of a read-then-drill policy (README.md).
+// `rollout_lookahead`: one-step lookahead over honest rollouts of read-then-drill policies (README.md).
 //
 // The base policy sees only the belief (one probability vector over the values per location: the
 // `discrete` belief's, or a GP's marginals weighed at the values) and its own simulated readings. At the
@@ -452,8 +452,9 @@ PluginDescriptor describe() {
           .at_least(0.0),
   };
   return solver_descriptor("rollout_lookahead",
-                           "one-step lookahead over rollouts of an honest read-then-drill policy in worlds sampled "
-                           "from the belief (best: discrete with prior = problem; never reads the true world)",
+                           "one-step lookahead over rollouts of honest read-then-drill policies in worlds sampled "
+                           "from the belief: the best of a family of them (policy switching) or the best first "
+                           "action (best: discrete with prior = problem; never reads the true world)",
                            parameters, Requirements{.field_problem = true, .field_belief = true, .sweep = true},
                            settings_from, make_planner);
 }
