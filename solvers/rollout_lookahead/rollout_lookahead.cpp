@@ -53,6 +53,11 @@ struct Thresholds {
   double target = 0.3;   // head first for cells whose probability that a drill pays is at least this
 };
 
+// The thresholds' allowed ranges, for the parameters and for the entries of `alternatives` alike.
+constexpr double drill_least = -1.0, drill_most = 1.0;  // an expected reward
+constexpr double probability_least = 0.0, probability_most = 1.0;
+constexpr long readings_most = 100;
+
 enum class Lookahead { policies, actions };
 
 struct Settings {
@@ -183,8 +188,12 @@ class LookaheadPlanner final : public Planner {
     // override_margin standard errors of the paired difference (the same worlds), since with few worlds
     // the plain argmax over ten noisy means picks noise and makes the agent dither. With lookahead =
     // policies, each member of the family from its own first action, and the best mean wins.
-    Action own = policy(settings_.base, agent, root, readings_here_);
-    if (own == no_action) own = actions_[fallback_index()];
+    // A policy with nothing left to do waits where it can (fallback_index).
+    const auto first_action = [&](const Thresholds& thresholds) {
+      const Action a = policy(thresholds, agent, root, readings_here_);
+      return a == no_action ? actions_[fallback_index()] : a;
+    };
+    const Action own = first_action(settings_.base);
     candidates_.assign(1, Candidate{own, &settings_.base});
     double margin = 0.0;
     if (settings_.lookahead == Lookahead::actions) {
@@ -192,10 +201,7 @@ class LookaheadPlanner final : public Planner {
       for (Action a : actions_)
         if (a != own) candidates_.push_back(Candidate{a, &settings_.base});
     } else {
-      for (const Thresholds& member : settings_.alternatives) {
-        const Action first = policy(member, agent, root, readings_here_);
-        candidates_.push_back(Candidate{first == no_action ? actions_[fallback_index()] : first, &member});
-      }
+      for (const Thresholds& member : settings_.alternatives) candidates_.push_back(Candidate{first_action(member), &member});
     }
     const bool undecided = std::any_of(candidates_.begin(), candidates_.end(),
                                        [&](const Candidate& c) { return c.first != own; });
@@ -384,10 +390,13 @@ std::vector<Thresholds> alternatives_from(const std::string& text) {
     };
     if (std::sscanf(entry.c_str(), " %lf / %lf / %ld / %lf %c", &t.drill, &t.confirm, &t.readings, &t.target, &rest) != 4)
       throw bad("is not drill/confirm/readings/target (four numbers separated by '/')");
-    if (!(t.drill >= -1.0 && t.drill <= 1.0)) throw bad("has a drill threshold outside [-1, 1]");
-    if (!(t.confirm >= 0.0 && t.confirm <= 1.0)) throw bad("has a confirm threshold outside [0, 1]");
-    if (t.readings < 0 || t.readings > 100) throw bad("has confirm readings outside 0..100");
-    if (!(t.target >= 0.0 && t.target <= 1.0)) throw bad("has a target threshold outside [0, 1]");
+    const auto probability = [](double p) { return p >= probability_least && p <= probability_most; };
+    if (!(t.drill >= drill_least && t.drill <= drill_most))
+      throw bad(fmt::format("has a drill threshold outside [{}, {}]", drill_least, drill_most));
+    if (!probability(t.confirm) || !probability(t.target))
+      throw bad(fmt::format("has a confirm or target threshold outside [{}, {}]", probability_least, probability_most));
+    if (t.readings < 0 || t.readings > readings_most)
+      throw bad(fmt::format("has confirm readings outside 0..{}", readings_most));
     members.push_back(t);
   }
   return members;
@@ -426,20 +435,20 @@ PluginDescriptor describe() {
           .at_most(1000000),
       batch_time_parameter(),
       ParamSpec::real("drill_threshold", 0.5, "the policy drills where the expected reward of a drill is at least this")
-          .at_least(-1.0)
-          .at_most(1.0),
+          .at_least(drill_least)
+          .at_most(drill_most),
       ParamSpec::real("confirm_threshold", 0.3,
                       "the policy re-reads (waits) where the probability that a drill pays is at least this")
-          .at_least(0.0)
-          .at_most(1.0),
+          .at_least(probability_least)
+          .at_most(probability_most),
       ParamSpec::integer("confirm_readings", 2, "extra readings of one cell the policy takes at most before leaving")
           .at_least(0)
-          .at_most(100),
+          .at_most(readings_most),
       ParamSpec::real("target_threshold", 0.3,
                       "the policy heads first for cells where the probability that a drill pays is at least this "
                       "(for any other only when none has that much)")
-          .at_least(0.0)
-          .at_most(1.0),
+          .at_least(probability_least)
+          .at_most(probability_most),
       ParamSpec::choice("lookahead", "policies", {"policies", "actions"},
                         "policies: take the first action of the best of the policy family (the base policy and "
                         "the alternatives); actions: the best first action followed by the base policy"),
