@@ -48,6 +48,10 @@ const std::vector<ParamSpec>& run_parameters() {
                          "TrSigma and RMSE after every k-th step and after the last (the others are null in "
                          "trials.jsonl); 0 = after the last step only")
           .at_least(0),
+      ParamSpec::boolean("record_world", false,
+                         "field problems: also write the true world before the first step (`world`, the value at "
+                         "every location) and every step's readings (`readings`) to trials.jsonl, for analysis; "
+                         "the planner never sees them"),
   };
   return specs;
 }
@@ -257,6 +261,7 @@ RunConfiguration resolve_configuration(const Registry& registry, const std::stri
   config.run.max_steps_origin = run.origin("max_steps");
   config.run.evaluation_grid = run.values.text("evaluation_grid");
   config.run.evaluation_every = static_cast<int>(run.values.integer("evaluation_every"));
+  config.run.record_world = run.values.boolean("record_world");
 
   check_requirements(config.solver, "solver", config.problem, config.belief);
   if (config.solver.plugin->descriptor.requirements.world && !config.run.oracle)

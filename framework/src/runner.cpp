@@ -192,6 +192,17 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
     }
     line["locations"] = locations;
     line["spent"] = spent;
+    if (config.run.record_world) {
+      nlohmann::json world = nlohmann::json::array(), readings = nlohmann::json::array();
+      for (double v : result.world) world.push_back(number(v));
+      for (const auto& s : result.steps) {
+        nlohmann::json step = nlohmann::json::array();
+        for (double r : s.readings) step.push_back(number(r));
+        readings.push_back(step);
+      }
+      line["world"] = world;
+      line["readings"] = readings;
+    }
     // Which evaluation made them, unless it is the paper's (the fine grid after every step), which every
     // earlier record assumed: without an evaluation (grid none) there are no trace_sigma and rmse.
     if (result.evaluation_grid != "fine" || result.evaluation_every != 1) {

@@ -77,6 +77,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
   result.field = field_problem != nullptr;
   std::optional<EvaluationGp> evaluation;
   if (field_problem) {
+    if (config.run.record_world) result.world = as_field_state(*world).field;
     const std::optional<EvaluationGrid> grid = evaluation_grid_for(*field_problem, config.run.evaluation_grid);
     result.evaluation_every = config.run.evaluation_every;
     result.evaluation_grid = grid ? to_string(*grid) : "none";
@@ -141,8 +142,10 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     step.reward = call_plugin(problem_name, "step", [&] { return problem->step(*world, plan.action, world_rng, *observation); });
     if (field_problem) {
       // The core checks what it can of the problem's readings before any belief sees them.
-      for (const auto& m : as_field_observation(*observation).measurements)
+      for (const auto& m : as_field_observation(*observation).measurements) {
         check_measurement(m, field_problem->graph().size(), problem_name);
+        if (config.run.record_world) step.readings.push_back(m.reading);
+      }
     }
     belief = call_plugin(belief_name, "update", [&] { return belief->update(plan.action, *observation, belief_rng); });
     result.total_reward += step.reward;

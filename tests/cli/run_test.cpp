@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
 #include <fstream>
@@ -97,6 +98,57 @@ TEST(CliRun, TrialLinesHoldTheConfigurationAndTheTrajectory) {
   EXPECT_EQ(summary[0]["success_rate"], 1.0);
   EXPECT_NE(r.out.find("rover+gp+mcts_dpw(random)"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
+}
+
+// run.record_world writes the true world and the readings after the trial, and changes nothing else: the
+// rover's rewards recompute from the recorded world (a drill reads its cell's value exactly and pays +1
+// for a value not drilled before, -1 for a repeat), and every spectrometer reading is the value plus a
+// noise rounded to 0.1.
+TEST(CliRun, RecordWorldWritesTheWorldTheRewardsRecomputeFrom) {
+  const auto dir = fresh_dir("record_world"), plain_dir = fresh_dir("record_world_plain");
+  const std::string run = "run --problem rover --belief discrete --set prior=problem --solver rollout_lookahead "
+                          "--set samples=0 --set size=5 --set budget=24 --trials 4 --seed 3 --jobs 2";
+  const auto r = run_cli(run + " --set run.record_world=true --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto plain = run_cli(run + " --out " + plain_dir.string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  const auto lines = read_lines(dir / "trials.jsonl"), plain_lines = read_lines(plain_dir / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 4u);
+  ASSERT_EQ(plain_lines.size(), 4u);
+  int drills = 0;
+  for (std::size_t t = 0; t < lines.size(); ++t) {
+    const auto& line = lines[t];
+    EXPECT_FALSE(plain_lines[t].contains("world"));
+    EXPECT_FALSE(plain_lines[t].contains("readings"));
+    EXPECT_EQ(line["actions"], plain_lines[t]["actions"]);
+    EXPECT_EQ(line["rewards"], plain_lines[t]["rewards"]);
+    const auto& world = line.at("world");
+    ASSERT_EQ(world.size(), 25u);
+    EXPECT_EQ(world[0].get<double>(), 0.0);  // the start holds 0.0
+    const std::size_t steps = line["steps"];
+    ASSERT_EQ(line.at("readings").size(), steps);
+    std::vector<double> drilled;
+    double total = 0.0;
+    for (std::size_t i = 0; i < steps; ++i) {
+      const int at = line["locations"][i];
+      ASSERT_EQ(line["readings"][i].size(), 1u);
+      const double reading = line["readings"][i][0], value = world[static_cast<std::size_t>(at)];
+      if (line["actions"][i] == "drill") {
+        ++drills;
+        EXPECT_EQ(reading, value);
+        const bool repeat = std::find(drilled.begin(), drilled.end(), value) != drilled.end();
+        total += repeat ? -1.0 : 1.0;
+        drilled.push_back(value);
+      } else {
+        const double tenths = 10.0 * (reading - value);
+        EXPECT_NEAR(tenths, std::round(tenths), 1e-6) << reading << " at a cell of " << value;
+      }
+    }
+    EXPECT_DOUBLE_EQ(total, line["total_reward"].get<double>());
+  }
+  EXPECT_GE(drills, 4);  // at least the sure drill at the start in each trial
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(plain_dir);
 }
 
 // An oracle run records itself as one, and the clairvoyant's bound and its proof per step.

@@ -38,9 +38,11 @@ struct RunSettings {
   // after which steps TrSigma and RMSE are recorded (every k-th and the last; 0: the last only).
   std::string evaluation_grid = "auto";
   int evaluation_every = 1;
+  // Field problems: the record also holds the true world and every step's readings (for analysis only).
+  bool record_world = false;
   std::string planner_model_origin = "default", max_steps_origin = "default";
 };
-// The run's parameter schema (planner_model, max_steps, evaluation_grid, evaluation_every), for --set,
+// The run's parameter schema (planner_model, max_steps, evaluation_grid, evaluation_every, record_world), for --set,
 // `aippms describe run` and errors.
 AIPPMS_API const std::vector<ParamSpec>& run_parameters();
 

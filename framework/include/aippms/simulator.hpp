@@ -25,6 +25,7 @@ struct StepRecord {
   std::optional<double> trace_sigma;
   std::optional<double> rmse;
   PlanStatistics statistics;
+  std::vector<double> readings;  // the step's measurements' readings, in order (with RunSettings::record_world)
 };
 
 // The evaluation GP at the end of an episode, for figures (TrialOptions::record_final_field).
@@ -65,6 +66,7 @@ struct TrialResult {
   std::int64_t evaluation_points = 0;
   int evaluation_every = 1;
   std::vector<StepRecord> steps;
+  std::vector<double> world;  // the true field before the first step (field problems, RunSettings::record_world)
   std::optional<FinalField> final_field;  // field problems, with TrialOptions::record_final_field
   double planning_ms_mean() const;
 };
