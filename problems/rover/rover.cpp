@@ -6,6 +6,11 @@
 // the new cell with a noisy spectrometer, drilling reads the current cell exactly and pays +1 for a rock
 // type not drilled before, -1 for a repeat.
 //
+// The hidden field (generate_field below) is the paper's: spatially correlated. With `field = independent`
+// each cell instead draws its value on its own from the paper generator's marginal at that cell
+// (value_prior): the same per-cell laws without the correlation, a model in which a per-cell belief with
+// that prior is the exact posterior (for studies of what the correlation is worth).
+//
 // Actions are ids 0..9: up, down, left, right, NE, NW, SE, SW, wait, drill.
 #include <algorithm>
 #include <array>
@@ -74,6 +79,7 @@ struct RoverSettings {
   double sigma_s = 0.1;
   double drill_cost = 3.0;
   double info_weight = 0.1;
+  bool independent_cells = false;  // field = independent
 };
 
 class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFieldModel {
@@ -86,7 +92,8 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
         sigma_s_(s.sigma_s),
         reading_variance_(std::max(s.sigma_s * s.sigma_s, 1e-9)),
         drill_cost_(s.drill_cost),
-        info_weight_(s.info_weight) {
+        info_weight_(s.info_weight),
+        independent_cells_(s.independent_cells) {
     // k / beta exactly (not k * (1/beta)), so that a value computed the same way compares equal.
     sample_types_.resize(beta_);
     for (int k = 0; k < beta_; ++k) sample_types_[k] = static_cast<double>(k) / static_cast<double>(beta_);
@@ -97,7 +104,11 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
       for (int m = 0; m < move_count; ++m) next_[v * move_count + m] = graph().vertex_at(x + move_dx[m], y + move_dy[m]);
     }
     build_value_prior();
-    build_latent_model();
+    if (independent_cells_ && value_prior_.empty())
+      throw aippms::UsageError(fmt::format(
+          "rover: field = independent draws each cell from the generator's marginal, which exists only for "
+          "sample_types = 10 (not {})", beta_));
+    if (!independent_cells_) build_latent_model();
     const double shortest = distance_to_goal(start());
     if (!aippms::within_budget(0.0, 0.0, shortest, budget(), budget_rule()))
       throw aippms::UsageError(fmt::format("rover: budget {} cannot reach the goal (shortest path costs {:.6g})",
@@ -108,7 +119,12 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
     auto state = std::make_unique<aippms::FieldState>();
     state->agent = initial_agent();
-    generate_field(rng, state->field);
+    if (independent_cells_) {
+      state->field.resize(static_cast<std::size_t>(n_) * n_);
+      for (int v = 0; v < n_ * n_; ++v) state->field[v] = sample_types_[rng.categorical(value_prior(v))];
+    } else {
+      generate_field(rng, state->field);
+    }
     return state;
   }
 
@@ -540,7 +556,8 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   }
 
   // ---- LatentFieldModel: the generator above, with each cell's initial type as a latent ----
-  int latent_count() const override { return value_prior_.empty() ? 0 : n_ * n_; }
+  // None for independent cells (parents_ is then empty): their values have no latents in common.
+  int latent_count() const override { return value_prior_.empty() || independent_cells_ ? 0 : n_ * n_; }
   int latent_values() const override { return beta_; }
   std::span<const int> latent_parents(int location) const override {
     const auto first = static_cast<std::size_t>(parent_offsets_.at(static_cast<std::size_t>(location)));
@@ -629,6 +646,7 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   double reading_variance_;
   double drill_cost_;
   double info_weight_;
+  bool independent_cells_;
   std::vector<double> sample_types_;
   std::vector<double> value_prior_;  // cells x beta, see build_value_prior (empty: none)
   std::vector<int> next_;
@@ -655,6 +673,11 @@ aippms::PluginDescriptor describe() {
       ParamSpec::real("info_weight", 0.1,
                       "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
           .at_least(0.0),
+      ParamSpec::choice("field", "generator", {"generator", "independent"},
+                        "how the hidden field is drawn: generator = the paper's (each cell the rounded mean of its "
+                        "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its "
+                        "own from the generator's marginal there (same per-cell laws, no spatial correlation; "
+                        "sample_types = 10)"),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;
@@ -671,6 +694,7 @@ aippms::PluginDescriptor describe() {
     s.sigma_s = values.real("sigma_s");
     s.drill_cost = values.real("drill_cost");
     s.info_weight = values.real("info_weight");
+    s.independent_cells = values.text("field") == "independent";
     return std::static_pointer_cast<aippms::Problem>(std::make_shared<RoverProblem>(s));
   };
   return d;

@@ -13,6 +13,8 @@
 #include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
+#include "aippms/latent_field.hpp"
+#include "aippms/random.hpp"
 #include "support/plugins.hpp"
 #include "support/rover.hpp"
 
@@ -473,6 +475,59 @@ TEST(RoverBelief, UpdateThroughTheFrameworkKeepsTheAgentPart) {
   EXPECT_EQ(agent.location, world.agent.location);
   EXPECT_DOUBLE_EQ(agent.spent, world.agent.spent);
   EXPECT_EQ(drilled_values(problem, agent), (std::vector<double>{0.6}));
+}
+
+}  // namespace
+}  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// field = independent: every cell drawn on its own from value_prior, the generator's marginal. Checked
+// on 20,000 fields of a 4 x 4 rover against value_prior (cells of the corner, the edge and the interior,
+// within 5 standard errors), and against the generator's correlation: cells (2,1) and (1,2) share the
+// parents (1,1) and (2,2), so under the generator they hold equal values far more often than independent
+// cells with the same marginals would (sum_v p(v)^2); with field = independent, that often and no more.
+TEST(Rover, IndependentFieldKeepsTheMarginalsAndDropsTheCorrelation) {
+  const auto independent = test::make_field_problem("rover", {"size=4", "field=independent"});
+  const auto generator = test::make_field_problem("rover", {"size=4"});
+  constexpr int fields = 20000;
+  const int a = cell(2, 1, 4), b = cell(1, 2, 4);
+  const std::vector<int> cells{a, cell(4, 4, 4), cell(2, 3, 4), cell(3, 1, 4)};
+  std::vector<std::vector<int>> counts(cells.size(), std::vector<int>(10, 0));
+  int equal_independent = 0, equal_generator = 0;
+  Rng rng(11), generator_rng(11);
+  for (int f = 0; f < fields; ++f) {
+    const auto world = independent->initial_state(rng);
+    const auto& field = as_field_state(*world).field;
+    EXPECT_EQ(field[0], 0.0);  // the start's marginal is 0.0 for certain
+    for (std::size_t c = 0; c < cells.size(); ++c) ++counts[c][static_cast<int>(std::lround(10.0 * field[cells[c]]))];
+    equal_independent += field[a] == field[b];
+    const auto correlated = generator->initial_state(generator_rng);
+    equal_generator += as_field_state(*correlated).field[a] == as_field_state(*correlated).field[b];
+  }
+  for (std::size_t c = 0; c < cells.size(); ++c)
+    for (int k = 0; k < 10; ++k) {
+      const double p = independent->value_prior(cells[c])[k];
+      EXPECT_EQ(p, generator->value_prior(cells[c])[k]);
+      const double se = std::sqrt(p * (1.0 - p) / fields);
+      EXPECT_NEAR(counts[c][k] / static_cast<double>(fields), p, 5.0 * se + 1e-12) << cells[c] << ", type " << k;
+    }
+  double same = 0.0;  // P(equal) for independent cells with these marginals
+  for (int k = 0; k < 10; ++k) same += independent->value_prior(a)[k] * independent->value_prior(b)[k];
+  const double se = std::sqrt(same * (1.0 - same) / fields);
+  EXPECT_NEAR(equal_independent / static_cast<double>(fields), same, 5.0 * se);
+  // Under the generator they share two of their three parents: equal in about 0.25 of the fields, against
+  // about 0.15 for independent cells (over 30 standard errors apart).
+  EXPECT_GT(equal_generator / static_cast<double>(fields), same + 20.0 * se);
+}
+
+TEST(Rover, IndependentFieldNeedsTheGeneratorsMarginals) {
+  EXPECT_THROW(test::make_field_problem("rover", {"field=independent", "sample_types=4"}), UsageError);
+  const auto independent = test::make_field_problem("rover", {"size=4", "field=independent"});
+  const auto* latent = dynamic_cast<const LatentFieldModel*>(independent.get());
+  ASSERT_NE(latent, nullptr);
+  EXPECT_EQ(latent->latent_count(), 0);  // no latents in common: the latent belief refuses it
 }
 
 }  // namespace
