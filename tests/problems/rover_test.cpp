@@ -485,8 +485,8 @@ namespace {
 
 // field = independent: every cell drawn on its own from value_prior, the generator's marginal. Checked
 // on 20,000 fields of a 4 x 4 rover against value_prior (cells of the corner, the edge and the interior,
-// within 5 standard errors), and against the generator's correlation: cells (2,1) and (1,2) share the
-// parents (1,1) and (2,2), so under the generator they hold equal values far more often than independent
+// within 5 standard errors), and against the generator's correlation: cells (2,1) and (1,2) share two of
+// their three parents, (1,1) and (2,2), so under the generator they hold equal values far more often than independent
 // cells with the same marginals would (sum_v p(v)^2); with field = independent, that often and no more.
 TEST(Rover, IndependentFieldKeepsTheMarginalsAndDropsTheCorrelation) {
   const auto independent = test::make_field_problem("rover", {"size=4", "field=independent"});
