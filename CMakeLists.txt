@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(aippms VERSION 0.5.3 LANGUAGES CXX)
+project(aippms VERSION 0.5.4 LANGUAGES CXX)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -54,6 +54,8 @@ foreach(_dir IN LISTS _plugin_dirs)
     add_subdirectory("${_dir}")
   endif()
 endforeach()
+
+add_subdirectory(tools)
 
 if(AIPPMS_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,7 @@ target_compile_definitions(aippms_tests PRIVATE
   AIPPMS_TEST_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}"
   AIPPMS_TEST_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"
   AIPPMS_CLI_PATH="$<TARGET_FILE:aippms>"
+  AIPPMS_ROVER_EXACT_PATH="$<TARGET_FILE:rover_exact>"
   AIPPMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AIPPMS_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_precompile_headers(aippms_tests PRIVATE <gtest/gtest.h> <Eigen/Dense> <vector> <string>)
@@ -20,6 +21,7 @@ get_property(_plugin_targets GLOBAL PROPERTY AIPPMS_PLUGIN_TARGETS)
 if(_plugin_targets)
   add_dependencies(aippms_tests ${_plugin_targets})
 endif()
+add_dependencies(aippms_tests aippms rover_exact)
 gtest_discover_tests(aippms_tests DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # The CMake package is tested the way a plugin author uses it.

@@ -11,6 +11,12 @@
 // (value_prior): the same per-cell laws without the correlation, a model in which a per-cell belief with
 // that prior is the exact posterior (for studies of what the correlation is worth).
 //
+// The spectrometer's noise is the paper's, N(0, sigma_s) rounded to 0.1. With `noise = discretized` it is
+// k / 10 with P(k) proportional to exp(-k^2 / (200 sigma_s^2)) over the integers k (cut where a weight falls
+// below 1e-17 of the largest): a law whose likelihood is the Gaussian density the beliefs use, so that a
+// per-cell belief updated with it is the exact posterior (with sigma_s 0.1 the two laws differ by at most
+// 0.016 in any P(k)).
+//
 // Actions are ids 0..9: up, down, left, right, NE, NW, SE, SW, wait, drill.
 #include <algorithm>
 #include <array>
@@ -80,6 +86,7 @@ struct RoverSettings {
   double drill_cost = 3.0;
   double info_weight = 0.1;
   bool independent_cells = false;  // field = independent
+  bool discretized_noise = false;  // noise = discretized
 };
 
 class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFieldModel {
@@ -94,6 +101,12 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
         drill_cost_(s.drill_cost),
         info_weight_(s.info_weight),
         independent_cells_(s.independent_cells) {
+    if (s.discretized_noise && sigma_s_ > 0.0) {
+      const double spread = 10.0 * sigma_s_;  // the standard deviation in tenths
+      for (int k = 0; std::exp(-0.5 * (k / spread) * (k / spread)) >= 1e-17; ++k) noise_reach_ = k;
+      for (int k = -noise_reach_; k <= noise_reach_; ++k)
+        noise_weights_.push_back(std::exp(-0.5 * (k / spread) * (k / spread)));
+    }
     // k / beta exactly (not k * (1/beta)), so that a value computed the same way compares equal.
     sample_types_.resize(beta_);
     for (int k = 0; k < beta_; ++k) sample_types_[k] = static_cast<double>(k) / static_cast<double>(beta_);
@@ -142,8 +155,10 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
       reward = contains_value(drilled(s.agent), value) ? -1.0 : 1.0;
     } else {
       const int next = next_location(s.agent.location, action);
-      // The noise is rounded to 0.1, not the sum (the reference's spectrometer).
-      const double noise = sigma_s_ > 0.0 ? round_to_tenth(rng.normal(0.0, sigma_s_)) : 0.0;
+      // The noise is rounded to 0.1, not the sum (the reference's spectrometer); or drawn in tenths.
+      double noise = 0.0;
+      if (!noise_weights_.empty()) noise = (rng.categorical(noise_weights_) - noise_reach_) / 10.0;
+      else if (sigma_s_ > 0.0) noise = round_to_tenth(rng.normal(0.0, sigma_s_));
       o.location = next;
       m = aippms::Measurement::point(next, canonical_reading(s.field[next] + noise),
                                      aippms::SensorNoise::gaussian(reading_variance_), spectrometer_sensor);
@@ -647,6 +662,8 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   double drill_cost_;
   double info_weight_;
   bool independent_cells_;
+  std::vector<double> noise_weights_;  // noise = discretized: the weights of k = -noise_reach_ .. noise_reach_
+  int noise_reach_ = 0;
   std::vector<double> sample_types_;
   std::vector<double> value_prior_;  // cells x beta, see build_value_prior (empty: none)
   std::vector<int> next_;
@@ -678,6 +695,10 @@ aippms::PluginDescriptor describe() {
                         "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its "
                         "own from the generator's marginal there (same per-cell laws, no spatial correlation; "
                         "sample_types = 10)"),
+      ParamSpec::choice("noise", "rounded", {"rounded", "discretized"},
+                        "the spectrometer's noise in tenths: rounded = N(0, sigma_s) rounded to 0.1 (the paper's); "
+                        "discretized = k / 10 with P(k) proportional to the Gaussian density exp(-k^2 / (200 "
+                        "sigma_s^2)), whose per-cell posterior is exactly the beliefs' Gaussian update"),
   };
   d.capabilities.field = true;
   d.capabilities.belief_reward = true;
@@ -695,6 +716,7 @@ aippms::PluginDescriptor describe() {
     s.drill_cost = values.real("drill_cost");
     s.info_weight = values.real("info_weight");
     s.independent_cells = values.text("field") == "independent";
+    s.discretized_noise = values.text("noise") == "discretized";
     return std::static_pointer_cast<aippms::Problem>(std::make_shared<RoverProblem>(s));
   };
   return d;

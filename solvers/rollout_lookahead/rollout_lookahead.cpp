@@ -6,7 +6,8 @@
 // `drill_threshold`; else, when the probability that a drill pays is at least `confirm_threshold`, it waits
 // to read the cell again, up to `confirm_readings` extra readings; else it walks a shortest path towards
 // the cell of the best p / (distance + drill cost) (p: the probability that drilling there pays, at least
-// `target_threshold` if any cell has that much) whose drill leaves the goal reachable, stepping into the
+// `target_threshold` if any cell has that much; with `route = detour` the distance is what going there adds
+// to the way to the goal) whose drill leaves the goal reachable, stepping into the
 // cell of highest p on the way; with no such cell it drills if that is expected to gain, else walks to the
 // goal and stops.
 //
@@ -51,6 +52,7 @@ struct Thresholds {
   double confirm = 0.3;  // re-read where the probability that a drill pays is at least this
   long readings = 2;     // extra readings of one cell at most
   double target = 0.3;   // head first for cells whose probability that a drill pays is at least this
+  bool detour = false;   // route = detour: rank targets by the detour they add to the way to the goal
 };
 
 // The thresholds' allowed ranges, for the parameters and for the entries of `alternatives` alike.
@@ -306,8 +308,11 @@ class LookaheadPlanner final : public Planner {
                       problem_->distance_to_goal(here), problem_->budget(), problem_->budget_rule()))
       return sweep_.wait;
     // The best target: p / (distance + drill cost), its drill leaving the goal reachable; among the cells of
-    // p >= target_threshold, else (the budget has no better use) among all.
+    // p >= target_threshold, else (the budget has no better use) among all. With route = detour the
+    // distance is what going there adds to the way to the goal (where the budget is tight, a cell on the
+    // way beats a nearer one off it).
     const std::vector<double>& to_here = problem_->graph().distances_to(here);
+    const double here_to_goal = problem_->distance_to_goal(here);
     const auto best_target = [&](double least_p) {
       int target = -1;
       double best_score = 0.0;
@@ -317,7 +322,8 @@ class LookaheadPlanner final : public Planner {
         if (!within_budget(agent.spent + to_here[t], drill_cost, problem_->distance_to_goal(t), problem_->budget(),
                            problem_->budget_rule()))
           continue;
-        const double score = p / (to_here[t] + drill_cost);
+        const double walk = thresholds.detour ? to_here[t] + problem_->distance_to_goal(t) - here_to_goal : to_here[t];
+        const double score = p / (walk + drill_cost);
         if (score > best_score) {
           best_score = score;
           target = t;
@@ -373,7 +379,8 @@ class LookaheadPlanner final : public Planner {
   int last_location_ = -1, last_steps_ = 0, readings_here_ = 0;
 };
 
-// The family's other members: "drill/confirm/readings/target" entries separated by commas (none: empty).
+// The family's other members: "drill/confirm/readings/target[/route]" entries separated by commas (none:
+// empty); route is walk (the default) or detour.
 std::vector<Thresholds> alternatives_from(const std::string& text) {
   std::vector<Thresholds> members;
   std::size_t start = 0;
@@ -384,12 +391,25 @@ std::vector<Thresholds> alternatives_from(const std::string& text) {
     start = end + 1;
     if (entry.find_first_not_of(' ') == std::string::npos) continue;
     Thresholds t;
-    char rest = 0;
+    int used = 0;
     const auto bad = [&](const std::string& why) {
       return UsageError(fmt::format("rollout_lookahead: alternatives entry '{}' {}", entry, why));
     };
-    if (std::sscanf(entry.c_str(), " %lf / %lf / %ld / %lf %c", &t.drill, &t.confirm, &t.readings, &t.target, &rest) != 4)
-      throw bad("is not drill/confirm/readings/target (four numbers separated by '/')");
+    const auto malformed = [&] {
+      return bad("is not drill/confirm/readings/target[/route] (four numbers and walk or detour, separated by '/')");
+    };
+    if (std::sscanf(entry.c_str(), " %lf / %lf / %ld / %lf %n", &t.drill, &t.confirm, &t.readings, &t.target, &used) != 4 ||
+        used == 0)
+      throw malformed();
+    std::string route = entry.substr(static_cast<std::size_t>(used));
+    if (!route.empty()) {
+      if (route.front() != '/') throw malformed();
+      route.erase(0, 1);
+      route.erase(0, route.find_first_not_of(' '));
+      route.erase(route.find_last_not_of(' ') + 1);
+      if (route != "walk" && route != "detour") throw malformed();
+      t.detour = route == "detour";
+    }
     const auto probability = [](double p) { return p >= probability_least && p <= probability_most; };
     if (!(t.drill >= drill_least && t.drill <= drill_most))
       throw bad(fmt::format("has a drill threshold outside [{}, {}]", drill_least, drill_most));
@@ -407,7 +427,8 @@ Settings settings_from(const ParamValues& values) {
                   .base = {.drill = values.real("drill_threshold"),
                            .confirm = values.real("confirm_threshold"),
                            .readings = values.integer("confirm_readings"),
-                           .target = values.real("target_threshold")},
+                           .target = values.real("target_threshold"),
+                           .detour = values.text("route") == "detour"},
                   .alternatives = alternatives_from(values.text("alternatives")),
                   .lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies,
                   .override_margin = values.real("override_margin")};
@@ -449,12 +470,15 @@ PluginDescriptor describe() {
                       "(for any other only when none has that much)")
           .at_least(probability_least)
           .at_most(probability_most),
+      ParamSpec::choice("route", "walk", {"walk", "detour"},
+                        "how the policy ranks the cells it heads for: walk = p / (distance + drill cost); detour = "
+                        "p / (what going there adds to the way to the goal + drill cost)"),
       ParamSpec::choice("lookahead", "policies", {"policies", "actions"},
                         "policies: take the first action of the best of the policy family (the base policy and "
                         "the alternatives); actions: the best first action followed by the base policy"),
       ParamSpec::text("alternatives", default_alternatives,
                       "the policy family's other members, drill/confirm/readings/target thresholds each, "
-                      "separated by commas (lookahead = policies)"),
+                      "optionally /walk or /detour (the route), separated by commas (lookahead = policies)"),
       ParamSpec::real("override_margin", 3.0,
                       "lookahead = actions: the policy's action is replaced only by one better by more than this "
                       "many standard errors of the paired difference")

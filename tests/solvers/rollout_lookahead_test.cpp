@@ -140,10 +140,43 @@ TEST(RolloutLookahead, PolicySwitchingFollowsTheBetterMember) {
   EXPECT_GT(switching_total, alone_total + 6.0);
 }
 
-// A malformed family is one clear error before any planning.
+// route = detour on a 3 x 3 rover with B = 12, where three drills fit only on the diagonal (3 x 3 + 2
+// sqrt 2 = 11.83): after the start's drill, walk ranks the edge cells (2,1) and (1,2) first (p / (1 + 3)
+// against about the same p / (sqrt 2 + 3) for (2,2)), which leaves room for one drill more; detour ranks
+// (2,2) first (it adds nothing to the way to the goal; the edge cells add 2 - sqrt 2). Base policy alone,
+// 20 worlds: with detour every episode's second action is NE and it drills more (over 200 trials of
+// `aippms run`: 2.9 drills per episode against 2.0, reward 2.62 against 1.90); policy switching with a
+// detour member among the alternatives drills more too.
+TEST(RolloutLookahead, TheDetourRouteKeepsTheDiagonalWhereTheBudgetIsTight) {
+  constexpr Action north_east = 4;
+  const std::vector<std::string> base = {"size=3", "budget=12", "field=independent", "prior=problem"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), base.begin(), base.end());
+    return components("discrete", extra);
+  };
+  const Components walk = with({"samples=0"}), detour = with({"samples=0", "route=detour"}),
+                   switching = with({"samples=16", "alternatives=0.5/0.3/2/0.3/detour"});
+  long walk_drills = 0, detour_drills = 0, switching_drills = 0;
+  for (std::uint64_t world = 1; world <= 20; ++world) {
+    const Episode w = play(walk, world, 9), d = play(detour, world, 9), s = play(switching, world, 9);
+    ASSERT_GE(d.actions.size(), 2u);
+    EXPECT_EQ(d.actions[0], drill);
+    EXPECT_EQ(d.actions[1], north_east) << "world seed " << world;
+    EXPECT_NE(w.actions[1], north_east) << "world seed " << world;
+    walk_drills += std::count(w.actions.begin(), w.actions.end(), drill);
+    detour_drills += std::count(d.actions.begin(), d.actions.end(), drill);
+    switching_drills += std::count(s.actions.begin(), s.actions.end(), drill);
+  }
+  EXPECT_GE(detour_drills, walk_drills + 15);
+  EXPECT_GE(switching_drills, walk_drills + 10);
+}
+
+// A malformed family is one clear error before any planning; a route after the thresholds is read.
 TEST(RolloutLookahead, RefusesAMalformedFamily) {
+  EXPECT_NO_THROW(components("discrete", {"alternatives=0.3/0.3/1/0.3/detour, 0.5/0.3/2/0.3 / walk"}));
   for (const std::string bad : {"alternatives=0.3/0.3/1", "alternatives=0.3/0.3/1/0.3/9", "alternatives=0.3/2/1/0.3",
-                                "alternatives=x"}) {
+                                "alternatives=x", "alternatives=0.3/0.3/1/0.3/sideways", "alternatives=0.3/0.3/1/0.3 detour",
+                                "alternatives=0.3/0.3/1/0.3/detour/walk"}) {
     try {
       components("discrete", {bad});
       FAIL() << bad << " must be refused";

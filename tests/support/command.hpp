@@ -22,13 +22,14 @@ inline std::string read_file(const std::filesystem::path& path) {
   return s.str();
 }
 
-// `arguments` is appended to the CLI path as shell words (the tests quote what needs quoting);
-// `shell_prefix`, if given, is put before the CLI path inside a bash -c (limits, environment).
-inline CommandResult run_cli(const std::string& arguments, const std::string& shell_prefix = "") {
+// `arguments` is appended to the program's path as shell words (the tests quote what needs quoting);
+// `shell_prefix`, if given, is put before the path inside a bash -c (limits, environment).
+inline CommandResult run_program(const std::string& program, const std::string& arguments,
+                                 const std::string& shell_prefix = "") {
   static int counter = 0;
   const auto base = std::filesystem::temp_directory_path() /
                     ("aippms_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  const std::string cli = std::string(AIPPMS_CLI_PATH) + " " + arguments;
+  const std::string cli = program + " " + arguments;
   const std::string command = (shell_prefix.empty() ? cli : "bash -c '" + shell_prefix + " " + cli + "'") + " >" +
                               base.string() + ".out 2>" + base.string() + ".err";
   const int status = std::system(command.c_str());
@@ -39,6 +40,11 @@ inline CommandResult run_cli(const std::string& arguments, const std::string& sh
   std::filesystem::remove(base.string() + ".out");
   std::filesystem::remove(base.string() + ".err");
   return r;
+}
+
+// The aippms CLI.
+inline CommandResult run_cli(const std::string& arguments, const std::string& shell_prefix = "") {
+  return run_program(AIPPMS_CLI_PATH, arguments, shell_prefix);
 }
 
 // A fresh (removed, not created) folder under the temporary folder, named for the test file and this process.
