@@ -45,8 +45,8 @@ struct Interval {
   double lower = 0.0, upper = 0.0;
 };
 
-// The search state: the agent and, per cell, the value if it is known (drilled, or certain a priori)
-// or else its readings in increasing order (as indices of reading tenths, offset to stay positive).
+// The search state: the agent and, per cell, the value if it is known (drilled, certain a priori, or read
+// without noise) or else the number and the sum of its readings.
 struct Node {
   AgentState agent;
   std::vector<std::int8_t> known;     // value index, or -1
