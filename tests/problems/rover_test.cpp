@@ -532,3 +532,42 @@ TEST(Rover, IndependentFieldNeedsTheGeneratorsMarginals) {
 
 }  // namespace
 }  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// noise = discretized: a reading is the value plus k / 10 with P(k) proportional to exp(-k^2 / 2) at
+// sigma_s 0.1 (P(0) = 1 / sum_k exp(-k^2 / 2) = 0.3989, P(+-1) = 0.2420, P(+-2) = 0.0540, P(+-3) = 0.0044),
+// measured on 40,000 moves into a cell of value 0.5, within 5 standard errors; the default stays the
+// rounded Gaussian (P(0) = 0.3829).
+TEST(Rover, DiscretizedNoiseHasTheGaussianWeightsInTenths) {
+  const auto discretized = test::make_field_problem("rover", {"size=4", "noise=discretized"});
+  const auto rounded = test::make_field_problem("rover", {"size=4"});
+  double total = 0.0;
+  for (int k = -12; k <= 12; ++k) total += std::exp(-0.5 * k * k);
+  constexpr int moves = 40000;
+  auto frequencies = [&](const FieldProblem& problem) {
+    std::vector<int> counts(13, 0);
+    Rng rng(5);
+    auto observation = problem.make_observation();
+    const Action right = test::action_named(problem, "right");
+    for (int i = 0; i < moves; ++i) {
+      FieldState world = uniform_world(problem, agent_at(1, 1, 0.0, 4), 0.5);
+      problem.step(world, right, rng, *observation);
+      const double k = std::round(10.0 * (as_field_observation(*observation).measurements.at(0).reading - 0.5));
+      if (std::abs(k) <= 6) ++counts[static_cast<std::size_t>(k + 6)];
+    }
+    return counts;
+  };
+  const auto counts = frequencies(*discretized);
+  for (int k = -6; k <= 6; ++k) {
+    const double p = std::exp(-0.5 * k * k) / total;
+    const double se = std::sqrt(p * (1.0 - p) / moves);
+    EXPECT_NEAR(counts[static_cast<std::size_t>(k + 6)] / static_cast<double>(moves), p, 5.0 * se + 1e-12) << k;
+  }
+  const double rounded_zero = frequencies(*rounded)[6] / static_cast<double>(moves);
+  EXPECT_NEAR(rounded_zero, std::erf(0.5 / std::sqrt(2.0)), 0.01);  // P(|N(0, 1)| < 1/2) = 0.3829, 4 s.e.
+}
+
+}  // namespace
+}  // namespace aippms
