@@ -10,9 +10,12 @@ error of the difference of total rewards over the trials both ran in the same ce
 """
 import argparse
 import collections
-import json
 import math
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib"))
+from trials import finished_trials  # noqa: E402
 
 
 def mean_se(xs):
@@ -28,17 +31,7 @@ parser.add_argument("--paired", metavar="LABEL", help="show each row's paired ga
 args = parser.parse_args()
 
 rows = collections.OrderedDict()
-try:
-    lines = open(args.trials).readlines()
-except OSError as e:
-    sys.exit(f"planner_values.py: {e}")
-for line in lines:
-    try:
-        j = json.loads(line)
-    except json.JSONDecodeError:
-        continue
-    if j.get("status") != "ok":
-        continue
+for j in finished_trials(args.trials, "planner_values.py"):
     row = rows.setdefault((j.get("cell", ""), j["label"]),
                           {"rewards": {}, "values": collections.defaultdict(list)})
     row["rewards"][j["trial"]] = j["total_reward"]

@@ -12,8 +12,11 @@ reward = collected - repeats; a missed type is one in the field that was never d
 """
 import argparse
 import collections
-import json
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib"))
+from trials import finished_trials  # noqa: E402
 
 
 def type_of(value):
@@ -25,17 +28,7 @@ parser.add_argument("trials", help="a trials.jsonl written with run.record_world
 args = parser.parse_args()
 
 groups = collections.OrderedDict()
-try:
-    lines = open(args.trials).readlines()
-except OSError as e:
-    sys.exit(f"rover_breakdown.py: {e}")
-for line in lines:
-    try:
-        j = json.loads(line)
-    except json.JSONDecodeError:
-        continue
-    if j.get("status") != "ok":
-        continue
+for j in finished_trials(args.trials, "rover_breakdown.py"):
     if j.get("problem") != "rover":
         sys.exit(f"rover_breakdown.py: {args.trials} holds a '{j.get('problem')}' trial; this reads rover runs only")
     if "world" not in j:
@@ -46,7 +39,9 @@ if not groups:
 
 for (label, cell), trials in groups.items():
     present, drilled, missed, missed_visited, repeats = (collections.Counter() for _ in range(5))
-    totals = collections.Counter()
+    totals = collections.Counter({key: 0 for key in ("reward", "types in the field", "collected", "repeats",
+                                                     "missed, visited", "missed, never visited", "drills", "waits",
+                                                     "cells visited")})
     for t in trials:
         world = [type_of(v) for v in t["world"]]
         visited = {0} | set(t["locations"])  # the start, then every cell stepped into
