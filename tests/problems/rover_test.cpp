@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "aippms/configuration.hpp"
 #include "aippms/error.hpp"
 #include "aippms/field.hpp"
@@ -477,17 +479,18 @@ TEST(RoverBelief, UpdateThroughTheFrameworkKeepsTheAgentPart) {
   EXPECT_EQ(drilled_values(problem, agent), (std::vector<double>{0.6}));
 }
 
-}  // namespace
-}  // namespace aippms
 
-namespace aippms {
-namespace {
+// A frequency of `count` in `n` draws against its probability `p`, within 5 standard errors.
+void expect_frequency(long count, long n, double p, const std::string& what) {
+  const double se = std::sqrt(p * (1.0 - p) / static_cast<double>(n));
+  EXPECT_NEAR(static_cast<double>(count) / static_cast<double>(n), p, 5.0 * se + 1e-12) << what;
+}
 
 // field = independent: every cell drawn on its own from value_prior, the generator's marginal. Checked
 // on 20,000 fields of a 4 x 4 rover against value_prior (cells of the corner, the edge and the interior,
 // within 5 standard errors), and against the generator's correlation: cells (2,1) and (1,2) share two of
-// their three parents, (1,1) and (2,2), so under the generator they hold equal values far more often than independent
-// cells with the same marginals would (sum_v p(v)^2); with field = independent, that often and no more.
+// their three parents, (1,1) and (2,2), so under the generator they hold equal values far more often
+// than independent cells with the same marginals would (sum_v p(v)^2); with field = independent, that often and no more.
 TEST(Rover, IndependentFieldKeepsTheMarginalsAndDropsTheCorrelation) {
   const auto independent = test::make_field_problem("rover", {"size=4", "field=independent"});
   const auto generator = test::make_field_problem("rover", {"size=4"});
@@ -510,13 +513,12 @@ TEST(Rover, IndependentFieldKeepsTheMarginalsAndDropsTheCorrelation) {
     for (int k = 0; k < 10; ++k) {
       const double p = independent->value_prior(cells[c])[k];
       EXPECT_EQ(p, generator->value_prior(cells[c])[k]);
-      const double se = std::sqrt(p * (1.0 - p) / fields);
-      EXPECT_NEAR(counts[c][k] / static_cast<double>(fields), p, 5.0 * se + 1e-12) << cells[c] << ", type " << k;
+      expect_frequency(counts[c][k], fields, p, fmt::format("cell {}, type {}", cells[c], k));
     }
   double same = 0.0;  // P(equal) for independent cells with these marginals
   for (int k = 0; k < 10; ++k) same += independent->value_prior(a)[k] * independent->value_prior(b)[k];
+  expect_frequency(equal_independent, fields, same, "cells (2,1) and (1,2) equal");
   const double se = std::sqrt(same * (1.0 - same) / fields);
-  EXPECT_NEAR(equal_independent / static_cast<double>(fields), same, 5.0 * se);
   // Under the generator they share two of their three parents: equal in about 0.25 of the fields, against
   // about 0.15 for independent cells (over 30 standard errors apart).
   EXPECT_GT(equal_generator / static_cast<double>(fields), same + 20.0 * se);
@@ -530,11 +532,6 @@ TEST(Rover, IndependentFieldNeedsTheGeneratorsMarginals) {
   EXPECT_EQ(latent->latent_count(), 0);  // no latents in common: the latent belief refuses it
 }
 
-}  // namespace
-}  // namespace aippms
-
-namespace aippms {
-namespace {
 
 // noise = discretized: a reading is the value plus k / 10 with P(k) proportional to exp(-k^2 / 2) at
 // sigma_s 0.1 (P(0) = 1 / sum_k exp(-k^2 / 2) = 0.3989, P(+-1) = 0.2420, P(+-2) = 0.0540, P(+-3) = 0.0044),
@@ -561,9 +558,8 @@ TEST(Rover, DiscretizedNoiseHasTheGaussianWeightsInTenths) {
   };
   const auto counts = frequencies(*discretized);
   for (int k = -6; k <= 6; ++k) {
-    const double p = std::exp(-0.5 * k * k) / total;
-    const double se = std::sqrt(p * (1.0 - p) / moves);
-    EXPECT_NEAR(counts[static_cast<std::size_t>(k + 6)] / static_cast<double>(moves), p, 5.0 * se + 1e-12) << k;
+    expect_frequency(counts[static_cast<std::size_t>(k + 6)], moves, std::exp(-0.5 * k * k) / total,
+                     "noise " + std::to_string(k) + " tenths");
   }
   const double rounded_zero = frequencies(*rounded)[6] / static_cast<double>(moves);
   EXPECT_NEAR(rounded_zero, std::erf(0.5 / std::sqrt(2.0)), 0.01);  // P(|N(0, 1)| < 1/2) = 0.3829, 4 s.e.
