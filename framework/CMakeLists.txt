@@ -9,9 +9,10 @@ target_include_directories(aippms_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(aippms_core PUBLIC cxx_std_20)
 target_link_libraries(aippms_core
-  PUBLIC Eigen3::Eigen Boost::headers fmt::fmt Threads::Threads
-  PRIVATE Boost::filesystem nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS})
+  PUBLIC Eigen3::Eigen Boost::headers fmt::fmt Threads::Threads nlohmann_json::nlohmann_json
+  PRIVATE Boost::filesystem tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS})
 target_compile_definitions(aippms_core PRIVATE AIPPMS_BUILDING_CORE
+  AIPPMS_DEFAULT_PROBLEM="${AIPPMS_DEFAULT_PROBLEM}" AIPPMS_DEFAULT_SOLVER="${AIPPMS_DEFAULT_SOLVER}"
   AIPPMS_BUILD_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}"
   AIPPMS_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${AIPPMS_PLUGIN_INSTALL_DIR}")
 # Eigen dominates compile time: one precompiled header for the core's translation units.

@@ -4,5 +4,5 @@
 cmake_minimum_required(VERSION 3.22)
 project(cheapest_rollout LANGUAGES CXX)
 set(CMAKE_BUILD_TYPE Release CACHE STRING "")
-find_package(aippms 0.5 CONFIG REQUIRED)
+find_package(aippms 0.6 CONFIG REQUIRED)
 aippms_add_plugin(cheapest SOURCES cheapest_rollout.cpp)

@@ -67,8 +67,7 @@ void add_configuration_options(po::options_description& options) {
 }
 
 std::string default_solver(const Registry& registry, const std::string& problem) {
-  // The main job's solver plans on the belief MDP of a field problem; any other POMDP gets POMCP.
-  return registry.require(problem, PluginKind::problem).descriptor.capabilities.field ? AIPPMS_DEFAULT_SOLVER : "pomcp";
+  return aippms::default_solver(registry.require(problem, PluginKind::problem));
 }
 
 RunConfiguration configuration_from(const po::variables_map& values, const Registry& registry) {

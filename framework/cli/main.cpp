@@ -28,6 +28,10 @@ commands:
                                                 merge of the shards, or the Slurm scripts for both
   plot DIR [--cell "key=value ..."] [--label NAME] [--trial N] [--no-render]
                                                 figures of a results folder (gnuplot; PNG and SVG)
+  serve [--listen 127.0.0.1:PORT | --listen PATH]
+                                                planners for a loop outside (a robot, a simulator): JSON
+                                                lines on stdin/stdout or a local socket
+  world [--listen ...]                          the framework's simulated world, same protocol
 
 options for every command:
   --plugin-path DIR   also load plugins from DIR (repeatable; after AIPPMS_PLUGIN_PATH)
@@ -55,8 +59,10 @@ int main(int argc, char** argv) {
     if (command == "run") return aippms::cli::run_command(args);
     if (command == "experiment") return aippms::cli::experiment_command(args);
     if (command == "plot") return aippms::cli::plot_command(args);
+    if (command == "serve") return aippms::cli::serve_command(args);
+    if (command == "world") return aippms::cli::world_command(args);
     throw aippms::UsageError(
-        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot; see aippms --help)", command));
+        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot, serve, world; see aippms --help)", command));
   } catch (const aippms::UsageError& e) {
     fmt::print(stderr, "aippms: {}\n", e.what());
     return 2;

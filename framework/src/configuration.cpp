@@ -72,6 +72,13 @@ std::string default_belief(const PluginRecord& problem) {
   return problem.descriptor.capabilities.field ? "gp" : "particles";
 }
 
+std::string default_problem() { return AIPPMS_DEFAULT_PROBLEM; }
+
+std::string default_solver(const PluginRecord& problem) {
+  // The main job's solver plans on the belief MDP of a field problem; any other POMDP gets POMCP.
+  return problem.descriptor.capabilities.field ? AIPPMS_DEFAULT_SOLVER : "pomcp";
+}
+
 namespace {
 
 constexpr const char* run_role = "run";

@@ -114,11 +114,9 @@ nlohmann::json planner_value(double v) {
 
 }  // namespace
 
-std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
-  const RunConfiguration& config = *job.config;
+nlohmann::json configuration_record(const RunConfiguration& config) {
   nlohmann::json line;
-  line["label"] = job.label;
-  if (!job.cell.empty()) line["cell"] = job.cell;
+  line["label"] = config.label();
   line["problem"] = config.problem.name();
   line["belief"] = config.belief.name();
   line["solver"] = config.solver.name();
@@ -134,12 +132,23 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
     for (const auto& [key, origin] : c->origins)
       if (origin != "default") origins[c->name() + "." + key] = origin;
   if (!origins.is_null()) line["origins"] = origins;
+  line["planner_model"] = config.run.oracle ? "oracle" : "belief";
+  line["max_steps"] = config.run.max_steps;
+  line["version"] = AIPPMS_VERSION_STRING;
+  line["abi"] = AIPPMS_ABI_TAG;
+  return line;
+}
+
+std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
+  const RunConfiguration& config = *job.config;
+  nlohmann::json line = configuration_record(config);
+  line["label"] = job.label;
+  if (!job.cell.empty()) line["cell"] = job.cell;
   line["planner_model"] = result.oracle ? "oracle" : "belief";
   line["seed"] = job.seed;
   line["trial"] = job.trial;
   line["status"] = result.status;
   if (result.status != "ok") line["error"] = result.error;
-  line["max_steps"] = config.run.max_steps;
   line["total_reward"] = number(result.total_reward);
   line["discounted_reward"] = number(result.discounted_reward);
   line["discount"] = number(result.discount);
@@ -218,8 +227,6 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
       line["rmse"] = rmse;
     }
   }
-  line["version"] = AIPPMS_VERSION_STRING;
-  line["abi"] = AIPPMS_ABI_TAG;
   return line.dump();
 }
 

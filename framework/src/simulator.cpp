@@ -15,7 +15,9 @@
 #include "aippms/random.hpp"
 #include "aippms/evaluation.hpp"
 #include "aippms/gaussian_process.hpp"
+#include "aippms/session.hpp"
 #include "aippms/stop.hpp"
+#include "aippms/world.hpp"
 
 namespace aippms {
 
@@ -54,138 +56,99 @@ void describe_grid(const FieldProblem& problem, const EvaluationGp& evaluation, 
 
 void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, const TrialOptions& options,
           TrialResult& result) {
-  const std::string& problem_name = config.problem.name();
-  const std::string& belief_name = config.belief.name();
+  // The planner's side is a Session, the world's a SimulatedWorld: a loop outside the framework that plays
+  // the same world through the same session makes the same trial (docs/in_the_loop.md).
+  const std::shared_ptr<const RunConfiguration> shared(std::shared_ptr<void>(), &config);
+  Session session(shared, root_seed, trial);
+  SimulatedWorld world(config, session.problem(), root_seed, trial);
+  const Problem& problem = world.problem();
   const std::string& solver_name = config.solver.name();
+  result.discount = problem.discount();
 
-  std::shared_ptr<const Problem> problem = make_problem(config.problem, derive_seed(root_seed, trial, SeedStream::instance));
-  auto belief_model = make_belief_model(config.belief);
-  std::shared_ptr<const RolloutPolicy> rollout = config.rollout ? make_rollout(*config.rollout) : nullptr;
-  auto solver = make_solver(config.solver);
-
-  Rng world_rng(derive_seed(root_seed, trial, SeedStream::world));
-  Rng belief_rng(derive_seed(root_seed, trial, SeedStream::belief));
-  std::unique_ptr<State> world =
-      call_plugin(problem_name, "initial_state", [&] { return problem->initial_state(world_rng); });
-  std::shared_ptr<const Belief> belief =
-      call_plugin(belief_name, "initial_belief", [&] { return belief_model->initial_belief(problem, belief_rng); });
-  result.discount = problem->discount();
-  PlanningContext context{problem, belief_model, rollout, derive_seed(root_seed, trial, SeedStream::planner)};
-  std::unique_ptr<Planner> planner = call_plugin(solver_name, "planner", [&] { return solver->planner(context); });
-
-  const auto* field_problem = dynamic_cast<const FieldProblem*>(problem.get());
+  const FieldProblem* field_problem = world.field_problem();
   result.field = field_problem != nullptr;
-  std::optional<EvaluationGp> evaluation;
+  const EvaluationGp* evaluation = world.evaluation();
   if (field_problem) {
-    if (config.run.record_world) result.world = as_field_state(*world).field;
-    const std::optional<EvaluationGrid> grid = evaluation_grid_for(*field_problem, config.run.evaluation_grid);
+    if (config.run.record_world) result.world = world.initial_field();
     result.evaluation_every = config.run.evaluation_every;
-    result.evaluation_grid = grid ? to_string(*grid) : "none";
-    if (grid) {
-      evaluation.emplace(*field_problem, *grid);
+    result.evaluation_grid = world.evaluation_grid();
+    if (evaluation) {
       result.evaluation_points = evaluation->point_count();
-      result.initial_trace_sigma = evaluation->trace_sigma();
-      result.initial_rmse = evaluation->rmse(as_field_state(*world));
+      result.initial_trace_sigma = world.initial_trace_sigma();
+      result.initial_rmse = world.initial_rmse();
     }
     if (options.record_final_field && evaluation) {
       result.final_field.emplace();
       describe_grid(*field_problem, *evaluation, *result.final_field);
-      result.final_field->landmarks = call_plugin(problem_name, "landmarks",
-                                                   [&] { return field_problem->landmarks(as_field_state(*world)); });
+      result.final_field->landmarks = call_plugin(config.problem.name(), "landmarks", [&] {
+        return field_problem->landmarks(as_field_state(world.state()));
+      });
       result.final_field->shows_mean = field_problem->figure_shows_mean();
     }
   }
 
   // However the episode ends (a mission failure ends it early): the evaluation after the last step, if
-  // evaluation_every skipped it, and the final field.
-  auto finish_evaluation = [&] {
-    if (!evaluation) return;
-    if (!result.steps.empty() && !result.steps.back().trace_sigma) {
-      result.steps.back().trace_sigma = evaluation->trace_sigma();
-      result.steps.back().rmse = evaluation->rmse(as_field_state(*world));
+  // evaluation_every skipped it, the final field, and whether the mission succeeded.
+  auto finish = [&](bool mission_failure) {
+    const WorldOutcome outcome = world.finish(mission_failure);
+    if (outcome.trace_sigma && !result.steps.empty()) {
+      result.steps.back().trace_sigma = outcome.trace_sigma;
+      result.steps.back().rmse = outcome.rmse;
     }
-    if (!result.final_field) return;
-    result.final_field->means = evaluation->means();
-    result.final_field->variances = evaluation->variances();
+    result.success = outcome.success;
+    result.truncated = outcome.truncated;
+    result.failure = outcome.failure;
+    if (result.final_field) {
+      result.final_field->means = evaluation->means();
+      result.final_field->variances = evaluation->variances();
+    }
   };
 
-  std::unique_ptr<Observation> observation = problem->make_observation();
+  std::unique_ptr<Observation> observation = problem.make_observation();
   std::vector<Action> feasible;
-  const State* oracle_world = result.oracle ? world.get() : nullptr;
   double weight = 1.0;  // discount^t
-  while (!problem->is_terminal(*world)) {
-    if (static_cast<int>(result.steps.size()) >= config.run.max_steps) {
-      result.truncated = true;
-      break;
-    }
+  while (!world.done()) {
     if (stop_requested()) throw Interrupted();
-    const auto start = std::chrono::steady_clock::now();
-    const Plan plan = call_plugin(solver_name, "plan", [&] { return planner->plan(*belief, oracle_world); });
+    const Decision decision = session.act(result.oracle ? &world.state() : nullptr);
     // A plan cut short by a stop request is not the plan of the configuration: the trial is not finished.
     if (stop_requested()) throw Interrupted();
-    const double planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    if (options.after_plan) options.after_plan(static_cast<int>(result.steps.size()) + 1, *planner);
-    if (plan.status == PlanStatus::mission_failure) {
-      result.failure = "mission failure: the policy cannot reach the goal within the budget";
-      finish_evaluation();
+    if (options.after_plan) options.after_plan(static_cast<int>(result.steps.size()) + 1, session.planner());
+    if (decision.status == PlanStatus::mission_failure) {
+      finish(true);
       return;
     }
-    problem->actions(*world, feasible);
-    if (std::find(feasible.begin(), feasible.end(), plan.action) == feasible.end())
+    problem.actions(world.state(), feasible);
+    if (std::find(feasible.begin(), feasible.end(), decision.action) == feasible.end())
       throw PluginError(fmt::format("plugin '{}' returned action {} , which is not feasible here", solver_name,
-                                    plan.action));
+                                    decision.action));
     StepRecord step;
-    step.action = plan.action;
-    step.action_name = problem->action_name(plan.action);
-    step.planning_ms = planning_ms;
-    step.statistics = plan.statistics;
-    step.reward = call_plugin(problem_name, "step", [&] { return problem->step(*world, plan.action, world_rng, *observation); });
-    if (field_problem) {
-      // The core checks what it can of the problem's readings before any belief sees them.
-      for (const auto& m : as_field_observation(*observation).measurements) {
-        check_measurement(m, field_problem->graph().size(), problem_name);
-        if (config.run.record_world) step.readings.push_back(m.reading);
-      }
-    }
-    belief = call_plugin(belief_name, "update", [&] { return belief->update(plan.action, *observation, belief_rng); });
+    step.action = decision.action;
+    step.action_name = decision.name;
+    step.planning_ms = decision.planning_ms;
+    step.statistics = decision.statistics;
+    WorldStep outcome = world.step(decision.action, *observation);
+    session.observe(decision.action, *observation);
+    step.reward = outcome.reward;
     result.total_reward += step.reward;
     result.discounted_reward += weight * step.reward;
     weight *= result.discount;
     if (field_problem) {
-      const auto& state = as_field_state(*world);
       if (result.final_field) {
-        if (auto mark = field_problem->action_mark(plan.action)) {
-          const std::pair<int, std::string> entry{state.agent.location, *mark};
+        if (auto mark = field_problem->action_mark(decision.action)) {
+          const std::pair<int, std::string> entry{outcome.location, *mark};
           auto& marks = result.final_field->action_marks;
           if (std::find(marks.begin(), marks.end(), entry) == marks.end()) marks.push_back(entry);
         }
       }
-      step.location = state.agent.location;
-      step.spent = state.agent.spent;
-      if (evaluation) {
-        // Conditioned on every step's readings; measured only every k-th step (and after the last).
-        evaluation->add(as_field_observation(*observation).measurements);
-        const int every = config.run.evaluation_every;
-        if (every > 0 && (result.steps.size() + 1) % static_cast<std::size_t>(every) == 0) {
-          step.trace_sigma = evaluation->trace_sigma();
-          step.rmse = evaluation->rmse(state);
-        }
-      }
+      step.location = outcome.location;
+      step.spent = outcome.spent;
+      step.trace_sigma = outcome.trace_sigma;
+      step.rmse = outcome.rmse;
+      step.readings = std::move(outcome.readings);
     }
     result.steps.push_back(std::move(step));
   }
-  finish_evaluation();
-  if (field_problem) {
-    const auto& agent = as_field_state(*world).agent;
-    const bool within = agent.spent <= field_problem->budget() + 1e-9;
-    result.success = agent.location == field_problem->goal() && within;
-    if (!result.success)
-      result.failure = agent.location != field_problem->goal() ? "ended away from the goal" : "over budget";
-  } else {
-    result.success = true;  // a generic POMDP has no mission to fail; its score is its return
-  }
-  if (result.truncated && result.failure.empty() && field_problem) result.failure = "stopped at max_steps";
-  if (result.truncated && field_problem) result.success = false;
+  finish(false);
 }
 
 }  // namespace

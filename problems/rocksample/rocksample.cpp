@@ -66,6 +66,7 @@
 #include <fmt/format.h>
 
 #include "aippms/error.hpp"
+#include "aippms/observation_text.hpp"
 #include "aippms/plugin.hpp"
 #include "rocksample_state.hpp"
 
@@ -124,7 +125,7 @@ const RockSampleState& as_rocksample(const aippms::State& state) {
   return static_cast<const RockSampleState&>(state);
 }
 
-class RockSampleProblem final : public aippms::Problem {
+class RockSampleProblem final : public aippms::Problem, public aippms::ObservationText {
  public:
   RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance)
       : size_(size),
@@ -207,6 +208,37 @@ class RockSampleProblem final : public aippms::Problem {
   }
 
   int action_count() const override { return first_check + rock_count(); }
+
+  // As JSON: an observation is "good" or "bad" after a check and "none" after any other action; a state
+  // {"x", "y", "exited", "good": [one boolean per rock]}.
+  nlohmann::json observation_to_json(const aippms::Observation& observation) const override {
+    switch (static_cast<const RockSampleObservation&>(observation).reading) {
+      case Reading::good: return "good";
+      case Reading::bad: return "bad";
+      default: return "none";
+    }
+  }
+  void observation_from_json(const nlohmann::json& text, const aippms::State& /*state*/, Action action,
+                             aippms::Observation& out) const override {
+    auto& o = static_cast<RockSampleObservation&>(out);
+    if (is_check(action)) {
+      if (text != "good" && text != "bad")
+        throw aippms::UsageError(
+            fmt::format("after {} the observation is \"good\" or \"bad\", not {}", action_name(action), text.dump()));
+      o.reading = text == "good" ? Reading::good : Reading::bad;
+      return;
+    }
+    if (text != "none")
+      throw aippms::UsageError(
+          fmt::format("after {} the observation is \"none\", not {}", action_name(action), text.dump()));
+    o.reading = Reading::none;
+  }
+  nlohmann::json state_to_json(const aippms::State& state) const override {
+    const auto& s = as_rocksample(state);
+    nlohmann::json good = nlohmann::json::array();
+    for (int i = 0; i < rock_count(); ++i) good.push_back(s.is_good(i));
+    return {{"x", s.x}, {"y", s.y}, {"exited", s.exited}, {"good", std::move(good)}};
+  }
 
   std::string action_name(Action action) const override {
     if (action >= north && action < first_check) return named_actions[action];

@@ -44,6 +44,7 @@
 #include <fmt/format.h>
 
 #include "aippms/error.hpp"
+#include "aippms/observation_text.hpp"
 #include "aippms/plugin.hpp"
 #include "tiger_state.hpp"
 
@@ -70,7 +71,7 @@ struct TigerSettings {
   int horizon = 10;  // 0: never terminal
 };
 
-class TigerProblem final : public aippms::Problem {
+class TigerProblem final : public aippms::Problem, public aippms::ObservationText {
  public:
   explicit TigerProblem(const TigerSettings& settings) : settings_(settings) {}
 
@@ -123,6 +124,22 @@ class TigerProblem final : public aippms::Problem {
   }
 
   int action_count() const override { return tiger_action_count; }
+
+  // As JSON: an observation is "left" or "right" (where the tiger was heard); a state
+  // {"tiger": "left" | "right", "steps": n}.
+  nlohmann::json observation_to_json(const aippms::Observation& observation) const override {
+    return static_cast<const TigerObservation&>(observation).heard_left ? "left" : "right";
+  }
+  void observation_from_json(const nlohmann::json& text, const aippms::State& /*state*/, Action /*action*/,
+                             aippms::Observation& out) const override {
+    if (text != "left" && text != "right")
+      throw aippms::UsageError(fmt::format("a tiger observation is \"left\" or \"right\", not {}", text.dump()));
+    static_cast<TigerObservation&>(out).heard_left = text == "left";
+  }
+  nlohmann::json state_to_json(const aippms::State& state) const override {
+    const TigerState& s = as_tiger(state);
+    return {{"tiger", s.tiger_left ? "left" : "right"}, {"steps", s.steps}};
+  }
 
   std::string action_name(Action action) const override {
     switch (action) {

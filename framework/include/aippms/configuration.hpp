@@ -57,6 +57,11 @@ struct AIPPMS_API RunConfiguration {
 
 // The belief a problem gets when none is named: gp for a field problem, particles for any other.
 AIPPMS_API std::string default_belief(const PluginRecord& problem);
+// The problem of `aippms run` without --problem (the build's AIPPMS_DEFAULT_PROBLEM, rover).
+AIPPMS_API std::string default_problem();
+// The solver when none is named: the build's AIPPMS_DEFAULT_SOLVER (mcts_dpw) for a field problem, pomcp
+// for any other.
+AIPPMS_API std::string default_solver(const PluginRecord& problem);
 
 // Selects the plugins and applies the settings, then the problem's suggestions for keys nobody set.
 // A setting's component may be a plugin's name or its role (problem, belief, solver, rollout, run).

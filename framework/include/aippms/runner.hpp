@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "aippms/simulator.hpp"
 #include "aippms/stop.hpp"
 
@@ -63,6 +65,10 @@ AIPPMS_API RunOutcome run_jobs(const JobSource& jobs, const RunOptions& options)
 // The JSON line of a finished trial (no newline): configuration, fully resolved parameters, seed, trial,
 // the totals and the per-step arrays.
 AIPPMS_API std::string trial_json_line(const TrialJob& job, const TrialResult& result);
+// The part of a trial's line that the configuration fixes: label (RunConfiguration::label()), problem,
+// belief, solver, rollout, params, origins, planner_model, max_steps, version, abi. A session reports it
+// so that a loop outside can write the lines `aippms run` writes.
+AIPPMS_API nlohmann::json configuration_record(const RunConfiguration& config);
 
 struct Summary {
   std::string label;
