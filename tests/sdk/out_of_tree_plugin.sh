@@ -5,7 +5,10 @@
 #   examples/baby_problem      a problem (the crying baby POMDP): the installed CLI lists and describes it
 #                              (capabilities, suggestions, where effective values come from) and runs it
 #                              with pomcp and pomcpow on the installed `particles` belief, with no flag
-#                              beyond --problem and --solver, checking every line of trials.jsonl.
+#                              beyond --problem and --solver, checking every line of trials.jsonl;
+#   examples/session_loop      a program (aippms::core, no plugin): it drives a Session against a
+#                              SimulatedWorld, observations crossing as JSON; its per-trial returns for
+#                              tiger equal `aippms run`'s, and it runs the rover and prints a TrSigma.
 # Usage: out_of_tree_plugin.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build_dir=$1 source_dir=$2
@@ -103,4 +106,35 @@ done
   || fail "aippms run --problem baby --max-steps 5 failed"
 grep -q '"steps":5,' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial did not stop after 5 steps"
 grep -q '"truncated":true' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial is not marked truncated"
+
+# ---- the session example ----
+cmake -S "$source_dir/examples/session_loop" -B "$work/session" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake --build "$work/session" >/dev/null
+session_loop=$work/session/session_loop
+"$session_loop" --problem tiger --seed 3 --trials 3 >"$work/loop.txt" || fail "session_loop --problem tiger exited with $?"
+cat "$work/loop.txt"
+[[ $(grep -c '^trial=' "$work/loop.txt") -eq 3 ]] || fail "session_loop --problem tiger --trials 3 did not print 3 trials"
+"$aippms" run --problem tiger --trials 3 --seed 3 --jobs 1 --out "$work/tiger" >/dev/null 2>&1 \
+  || fail "aippms run --problem tiger exited with $?"
+if command -v python3 >/dev/null; then
+  # Trial for trial, the loop's returns are the run's: the same streams of (seed 3, trial t).
+  python3 - "$work/loop.txt" "$work/tiger/trials.jsonl" <<'EOF' || fail "session_loop's returns differ from aippms run's"
+import json, sys
+loop = {}
+for line in open(sys.argv[1]):
+    fields = dict(field.split("=", 1) for field in line.split() if "=" in field)
+    loop[int(fields["trial"])] = fields
+run = [json.loads(line) for line in open(sys.argv[2])]
+assert sorted(loop) == sorted(t["trial"] for t in run) == [1, 2, 3], (sorted(loop), [t["trial"] for t in run])
+for t in run:
+    mine = loop[t["trial"]]
+    assert int(mine["steps"]) == len(t["rewards"]), (t["trial"], mine["steps"], len(t["rewards"]))
+    for key in ("total_reward", "discounted_reward"):
+        assert abs(float(mine[key]) - t[key]) < 1e-9, (t["trial"], key, mine[key], t[key])
+EOF
+fi
+rover=$("$session_loop" --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 1) \
+  || fail "session_loop --problem rover exited with $?"
+echo "$rover"
+expect "$rover" '^trial=1 steps=[0-9]+ .* TrSigma=[0-9.eE+-]+' "session_loop --problem rover does not print a TrSigma"
 echo "out-of-tree plugin: ok"
