@@ -28,3 +28,18 @@ gtest_discover_tests(aippms_tests DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PR
 add_test(NAME sdk.out_of_tree_plugin
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/out_of_tree_plugin.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(sdk.out_of_tree_plugin PROPERTIES TIMEOUT 600)
+
+# A loop outside aippms (examples/external_loop) plays `aippms serve` against `aippms world` and writes the
+# trials of `aippms run`, trial for trial.
+foreach(_case IN ITEMS
+    "rover|--problem;rover;--belief;gp;--solver;mcts_dpw"
+    "isrs|--problem;isrs;--solver;pomcp;--set;tree_queries=200"
+    "survey|--problem;survey"
+    "tiger|--problem;tiger;--belief;particles;--solver;pomcp")
+  string(REPLACE "|" ";" _parts "${_case}")
+  list(POP_FRONT _parts _name)
+  add_test(NAME examples.external_loop.${_name}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples/external_loop_test.sh $<TARGET_FILE:aippms> ${PROJECT_SOURCE_DIR}
+                   3 5 ${_parts})
+  set_tests_properties(examples.external_loop.${_name} PROPERTIES TIMEOUT 300)
+endforeach()
