@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <list>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <string>
 #include <sys/socket.h>
@@ -204,6 +205,8 @@ void serve_socket(ProtocolServer& server, int listener, std::size_t limit, int m
     if (ready <= 0) continue;
     const int fd = ::accept4(listener, nullptr, nullptr, SOCK_CLOEXEC);
     if (fd < 0) continue;
+    const int yes = 1;  // a response is one write: send it now, not when the next one would fill a packet
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
     if (static_cast<int>(connections.size()) >= max_connections) {
       write_line(fd, protocol_error_line("too_many_connections",
                                          fmt::format("{} clients are connected, the most this server takes",

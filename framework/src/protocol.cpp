@@ -144,6 +144,14 @@ Action parse_action(const Problem& problem, const json& request) {
   }
 }
 
+// "action 'left' is not feasible here (feasible: up, right, drill)".
+[[noreturn]] void refuse_infeasible(const Problem& problem, Action action, const std::vector<Action>& feasible) {
+  std::string names;
+  for (Action a : feasible) names += (names.empty() ? "" : ", ") + problem.action_name(a);
+  refuse("infeasible_action", fmt::format("action '{}' is not feasible here (feasible: {})", problem.action_name(action),
+                                          names.empty() ? "none" : names));
+}
+
 json describe_planner(Entry& entry) {
   Session& session = *entry.planner;
   return {{"steps", session.steps()}, {"done", session.done()},
@@ -191,8 +199,7 @@ json observe(Entry& entry, const json& request) {
   if (session.done()) refuse("episode_over", "the episode is over: no more observations (reset for another)");
   const Action action = parse_action(problem, request);
   const std::vector<Action> feasible = session.feasible_actions();
-  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end())
-    refuse("infeasible_action", fmt::format("action '{}' is not feasible here", problem.action_name(action)));
+  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end()) refuse_infeasible(problem, action, feasible);
   const json* observation = field(request, "observation");
   if (!observation) refuse("bad_request", "observe needs \"observation\"");
   try {
@@ -202,7 +209,8 @@ json observe(Entry& entry, const json& request) {
   } catch (const Error& e) {
     refuse("bad_observation", e.what());
   }
-  return describe_planner(entry);
+  // Steps and the end only: the feasible actions (a list of names) are the belief request's, when asked.
+  return {{"steps", session.steps()}, {"done", session.done()}};
 }
 
 json belief(Entry& entry, const json& request, const ProtocolLimits& limits) {
@@ -255,8 +263,7 @@ json world_step(Entry& entry, const json& request) {
   const Action action = parse_action(problem, request);
   std::vector<Action> feasible;
   problem.actions(world.state(), feasible);
-  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end())
-    refuse("infeasible_action", fmt::format("action '{}' is not feasible here", problem.action_name(action)));
+  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end()) refuse_infeasible(problem, action, feasible);
   const WorldStep step = world.step(action, *entry.observation);
   json out = {{"observation", observation_to_json(problem, *entry.observation)},
               {"reward", optional_number(step.reward)}, {"steps", world.steps()}, {"done", world.done()}};
