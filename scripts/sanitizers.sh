@@ -8,7 +8,8 @@
 #   build-tsan/  TSan (-O1, no tests, no benchmarks): the CLI runs.
 # The CLI runs: `aippms run --jobs 2 --trials 4` for every solver plugin the registry lists (`aippms
 # list`), on the default problem and on each problem of AIPPMS_CLI_PROBLEMS (default: tiger isrs) that the
-# solver can run on, with small settings (search budgets the solver declares, small problem instances).
+# solver can run on, with small settings (search budgets the solver declares, small problem instances);
+# and `aippms serve` on a loopback socket with three clients at once, then SIGTERM.
 # Any sanitizer report (in a test, in an aippms process a test starts, in a CLI run) fails the script;
 # the reports are printed at the end and kept in build-*/sanitizer-logs/.
 #
@@ -160,6 +161,20 @@ cli_runs() {
   done
 }
 
+# serve_runs BUILD LABEL: `aippms serve` on a loopback socket with several clients at once (one gone
+# mid-request), then SIGTERM (scripts/lib/serve_clients.py).
+serve_runs() {
+  local build=$1 label=$2 rc=0
+  python3 "$root/scripts/lib/serve_clients.py" "$build/bin/aippms" 3 10 >"$build/cli-runs/serve.log" 2>&1 || rc=$?
+  if ((rc != 0)); then
+    say "FAILED: $label: aippms serve with 3 clients at once:"
+    tail -20 "$build/cli-runs/serve.log" >&2
+    failed=1
+    return
+  fi
+  say "$label: aippms serve with 3 clients at once, then SIGTERM: no report"
+}
+
 # run_logged LOG COMMAND...: runs COMMAND, output to LOG; its exit code is returned.
 run_logged() {
   local log=$1
@@ -254,6 +269,7 @@ if [[ " ${steps[*]} " == *" asan "* ]]; then
   say "asan: tests in $(elapsed "$t1")"
   t2=$SECONDS
   cli_runs build-asan asan
+  serve_runs build-asan asan
   report_logs build-asan "asan" || failed=1
   unset ASAN_OPTIONS UBSAN_OPTIONS
   say "asan: CLI runs in $(elapsed "$t2"), step in $(elapsed "$t0")"
@@ -271,6 +287,7 @@ if [[ " ${steps[*]} " == *" tsan "* ]]; then
   rm -rf "$logs" && mkdir -p "$logs"
   export TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:second_deadlock_stack=1:log_path=$logs/tsan"
   cli_runs build-tsan tsan
+  serve_runs build-tsan tsan
   report_logs build-tsan "tsan" || failed=1
   unset TSAN_OPTIONS
   say "tsan: runs in $(elapsed "$t1"), step in $(elapsed "$t0")"
