@@ -20,10 +20,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include "aippms/observation_text.hpp"
-#include "aippms/protocol.hpp"
-#include "aippms/session.hpp"
-#include "aippms/world.hpp"
+#include "aippms/core/observation_text.hpp"
+#include "aippms/host/protocol.hpp"
+#include "aippms/run/session.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/run/world.hpp"
 
 extern char** environ;
 

@@ -8,10 +8,10 @@
 #include <memory>
 #include <string>
 
-#include "aippms/belief_mdp.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/field.hpp"
-#include "aippms/gaussian_process.hpp"
+#include "aippms/search/belief_mdp.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/gp/gaussian_process.hpp"
 
 namespace {
 

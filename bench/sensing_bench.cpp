@@ -5,8 +5,8 @@
 #include <memory>
 #include <vector>
 
-#include "aippms/gaussian_process.hpp"
-#include "aippms/random.hpp"
+#include "aippms/gp/gaussian_process.hpp"
+#include "aippms/core/random.hpp"
 
 namespace {
 

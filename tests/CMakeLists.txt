@@ -4,7 +4,7 @@ include(GoogleTest)
 # One test binary for the whole suite (links once); test files mirror the source tree.
 file(GLOB_RECURSE AIPPMS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(aippms_tests ${AIPPMS_TEST_SOURCES})
-target_link_libraries(aippms_tests PRIVATE aippms_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(aippms_tests PRIVATE aippms_host GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_include_directories(aippms_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(aippms_tests PRIVATE
   AIPPMS_TEST_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}"
@@ -43,3 +43,7 @@ foreach(_case IN ITEMS
                    3 5 ${_parts})
   set_tests_properties(examples.external_loop.${_name} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The modules' layering: core <- gp <- search <- run <- host, and plugins on the SDK only.
+add_test(NAME framework.layering
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/framework/layering_test.py ${PROJECT_SOURCE_DIR} ${AIPPMS_BUILD_PLUGIN_DIR})

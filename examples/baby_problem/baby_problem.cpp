@@ -35,8 +35,8 @@
 #include <string>
 #include <vector>
 
-#include <aippms/error.hpp>
-#include <aippms/plugin.hpp>
+#include <aippms/core/error.hpp>
+#include <aippms/core/plugin.hpp>
 
 namespace {
 

@@ -3,9 +3,9 @@
 #include <limits>
 #include <vector>
 
-#include <aippms/error.hpp>
-#include <aippms/field.hpp>
-#include <aippms/plugin.hpp>
+#include <aippms/core/error.hpp>
+#include <aippms/core/field.hpp>
+#include <aippms/core/plugin.hpp>
 
 namespace {
 

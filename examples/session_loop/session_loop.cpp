@@ -8,11 +8,12 @@
 #include <string>
 #include <vector>
 
-#include <aippms/error.hpp>
-#include <aippms/observation_text.hpp>
-#include <aippms/registry.hpp>
-#include <aippms/session.hpp>
-#include <aippms/world.hpp>
+#include <aippms/core/error.hpp>
+#include <aippms/core/observation_text.hpp>
+#include <aippms/host/configuration.hpp>
+#include <aippms/host/registry.hpp>
+#include <aippms/run/session.hpp>
+#include <aippms/run/world.hpp>
 
 namespace {
 

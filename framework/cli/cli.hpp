@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/registry.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/host/registry.hpp"
 
 namespace aippms::cli {
 

@@ -10,7 +10,7 @@
 #include <unistd.h>
 #include <iostream>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "cli.hpp"
 
 namespace aippms::cli {

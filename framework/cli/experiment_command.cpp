@@ -8,8 +8,8 @@
 #include <thread>
 #include <cstdlib>
 
-#include "aippms/error.hpp"
-#include "aippms/experiment.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/host/experiment.hpp"
 #include "cli.hpp"
 #include "experiment_parts.hpp"
 #include "progress.hpp"

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "aippms/experiment.hpp"
-#include "aippms/shard.hpp"
+#include "aippms/host/experiment.hpp"
+#include "aippms/host/shard.hpp"
 
 namespace aippms::cli {
 

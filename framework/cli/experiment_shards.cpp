@@ -13,7 +13,7 @@
 #include <unordered_map>
 #include <unistd.h>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "cli.hpp"
 #include "experiment_parts.hpp"
 

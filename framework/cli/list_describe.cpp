@@ -4,8 +4,8 @@
 #include <fmt/ranges.h>
 #include <optional>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
 #include "cli.hpp"
 
 namespace aippms::cli {

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
-#include "aippms/version.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/core/version.hpp"
 #include "cli.hpp"
 
 namespace {

@@ -22,10 +22,10 @@
 #include <sstream>
 #include <thread>
 
-#include "aippms/error.hpp"
-#include "aippms/experiment.hpp"
-#include "aippms/simulator.hpp"
-#include "aippms/stop.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/host/experiment.hpp"
+#include "aippms/run/simulator.hpp"
+#include "aippms/core/stop.hpp"
 #include "cli.hpp"
 
 namespace aippms::cli {

@@ -4,7 +4,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include "aippms/stop.hpp"
+#include "aippms/core/stop.hpp"
 
 namespace aippms::cli {
 

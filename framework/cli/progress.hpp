@@ -1,6 +1,6 @@
 #pragma once
 // The progress display on stderr: a bar redrawn in place on a terminal, a plain line otherwise.
-#include "aippms/runner.hpp"
+#include "aippms/host/runner.hpp"
 
 namespace aippms::cli {
 

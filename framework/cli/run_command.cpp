@@ -8,9 +8,9 @@
 #include <optional>
 #include <thread>
 
-#include "aippms/error.hpp"
-#include "aippms/runner.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/host/runner.hpp"
+#include "aippms/search/tree_search.hpp"
 #include "cli.hpp"
 #include "progress.hpp"
 

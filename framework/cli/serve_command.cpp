@@ -17,9 +17,9 @@
 #include <thread>
 #include <unistd.h>
 
-#include "aippms/error.hpp"
-#include "aippms/protocol.hpp"
-#include "aippms/stop.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/host/protocol.hpp"
+#include "aippms/core/stop.hpp"
 #include "cli.hpp"
 #include "progress.hpp"
 

@@ -29,10 +29,10 @@
 #include <span>
 #include <vector>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
 
 namespace aippms::gcb {
 

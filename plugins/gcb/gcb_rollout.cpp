@@ -2,7 +2,7 @@
 // POMCPOW. What it computes is described in gcb_policy.hpp.
 #include <memory>
 
-#include "aippms/plugin.hpp"
+#include "aippms/core/plugin.hpp"
 #include "gcb_policy.hpp"
 
 namespace {

@@ -1,4 +1,4 @@
-// `latent`: the joint posterior over a field generated from discrete latents (aippms/latent_field.hpp),
+// `latent`: the joint posterior over a field generated from discrete latents (aippms/core/latent_field.hpp),
 // held by Gibbs sampling. Where the `discrete` belief keeps one independent distribution per location, this
 // one keeps the correlations the generator makes: on the rover a reading of one cell also speaks of the
 // cells that share its generating neighbours.
@@ -35,10 +35,10 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/latent_field.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/latent_field.hpp"
+#include "aippms/core/plugin.hpp"
 
 namespace {
 

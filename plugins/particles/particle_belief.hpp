@@ -7,7 +7,7 @@
 // emit its type information; default visibility lets the loader share it between them.
 #include <cstddef>
 
-#include "aippms/pomdp.hpp"
+#include "aippms/core/pomdp.hpp"
 
 namespace aippms::particles {
 

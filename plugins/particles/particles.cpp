@@ -48,8 +48,8 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
 #include "particle_belief.hpp"
 
 namespace {

@@ -7,8 +7,8 @@
 #include <memory>
 #include <vector>
 
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
 
 namespace {
 

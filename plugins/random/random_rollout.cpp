@@ -1,7 +1,7 @@
 // `random`: the rollout policy that picks a uniformly random feasible action.
 #include <vector>
 
-#include "aippms/plugin.hpp"
+#include "aippms/core/plugin.hpp"
 
 namespace {
 

@@ -65,9 +65,9 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/observation_text.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/observation_text.hpp"
+#include "aippms/core/plugin.hpp"
 #include "rocksample_state.hpp"
 
 namespace {

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <memory>
 
-#include "aippms/pomdp.hpp"
+#include "aippms/core/pomdp.hpp"
 
 namespace aippms::rocksample {
 

@@ -13,7 +13,7 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 
 namespace survey {
 

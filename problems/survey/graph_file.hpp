@@ -27,8 +27,8 @@
 #include <string>
 #include <vector>
 
-#include "aippms/location_graph.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/location_graph.hpp"
+#include "aippms/core/random.hpp"
 
 namespace survey {
 

@@ -31,10 +31,10 @@
 #include <Eigen/Core>
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/gaussian_process.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/gp/gaussian_process.hpp"
+#include "aippms/core/plugin.hpp"
 #include "graph_file.hpp"
 
 namespace {

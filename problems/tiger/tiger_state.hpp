@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <memory>
 
-#include "aippms/pomdp.hpp"
+#include "aippms/core/pomdp.hpp"
 
 namespace aippms::tiger {
 

@@ -23,11 +23,11 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/plugin.hpp"
-#include "aippms/solver_support.hpp"
-#include "aippms/stop.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/search/solver_support.hpp"
+#include "aippms/core/stop.hpp"
 
 namespace {
 

@@ -2,7 +2,7 @@
 // MCTS with double progressive widening on the belief MDP (as this header describes; Algorithm 1 of
 // the paper). Header-only so that the plugin and the tests (tree export) compile the same code.
 //
-// Written on the framework's tree-search scaffold (aippms/tree_search.hpp: the budget, the flat tree with
+// Written on the framework's tree-search scaffold (aippms/search/tree_search.hpp: the budget, the flat tree with
 // action widening and UCB, the statistics and the export); what is MCTS-DPW's own is simulate(), state
 // widening and the rollout on the belief MDP. The tree lives in the scaffold's two flat vectors, which keep
 // their capacity from one planning call to the next:
@@ -30,12 +30,12 @@
 
 #include <fmt/format.h>
 
-#include "aippms/belief_mdp.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/parameters.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/search/belief_mdp.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/search/tree_search.hpp"
 
 namespace aippms::mcts_dpw {
 

@@ -1,7 +1,7 @@
 // `mcts_dpw`: MCTS with double progressive widening on the belief MDP, the paper's method
 // (the algorithm and its exact semantics are in dpw_planner.hpp).
-#include "aippms/plugin.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/search/tree_search.hpp"
 #include "dpw_planner.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 // `pomcp`: Partially Observable Monte Carlo Planning (Silver and Veness, 2010) on any generative problem
 // (the algorithm and its exact semantics are in pomcp_planner.hpp). With the `gcb` rollout this is POMCP-GCB.
-#include "aippms/plugin.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/search/tree_search.hpp"
 #include "pomcp_planner.hpp"
 
 namespace {

@@ -17,7 +17,7 @@
 //   - update N, n and the running mean V.
 // The planning step returns the root action with the highest V (ties: the first in the feasible order).
 //
-// Written on the framework's tree-search scaffold (aippms/tree_search.hpp: the budget, the root sampling
+// Written on the framework's tree-search scaffold (aippms/search/tree_search.hpp: the budget, the root sampling
 // loop, the history tree, UCB, the statistics and the export); what is POMCP's own is simulate() and the
 // child lookup. The tree is the scaffold's flat vectors indexed by number, reused (capacity kept) from one
 // planning call to the next: history nodes, action entries (one contiguous block of the feasible actions
@@ -41,12 +41,12 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/parameters.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
-#include "aippms/rollout.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
+#include "aippms/search/rollout.hpp"
+#include "aippms/search/tree_search.hpp"
 
 namespace aippms::pomcp {
 

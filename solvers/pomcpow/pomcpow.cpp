@@ -1,7 +1,7 @@
 // `pomcpow`: POMCP with observation widening and weighted particles (Sunberg and Kochenderfer, 2018) on any
 // generative problem with an observation likelihood (the algorithm is in pomcpow_planner.hpp).
-#include "aippms/plugin.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/search/tree_search.hpp"
 #include "pomcpow_planner.hpp"
 
 namespace {

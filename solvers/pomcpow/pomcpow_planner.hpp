@@ -27,7 +27,7 @@
 // simulate() never modifies its state, so the particles are passed down by reference; the only copies
 // are the clone that becomes s' and, when a rollout starts, the clone the rollout steps in place.
 //
-// Written on the framework's tree-search scaffold (aippms/tree_search.hpp: the budget, the root sampling
+// Written on the framework's tree-search scaffold (aippms/search/tree_search.hpp: the budget, the root sampling
 // loop, the history tree with action widening and UCB, the statistics and the export); what is POMCPOW's
 // own is simulate(), observation widening and the particle sets. The tree: the scaffold's flat vectors of
 // history nodes and action entries (one block of the feasible actions per expanded node, the widened ones
@@ -54,12 +54,12 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/parameters.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
-#include "aippms/rollout.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
+#include "aippms/search/rollout.hpp"
+#include "aippms/search/tree_search.hpp"
 
 namespace aippms::pomcpow {
 

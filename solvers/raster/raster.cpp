@@ -33,9 +33,9 @@
 
 #include <fmt/format.h>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/plugin.hpp"
 
 namespace {
 

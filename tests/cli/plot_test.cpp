@@ -13,8 +13,8 @@
 #include <set>
 #include <sstream>
 
-#include "aippms/error.hpp"
-#include "aippms/simulator.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/run/simulator.hpp"
 #include "support/command.hpp"
 #include "support/plugins.hpp"
 

@@ -1,8 +1,8 @@
-#include "aippms/configuration.hpp"
+#include "aippms/host/configuration.hpp"
 
 #include <gtest/gtest.h>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "support/command.hpp"
 
 namespace aippms {

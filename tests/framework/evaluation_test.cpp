@@ -7,10 +7,10 @@
 
 #include <Eigen/Dense>
 
-#include "aippms/evaluation.hpp"
-#include "aippms/gaussian_process.hpp"
-#include "aippms/local_gaussian_process.hpp"
-#include "aippms/simulator.hpp"
+#include "aippms/run/evaluation.hpp"
+#include "aippms/gp/gaussian_process.hpp"
+#include "aippms/gp/local_gaussian_process.hpp"
+#include "aippms/run/simulator.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms::test {

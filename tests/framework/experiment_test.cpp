@@ -1,4 +1,4 @@
-#include "aippms/experiment.hpp"
+#include "aippms/host/experiment.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

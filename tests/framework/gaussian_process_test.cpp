@@ -1,4 +1,4 @@
-#include "aippms/gaussian_process.hpp"
+#include "aippms/gp/gaussian_process.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 
 #include <Eigen/Dense>
 
-#include "aippms/error.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/random.hpp"
 
 namespace aippms {
 // Readable parameter values in ctest's listing (found by argument-dependent lookup).

@@ -1,6 +1,6 @@
 // LocalGaussianProcessPosterior against the exact posterior (GaussianProcessPosterior): the error bound
 // of local conditioning on random instances, and its bookkeeping (patches, compaction, copies).
-#include "aippms/local_gaussian_process.hpp"
+#include "aippms/gp/local_gaussian_process.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,9 +11,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "aippms/error.hpp"
-#include "aippms/gaussian_process.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/gp/gaussian_process.hpp"
+#include "aippms/core/random.hpp"
 
 namespace aippms {
 namespace {

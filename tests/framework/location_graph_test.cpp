@@ -1,4 +1,4 @@
-#include "aippms/location_graph.hpp"
+#include "aippms/core/location_graph.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 
 namespace aippms {
 namespace {

@@ -1,10 +1,10 @@
-#include "aippms/parameters.hpp"
+#include "aippms/core/parameters.hpp"
 
 #include <gtest/gtest.h>
 
 #include <limits>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 
 namespace aippms {
 namespace {

@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "aippms/protocol.hpp"
-#include "aippms/simulator.hpp"
-#include "aippms/session.hpp"
+#include "aippms/host/protocol.hpp"
+#include "aippms/run/simulator.hpp"
+#include "aippms/run/session.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms::test {

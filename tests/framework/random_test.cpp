@@ -1,4 +1,4 @@
-#include "aippms/random.hpp"
+#include "aippms/core/random.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "aippms/registry.hpp"
+#include "aippms/host/registry.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <iterator>
 #include <unistd.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
 
 namespace aippms {
 namespace {

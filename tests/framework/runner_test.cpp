@@ -5,8 +5,8 @@
 #include <atomic>
 #include <cmath>
 
-#include "aippms/runner.hpp"
-#include "aippms/stop.hpp"
+#include "aippms/host/runner.hpp"
+#include "aippms/core/stop.hpp"
 #include "support/command.hpp"
 #include "support/plugins.hpp"
 

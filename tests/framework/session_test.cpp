@@ -5,11 +5,12 @@
 #include <cmath>
 #include <memory>
 
-#include "aippms/error.hpp"
-#include "aippms/observation_text.hpp"
-#include "aippms/session.hpp"
-#include "aippms/simulator.hpp"
-#include "aippms/world.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/observation_text.hpp"
+#include "aippms/run/session.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/run/simulator.hpp"
+#include "aippms/run/world.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms::test {

@@ -1,4 +1,4 @@
-#include "aippms/shard.hpp"
+#include "aippms/host/shard.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <map>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

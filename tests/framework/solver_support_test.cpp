@@ -1,4 +1,4 @@
-// What solver plugins share (aippms/solver_support.hpp): the descriptor and its Solver, the context
+// What solver plugins share (aippms/search/solver_support.hpp): the descriptor and its Solver, the context
 // checks, and the world batches of hindsight and rollout_lookahead.
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <memory>
 #include <string>
 
-#include "aippms/error.hpp"
-#include "aippms/solver_support.hpp"
-#include "aippms/stop.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/search/solver_support.hpp"
+#include "aippms/core/stop.hpp"
 #include "support/field_fixture.hpp"
 #include "support/tiger.hpp"
 

@@ -1,4 +1,4 @@
-// The tree-search scaffold (aippms/tree_search.hpp): a new solver written only with it, on the Tiger
+// The tree-search scaffold (aippms/search/tree_search.hpp): a new solver written only with it, on the Tiger
 // POMDP, whose one-step values are known by hand; the budget, the root sampling guard, the statistics
 // and the exported tree.
 #include <gtest/gtest.h>
@@ -11,9 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
-#include "aippms/tree_search.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/search/tree_search.hpp"
 #include "support/tiger.hpp"
 
 namespace {

@@ -3,6 +3,7 @@
 # scripts/fuzz.sh. Build them with `cmake --build DIR --target fuzz`.
 #   fuzz_experiment   an experiment file (TOML) through load_experiment and the table of its cells
 #   fuzz_setting      a --set argument through parse_setting and ParamSpec::parse / ::check
+#   fuzz_protocol     request lines of `aippms serve` / `aippms world` through ProtocolServer::handle
 #
 # Each target compiles the framework sources it fuzzes itself, instrumented for coverage, and links
 # libaippms (built like the rest of the tree, sanitizers included) for everything else; its copies take
@@ -57,7 +58,7 @@ endif()
 # aippms_add_fuzzer(NAME harness.cpp [framework sources it fuzzes...])
 function(aippms_add_fuzzer name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE aippms_core ${_aippms_fuzz_libs})
+  target_link_libraries(${name} PRIVATE aippms_host ${_aippms_fuzz_libs})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # -O1 for the code under test whatever the build type (a tree built at -O0 for speed still fuzzes at -O1: only
   # the targets' own sources run hot).
@@ -70,7 +71,7 @@ function(aippms_add_fuzzer name)
 endfunction()
 
 set(_src "${PROJECT_SOURCE_DIR}/framework/src")
-aippms_add_fuzzer(fuzz_setting fuzz_setting.cpp ${_src}/configuration.cpp ${_src}/parameters.cpp)
+aippms_add_fuzzer(fuzz_setting fuzz_setting.cpp ${_src}/host/configuration.cpp ${_src}/core/parameters.cpp)
 
 # The experiment file's TOML is parsed by toml++, which Debian ships as a compiled library: it is the code
 # aippms runs, but neither instrumented for coverage nor checked by ASan/UBSan. That is the default: the
@@ -86,7 +87,7 @@ aippms_add_fuzzer(fuzz_setting fuzz_setting.cpp ${_src}/configuration.cpp ${_src
 #    code point (AIPPMS_FUZZ_SKIP_TOML_WHITESPACE_BUG in fuzz_experiment.cpp). The shipped library
 #    happens to refuse or read such files correctly.
 option(AIPPMS_FUZZ_TOML_HEADER_ONLY "fuzz_experiment: compile toml++ header-only into the target (instrumented)" OFF)
-aippms_add_fuzzer(fuzz_experiment fuzz_experiment.cpp ${_src}/experiment.cpp ${_src}/parameters.cpp)
+aippms_add_fuzzer(fuzz_experiment fuzz_experiment.cpp ${_src}/host/experiment.cpp ${_src}/core/parameters.cpp)
 target_link_libraries(fuzz_experiment PRIVATE nlohmann_json::nlohmann_json)
 if(AIPPMS_FUZZ_TOML_HEADER_ONLY)
   target_compile_definitions(fuzz_experiment PRIVATE TOML_HEADER_ONLY=1 AIPPMS_FUZZ_SKIP_TOML_WHITESPACE_BUG=1)
@@ -95,4 +96,13 @@ else()
   target_link_libraries(fuzz_experiment PRIVATE tomlplusplus::tomlplusplus)
 endif()
 
-add_custom_target(fuzz DEPENDS fuzz_experiment fuzz_setting)
+# The line protocol: protocol.cpp and observation_text.cpp instrumented (session.cpp, world.cpp and the rest
+# from libaippms). Besides a server without plugins, the harness runs one whose registry holds a few in-tree
+# plugins of the build's plugin folder (the list in fuzz_protocol.cpp): they must be built first.
+aippms_add_fuzzer(fuzz_protocol fuzz_protocol.cpp ${_src}/host/protocol.cpp ${_src}/core/observation_text.cpp)
+target_compile_definitions(fuzz_protocol PRIVATE AIPPMS_FUZZ_PLUGIN_DIR="${AIPPMS_BUILD_PLUGIN_DIR}")
+foreach(_plugin tiger rover particles gp discrete pomcp mcts_dpw raster random preferred gcb)
+  add_dependencies(fuzz_protocol aippms_plugin_${_plugin})
+endforeach()
+
+add_custom_target(fuzz DEPENDS fuzz_experiment fuzz_setting fuzz_protocol)

@@ -18,7 +18,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
-#include "aippms/experiment.hpp"
+#include "aippms/host/experiment.hpp"
 #include "fuzz_support.hpp"
 
 namespace {

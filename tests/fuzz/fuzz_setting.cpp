@@ -19,8 +19,8 @@
 #include <variant>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/parameters.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/parameters.hpp"
 #include "fuzz_support.hpp"
 
 namespace {

@@ -9,7 +9,7 @@
 #include <string>
 #include <typeinfo>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 
 namespace aippms::fuzz {
 

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "../../plugins/gcb/gcb_policy.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "plugins/belief_test_problem.hpp"
 #include "support/field_fixture.hpp"
 #include "support/plugins.hpp"

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/latent_field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/latent_field.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "../../plugins/particles/particle_belief.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/plugins.hpp"
 #include "support/tiger.hpp"
 

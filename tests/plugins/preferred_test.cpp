@@ -11,9 +11,9 @@
 
 #include "../../problems/rocksample/rocksample_state.hpp"
 #include "../../problems/tiger/tiger_state.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

@@ -18,10 +18,10 @@
 
 #include <fmt/format.h>
 
-#include "aippms/belief_mdp.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/search/belief_mdp.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "../../problems/rocksample/rocksample_state.hpp"
-#include "aippms/error.hpp"
-#include "aippms/plugin.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/plugin.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

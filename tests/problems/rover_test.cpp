@@ -12,11 +12,11 @@
 
 #include <fmt/format.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/latent_field.hpp"
-#include "aippms/random.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/latent_field.hpp"
+#include "aippms/core/random.hpp"
 #include "support/plugins.hpp"
 #include "support/rover.hpp"
 

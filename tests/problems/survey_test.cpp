@@ -22,9 +22,9 @@
 
 #include <unistd.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/command.hpp"
 #include "support/plugins.hpp"
 

@@ -14,10 +14,10 @@
 
 #include <fmt/format.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/simulator.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/run/simulator.hpp"
 #include "support/plugins.hpp"
 #include "support/rover.hpp"
 

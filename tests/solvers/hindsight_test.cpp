@@ -12,10 +12,10 @@
 
 #include <fmt/format.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/simulator.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/run/simulator.hpp"
 #include "support/honest.hpp"
 #include "support/known_field.hpp"
 #include "support/plugins.hpp"

@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "../../solvers/mcts_dpw/dpw_planner.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/field_fixture.hpp"
 #include "support/episode.hpp"
 #include "support/plugins.hpp"

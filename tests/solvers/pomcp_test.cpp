@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "../../solvers/pomcp/pomcp_planner.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
 #include "support/episode.hpp"
 #include "support/plugins.hpp"
 #include "support/tiger.hpp"

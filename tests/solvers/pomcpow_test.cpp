@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "../../solvers/pomcpow/pomcpow_planner.hpp"
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
 #include "support/episode.hpp"
 #include "support/plugins.hpp"
 #include "support/tiger.hpp"

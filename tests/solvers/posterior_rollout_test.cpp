@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/field_fixture.hpp"
 #include "support/honest.hpp"
 #include "support/known_field.hpp"

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/plugins.hpp"
 #include "support/rover.hpp"
 

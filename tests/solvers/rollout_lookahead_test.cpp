@@ -11,9 +11,9 @@
 
 #include <fmt/format.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

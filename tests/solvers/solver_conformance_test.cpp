@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "aippms/error.hpp"
+#include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {

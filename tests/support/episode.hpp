@@ -8,7 +8,7 @@
 #include <memory>
 #include <vector>
 
-#include "aippms/pomdp.hpp"
+#include "aippms/core/pomdp.hpp"
 
 namespace aippms::test {
 

@@ -27,11 +27,11 @@
 #include <string>
 #include <vector>
 
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/location_graph.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/location_graph.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
 
 namespace aippms::test {
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/field.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/field.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms::test {

@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/field.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms::test {

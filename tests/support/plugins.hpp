@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/registry.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/host/registry.hpp"
 
 namespace aippms::test {
 

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "aippms/field.hpp"
+#include "aippms/core/field.hpp"
 
 namespace aippms::test {
 

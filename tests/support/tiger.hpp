@@ -26,9 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "aippms/error.hpp"
-#include "aippms/pomdp.hpp"
-#include "aippms/random.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
 
 namespace aippms::test {
 

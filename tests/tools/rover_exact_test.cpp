@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "aippms/field.hpp"
+#include "aippms/core/field.hpp"
 #include "support/command.hpp"
 #include "support/plugins.hpp"
 

@@ -29,11 +29,11 @@
 #include <boost/program_options.hpp>
 #include <fmt/format.h>
 
-#include "aippms/configuration.hpp"
-#include "aippms/error.hpp"
-#include "aippms/field.hpp"
-#include "aippms/random.hpp"
-#include "aippms/registry.hpp"
+#include "aippms/host/configuration.hpp"
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+#include "aippms/core/random.hpp"
+#include "aippms/host/registry.hpp"
 
 namespace {
 

@@ -1,0 +1,92 @@
+#pragma once
+// What a plugin exports: one descriptor (kind, name, summary, parameter schema, create function),
+// returned by a single factory symbol, plus a plain data symbol holding the ABI tag, which the registry
+// compares before any plugin code runs.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <string>
+#include <vector>
+
+#include <boost/config.hpp>
+#include <boost/dll/alias.hpp>
+#include <Eigen/Core>
+
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/version.hpp"
+
+#define AIPPMS_STRINGIFY_INNER(x) #x
+#define AIPPMS_STRINGIFY(x) AIPPMS_STRINGIFY_INNER(x)
+// Host and plugins must agree on the framework version, the compiler, the C++ standard and Eigen's
+// alignment, or objects crossing the boundary would not mean the same thing.
+#define AIPPMS_ABI_TAG                                                                                 \
+  "aippms-" AIPPMS_STRINGIFY(AIPPMS_VERSION_MAJOR) "." AIPPMS_STRINGIFY(AIPPMS_VERSION_MINOR) "|" \
+  BOOST_COMPILER "|cxx" AIPPMS_STRINGIFY(__cplusplus) "|eigen" AIPPMS_STRINGIFY(EIGEN_WORLD_VERSION) "." \
+  AIPPMS_STRINGIFY(EIGEN_MAJOR_VERSION) "|align" AIPPMS_STRINGIFY(EIGEN_MAX_ALIGN_BYTES)
+
+namespace aippms {
+
+enum class PluginKind { problem, belief, solver, rollout };
+AIPPMS_API const char* to_string(PluginKind kind);
+
+// What a solver, a belief model or a rollout policy needs from the problem and the belief, checked
+// before a run starts (resolve_configuration), so that an impossible combination is one clear line.
+struct Requirements {
+  bool field_problem = false;           // an AIPPMS FieldProblem
+  bool field_belief = false;            // a belief model that makes FieldBeliefs (gp, discrete)
+  bool belief_reward = false;           // the problem's belief-dependent reward (belief MDP)
+  bool observation_likelihood = false;  // the problem's observation_likelihood (POMCPOW)
+  bool observation_model = false;       // an observation likelihood or observation equality (particle filters)
+  bool sweep = false;                   // the problem's sweep actions (raster)
+  bool rollout = false;                 // solvers: takes a rollout policy (named by its `rollout` parameter)
+  bool perfect_information = false;     // the problem's perfect_information_plan (hindsight)
+  bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
+  bool latent_field = false;            // the problem's LatentFieldModel (the `latent` belief)
+};
+using SolverRequirements = Requirements;
+
+// What a problem suggests for the planning of a run, given its resolved parameters: settings for any
+// other selected component that declares the key (applied unless the user set it), and an episode cap.
+struct ProblemSuggestions {
+  std::vector<std::pair<std::string, ParamValue>> settings;  // {"max_depth", 10}, {"rollout", "random"}
+  std::optional<int> max_steps;                              // the episode cap the problem's horizon implies
+};
+
+struct PluginDescriptor {
+  PluginKind kind = PluginKind::problem;
+  std::string name;
+  std::string summary;
+  std::vector<ParamSpec> parameters;
+  ProblemCapabilities capabilities;  // problems only
+  Requirements requirements;         // solvers, beliefs and rollouts
+  bool field_belief = false;         // beliefs only: the model makes FieldBeliefs
+  // Problems only, optional: planning settings the problem suggests (see ProblemSuggestions).
+  std::function<ProblemSuggestions(const ParamValues&)> suggest;
+  // Exactly the one matching `kind` is set.
+  std::function<std::shared_ptr<Problem>(const ParamValues&, std::uint64_t instance_seed)> create_problem;
+  std::function<std::shared_ptr<BeliefModel>(const ParamValues&)> create_belief;
+  std::function<std::shared_ptr<Solver>(const ParamValues&)> create_solver;
+  std::function<std::shared_ptr<RolloutPolicy>(const ParamValues&)> create_rollout;
+};
+
+// A loaded plugin: its descriptor and the file it came from (host/registry.hpp loads them).
+struct PluginRecord {
+  PluginDescriptor descriptor;
+  std::filesystem::path file;
+};
+
+}  // namespace aippms
+
+// In exactly one source file of a plugin:  AIPPMS_PLUGIN(function) where `function` is
+// `aippms::PluginDescriptor function()`. Exports the descriptor factory as the Boost.DLL alias
+// `aippms_plugin` and the ABI tag as the data symbol `aippms_abi_tag`.
+#define AIPPMS_PLUGIN(function)                                                                   \
+  extern "C" __attribute__((visibility("default"))) const char aippms_abi_tag[] = AIPPMS_ABI_TAG; \
+  namespace aippms_plugin_entry {                                                                 \
+  inline aippms::PluginDescriptor descriptor() { return function(); }                            \
+  BOOST_DLL_ALIAS(aippms_plugin_entry::descriptor, aippms_plugin)                                 \
+  }

@@ -1,0 +1,204 @@
+#pragma once
+// The POMDP layer: small abstract interfaces in the spirit of POMDPs.jl (gen, actions, isterminal,
+// discount, update, solve, action). States, observations and beliefs are opaque to solvers.
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "aippms/core/export.hpp"
+#include "aippms/core/random.hpp"
+
+namespace aippms {
+
+// Actions are small integer ids; a problem names them.
+using Action = int;
+constexpr Action no_action = -1;
+
+class AIPPMS_API State {
+ public:
+  virtual ~State() = default;
+  virtual std::unique_ptr<State> clone() const = 0;
+};
+
+// Observations key the children of POMCP's observation nodes, so they provide hash and equality.
+class AIPPMS_API Observation {
+ public:
+  virtual ~Observation() = default;
+  virtual std::unique_ptr<Observation> clone() const = 0;
+  virtual std::size_t hash() const = 0;
+  virtual bool equals(const Observation& other) const = 0;
+};
+
+// What a problem can do beyond the minimum (declared in its plugin descriptor), so that an impossible
+// solver combination is refused before a run starts.
+struct ProblemCapabilities {
+  bool field = false;                   // an AIPPMS FieldProblem (location graph + hidden field)
+  bool belief_reward = false;           // defines the belief-dependent reward (MCTS-DPW on the belief MDP)
+  bool observation_likelihood = false;  // defines observation_likelihood (POMCPOW's and the particle filter's weights)
+  bool observation_equality = false;    // observations are discrete: a simulated observation can equal the real one
+                                        // (a particle filter without a likelihood keeps the particles that match)
+  bool preferred_actions = false;       // defines preferred_actions (domain knowledge for POMCP and POMCPOW)
+  bool perfect_information = false;     // perfect_information_plan: the best plan when the state is known (clairvoyant,
+                                        // hindsight)
+  bool sweep = false;                   // FieldProblem::sweep_actions: a grid sweep from the bottom-left to the
+                                        // top-right with up/down/right moves and a sampling action (raster)
+  bool latent_field = false;            // a LatentFieldModel: the field's generator as discrete latents (the
+                                        // `latent` belief)
+};
+
+// What the agent can collect from a state when it knows that state (perfect information), for the
+// `clairvoyant` solver: an open-loop action sequence (every problem that provides one has deterministic
+// transitions and rewards given the state; only observations are random), the total reward it collects,
+// and the most any policy could collect from that state. value == upper_bound means the plan is optimal.
+struct PerfectInformationPlan {
+  std::vector<Action> actions;  // from the state to the end of the episode
+  double value = 0.0;           // the sum of the rewards of `actions`, executed from the state
+  double upper_bound = 0.0;     // no action sequence from the state collects more
+  bool exact() const { return value >= upper_bound - 1e-9; }
+};
+
+// How much work Problem::perfect_information_plan may do. `best`: the best plan the problem can find and
+// its tightest bound (the clairvoyant asks once per step). `fast`: a good plan quickly, for planners
+// that ask in many sampled states per step (posterior_rollout); its upper_bound may be loose.
+enum class PlanEffort { best, fast };
+
+// One action's worth under perfect information (Problem::perfect_information_action_values).
+struct PerfectInformationValue {
+  double value = 0.0;  // the action's reward plus the perfect-information value of the state it leads to
+  double slack = 0.0;  // the budget (or other resource) the best continuation leaves unused; a tie-breaker
+};
+
+// A generative POMDP.
+class AIPPMS_API Problem {
+ public:
+  virtual ~Problem() = default;
+  virtual std::unique_ptr<State> initial_state(Rng& rng) const = 0;
+  // Feasible actions only ("action pruning"); empty at a terminal state.
+  virtual void actions(const State& state, std::vector<Action>& out) const = 0;
+  // Moves `state` to the next state in place, writes the observation and returns the reward. In place,
+  // because tree search steps particles millions of times.
+  virtual double step(State& state, Action action, Rng& rng, Observation& observation) const = 0;
+  virtual std::unique_ptr<Observation> make_observation() const = 0;
+  virtual bool is_terminal(const State& state) const = 0;
+  virtual double discount() const { return 1.0; }
+  // p(observation | state, action, next_state). Needed by POMCPOW; the default throws Error.
+  virtual double observation_likelihood(const State& state, Action action, const State& next_state,
+                                        const Observation& observation) const;
+  virtual int action_count() const = 0;
+  virtual std::string action_name(Action action) const = 0;
+  // Domain knowledge in the manner of Silver and Veness (2010): the actions worth trying first in
+  // `state` (a subset of actions(state)). POMCP and POMCPOW give them a prior count and value when their
+  // `preferred_actions` parameter is on; the `preferred` rollout follows them. Default: none.
+  virtual void preferred_actions(const State& /*state*/, std::vector<Action>& out) const { out.clear(); }
+  // A short name used in messages (the plugin's name).
+  virtual std::string name() const = 0;
+  // The perfect-information plan from `state` (see PerfectInformationPlan), for problems that can solve
+  // their fully observed problem well, with the work `effort` allows. Default: nullopt (the clairvoyant
+  // solver then searches instead).
+  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& /*state*/,
+                                                                         PlanEffort /*effort*/) const {
+    return std::nullopt;
+  }
+  std::optional<PerfectInformationPlan> perfect_information_plan(const State& state) const {
+    return perfect_information_plan(state, PlanEffort::best);
+  }
+  // For each of `actions` (feasible in `state`): its reward plus the perfect-information value of the
+  // state it leads to, in `out` (one per action); false if the problem has no perfect-information plan.
+  // Hindsight planners call it on many sampled states, so a problem may override it with something
+  // faster. Default: step a copy of `state` with each action and ask perfect_information_plan (slack 0).
+  virtual bool perfect_information_action_values(const State& state, std::span<const Action> actions,
+                                                 std::vector<PerfectInformationValue>& out) const;
+};
+
+// An immutable belief. update() returns a new belief and leaves this one valid (tree search keeps both).
+// Randomness reaches a belief only through the Rng it is given (a particle filter propagates and
+// resamples with it; the GP and discrete beliefs ignore it).
+class AIPPMS_API Belief {
+ public:
+  virtual ~Belief() = default;
+  virtual std::unique_ptr<State> sample(Rng& rng) const = 0;
+  virtual std::shared_ptr<const Belief> update(Action action, const Observation& observation, Rng& rng) const = 0;
+  // The feasible actions, through the fully observed part of the state.
+  virtual void actions(std::vector<Action>& out) const = 0;
+  virtual bool is_terminal() const = 0;
+};
+
+// Plugin kind `belief`: builds the initial belief for a problem instance.
+class AIPPMS_API BeliefModel {
+ public:
+  virtual ~BeliefModel() = default;
+  // Throws UsageError if the model cannot represent this problem's beliefs. `rng` is the trial's belief
+  // stream (derive_seed(seed, trial, SeedStream::belief)), so results do not depend on --jobs.
+  virtual std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem, Rng& rng) const = 0;
+};
+
+// Plugin kind `rollout`: estimates leaf values. A rollout is given the sampled state (POMCP) or the
+// belief (MCTS-DPW on the belief MDP), or both (POMCP-GCB carries a belief along the path).
+struct RolloutInput {
+  const Problem& problem;
+  const State* state = nullptr;
+  const Belief* belief = nullptr;
+};
+class AIPPMS_API RolloutPolicy {
+ public:
+  virtual ~RolloutPolicy() = default;
+  // no_action if nothing is feasible.
+  virtual Action action(const RolloutInput& input, Rng& rng) const = 0;
+  // True if the policy reads the belief (the solver must then carry one along the tree path).
+  virtual bool needs_belief() const { return false; }
+};
+
+// What one planning call did.
+struct PlanStatistics {
+  long iterations = 0;
+  long nodes = 0;
+  int max_depth = 0;
+  double wall_ms = 0.0;
+  // Solver-specific keyed values (the clairvoyant solver's bound and whether it is exact, a planner's CPU
+  // time, a tree search's root action values `N:<action>` and `Q:<action>`); written to trials.jsonl per
+  // step as `planner_values` when any step has some.
+  std::vector<std::pair<std::string, double>> values;
+};
+enum class PlanStatus {
+  ok,               // `action` is a feasible action
+  mission_failure,  // a policy that ignores feasibility (raster) cannot reach the goal within the budget
+};
+struct Plan {
+  Action action = no_action;
+  PlanStatus status = PlanStatus::ok;
+  PlanStatistics statistics;
+};
+
+struct SearchTree;  // search/search_tree.hpp
+
+class AIPPMS_API Planner {
+ public:
+  virtual ~Planner() = default;
+  // `world` is the true state when the run says planner_model = oracle (reproducing the reference code,
+  // whose planner simulates with the real world); otherwise null and the planner must only use `belief`.
+  virtual Plan plan(const Belief& belief, const State* world) = 0;
+  // The search tree of the last plan(), nodes deeper than `depth_limit` left out (tree_search.hpp), for
+  // `aippms run --tree-out`. False: this planner keeps no tree (the default).
+  virtual bool search_tree(SearchTree& out, int depth_limit) const;
+};
+
+struct PlanningContext {
+  std::shared_ptr<const Problem> problem;
+  std::shared_ptr<const BeliefModel> belief_model;
+  std::shared_ptr<const RolloutPolicy> rollout;  // null if the solver takes none
+  std::uint64_t seed = 0;  // the planner's stream; it also seeds the beliefs the planner updates
+};
+
+// Plugin kind `solver`: configured by its parameters, makes one planner per trial.
+class AIPPMS_API Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual std::unique_ptr<Planner> planner(const PlanningContext& context) const = 0;
+};
+
+}  // namespace aippms

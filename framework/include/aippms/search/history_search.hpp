@@ -1,0 +1,193 @@
+#pragma once
+// Particle tree search over action-observation histories, written once for POMCP and POMCPOW: their
+// settings and parameters, the history tree, and the planner base HistorySearchPlanner.
+#include <chrono>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "aippms/core/error.hpp"
+#include "aippms/core/export.hpp"
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/random.hpp"
+#include "aippms/search/planning_budget.hpp"
+#include "aippms/search/rollout.hpp"
+#include "aippms/search/search_tree.hpp"
+#include "aippms/search/tree_store.hpp"
+
+namespace aippms {
+
+// The settings every particle tree search over histories (POMCP, POMCPOW) has.
+struct HistorySearchSettings {
+  long tree_queries = 100;
+  int max_depth = 5;  // depth of tree plus rollout
+  double exploration = 1.0;
+  double max_time_ms = 0.0;  // 0: no time limit
+  PreferredActionPrior preferred;
+  PlanningBudget budget() const { return {tree_queries, max_time_ms, 0.0}; }
+};
+// Their parameters: tree_queries, max_depth, exploration (with `exploration_help`), rollout (default and
+// help given), max_time_ms and the preferred-action prior's.
+AIPPMS_API std::vector<ParamSpec> history_search_parameters(const std::string& exploration_help,
+                                                            const std::string& rollout_default,
+                                                            const std::string& rollout_help);
+AIPPMS_API void read_history_search_settings(const ParamValues& values, HistorySearchSettings& out);
+
+// One scratch observation per tree depth 0..max_depth (the last one for rollouts), made once per planner.
+AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Problem& problem, int max_depth);
+
+// ---- History trees (POMCP, POMCPOW: nodes are action-observation histories) ----
+
+struct HistoryNode : TreeNode {
+  std::unique_ptr<Observation> observation;  // the observation that led here (null at the root)
+  std::shared_ptr<const Belief> belief;      // the root's, or computed on demand by belief_of
+};
+
+template <std::derived_from<HistoryNode> Node, std::derived_from<ActionEntry> Entry>
+class HistoryTree : public SearchTreeStore<Node, Entry> {
+ public:
+  using SearchTreeStore<Node, Entry>::nodes;
+  using SearchTreeStore<Node, Entry>::entries;
+
+  // Releases the tree's beliefs when it goes out of scope (also when a query throws): the root's is the
+  // caller's, which may die after the planning call.
+  class BeliefLease {
+   public:
+    explicit BeliefLease(HistoryTree& tree) : tree_(tree) {}
+    ~BeliefLease() {
+      for (auto& n : tree_.nodes) n.belief.reset();
+    }
+    BeliefLease(const BeliefLease&) = delete;
+    BeliefLease& operator=(const BeliefLease&) = delete;
+
+   private:
+    HistoryTree& tree_;
+  };
+
+  // Empties the tree and adds a root that refers to `belief` (no ownership) until the lease ends.
+  [[nodiscard]] BeliefLease restart(const Belief& belief) {
+    Node& root = SearchTreeStore<Node, Entry>::restart();
+    root.belief = std::shared_ptr<const Belief>(std::shared_ptr<const Belief>(), &belief);
+    return BeliefLease(*this);
+  }
+  // A new child through entry `entry` holding `observation`.
+  int add_child(int parent, int entry, std::unique_ptr<Observation> observation) {
+    const int child = SearchTreeStore<Node, Entry>::add_child(parent, entry);
+    nodes[child].observation = std::move(observation);
+    return child;
+  }
+  // The root belief updated with the actions and observations from the root to `node` (cached in the
+  // nodes on the way; only belief-reading rollouts ask).
+  const Belief* belief_of(int node, Rng& rng) {
+    if (!nodes[node].belief) {
+      const Belief* before = belief_of(nodes[node].parent, rng);
+      const Node& n = nodes[node];
+      auto after = before->update(entries[n.parent_action].action, *n.observation, rng);
+      nodes[node].belief = std::move(after);
+    }
+    return nodes[node].belief.get();
+  }
+  // Exports the tree with each node labelled by its observation; false if nothing was planned yet.
+  bool export_histories(SearchTree& out, const Problem& problem, std::string_view solver, int depth_limit) const {
+    if (nodes.empty()) return false;
+    this->export_to(out, problem, solver, depth_limit, [&](int node, SearchTreeNode& e) {
+      if (nodes[node].observation) e.label = observation_label(*nodes[node].observation);
+    });
+    return true;
+  }
+
+  // One planning call of a particle tree search from `belief`: the root's actions from the belief (all in
+  // use, or widened later), the prior of the preferred actions from the first query's state, then
+  // run_root_queries with simulate(state) per query. The tree is kept after the call without beliefs.
+  template <class Simulate>
+  Plan plan(std::string_view solver, const Problem& problem, const Belief& belief, const State* world, Rng& rng,
+            const HistorySearchSettings& settings, bool widened, Simulate&& simulate) {
+    const PlanningClock clock;
+    if (belief.is_terminal())
+      throw Error(fmt::format("{}: cannot plan from a terminal belief (the episode is over)", solver));
+    const BeliefLease lease = restart(belief);
+    belief.actions(feasible_);
+    if (feasible_.empty())
+      throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver, problem.name()));
+    this->add_actions(0, feasible_, widened);
+    const long done = run_root_queries(solver, problem, belief, world, rng, settings.budget(), clock,
+                                   [&](State& state, long query) {
+                                     if (query == 0) preferred_.apply(*this, 0, problem, state, settings.preferred, widened);
+                                     simulate(state);
+                                   });
+    return this->plan_result(problem, done, clock);
+  }
+  // On a query's first visit of `node` with `state`: its block of actions (from problem.actions) and their
+  // prior. False if the node has no feasible action.
+  bool expand(int node, const Problem& problem, const State& state, const HistorySearchSettings& settings,
+              bool widened) {
+    if (nodes[node].first_action < 0) {
+      problem.actions(state, feasible_);
+      this->add_actions(node, feasible_, widened);
+      preferred_.apply(*this, node, problem, state, settings.preferred, widened);
+    }
+    return nodes[node].action_count > 0;
+  }
+
+ private:
+  std::vector<Action> feasible_;
+  PreferredPriorScratch preferred_;
+};
+
+// The Planner of a particle tree search over histories (POMCP, POMCPOW), written once: it holds the
+// settings, the problem, the rollout policy, the generator, the tree and one scratch observation per tree
+// depth (the last for rollouts), plans (HistoryTree::plan), exports the tree and runs rollouts. `Derived`
+// (CRTP) gives its own algorithm: `static constexpr const char* name`, `static constexpr bool widened`
+// (whether its actions are progressively widened), `void forget_tree()` (clears what it keeps beside the
+// tree, at the start of each planning call) and `double simulate(int node, State& state, int steps_left)`.
+template <class Derived, class Settings, class Node, class Entry>
+class HistorySearchPlanner : public Planner {
+ public:
+  HistorySearchPlanner(Settings settings, std::shared_ptr<const Problem> problem,
+                       std::shared_ptr<const RolloutPolicy> rollout, std::uint64_t seed)
+      : settings_(std::move(settings)), problem_(std::move(problem)), rollout_(std::move(rollout)), rng_(seed) {
+    require_problem_and_rollout(Derived::name, problem_.get(), rollout_.get());
+    discount_ = problem_->discount();
+    needs_belief_ = rollout_->needs_belief();
+    observations_ = make_observations(*problem_, settings_.max_depth);
+  }
+
+  Plan plan(const Belief& belief, const State* world) override {
+    auto& self = static_cast<Derived&>(*this);
+    self.forget_tree();
+    return tree_.plan(Derived::name, *problem_, belief, world, rng_, settings_, Derived::widened,
+                      [&](State& state) { self.simulate(0, state, settings_.max_depth); });
+  }
+  bool search_tree(SearchTree& out, int depth_limit) const override {
+    return tree_.export_histories(out, *problem_, Derived::name, depth_limit);
+  }
+  const Settings& settings() const { return settings_; }
+
+ protected:
+  // The discounted return of the rollout policy from `state` (stepped in place) for at most `steps`
+  // steps; `belief` is null unless the policy reads it, and is then updated along the rollout.
+  double rollout(State& state, const Belief* belief, int steps) {
+    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_.back());
+  }
+
+  Settings settings_;
+  std::shared_ptr<const Problem> problem_;
+  std::shared_ptr<const RolloutPolicy> rollout_;
+  Rng rng_;
+  double discount_ = 1.0;
+  bool needs_belief_ = false;
+  std::vector<std::unique_ptr<Observation>> observations_;
+  HistoryTree<Node, Entry> tree_;
+};
+
+}  // namespace aippms

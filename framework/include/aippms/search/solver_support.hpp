@@ -1,0 +1,92 @@
+#pragma once
+// What solver plugins share, tree search or not: the descriptor with its Solver (settings read once from
+// the parameters, one planner per trial made from them), the checks of the planning context that name
+// the solver, this thread's CPU clock, and the budget of a planner that draws worlds from the belief in
+// batches (hindsight, rollout_lookahead). The tree-search counterparts are in tree_search.hpp.
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "aippms/core/export.hpp"
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/core/stop.hpp"
+
+namespace aippms {
+
+class FieldProblem;
+
+// The Solver of a plugin: the settings read from its parameters, and make(settings, context), which
+// checks that the context suits the solver (the problem's kind, a rollout policy) and makes the planner
+// of one trial.
+template <class Settings, class Make>
+class SettingsSolver final : public Solver {
+ public:
+  SettingsSolver(Settings settings, Make make) : settings_(std::move(settings)), make_(std::move(make)) {}
+  std::unique_ptr<Planner> planner(const PlanningContext& context) const override { return make_(settings_, context); }
+
+ private:
+  Settings settings_;
+  Make make_;
+};
+
+// The descriptor of a solver plugin: settings_from(values) reads the resolved parameters into the
+// settings, and make(settings, context) makes each trial's planner (see SettingsSolver).
+template <class SettingsFrom, class Make>
+PluginDescriptor solver_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
+                                   Requirements requirements, SettingsFrom settings_from, Make make) {
+  PluginDescriptor d;
+  d.kind = PluginKind::solver;
+  d.name = std::move(name);
+  d.summary = std::move(summary);
+  d.parameters = std::move(parameters);
+  d.requirements = requirements;
+  d.create_solver = [settings_from, make](const ParamValues& values) -> std::shared_ptr<Solver> {
+    using Settings = decltype(settings_from(values));
+    return std::make_shared<SettingsSolver<Settings, Make>>(settings_from(values), make);
+  };
+  return d;
+}
+
+// The context's problem; a UsageError "<solver>: no problem given" if it has none.
+AIPPMS_API const std::shared_ptr<const Problem>& require_problem(std::string_view solver,
+                                                                 const PlanningContext& context);
+// The context's problem as a field problem; a UsageError naming `solver` if it is not one (or there is none).
+AIPPMS_API std::shared_ptr<const FieldProblem> require_field_problem(std::string_view solver,
+                                                                     const PlanningContext& context);
+
+// This thread's CPU time in milliseconds (CLOCK_THREAD_CPUTIME_ID).
+AIPPMS_API double thread_cpu_ms();
+
+// The budget of a planner that draws worlds from the belief in batches: `samples` worlds per planning
+// step, and with max_time_ms > 0 more batches while the step's thread CPU time is below it (so more time
+// buys more worlds, while results at max_time_ms = 0 do not depend on speed).
+struct WorldBatches {
+  long samples = 16;
+  double max_time_ms = 0.0;
+};
+// The parameter `max_time_ms` of WorldBatches (the solver declares its own `samples`).
+AIPPMS_API ParamSpec batch_time_parameter();
+// WorldBatches from the resolved parameters `samples` and `max_time_ms`.
+AIPPMS_API WorldBatches world_batches_from(const ParamValues& values);
+
+// Runs draw() once per world within `batches`, the step's CPU clock started at `cpu_started_ms`
+// (thread_cpu_ms): one batch, then more while the time limit allows; a stop request ends it early.
+// Returns the worlds drawn.
+template <class Draw>
+long draw_world_batches(const WorldBatches& batches, double cpu_started_ms, Draw&& draw) {
+  long worlds = 0;
+  do {
+    for (long k = 0; k < batches.samples && !stop_requested(); ++k) {
+      draw();
+      ++worlds;
+    }
+  } while (batches.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started_ms < batches.max_time_ms &&
+           !stop_requested());
+  return worlds;
+}
+
+}  // namespace aippms

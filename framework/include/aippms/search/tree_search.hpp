@@ -1,0 +1,62 @@
+#pragma once
+// What tree-search solvers share, so that a new one writes only its own algorithm (its node types, how it
+// selects, expands and backs up). The kit is in parts:
+//   planning_budget.hpp  the planning budget and clock, the root sampling loop
+//   tree_store.hpp       the flat tree of nodes and action entries (UCB, widening, backup, statistics) and
+//                        the preferred-action prior
+//   search_tree.hpp      the export of the tree for users (`aippms run --tree-out`)
+//   history_search.hpp   POMCP's and POMCPOW's history tree and planner base
+// and here: the widening and time parameters, the context checks and the plugin's descriptor (its Solver
+// is solver_support.hpp's, which the other solvers use too). MCTS-DPW, POMCP and POMCPOW are written on it
+// (solvers/*/..._planner.hpp); docs/plugins.md shows how.
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "aippms/core/parameters.hpp"
+#include "aippms/core/plugin.hpp"
+#include "aippms/core/pomdp.hpp"
+#include "aippms/search/history_search.hpp"
+#include "aippms/search/planning_budget.hpp"
+#include "aippms/search/rollout.hpp"
+#include "aippms/search/search_tree.hpp"
+#include "aippms/search/solver_support.hpp"
+#include "aippms/search/tree_store.hpp"
+
+namespace aippms {
+
+// The two parameters of one progressive widening, children <= k * N^alpha, for `what` ("action",
+// "state", "observation"): k_<what> (above 0; `rule` says what is added when, for the help) and
+// alpha_<what> (in [0, 1]).
+AIPPMS_API void add_widening_parameters(std::vector<ParamSpec>& out, const std::string& what, double k, double alpha,
+                                        const std::string& rule);
+AIPPMS_API void read_widening(const ParamValues& values, const std::string& what, double& k, double& alpha);
+
+// The context checks every tree search makes: a problem, and a rollout policy (UsageError naming `solver`).
+AIPPMS_API void require_problem_and_rollout(std::string_view solver, const Problem* problem,
+                                            const RolloutPolicy* rollout);
+
+// ---- Parameters and the descriptor ----
+
+// The parameter `max_time_ms` of a tree search (PlanningBudget::max_wall_ms), with `iteration_word` the
+// name its help gives one iteration ("query", "iteration").
+AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
+
+// The descriptor of a tree-search solver plugin that takes a rollout policy (and has `requirements`):
+// `settings_from` reads the resolved parameters into PlannerType's settings, and each trial's planner is
+// PlannerType(settings, problem, rollout, seed) from the context, after require_problem_and_rollout.
+template <class PlannerType, class SettingsFrom>
+PluginDescriptor tree_search_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
+                                        SettingsFrom settings_from, Requirements requirements = {}) {
+  requirements.rollout = true;
+  auto make = [name](const auto& settings, const PlanningContext& context) {
+    require_problem_and_rollout(name, context.problem.get(), context.rollout.get());
+    return std::make_unique<PlannerType>(settings, context.problem, context.rollout, context.seed);
+  };
+  return solver_descriptor(std::move(name), std::move(summary), std::move(parameters), requirements, settings_from,
+                           std::move(make));
+}
+
+}  // namespace aippms

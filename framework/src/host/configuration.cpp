@@ -1,0 +1,276 @@
+#include "aippms/host/configuration.hpp"
+
+#include <fmt/format.h>
+
+#include "aippms/core/error.hpp"
+#include "aippms/run/simulator.hpp"
+
+namespace aippms {
+
+Setting parse_setting(const std::string& text, const std::string& origin) {
+  const auto equals = text.find('=');
+  if (equals == std::string::npos || equals == 0)
+    throw UsageError(fmt::format("{} '{}': expected key=value or component.key=value", origin, text));
+  std::string key = text.substr(0, equals);
+  Setting setting;
+  setting.value = text.substr(equals + 1);
+  setting.origin = origin;
+  if (const auto dot = key.find('.'); dot != std::string::npos) {
+    setting.component = key.substr(0, dot);
+    key = key.substr(dot + 1);
+    if (setting.component.empty() || key.empty())
+      throw UsageError(fmt::format("{} '{}': expected key=value or component.key=value", origin, text));
+  }
+  setting.key = key;
+  return setting;
+}
+
+const std::vector<ParamSpec>& run_parameters() {
+  static const std::vector<ParamSpec> specs = {
+      ParamSpec::choice("planner_model", "belief", {"belief", "oracle"},
+                        "where the planner's simulated observations come from: belief = sampled from the belief "
+                        "(honest); oracle = the true world, as the reference code does (for comparison only)"),
+      ParamSpec::integer("max_steps", 100000,
+                         "episode cap: a trial stops after this many steps and is recorded as truncated "
+                         "(a problem with a horizon suggests its own)")
+          .at_least(1),
+      ParamSpec::choice("evaluation_grid", "auto", {"auto", "fine", "cells", "none"},
+                        "where field problems' TrSigma and RMSE are measured: fine = a 0.1 grid over the map (the "
+                        "paper's figures); cells = the locations themselves (grid problems; 1/100 of the fine "
+                        "grid's memory); none = not at all; auto = fine up to 100,000 fine-grid points (maps up to "
+                        "about 32 x 32), cells above"),
+      ParamSpec::integer("evaluation_every", 1,
+                         "TrSigma and RMSE after every k-th step and after the last (the others are null in "
+                         "trials.jsonl); 0 = after the last step only")
+          .at_least(0),
+      ParamSpec::boolean("record_world", false,
+                         "field problems: also write the true world before the first step (`world`, the value at "
+                         "every location) and every step's readings (`readings`) to trials.jsonl, for analysis; "
+                         "the planner never sees them"),
+  };
+  return specs;
+}
+
+std::string default_belief(const PluginRecord& problem) {
+  return problem.descriptor.capabilities.field ? "gp" : "particles";
+}
+
+std::string default_problem() { return AIPPMS_DEFAULT_PROBLEM; }
+
+std::string default_solver(const PluginRecord& problem) {
+  // The main job's solver plans on the belief MDP of a field problem; any other POMDP gets POMCP.
+  return problem.descriptor.capabilities.field ? AIPPMS_DEFAULT_SOLVER : "pomcp";
+}
+
+namespace {
+
+constexpr const char* run_role = "run";
+
+const PluginRecord& run_record() {
+  static const PluginRecord record = [] {
+    PluginRecord r;
+    r.descriptor.name = run_role;
+    r.descriptor.summary = "the simulator's own settings";
+    r.descriptor.parameters = run_parameters();
+    return r;
+  }();
+  return record;
+}
+
+const ParamSpec* find_spec(const Component& component, const std::string& key) {
+  for (const auto& spec : component.plugin->descriptor.parameters)
+    if (spec.name == key) return &spec;
+  return nullptr;
+}
+
+void apply(Component& component, const ParamSpec& spec, const Setting& setting) {
+  const std::string& name = component.name();
+  try {
+    ParamValue value = setting.from_text ? spec.parse(name, std::get<std::string>(setting.value))
+                                         : spec.check(name, setting.value);
+    component.values.set(spec.name, std::move(value));
+    component.origins[spec.name] = setting.origin;
+  } catch (const UsageError& e) {
+    // A value from a file says where it came from; one from the command line needs no such prefix.
+    if (setting.origin.find(':') == std::string::npos) throw;
+    throw UsageError(fmt::format("{}: {}", setting.origin, e.what()));
+  }
+}
+
+Component select(const PluginRecord& record) {
+  Component c{&record, ParamValues(record.descriptor.parameters), {}};
+  for (const auto& spec : record.descriptor.parameters) c.origins[spec.name] = "default";
+  return c;
+}
+Component select(const Registry& registry, const std::string& name, PluginKind kind) {
+  return select(registry.require(name, kind));
+}
+
+// The components a setting may address, each with its role.
+struct Target {
+  Component* component;
+  const char* role;
+};
+
+bool names(const Setting& s, const Target& t) { return s.component == t.component->name() || s.component == t.role; }
+
+// Applies one setting to the one target it addresses; throws UsageError if it addresses none or two.
+void apply_setting(const std::vector<Target>& targets, const Setting& s) {
+  std::vector<std::string> selected;
+  for (const auto& t : targets) selected.push_back(t.component->name());
+  if (!s.component.empty()) {
+    const Target* target = nullptr;
+    for (const auto& t : targets)
+      if (names(s, t)) target = &t;
+    if (!target)
+      throw UsageError(fmt::format("{}: '{}.{}' names component '{}', which is not selected (selected: {}; or a role: "
+                                   "problem, belief, solver, rollout, run)",
+                                   s.origin, s.component, s.key, s.component, fmt::join(selected, ", ")));
+    const ParamSpec* spec = find_spec(*target->component, s.key);
+    if (!spec) {
+      std::vector<std::string> keys;
+      for (const auto& p : target->component->plugin->descriptor.parameters) keys.push_back(p.name);
+      throw UsageError(fmt::format("{}: {} has no parameter '{}' (it has: {})", s.origin, target->component->name(),
+                                   s.key, keys.empty() ? std::string("none") : fmt::format("{}", fmt::join(keys, ", "))));
+    }
+    apply(*target->component, *spec, s);
+    return;
+  }
+  std::vector<std::pair<Component*, const ParamSpec*>> owners;
+  for (const auto& t : targets)
+    if (const ParamSpec* spec = find_spec(*t.component, s.key)) owners.emplace_back(t.component, spec);
+  if (owners.empty())
+    throw UsageError(fmt::format("{}: unknown parameter '{}': no selected component ({}) declares it", s.origin, s.key,
+                                 fmt::join(selected, ", ")));
+  if (owners.size() > 1)
+    throw UsageError(fmt::format("{}: parameter '{}' is declared by both {} and {}; write {}.{} or {}.{}", s.origin,
+                                 s.key, owners[0].first->name(), owners[1].first->name(), owners[0].first->name(),
+                                 s.key, owners[1].first->name(), s.key));
+  apply(*owners[0].first, *owners[0].second, s);
+}
+
+// The problem's suggestions, for its values as set so far.
+ProblemSuggestions suggestions_of(const Component& problem) {
+  const auto& suggest = problem.plugin->descriptor.suggest;
+  if (!suggest) return {};
+  return call_plugin(problem.name(), "suggest", [&] { return suggest(problem.values); });
+}
+
+// Applies a suggestion to every other target that declares the key and still holds its default.
+void apply_suggestion(const std::vector<Target>& targets, const Component& problem, const std::string& key,
+                      const ParamValue& value) {
+  Setting s;
+  s.key = key;
+  s.value = value;
+  s.from_text = false;
+  s.origin = "suggested by " + problem.name();
+  for (const auto& t : targets) {
+    if (t.component == &problem) continue;
+    const ParamSpec* spec = find_spec(*t.component, key);
+    if (spec && t.component->origin(key) == "default") apply(*t.component, *spec, s);
+  }
+}
+
+// Refuses a component whose requirements the problem or the belief does not meet.
+void check_requirements(const Component& component, const char* role, const Component& problem,
+                        const Component& belief) {
+  const Requirements& needs = component.plugin->descriptor.requirements;
+  const ProblemCapabilities& has = problem.plugin->descriptor.capabilities;
+  auto refuse = [&](const std::string& why) {
+    if (&component == &belief)
+      throw UsageError(fmt::format("belief '{}' cannot run on problem '{}': {}", belief.name(), problem.name(), why));
+    throw UsageError(fmt::format("{} '{}' cannot run on problem '{}' with belief '{}': {}", role, component.name(),
+                                 problem.name(), belief.name(), why));
+  };
+  if (needs.field_problem && !has.field) refuse("it needs a field problem (location graph + hidden field)");
+  if (needs.field_belief && !belief.plugin->descriptor.field_belief)
+    refuse(fmt::format("it needs a field belief (gp or discrete), and '{}' is not one", belief.name()));
+  if (needs.belief_reward && !has.belief_reward) refuse("the problem defines no belief-dependent reward");
+  if (needs.observation_likelihood && !has.observation_likelihood) refuse("the problem defines no observation likelihood");
+  if (needs.observation_model && !has.observation_likelihood && !has.observation_equality)
+    refuse("the problem defines neither an observation likelihood nor observation equality (capabilities "
+           "observation_likelihood, observation_equality)");
+  if (needs.perfect_information && !has.perfect_information)
+    refuse("it solves sampled worlds with the problem's perfect-information plan, and this problem provides none "
+           "(capability perfect_information)");
+  if (needs.latent_field && !has.latent_field)
+    refuse("it holds the posterior over the problem's latent field generator, and this problem states none "
+           "(capability latent_field)");
+  if (needs.sweep && !has.sweep)
+    refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions");
+}
+
+}  // namespace
+
+RunConfiguration resolve_configuration(const Registry& registry, const std::string& problem,
+                                       const std::string& belief, const std::string& solver,
+                                       const std::vector<Setting>& settings) {
+  const PluginRecord& problem_record = registry.require(problem, PluginKind::problem);
+  const std::string belief_name = belief.empty() ? default_belief(problem_record) : belief;
+  RunConfiguration config{select(problem_record), select(registry, belief_name, PluginKind::belief),
+                          select(registry, solver, PluginKind::solver), std::nullopt, {}};
+  Component run = select(run_record());
+
+  // The problem's suggestions depend on its parameters, so those come first; the solver's `rollout`
+  // names a plugin and decides which rollout is selected, so it comes next.
+  std::vector<Target> base{{&config.problem, "problem"}, {&config.belief, "belief"}, {&config.solver, "solver"},
+                           {&run, run_role}};
+  std::vector<bool> applied(settings.size(), false);
+  for (std::size_t i = 0; i < settings.size(); ++i) {
+    const auto& s = settings[i];
+    const bool for_problem = s.component.empty() ? find_spec(config.problem, s.key) != nullptr
+                                                 : names(s, Target{&config.problem, "problem"});
+    const bool for_rollout_choice =
+        s.key == "rollout" && (s.component.empty() || names(s, Target{&config.solver, "solver"}));
+    if (for_problem || for_rollout_choice) {
+      apply_setting(base, s);
+      applied[i] = true;
+    }
+  }
+  const ProblemSuggestions suggestions = suggestions_of(config.problem);
+  if (find_spec(config.solver, "rollout")) {
+    for (const auto& [key, value] : suggestions.settings)
+      if (key == "rollout") apply_suggestion(base, config.problem, key, value);
+    config.rollout = select(registry, config.solver.values.text("rollout"), PluginKind::rollout);
+  }
+
+  // The plugins in role order, then the run's own settings.
+  std::vector<Target> targets(base.begin(), base.end() - 1);
+  if (config.rollout) targets.push_back({&*config.rollout, "rollout"});
+  targets.push_back(base.back());
+  for (std::size_t i = 0; i < settings.size(); ++i)
+    if (!applied[i]) apply_setting(targets, settings[i]);
+  for (const auto& [key, value] : suggestions.settings)
+    if (key != "rollout") apply_suggestion(targets, config.problem, key, value);
+  if (suggestions.max_steps && run.origin("max_steps") == "default")
+    apply_suggestion(targets, config.problem, "max_steps", static_cast<std::int64_t>(*suggestions.max_steps));
+
+  config.run.oracle = run.values.text("planner_model") == "oracle";
+  config.run.planner_model_origin = run.origin("planner_model");
+  config.run.max_steps = static_cast<int>(run.values.integer("max_steps"));
+  config.run.max_steps_origin = run.origin("max_steps");
+  config.run.evaluation_grid = run.values.text("evaluation_grid");
+  config.run.evaluation_every = static_cast<int>(run.values.integer("evaluation_every"));
+  config.run.record_world = run.values.boolean("record_world");
+
+  check_requirements(config.solver, "solver", config.problem, config.belief);
+  if (config.solver.plugin->descriptor.requirements.world && !config.run.oracle)
+    throw UsageError(fmt::format(
+        "solver '{}' cannot run on problem '{}' with belief '{}': it plans with the true world, so the run must "
+        "allow it (planner_model = oracle: --planner-model oracle or --set run.planner_model=oracle)",
+        config.solver.name(), config.problem.name(), config.belief.name()));
+  check_requirements(config.belief, "belief", config.problem, config.belief);
+  if (config.rollout) check_requirements(*config.rollout, "rollout", config.problem, config.belief);
+  return config;
+}
+
+RunConfiguration configure_run(const Registry& registry, const SessionRequest& request) {
+  const std::string problem = request.problem.empty() ? default_problem() : request.problem;
+  const std::string solver =
+      request.solver.empty() ? default_solver(registry.require(problem, PluginKind::problem)) : request.solver;
+  RunConfiguration config = resolve_configuration(registry, problem, request.belief, solver, request.settings);
+  check_before_trials(config, 1);
+  return config;
+}
+
+}  // namespace aippms

@@ -1,0 +1,54 @@
+#include "aippms/search/rollout.hpp"
+
+#include <algorithm>
+
+namespace aippms {
+
+std::vector<ParamSpec> preferred_action_parameters() {
+  return {
+      ParamSpec::boolean("preferred_actions", false,
+                         "domain knowledge: a new tree node's actions that the problem prefers (its "
+                         "preferred_actions) start with preferred_count visits of mean preferred_value"),
+      ParamSpec::integer("preferred_count", 10, "prior visit count of a preferred action").at_least(0),
+      ParamSpec::real("preferred_value", 0.0,
+                      "prior mean return of a preferred action; set it above the returns the search will find "
+                      "(below them, the prior holds the preferred actions back instead)"),
+  };
+}
+
+PreferredActionPrior preferred_action_prior(const ParamValues& values) {
+  PreferredActionPrior prior;
+  prior.enabled = values.boolean("preferred_actions");
+  prior.count = static_cast<long>(values.integer("preferred_count"));
+  prior.value = values.real("preferred_value");
+  return prior;
+}
+
+void mark_preferred(const Problem& problem, const State& state, const std::vector<Action>& actions,
+                    std::vector<Action>& scratch, std::vector<char>& out) {
+  problem.preferred_actions(state, scratch);
+  out.assign(actions.size(), 0);
+  for (std::size_t i = 0; i < actions.size(); ++i)
+    out[i] = std::find(scratch.begin(), scratch.end(), actions[i]) != scratch.end();
+}
+
+double rollout_return(const Problem& problem, const RolloutPolicy& policy, State& state, const Belief* belief,
+                      int steps, Rng& rng, Observation& observation) {
+  const double discount = problem.discount();
+  double value = 0.0, weight = 1.0;
+  std::shared_ptr<const Belief> current;
+  for (int i = 0; i < steps; ++i) {
+    if (problem.is_terminal(state)) break;
+    const Action action = policy.action(RolloutInput{problem, &state, belief}, rng);
+    if (action == no_action) break;
+    value += weight * problem.step(state, action, rng, observation);
+    weight *= discount;
+    if (belief && i + 1 < steps) {  // the last step's belief would never be read
+      current = belief->update(action, observation, rng);
+      belief = current.get();
+    }
+  }
+  return value;
+}
+
+}  // namespace aippms
