@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include <aippms/core/descriptors.hpp>
 #include <aippms/core/error.hpp>
 #include <aippms/core/plugin.hpp>
 
@@ -184,35 +185,38 @@ constexpr std::int64_t max_horizon = 1000000;
 
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::problem;
-  d.name = "baby";
-  d.summary = "the crying baby POMDP: feed (-5) or ignore a baby that may be hungry (-10), hearing only whether it "
-              "cries (out-of-tree example)";
-  d.parameters = {
-      ParamSpec::integer("horizon", 20, "steps per episode: the state is terminal once this many are taken")
-          .at_least(1)
-          .at_most(static_cast<double>(max_horizon)),
-      ParamSpec::real("discount", 0.9, "discount factor").above(0.0).at_most(1.0),
-      ParamSpec::real("r_hungry", -10.0, "reward of a step that starts with the baby hungry"),
-      ParamSpec::real("r_feed", -5.0, "reward of feeding, added to r_hungry if hungry"),
-      ParamSpec::boolean("sing", false, "offer a third action, sing: a full baby that is sung to never cries"),
-      ParamSpec::real("r_sing", -0.5, "reward of singing, added to r_hungry if hungry"),
-      ParamSpec::real("p_become_hungry", 0.1, "probability that a full baby that is not fed becomes hungry")
-          .at_least(0.0)
-          .at_most(1.0),
-      ParamSpec::real("p_cry_hungry", 0.8, "probability that a hungry baby cries (after feed or ignore)")
-          .at_least(0.0)
-          .at_most(1.0),
-      ParamSpec::real("p_cry_full", 0.1, "probability that a full baby cries (after feed or ignore)")
-          .at_least(0.0)
-          .at_most(1.0),
-      ParamSpec::real("p_cry_hungry_sing", 0.9, "probability that a hungry baby cries while sung to")
-          .at_least(0.0)
-          .at_most(1.0),
-  };
-  d.capabilities.observation_equality = true;
-  d.capabilities.observation_likelihood = true;
+  // The capabilities follow from what BabyProblem overrides (observation_likelihood); that its
+  // observations are discrete is ours to say.
+  auto d = aippms::problem_descriptor(
+      "baby",
+      "the crying baby POMDP: feed (-5) or ignore a baby that may be hungry (-10), hearing only whether it cries "
+      "(out-of-tree example)",
+      {
+          ParamSpec::integer("horizon", 20, "steps per episode: the state is terminal once this many are taken")
+              .at_least(1)
+              .at_most(static_cast<double>(max_horizon)),
+          ParamSpec::real("discount", 0.9, "discount factor").above(0.0).at_most(1.0),
+          ParamSpec::real("r_hungry", -10.0, "reward of a step that starts with the baby hungry"),
+          ParamSpec::real("r_feed", -5.0, "reward of feeding, added to r_hungry if hungry"),
+          ParamSpec::boolean("sing", false, "offer a third action, sing: a full baby that is sung to never cries"),
+          ParamSpec::real("r_sing", -0.5, "reward of singing, added to r_hungry if hungry"),
+          ParamSpec::real("p_become_hungry", 0.1, "probability that a full baby that is not fed becomes hungry")
+              .at_least(0.0)
+              .at_most(1.0),
+          ParamSpec::real("p_cry_hungry", 0.8, "probability that a hungry baby cries (after feed or ignore)")
+              .at_least(0.0)
+              .at_most(1.0),
+          ParamSpec::real("p_cry_full", 0.1, "probability that a full baby cries (after feed or ignore)")
+              .at_least(0.0)
+              .at_most(1.0),
+          ParamSpec::real("p_cry_hungry_sing", 0.9, "probability that a hungry baby cries while sung to")
+              .at_least(0.0)
+              .at_most(1.0),
+      },
+      [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
+        return std::make_shared<BabyProblem>(settings_from(values));
+      },
+      aippms::ProblemTraits{.observation_equality = true});
   // Settings for the other selected components, applied to keys nobody set: every solver that declares
   // max_depth gets the horizon, a solver's rollout parameter gets `random` (pomcpow's default, gcb, needs a
   // field problem), and the run stops after `horizon` steps, when the episode is over anyway.
@@ -224,9 +228,6 @@ aippms::PluginDescriptor describe() {
     suggestions.settings.emplace_back("exploration", return_spread(settings_from(values)));
     suggestions.max_steps = static_cast<int>(horizon);
     return suggestions;
-  };
-  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
-    return std::make_shared<BabyProblem>(settings_from(values));
   };
   return d;
 }

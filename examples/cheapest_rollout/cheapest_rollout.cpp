@@ -3,6 +3,7 @@
 #include <limits>
 #include <vector>
 
+#include <aippms/core/descriptors.hpp>
 #include <aippms/core/error.hpp>
 #include <aippms/core/field.hpp>
 #include <aippms/core/plugin.hpp>
@@ -33,14 +34,10 @@ class CheapestRollout final : public aippms::RolloutPolicy {
 };
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::rollout;
-  d.name = "cheapest";
-  d.summary = "rollout policy: a random feasible action among the cheapest (out-of-tree example)";
-  d.parameters = {aippms::ParamSpec::real("tolerance", 1e-9, "actions within this of the least cost count as cheapest")
-                      .at_least(0.0)};
-  d.create_rollout = [](const aippms::ParamValues& p) { return std::make_shared<CheapestRollout>(p.real("tolerance")); };
-  return d;
+  return aippms::rollout_descriptor(
+      "cheapest", "rollout policy: a random feasible action among the cheapest (out-of-tree example)",
+      {aippms::ParamSpec::real("tolerance", 1e-9, "actions within this of the least cost count as cheapest").at_least(0.0)},
+      {}, [](const aippms::ParamValues& p) { return std::make_shared<CheapestRollout>(p.real("tolerance")); });
 }
 
 }  // namespace

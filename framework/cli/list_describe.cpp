@@ -37,6 +37,7 @@ std::string capability_text(const ProblemCapabilities& c) {
   if (c.sweep) has.push_back("sweep");
   if (c.perfect_information) has.push_back("perfect_information");
   if (c.latent_field) has.push_back("latent_field");
+  if (c.observation_text) has.push_back("observation_text");
   return has.empty() ? std::string("none") : fmt::format("{}", fmt::join(has, ", "));
 }
 

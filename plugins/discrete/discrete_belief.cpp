@@ -40,6 +40,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
@@ -342,21 +343,16 @@ class DiscreteBeliefModel final : public aippms::BeliefModel {
 };
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::belief;
-  d.name = plugin_name;
-  d.summary = "discrete belief: an independent distribution over each location's value support (Bayes per cell)";
-  d.field_belief = true;
-  d.requirements.field_problem = true;
-  d.parameters = {
-      aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
-                                "each location's prior: uniform over its values, or the problem's own prior "
-                                "(FieldProblem::value_prior; the rover's exact marginal)"),
-  };
-  d.create_belief = [](const aippms::ParamValues& values) {
-    return std::make_shared<DiscreteBeliefModel>(values.text("prior") == "problem");
-  };
-  return d;
+  return aippms::belief_descriptor(
+      plugin_name, "discrete belief: an independent distribution over each location's value support (Bayes per cell)",
+      {
+          aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
+                                    "each location's prior: uniform over its values, or the problem's own prior "
+                                    "(FieldProblem::value_prior; the rover's exact marginal)"),
+      },
+      aippms::Requirements{.field_problem = true}, /*field_belief=*/true, [](const aippms::ParamValues& values) {
+        return std::make_shared<DiscreteBeliefModel>(values.text("prior") == "problem");
+      });
 }
 
 }  // namespace

@@ -2,30 +2,25 @@
 // POMCPOW. What it computes is described in gcb_policy.hpp.
 #include <memory>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/plugin.hpp"
 #include "gcb_policy.hpp"
 
 namespace {
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::rollout;
-  d.name = "gcb";
-  d.summary =
+  return aippms::rollout_descriptor(
+      "gcb",
       "rollout policy: generalised cost-benefit, a feasible action drawn with probability proportional to "
-      "exp(utility / cost) (expected reward or information gain under the belief carried along the rollout)";
-  d.parameters = {
-      aippms::ParamSpec::real("lambda", 1.0,
-                              "weight of expected reward against information gain; the paper uses 1.0 on ISRS "
-                              "and 0.5 on the rover")
-          .at_least(0.0),
-  };
-  d.requirements.field_problem = true;
-  d.requirements.field_belief = true;
-  d.create_rollout = [](const aippms::ParamValues& values) {
-    return std::make_shared<aippms::gcb::GcbPolicy>(values.real("lambda"));
-  };
-  return d;
+      "exp(utility / cost) (expected reward or information gain under the belief carried along the rollout)",
+      {
+          aippms::ParamSpec::real("lambda", 1.0,
+                                  "weight of expected reward against information gain; the paper uses 1.0 on ISRS "
+                                  "and 0.5 on the rover")
+              .at_least(0.0),
+      },
+      aippms::Requirements{.field_problem = true, .field_belief = true},
+      [](const aippms::ParamValues& values) { return std::make_shared<aippms::gcb::GcbPolicy>(values.real("lambda")); });
 }
 
 }  // namespace

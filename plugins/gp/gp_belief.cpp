@@ -31,6 +31,7 @@
 #include <Eigen/Core>
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/gp/gaussian_process.hpp"
@@ -159,11 +160,12 @@ class GpBeliefModel final : public aippms::BeliefModel {
                                                                 GaussianProcessPosterior(std::move(prior)));
   }
 
- private:
-  // auto: local on lattices of more than 100 x 100 cells. Up to there the exact posterior with anchors
+ // auto: local on lattices of more than 100 x 100 cells. Up to there the exact posterior with anchors
   // plans as fast (BM_MctsDpwRoverScale, CPU ms/step: 50 x 50 exact 2.2, local 16; 100 x 100 exact 7.6,
   // local 8.6); beyond it its memory grows with n times the measurements.
   static constexpr int local_above_points = 10000;
+
+ private:
   bool local_for(const GaussianProcessPrior& prior, const FieldProblem& problem) const {
     if (settings_.conditioning == "exact") return false;
     if (settings_.conditioning == "local") {
@@ -237,32 +239,67 @@ aippms::ParamSpec problem_or_number(std::string name, std::string help, double m
 // deviations overflow.
 constexpr double min_length_scale = 1e-150, max_length_scale = 1e150, max_prior_mean = 1e150;
 
+// What a trial's gp belief holds at its peak, estimated before the run (PluginDescriptor::belief_bytes):
+// GaussianProcessPosterior (exact) or LocalGaussianProcessPosterior (local) for n locations after
+// `load.readings` real measurements, while a planner's tree holds `load.tree_beliefs` beliefs
+// `load.depth` steps deep at most.
+double memory_bytes(const aippms::ParamValues& values, const aippms::FieldProblem& field,
+                    const aippms::BeliefLoad& load) {
+  using aippms::GaussianProcessPrior;
+  const aippms::LocationGraph& graph = field.graph();
+  const double n = graph.size();
+  const std::string& conditioning = values.text("conditioning");
+  const bool local = conditioning == "local" ||
+                     (conditioning == "auto" && graph.is_grid() && graph.size() > GpBeliefModel::local_above_points);
+  const double vector = 8.0 * n;  // the means, the variances, or an exact row
+  // The lattice table (k by index offset) of a grid; K itself for up to 2048 points (built on first use).
+  double bytes = graph.is_grid() ? 2.0 * vector : 0.0;
+  if (n <= GaussianProcessPrior::max_stored_points) bytes += 8.0 * n * n;
+  if (!local) {
+    // A row per reading; per tree belief its means, variances and row (freed beliefs' vectors wait on
+    // the shelves for the next step's, so they count once); above 2048 points the anchors' caches, a
+    // row per location the tree measures (within `depth` moves of the root on a grid) for two anchors.
+    bytes += load.readings * vector + 2.0 * vector + load.tree_beliefs * 3.0 * vector;
+    if (n > GaussianProcessPrior::reference_order_max_points) {
+      const double measured =
+          graph.is_grid() ? 2.0 * load.depth * load.depth + 2.0 * load.depth + 1.0 : load.tree_beliefs * load.depth;
+      bytes += std::min(static_cast<double>(GaussianProcessPrior::default_row_cache_limit),
+                        2.0 * std::min(n, measured) * vector);
+    }
+    return bytes;
+  }
+  // Local: a window of the cutoff around each reading (its row, and a patch of means and variances for a
+  // shared state), bases of means and variances (the prior's, the root's, a fold's), a patch per tree belief.
+  const double length_scale = values.text("length_scale") != use_problem ? std::stod(values.text("length_scale"))
+                                                                        : field.suggested_gp_prior().length_scale;
+  const double reach = std::floor(values.real("cutoff") * length_scale);
+  const double side = std::min<double>(graph.is_grid() ? graph.grid_size() : 1.0, 2.0 * reach + 1.0);
+  const double window = 8.0 * side * side;
+  return bytes + load.readings * 3.0 * window + 3.0 * 2.0 * vector + load.tree_beliefs * 3.0 * window;
+}
+
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::belief;
-  d.name = plugin_name;
-  d.summary = "Gaussian-process belief over the field at the graph's locations (incremental conditioning)";
-  d.parameters = {
-      aippms::ParamSpec::choice("kernel", use_problem, {use_problem, "squared_exponential", "matern52"},
-                                "GP kernel; problem = the kernel the problem suggests"),
-      problem_or_number("length_scale", "kernel length scale on location coordinates; problem = the problem's",
-                        min_length_scale, max_length_scale),
-      problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", -max_prior_mean,
-                        max_prior_mean),
-      aippms::ParamSpec::choice("conditioning", "auto", {"auto", "exact", "local"},
-                                "exact: every measurement conditions the whole map; local: only within cutoff "
-                                "length scales of it (grids only); auto: local on grids of more than 10000 cells"),
-      aippms::ParamSpec::real("cutoff", LocalGaussianProcessPosterior::default_cutoff,
-                              "local conditioning's reach, in length scales (squared exponential: the prior "
-                              "covariance it drops is below exp(-cutoff^2 / 2) of the variance; matern52 "
-                              "needs about 14 for the default's accuracy)")
-          .above(0.0),
-  };
-  d.field_belief = true;
-  d.requirements.field_problem = true;
-  d.create_belief = [](const aippms::ParamValues& values) {
-    return std::make_shared<GpBeliefModel>(read_settings(values));
-  };
+  auto d = aippms::belief_descriptor(
+      plugin_name, "Gaussian-process belief over the field at the graph's locations (incremental conditioning)",
+      {
+          aippms::ParamSpec::choice("kernel", use_problem, {use_problem, "squared_exponential", "matern52"},
+                                    "GP kernel; problem = the kernel the problem suggests"),
+          problem_or_number("length_scale", "kernel length scale on location coordinates; problem = the problem's",
+                            min_length_scale, max_length_scale),
+          problem_or_number("prior_mean", "constant prior mean of the field; problem = the problem's", -max_prior_mean,
+                            max_prior_mean),
+          aippms::ParamSpec::choice("conditioning", "auto", {"auto", "exact", "local"},
+                                    "exact: every measurement conditions the whole map; local: only within cutoff "
+                                    "length scales of it (grids only); auto: local on grids of more than 10000 cells"),
+          aippms::ParamSpec::real("cutoff", LocalGaussianProcessPosterior::default_cutoff,
+                                  "local conditioning's reach, in length scales (squared exponential: the prior "
+                                  "covariance it drops is below exp(-cutoff^2 / 2) of the variance; matern52 "
+                                  "needs about 14 for the default's accuracy)")
+              .above(0.0),
+      },
+      aippms::Requirements{.field_problem = true}, /*field_belief=*/true,
+      [](const aippms::ParamValues& values) { return std::make_shared<GpBeliefModel>(read_settings(values)); });
+  d.belief_bytes = memory_bytes;
   return d;
 }
 

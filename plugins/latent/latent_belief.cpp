@@ -35,6 +35,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/latent_field.hpp"
@@ -305,27 +306,24 @@ class LatentBeliefModel final : public aippms::BeliefModel {
 };
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::belief;
-  d.name = plugin_name;
-  d.summary = "the joint posterior over the problem's latent field generator, by Gibbs sampling (keeps the "
-              "correlations that per-location beliefs drop; the rover)";
-  d.field_belief = true;
-  d.requirements.field_problem = true;
-  d.requirements.latent_field = true;
-  d.parameters = {
-      aippms::ParamSpec::integer("sweeps", 1000, "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
-          .at_least(1)
-          .at_most(1000000),
-      aippms::ParamSpec::integer("burn_in", 200, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000),
-  };
-  d.create_belief = [](const aippms::ParamValues& values) {
-    Settings s;
-    s.sweeps = static_cast<int>(values.integer("sweeps"));
-    s.burn_in = static_cast<int>(values.integer("burn_in"));
-    return std::make_shared<LatentBeliefModel>(s);
-  };
-  return d;
+  return aippms::belief_descriptor(
+      plugin_name,
+      "the joint posterior over the problem's latent field generator, by Gibbs sampling (keeps the "
+      "correlations that per-location beliefs drop; the rover)",
+      {
+          aippms::ParamSpec::integer("sweeps", 1000,
+                                     "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
+              .at_least(1)
+              .at_most(1000000),
+          aippms::ParamSpec::integer("burn_in", 200, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000),
+      },
+      aippms::Requirements{.field_problem = true, .latent_field = true}, /*field_belief=*/true,
+      [](const aippms::ParamValues& values) {
+        Settings s;
+        s.sweeps = static_cast<int>(values.integer("sweeps"));
+        s.burn_in = static_cast<int>(values.integer("burn_in"));
+        return std::make_shared<LatentBeliefModel>(s);
+      });
 }
 
 }  // namespace

@@ -48,6 +48,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 #include "particle_belief.hpp"
@@ -322,35 +323,31 @@ Settings read_settings(const aippms::ParamValues& values) {
 
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::belief;
-  d.name = plugin_name;
-  d.summary = "weighted particle filter for any problem (likelihood weighting or rejection, low-variance resampling)";
-  d.parameters = {
-      ParamSpec::integer("particles", 1000, "number of particles; also the count after resampling and the "
-                                            "number a rejection update tries to keep")
-          .at_least(1)
-          .at_most(10000000),
-      ParamSpec::real("resample_threshold", 0.5,
-                      "resample when the effective sample size 1/sum(w^2) falls below this fraction of "
-                      "`particles` (1: after every likelihood update)")
-          .above(0.0)
-          .at_most(1.0),
-      ParamSpec::integer("rejection_attempts", 100,
-                         "rejection updates give up after this many propagations per particle wanted "
-                         "(rejection_attempts x particles in all)")
-          .at_least(1)
-          .at_most(1000000),
-      ParamSpec::choice("weighting", "auto", {"auto", "likelihood", "rejection"},
-                        "likelihood: weigh by the problem's observation likelihood; rejection: keep particles "
-                        "whose simulated observation equals the real one; auto: the likelihood if the problem "
-                        "defines one, else rejection"),
-  };
-  d.requirements.observation_model = true;
-  d.create_belief = [](const aippms::ParamValues& values) {
-    return std::make_shared<ParticleBeliefModel>(read_settings(values));
-  };
-  return d;
+  return aippms::belief_descriptor(
+      plugin_name,
+      "weighted particle filter for any problem (likelihood weighting or rejection, low-variance resampling)",
+      {
+          ParamSpec::integer("particles", 1000, "number of particles; also the count after resampling and the "
+                                                "number a rejection update tries to keep")
+              .at_least(1)
+              .at_most(10000000),
+          ParamSpec::real("resample_threshold", 0.5,
+                          "resample when the effective sample size 1/sum(w^2) falls below this fraction of "
+                          "`particles` (1: after every likelihood update)")
+              .above(0.0)
+              .at_most(1.0),
+          ParamSpec::integer("rejection_attempts", 100,
+                             "rejection updates give up after this many propagations per particle wanted "
+                             "(rejection_attempts x particles in all)")
+              .at_least(1)
+              .at_most(1000000),
+          ParamSpec::choice("weighting", "auto", {"auto", "likelihood", "rejection"},
+                            "likelihood: weigh by the problem's observation likelihood; rejection: keep particles "
+                            "whose simulated observation equals the real one; auto: the likelihood if the problem "
+                            "defines one, else rejection"),
+      },
+      aippms::Requirements{.observation_model = true}, /*field_belief=*/false,
+      [](const aippms::ParamValues& values) { return std::make_shared<ParticleBeliefModel>(read_settings(values)); });
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 
@@ -34,14 +35,11 @@ class PreferredRollout final : public aippms::RolloutPolicy {
 };
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::rollout;
-  d.name = "preferred";
-  d.summary =
+  return aippms::rollout_descriptor(
+      "preferred",
       "rollout policy: a uniformly random preferred action of the problem (its domain knowledge), else a "
-      "uniformly random feasible action; needs a sampled state (pomcp, pomcpow)";
-  d.create_rollout = [](const aippms::ParamValues&) { return std::make_shared<PreferredRollout>(); };
-  return d;
+      "uniformly random feasible action; needs a sampled state (pomcp, pomcpow)",
+      {}, {}, [](const aippms::ParamValues&) { return std::make_shared<PreferredRollout>(); });
 }
 
 }  // namespace

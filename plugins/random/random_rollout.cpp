@@ -1,6 +1,7 @@
 // `random`: the rollout policy that picks a uniformly random feasible action.
 #include <vector>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/plugin.hpp"
 
 namespace {
@@ -17,12 +18,8 @@ class RandomRollout final : public aippms::RolloutPolicy {
 };
 
 aippms::PluginDescriptor describe() {
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::rollout;
-  d.name = "random";
-  d.summary = "rollout policy: a uniformly random feasible action";
-  d.create_rollout = [](const aippms::ParamValues&) { return std::make_shared<RandomRollout>(); };
-  return d;
+  return aippms::rollout_descriptor("random", "rollout policy: a uniformly random feasible action", {}, {},
+                                    [](const aippms::ParamValues&) { return std::make_shared<RandomRollout>(); });
 }
 
 }  // namespace

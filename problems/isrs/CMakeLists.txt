@@ -1,1 +1,1 @@
-aippms_add_plugin(isrs SOURCES isrs.cpp)
+aippms_add_plugin(isrs SOURCES isrs.cpp tour_search.cpp)

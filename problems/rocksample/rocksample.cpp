@@ -65,6 +65,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
@@ -312,29 +313,38 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
 
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::problem;
-  d.name = "rocksample";
-  d.summary =
+  auto d = aippms::problem_descriptor(
+      "rocksample",
       "RockSample(n, k) (Smith and Simmons 2004): sample the good rocks on an n x n grid, checking them with a "
-      "noisy long-range sensor, and leave by the east edge";
-  d.parameters = {
-      ParamSpec::integer("size", 4, "grid side n; the rover starts at (0, n/2) on the west edge")
-          .at_least(1)
-          .at_most(1000),
-      ParamSpec::integer("rocks", 4, "number of rocks k, on distinct cells (k <= n*n)")
-          .at_least(0)
-          .at_most(max_rocks),
-      ParamSpec::real("half_efficiency_distance", 20.0,
-                      "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
-          .above(0.0),
-      ParamSpec::choice("layout", "standard", {"standard", "random"},
-                        "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
-                        "from the instance seed; random = always drawn from the instance seed"),
-  };
-  d.capabilities.observation_likelihood = true;
-  d.capabilities.observation_equality = true;
-  d.capabilities.preferred_actions = true;
+      "noisy long-range sensor, and leave by the east edge",
+      {
+          ParamSpec::integer("size", 4, "grid side n; the rover starts at (0, n/2) on the west edge")
+              .at_least(1)
+              .at_most(1000),
+          ParamSpec::integer("rocks", 4, "number of rocks k, on distinct cells (k <= n*n)")
+              .at_least(0)
+              .at_most(max_rocks),
+          ParamSpec::real("half_efficiency_distance", 20.0,
+                          "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
+              .above(0.0),
+          ParamSpec::choice("layout", "standard", {"standard", "random"},
+                            "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
+                            "from the instance seed; random = always drawn from the instance seed"),
+      },
+      [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
+        const int size = static_cast<int>(values.integer("size"));
+        const int rock_count = static_cast<int>(values.integer("rocks"));
+        const std::int64_t cells = static_cast<std::int64_t>(size) * size;
+        if (rock_count > cells)
+          throw aippms::UsageError(fmt::format(
+              "rocksample: {} rocks do not fit on a {} x {} grid (at most {}, one per cell)", rock_count, size, size, cells));
+        std::vector<Cell> rocks;
+        if (values.text("layout") == "standard")
+          for (const auto& layout : standard_layouts())
+            if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
+        if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
+        return std::make_shared<RockSampleProblem>(size, std::move(rocks), values.real("half_efficiency_distance"));
+      }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     aippms::ProblemSuggestions suggestions;
     const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,
@@ -343,20 +353,6 @@ aippms::PluginDescriptor describe() {
     suggestions.settings.emplace_back("rollout", std::string("random"));
     suggestions.max_steps = suggested_max_steps;
     return suggestions;
-  };
-  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
-    const int size = static_cast<int>(values.integer("size"));
-    const int rock_count = static_cast<int>(values.integer("rocks"));
-    const std::int64_t cells = static_cast<std::int64_t>(size) * size;
-    if (rock_count > cells)
-      throw aippms::UsageError(fmt::format(
-          "rocksample: {} rocks do not fit on a {} x {} grid (at most {}, one per cell)", rock_count, size, size, cells));
-    std::vector<Cell> rocks;
-    if (values.text("layout") == "standard")
-      for (const auto& layout : standard_layouts())
-        if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
-    if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
-    return std::make_shared<RockSampleProblem>(size, std::move(rocks), values.real("half_efficiency_distance"));
   };
   return d;
 }

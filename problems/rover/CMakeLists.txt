@@ -1,1 +1,1 @@
-aippms_add_plugin(rover SOURCES rover.cpp)
+aippms_add_plugin(rover SOURCES rover.cpp perfect_information.cpp)

@@ -20,8 +20,6 @@
 // Actions are ids 0..9: up, down, left, right, NE, NW, SE, SW, wait, drill.
 #include <algorithm>
 #include <array>
-#include <bit>
-#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -33,10 +31,12 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "perfect_information.hpp"
 
 namespace {
 
@@ -45,8 +45,6 @@ using aippms::Action;
 enum RoverAction : Action { up, down, left, right, north_east, north_west, south_east, south_west, wait, drill };
 constexpr int move_count = 8;
 constexpr Action no_move = -1;
-// The exact perfect-information DP keeps 2^values x cells entries (see perfect_information_plan).
-constexpr int max_exact_values = 12;
 constexpr int rover_action_count = 10;
 constexpr std::array<const char*, rover_action_count> action_names{"up", "down", "left", "right", "NE",
                                                                   "NW", "SE", "SW", "wait", "drill"};
@@ -282,100 +280,20 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
     return total > 0.0 ? expected / total : 0.0;
   }
 
-  // Perfect information: the best walk over (location, set of drilled values) within the budget. Only
-  // first drills of a value pay (+1), so the optimum is a sequence of drill sites with distinct values not
-  // drilled yet, reached along shortest paths; a label-setting DP over (set of new values, last site)
-  // keeps the least spent for each (Held-Karp in the values), and a site sequence is feasible iff its
-  // last drill leaves dist(site, goal) within the budget (moves along shortest paths then stay feasible
-  // by the triangle inequality). Exact for up to `max_exact_values` distinct new values in the field (the
-  // generator makes at most 11); beyond that, a greedy plan with the count of new values as the bound.
-  // The DP is what it is at either effort (a few tenths of a ms on the 10 x 10 map).
+  // Perfect information: the best walk over (location, set of drilled values) within the budget: the
+  // drill sites of best_drill_plan (perfect_information.hpp; exact for up to max_exact_values distinct new
+  // values in the field, else greedy) with the bound it gives.
   std::optional<aippms::PerfectInformationPlan> perfect_information_plan(const aippms::State& state,
                                                                          aippms::PlanEffort /*effort*/) const override {
     const auto& world = aippms::as_field_state(state);
-    const aippms::AgentState& agent = world.agent;
-    const int cells = n_ * n_;
     std::vector<int> value_of;
     const int m = new_values(world, value_of);
-    std::vector<int> sites;  // the drill sites in order
-    double bound = m;
-    const double infinity = std::numeric_limits<double>::infinity();
-    auto dist = [&](int from, int to) { return graph().distances_to(to)[from]; };
-    auto drill_fits = [&](double spent_before, int site) {
-      return aippms::within_budget(spent_before, drill_cost_, distance_to_goal(site), budget(), budget_rule());
-    };
-    if (m <= max_exact_values) {
-      const std::size_t masks = std::size_t{1} << m;
-      // least[mask * cells + v]: the least spent after drilling at v with `mask` the new values drilled.
-      std::vector<double> least(masks * cells, infinity);
-      std::vector<int> parent(masks * cells, -1);
-      for (int v = 0; v < cells; ++v) {
-        if (value_of[v] < 0) continue;
-        const double before = agent.spent + dist(agent.location, v);
-        if (!drill_fits(before, v)) continue;
-        least[(std::size_t{1} << value_of[v]) * cells + v] = before + drill_cost_;
-      }
-      int best_count = 0;
-      std::size_t best_mask = 0;
-      int best_site = -1;
-      double best_spent = infinity;
-      for (std::size_t mask = 1; mask < masks; ++mask) {
-        const int count = std::popcount(mask);
-        for (int v = 0; v < cells; ++v) {
-          const double spent = least[mask * cells + v];
-          if (spent == infinity) continue;
-          if (count > best_count || (count == best_count && spent < best_spent)) {
-            best_count = count;
-            best_mask = mask;
-            best_site = v;
-            best_spent = spent;
-          }
-          const std::vector<double>& from_v = graph().distances_to(v);
-          for (int w = 0; w < cells; ++w) {
-            const int t = value_of[w];
-            if (t < 0 || (mask >> t) & 1U) continue;
-            const double before = spent + from_v[w];
-            if (!drill_fits(before, w)) continue;
-            const std::size_t next = (mask | (std::size_t{1} << t)) * cells + w;
-            if (before + drill_cost_ < least[next]) {
-              least[next] = before + drill_cost_;
-              parent[next] = v;
-            }
-          }
-        }
-      }
-      // Walk the parents back: each step removes the site's own value from the mask.
-      for (std::size_t mask = best_mask; best_site >= 0;) {
-        sites.push_back(best_site);
-        const int previous = parent[mask * cells + best_site];
-        mask &= ~(std::size_t{1} << value_of[best_site]);
-        best_site = previous;
-      }
-      std::reverse(sites.begin(), sites.end());
-      bound = best_count;
-    } else {
-      // Greedy: the nearest cell of a new value whose drill still fits, until none does.
-      std::vector<bool> taken(static_cast<std::size_t>(m), false);
-      int here = agent.location;
-      double spent = agent.spent;
-      for (;;) {
-        int next = -1;
-        for (int w = 0; w < cells; ++w)
-          if (value_of[w] >= 0 && !taken[value_of[w]] && drill_fits(spent + dist(here, w), w) &&
-              (next < 0 || dist(here, w) < dist(here, next)))
-            next = w;
-        if (next < 0) break;
-        taken[value_of[next]] = true;
-        spent += dist(here, next) + drill_cost_;
-        here = next;
-        sites.push_back(next);
-      }
-    }
+    const aippms::rover::DrillPlan drills = aippms::rover::best_drill_plan(*this, drill_cost_, world.agent, value_of, m);
 
     // The actions: shortest paths between the sites with a drill at each, then to the goal, then wait
     // (drill only if nothing else is affordable) until nothing is feasible; rewards from step() itself.
     aippms::PerfectInformationPlan plan;
-    plan.upper_bound = bound;
+    plan.upper_bound = drills.upper_bound;
     aippms::FieldState s = world;
     aippms::FieldObservation o;
     aippms::Rng rng(0);  // the spectrometer's noise: it changes readings, never rewards
@@ -399,7 +317,7 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
         take(chosen);
       }
     };
-    for (int site : sites) {
+    for (int site : drills.sites) {
       walk_to(site);
       take(drill);
     }
@@ -415,75 +333,31 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
   }
 
   // The same optimum for every first action at once (hindsight planners call this on many sampled
-  // fields): a backward DP, least[mask][w] = the least cost of drilling at w (whose value is in mask),
-  // then the other values of mask in the best order, then reaching the goal; an action's value is its
-  // reward plus the most values a mask holds whose cheapest start from the action's next location fits
-  // the budget left (strict rule). The slack is the budget that best plan leaves.
+  // fields), from the backward DP of perfect_information.hpp: an action's value is its reward plus the
+  // most values a mask holds whose cheapest start from the action's next location fits the budget left
+  // (strict rule). The slack is the budget that best plan leaves.
   bool perfect_information_action_values(const aippms::State& state, std::span<const Action> actions,
                                          std::vector<aippms::PerfectInformationValue>& out) const override {
     const auto& world = aippms::as_field_state(state);
     const aippms::AgentState& agent = world.agent;
-    const int cells = n_ * n_;
-    const double infinity = std::numeric_limits<double>::infinity();
-    // The new values and the cells holding them that any plan from here (or from a successor) can drill.
     std::vector<int> value_of;
     const int m = new_values(world, value_of);
-    std::vector<std::vector<int>> sites(static_cast<std::size_t>(m));
-    const std::vector<double>& from_here = graph().distances_to(agent.location);
-    for (int v = 0; v < cells; ++v)
-      if (value_of[v] >= 0 &&
-          aippms::within_budget(agent.spent + from_here[v], drill_cost_, distance_to_goal(v), budget(), budget_rule()))
-        sites[value_of[v]].push_back(v);
-    if (m > max_exact_values) return Problem::perfect_information_action_values(state, actions, out);
-    const std::size_t masks = std::size_t{1} << m;
-    std::vector<double> least(masks * cells, infinity);
-    for (std::size_t mask = 1; mask < masks; ++mask)
-      for (int t = 0; t < m; ++t) {
-        if (!((mask >> t) & 1U)) continue;
-        const std::size_t rest = mask & ~(std::size_t{1} << t);
-        for (int w : sites[t]) {
-          double best = rest == 0 ? distance_to_goal(w) : infinity;
-          if (rest != 0) {
-            const std::vector<double>& from_w = graph().distances_to(w);
-            for (int u = 0; u < m; ++u) {
-              if (!((rest >> u) & 1U)) continue;
-              for (int x : sites[u]) best = std::min(best, from_w[x] + least[rest * cells + x]);
-            }
-          }
-          least[mask * cells + w] = drill_cost_ + best;
-        }
-      }
+    if (m > aippms::rover::max_exact_values) return Problem::perfect_information_action_values(state, actions, out);
+    const aippms::rover::DrillValueTable table(*this, drill_cost_, agent, value_of, m);
     out.clear();
     for (Action a : actions) {
       double reward = 0.0;
       int next = agent.location;
-      std::size_t allowed = masks - 1;
+      int drilled = -1;  // the new value a drill here takes (-1: none, or a repeat)
       if (a == drill) {
-        const int t = value_of[agent.location];
-        reward = t >= 0 ? 1.0 : -1.0;
-        if (t >= 0) allowed &= ~(std::size_t{1} << t);
+        drilled = value_of[agent.location];
+        reward = drilled >= 0 ? 1.0 : -1.0;
       } else {
         next = next_location(agent.location, a);
       }
       const double spent = agent.spent + cost_of(a);
-      const std::vector<double>& from_next = graph().distances_to(next);
-      int best_count = 0;
-      double best_cost = distance_to_goal(next);
-      for (std::size_t mask = 1; mask < masks; ++mask) {
-        if ((mask & allowed) != mask) continue;
-        const int count = std::popcount(mask);
-        if (count < best_count) continue;
-        double cost = infinity;
-        for (int t = 0; t < m; ++t)
-          if ((mask >> t) & 1U)
-            for (int w : sites[t]) cost = std::min(cost, from_next[w] + least[mask * cells + w]);
-        if (!aippms::within_budget(spent, 0.0, cost, budget(), budget_rule())) continue;
-        if (count > best_count || cost < best_cost) {
-          best_count = count;
-          best_cost = cost;
-        }
-      }
-      out.push_back({reward + best_count, budget() - spent - best_cost});
+      const aippms::rover::DrillValueTable::MostNewValues best = table.most_new_values(next, spent, drilled);
+      out.push_back({reward + best.count, budget() - spent - best.cost});
     }
     return true;
   }
@@ -673,52 +547,45 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
 
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::problem;
-  d.name = "rover";
-  d.summary = "Rover Exploration: drill distinct rock types on an n x n grid from (1,1) to (n,n) within a budget";
-  d.parameters = {
-      ParamSpec::integer("size", 10, "grid side n (start (1,1), goal (n,n))").at_least(2).at_most(1000),
-      ParamSpec::integer("sample_types", 10, "number of rock types beta: values 0, 1/beta, ..., 1 - 1/beta")
-          .at_least(1)
-          .at_most(1000),
-      ParamSpec::real("budget", 100.0, "travel budget B; an action is feasible if spent + cost + dist(next, goal) < B")
-          .above(0.0),
-      ParamSpec::real("sigma_s", 0.1, "spectrometer noise standard deviation (the noise is rounded to 0.1)")
-          .at_least(0.0),
-      ParamSpec::real("drill_cost", 3.0, "cost of the drill action (> 0, or drilling at the goal would never end)").above(0.0),
-      ParamSpec::real("info_weight", 0.1,
-                      "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
-          .at_least(0.0),
-      ParamSpec::choice("field", "generator", {"generator", "independent"},
-                        "how the hidden field is drawn: generator = the paper's (each cell the rounded mean of its "
-                        "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its "
-                        "own from the generator's marginal there (same per-cell laws, no spatial correlation; "
-                        "sample_types = 10)"),
-      ParamSpec::choice("noise", "rounded", {"rounded", "discretized"},
-                        "the spectrometer's noise in tenths: rounded = N(0, sigma_s) rounded to 0.1 (the paper's); "
-                        "discretized = k / 10 with P(k) proportional to the Gaussian density exp(-k^2 / (200 "
-                        "sigma_s^2)), whose per-cell posterior is exactly the beliefs' Gaussian update"),
-  };
-  d.capabilities.field = true;
-  d.capabilities.belief_reward = true;
-  d.capabilities.observation_likelihood = true;
-  d.capabilities.sweep = true;
-  d.capabilities.perfect_information = true;
-  d.capabilities.latent_field = true;
-  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
-    // The instance is the grid alone (no randomness); the hidden field is drawn by initial_state.
-    RoverSettings s;
-    s.size = static_cast<int>(values.integer("size"));
-    s.sample_types = static_cast<int>(values.integer("sample_types"));
-    s.budget = values.real("budget");
-    s.sigma_s = values.real("sigma_s");
-    s.drill_cost = values.real("drill_cost");
-    s.info_weight = values.real("info_weight");
-    s.independent_cells = values.text("field") == "independent";
-    s.discretized_noise = values.text("noise") == "discretized";
-    return std::static_pointer_cast<aippms::Problem>(std::make_shared<RoverProblem>(s));
-  };
+  auto d = aippms::problem_descriptor(
+      "rover",
+      "Rover Exploration: drill distinct rock types on an n x n grid from (1,1) to (n,n) within a budget",
+      {
+          ParamSpec::integer("size", 10, "grid side n (start (1,1), goal (n,n))").at_least(2).at_most(1000),
+          ParamSpec::integer("sample_types", 10, "number of rock types beta: values 0, 1/beta, ..., 1 - 1/beta")
+              .at_least(1)
+              .at_most(1000),
+          ParamSpec::real("budget", 100.0, "travel budget B; an action is feasible if spent + cost + dist(next, goal) < B")
+              .above(0.0),
+          ParamSpec::real("sigma_s", 0.1, "spectrometer noise standard deviation (the noise is rounded to 0.1)")
+              .at_least(0.0),
+          ParamSpec::real("drill_cost", 3.0, "cost of the drill action (> 0, or drilling at the goal would never end)").above(0.0),
+          ParamSpec::real("info_weight", 0.1,
+                          "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
+              .at_least(0.0),
+          ParamSpec::choice("field", "generator", {"generator", "independent"},
+                            "how the hidden field is drawn: generator = the paper's (each cell the rounded mean of its "
+                            "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its "
+                            "own from the generator's marginal there (same per-cell laws, no spatial correlation; "
+                            "sample_types = 10)"),
+          ParamSpec::choice("noise", "rounded", {"rounded", "discretized"},
+                            "the spectrometer's noise in tenths: rounded = N(0, sigma_s) rounded to 0.1 (the paper's); "
+                            "discretized = k / 10 with P(k) proportional to the Gaussian density exp(-k^2 / (200 "
+                            "sigma_s^2)), whose per-cell posterior is exactly the beliefs' Gaussian update"),
+      },
+      [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
+        // The instance is the grid alone (no randomness); the hidden field is drawn by initial_state.
+        RoverSettings s;
+        s.size = static_cast<int>(values.integer("size"));
+        s.sample_types = static_cast<int>(values.integer("sample_types"));
+        s.budget = values.real("budget");
+        s.sigma_s = values.real("sigma_s");
+        s.drill_cost = values.real("drill_cost");
+        s.info_weight = values.real("info_weight");
+        s.independent_cells = values.text("field") == "independent";
+        s.discretized_noise = values.text("noise") == "discretized";
+        return std::make_shared<RoverProblem>(s);
+      });
   return d;
 }
 

@@ -43,6 +43,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
@@ -167,27 +168,32 @@ constexpr std::int64_t max_horizon = 1000000;
 
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
-  aippms::PluginDescriptor d;
-  d.kind = aippms::PluginKind::problem;
-  d.name = "tiger";
-  d.summary =
+  auto d = aippms::problem_descriptor(
+      "tiger",
       "the Tiger POMDP (Kaelbling, Littman, Cassandra 1998): listen (-1) or open one of two doors (-100 tiger, "
-      "+10 treasure, then reset)";
-  d.parameters = {
-      ParamSpec::real("listen_accuracy", 0.85,
-                      "probability that listening hears the tiger behind the correct door")
-          .at_least(0.5)
-          .at_most(1.0),
-      ParamSpec::real("discount", 0.95, "discount factor").above(0.0).at_most(1.0),
-      ParamSpec::integer("horizon", 10,
-                         "steps per episode: the state is terminal once this many steps are taken; 0 = never "
-                         "terminal")
-          .at_least(0)
-          .at_most(static_cast<double>(max_horizon)),
-  };
-  d.capabilities.observation_likelihood = true;
-  d.capabilities.observation_equality = true;
-  d.capabilities.preferred_actions = true;
+      "+10 treasure, then reset)",
+      {
+          ParamSpec::real("listen_accuracy", 0.85,
+                          "probability that listening hears the tiger behind the correct door")
+              .at_least(0.5)
+              .at_most(1.0),
+          ParamSpec::real("discount", 0.95, "discount factor").above(0.0).at_most(1.0),
+          ParamSpec::integer("horizon", 10,
+                             "steps per episode: the state is terminal once this many steps are taken; 0 = never "
+                             "terminal")
+              .at_least(0)
+              .at_most(static_cast<double>(max_horizon)),
+      },
+      [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
+        TigerSettings s;
+        s.listen_accuracy = values.real("listen_accuracy");
+        s.discount = values.real("discount");
+        s.horizon = static_cast<int>(values.integer("horizon"));
+        if (s.discount == 1.0 && s.horizon == 0)
+          throw aippms::UsageError(
+              "tiger: discount = 1 needs a horizon > 0 (an endless undiscounted episode has no finite return)");
+        return std::make_shared<TigerProblem>(s);
+      }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     aippms::ProblemSuggestions suggestions;
     const std::int64_t horizon = values.integer("horizon");
@@ -198,16 +204,6 @@ aippms::PluginDescriptor describe() {
     suggestions.settings.emplace_back("rollout", std::string("preferred"));
     suggestions.settings.emplace_back("exploration", 50.0);
     return suggestions;
-  };
-  d.create_problem = [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
-    TigerSettings s;
-    s.listen_accuracy = values.real("listen_accuracy");
-    s.discount = values.real("discount");
-    s.horizon = static_cast<int>(values.integer("horizon"));
-    if (s.discount == 1.0 && s.horizon == 0)
-      throw aippms::UsageError(
-          "tiger: discount = 1 needs a horizon > 0 (an endless undiscounted episode has no finite return)");
-    return std::make_shared<TigerProblem>(s);
   };
   return d;
 }

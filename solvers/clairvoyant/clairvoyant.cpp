@@ -38,6 +38,8 @@ struct Settings {
   int horizon = 200;
   int rollout_steps = 200;  // random rollout length valuing a new node (0: no rollout)
   double exploration = 10.0;
+  // Its simulations are one step deep each as the estimates count them (it has no depth parameter).
+  SearchEffort effort() const { return {static_cast<double>(iterations), 1.0}; }
 };
 
 class ClairvoyantPlanner final : public Planner {

@@ -54,6 +54,7 @@ struct Settings {
   bool keep_tree = false;
 
   static constexpr int remaining = -1;
+  SearchEffort effort() const { return {static_cast<double>(iterations), static_cast<double>(depth)}; }
 };
 
 // The parameter schema of the plugin.

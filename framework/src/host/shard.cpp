@@ -81,16 +81,12 @@ double expected_trial_cost(const RunConfiguration& config) {
     locations = field->graph().size();
     steps = std::min(steps, std::ceil(std::max(1.0, field->budget())));
   }
-  // The solvers' simulation budgets: MCTS-DPW's iterations and depth, POMCP's and POMCPOW's tree_queries
-  // and max_depth. A solver without them (the raster sweep) plans at no cost beyond its step.
-  auto first_integer = [&](std::initializer_list<const char*> keys) {
-    for (const char* key : keys)
-      if (config.solver.values.has(key) && std::holds_alternative<std::int64_t>(config.solver.values.get(key)))
-        return static_cast<double>(config.solver.values.integer(key));
-    return 0.0;
-  };
-  const double simulations = first_integer({"iterations", "tree_queries"});
-  const double depth = std::max(1.0, first_integer({"depth", "max_depth"}));
+  // The solver's simulation budget, as it states it (PluginDescriptor::search_effort). A solver without one
+  // (the raster sweep) plans at no cost beyond its step.
+  const auto& effort_of = config.solver.plugin->descriptor.search_effort;
+  const SearchEffort effort = effort_of ? effort_of(config.solver.values) : SearchEffort{};
+  const double simulations = effort.simulations;
+  const double depth = std::max(1.0, effort.depth);
   // Measured on the rover with MCTS-DPW (docs/experiments.md): the time of a simulated step grows about
   // linearly with the locations, from a fixed part about that of 100 locations.
   return (locations + 100.0) * steps * (1.0 + simulations * depth);

@@ -208,46 +208,11 @@ double available_memory() {
 
 namespace {
 
-// The gp belief's storage over a trial: what GaussianProcessPosterior (exact) or
-// LocalGaussianProcessPosterior (local) hold for n locations after `readings` real measurements, while a
-// planner's tree holds `tree_beliefs` beliefs `depth` steps deep at most.
 // Whether a gp belief conditions locally on this graph: the gp plugin's rule (auto: local on grids of
-// more than 10000 cells).
+// more than 10000 cells), for the advice of check_before_trials.
 bool gp_belief_is_local(const Component& belief, const LocationGraph& graph) {
   const std::string conditioning = belief.values.text("conditioning");
   return conditioning == "local" || (conditioning == "auto" && graph.is_grid() && graph.size() > 10000);
-}
-
-double gp_belief_bytes(const Component& belief, const FieldProblem& field, double readings, double tree_beliefs,
-                       double depth) {
-  const LocationGraph& graph = field.graph();
-  const double n = graph.size();
-  const bool local = gp_belief_is_local(belief, graph);
-  const double vector = 8.0 * n;  // the means, the variances, or an exact row
-  // The lattice table (k by index offset) of a grid; K itself for up to 2048 points (built on first use).
-  double bytes = graph.is_grid() ? 2.0 * vector : 0.0;
-  if (n <= GaussianProcessPrior::max_stored_points) bytes += 8.0 * n * n;
-  if (!local) {
-    // A row per reading; per tree belief its means, variances and row (freed beliefs' vectors wait on
-    // the shelves for the next step's, so they count once); above 2048 points the anchors' caches, a
-    // row per location the tree measures (within `depth` moves of the root on a grid) for two anchors.
-    bytes += readings * vector + 2.0 * vector + tree_beliefs * 3.0 * vector;
-    if (n > GaussianProcessPrior::reference_order_max_points) {
-      const double measured = graph.is_grid() ? 2.0 * depth * depth + 2.0 * depth + 1.0 : tree_beliefs * depth;
-      bytes += std::min(static_cast<double>(GaussianProcessPrior::default_row_cache_limit),
-                        2.0 * std::min(n, measured) * vector);
-    }
-    return bytes;
-  }
-  // Local: a window of the cutoff around each reading (its row, and a patch of means and variances for a
-  // shared state), bases of means and variances (the prior's, the root's, a fold's), a patch per tree belief.
-  const double length_scale = belief.values.has("length_scale") && belief.values.text("length_scale") != "problem"
-                                  ? std::stod(belief.values.text("length_scale"))
-                                  : field.suggested_gp_prior().length_scale;
-  const double reach = std::floor(belief.values.real("cutoff") * length_scale);
-  const double side = std::min<double>(graph.is_grid() ? graph.grid_size() : 1.0, 2.0 * reach + 1.0);
-  const double window = 8.0 * side * side;
-  return bytes + readings * 3.0 * window + 3.0 * 2.0 * vector + tree_beliefs * 3.0 * window;
 }
 
 }  // namespace
@@ -273,20 +238,16 @@ TrialMemoryEstimate estimated_trial_bytes(const RunConfiguration& config, const 
                                                                    : config.run.max_steps);
   if (const auto grid = evaluation_grid_for(*field, config.run.evaluation_grid))
     estimate.evaluation = EvaluationGp::estimated_bytes(*field, *grid, steps);
-  if (config.belief.values.has("conditioning") && config.belief.values.has("cutoff")) {
-    // A solver's simulations per step times their depth bound the beliefs its tree holds at once.
-    auto integer_of = [&](std::initializer_list<const char*> keys) {
-      for (const char* key : keys)
-        if (config.solver.values.has(key) && std::holds_alternative<std::int64_t>(config.solver.values.get(key)))
-          return static_cast<double>(config.solver.values.integer(key));
-      return 1.0;
-    };
+  if (const auto& belief_bytes = config.belief.plugin->descriptor.belief_bytes) {
+    // A solver's simulations per step times their depth bound the beliefs its tree holds at once (one at
+    // least, one step deep, for a solver that states no effort).
+    const auto& effort_of = config.solver.plugin->descriptor.search_effort;
+    const SearchEffort effort = effort_of ? effort_of(config.solver.values) : SearchEffort{1.0, 1.0};
     // A tree keeps at most about one belief per simulation (rollouts' beliefs are dropped); progressive
     // widening makes that sublinear in long searches, so past max_tree_beliefs it is not predicted.
     constexpr double max_tree_beliefs = 10000;
-    estimate.belief = gp_belief_bytes(config.belief, *field, steps,
-                                      std::min(max_tree_beliefs, integer_of({"iterations", "tree_queries"})),
-                                      integer_of({"depth", "max_depth"}));
+    estimate.belief = belief_bytes(config.belief.values, *field,
+                                   BeliefLoad{steps, std::min(max_tree_beliefs, effort.simulations), effort.depth});
   }
   return estimate;
 }

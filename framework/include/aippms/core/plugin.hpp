@@ -56,6 +56,23 @@ struct ProblemSuggestions {
   std::optional<int> max_steps;                              // the episode cap the problem's horizon implies
 };
 
+// What one planning step of a solver costs, for the estimates made before a run (the beliefs a search
+// tree holds at once, a shard's share of a sweep): its simulations and how many steps deep they go.
+struct SearchEffort {
+  double simulations = 0.0;
+  double depth = 1.0;
+};
+
+// What a trial loads a belief with, for a belief model's memory estimate: its real readings over the
+// episode, and the beliefs a planner's tree holds at once, at most `depth` steps below the root.
+struct BeliefLoad {
+  double readings = 0.0;
+  double tree_beliefs = 1.0;
+  double depth = 1.0;
+};
+
+class FieldProblem;
+
 struct PluginDescriptor {
   PluginKind kind = PluginKind::problem;
   std::string name;
@@ -66,12 +83,31 @@ struct PluginDescriptor {
   bool field_belief = false;         // beliefs only: the model makes FieldBeliefs
   // Problems only, optional: planning settings the problem suggests (see ProblemSuggestions).
   std::function<ProblemSuggestions(const ParamValues&)> suggest;
+  // Solvers only, optional: a planning step's effort at these parameters (search/solver_support.hpp sets
+  // it from the settings' effort()). Unset: a solver whose planning costs nothing beyond its step.
+  std::function<SearchEffort(const ParamValues&)> search_effort;
+  // Beliefs only, optional: the bytes one trial's belief (and the planner's tree of them) holds at its
+  // peak on `problem` under `load`. Unset: counted as nothing beside the graph and the evaluation.
+  std::function<double(const ParamValues&, const FieldProblem& problem, const BeliefLoad& load)> belief_bytes;
   // Exactly the one matching `kind` is set.
   std::function<std::shared_ptr<Problem>(const ParamValues&, std::uint64_t instance_seed)> create_problem;
   std::function<std::shared_ptr<BeliefModel>(const ParamValues&)> create_belief;
   std::function<std::shared_ptr<Solver>(const ParamValues&)> create_solver;
   std::function<std::shared_ptr<RolloutPolicy>(const ParamValues&)> create_rollout;
 };
+
+// The fields every descriptor has; the helpers that make a kind's descriptor (core/descriptors.hpp,
+// search/solver_support.hpp) start from it.
+inline PluginDescriptor descriptor_of(PluginKind kind, std::string name, std::string summary,
+                                      std::vector<ParamSpec> parameters, Requirements requirements = {}) {
+  PluginDescriptor d;
+  d.kind = kind;
+  d.name = std::move(name);
+  d.summary = std::move(summary);
+  d.parameters = std::move(parameters);
+  d.requirements = requirements;
+  return d;
+}
 
 // A loaded plugin: its descriptor and the file it came from (host/registry.hpp loads them).
 struct PluginRecord {

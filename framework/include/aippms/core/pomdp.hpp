@@ -34,8 +34,9 @@ class AIPPMS_API Observation {
   virtual bool equals(const Observation& other) const = 0;
 };
 
-// What a problem can do beyond the minimum (declared in its plugin descriptor), so that an impossible
-// solver combination is refused before a run starts.
+// What a problem can do beyond the minimum, so that an impossible solver combination is refused before a
+// run starts. Derived from the interfaces the problem's type implements (core/descriptors.hpp's
+// problem_descriptor), not kept by hand.
 struct ProblemCapabilities {
   bool field = false;                   // an AIPPMS FieldProblem (location graph + hidden field)
   bool belief_reward = false;           // defines the belief-dependent reward (MCTS-DPW on the belief MDP)
@@ -49,6 +50,8 @@ struct ProblemCapabilities {
                                         // top-right with up/down/right moves and a sampling action (raster)
   bool latent_field = false;            // a LatentFieldModel: the field's generator as discrete latents (the
                                         // `latent` belief)
+  bool observation_text = false;        // observations cross as JSON (a field problem, or an ObservationText):
+                                        // a session driven from outside (`aippms serve`)
 };
 
 // What the agent can collect from a state when it knows that state (perfect information), for the

@@ -18,6 +18,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/export.hpp"
 #include "aippms/core/parameters.hpp"
+#include "aippms/core/plugin.hpp"
 #include "aippms/core/pomdp.hpp"
 #include "aippms/core/random.hpp"
 #include "aippms/search/planning_budget.hpp"
@@ -35,6 +36,7 @@ struct HistorySearchSettings {
   double max_time_ms = 0.0;  // 0: no time limit
   PreferredActionPrior preferred;
   PlanningBudget budget() const { return {tree_queries, max_time_ms, 0.0}; }
+  SearchEffort effort() const { return {static_cast<double>(tree_queries), static_cast<double>(max_depth)}; }
 };
 // Their parameters: tree_queries, max_depth, exploration (with `exploration_help`), rollout (default and
 // help given), max_time_ms and the preferred-action prior's.

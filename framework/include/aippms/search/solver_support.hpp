@@ -38,12 +38,11 @@ class SettingsSolver final : public Solver {
 template <class SettingsFrom, class Make>
 PluginDescriptor solver_descriptor(std::string name, std::string summary, std::vector<ParamSpec> parameters,
                                    Requirements requirements, SettingsFrom settings_from, Make make) {
-  PluginDescriptor d;
-  d.kind = PluginKind::solver;
-  d.name = std::move(name);
-  d.summary = std::move(summary);
-  d.parameters = std::move(parameters);
-  d.requirements = requirements;
+  PluginDescriptor d =
+      descriptor_of(PluginKind::solver, std::move(name), std::move(summary), std::move(parameters), requirements);
+  using Settings = decltype(settings_from(std::declval<const ParamValues&>()));
+  if constexpr (requires(const Settings& s) { s.effort(); })
+    d.search_effort = [settings_from](const ParamValues& values) { return settings_from(values).effort(); };
   d.create_solver = [settings_from, make](const ParamValues& values) -> std::shared_ptr<Solver> {
     using Settings = decltype(settings_from(values));
     return std::make_shared<SettingsSolver<Settings, Make>>(settings_from(values), make);
