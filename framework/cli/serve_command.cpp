@@ -253,6 +253,8 @@ int serve(const std::vector<std::string>& args, const std::string& command, cons
   print_diagnostics(registry);
   ProtocolServer server(registry, role, limits);
   install_interrupt_handler();
+  // A client that closes its end makes a write fail (EPIPE), which ends that stream, not the process.
+  std::signal(SIGPIPE, SIG_IGN);
   if (!address) {
     serve_stream(server, STDIN_FILENO, STDOUT_FILENO, limit, false);
   } else {

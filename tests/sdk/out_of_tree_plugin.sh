@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# Installs this build into a temporary prefix and builds the two out-of-tree examples against the
-# installed package (find_package(aippms CONFIG), aippms_add_plugin):
+# Installs this build into a temporary prefix and builds the out-of-tree examples against the installed
+# package (find_package(aippms CONFIG), aippms_add_plugin): a rollout, a problem, a belief and a solver
+# plugin, each linking only the SDK library (libaippms, never libaippms_host), and a program.
 #   examples/cheapest_rollout  a rollout policy: the installed CLI lists and describes it;
 #   examples/baby_problem      a problem (the crying baby POMDP): the installed CLI lists and describes it
 #                              (capabilities, suggestions, where effective values come from) and runs it
 #                              with pomcp and pomcpow on the installed `particles` belief, with no flag
 #                              beyond --problem and --solver, checking every line of trials.jsonl;
+#   examples/prior_belief      a belief model (`prior`, the belief that ignores observations) and
+#   examples/random_solver     a solver (`uniform`, a uniformly random feasible action): the installed CLI
+#                              lists both and runs tiger with them (3 finished trials of 10 steps, one
+#                              iteration a step, recorded with belief prior and solver uniform), and prior
+#                              refuses a field problem (the rover) with a usage error;
+#   the four plugins           readelf -d: each lists libaippms.so as NEEDED and none libaippms_host;
 #   examples/session_loop      a program (aippms::core, no plugin): it drives a Session against a
 #                              SimulatedWorld, observations crossing as JSON; its per-trial returns for
 #                              tiger equal `aippms run`'s, and it runs the rover and prints a TrSigma.
@@ -106,6 +113,58 @@ done
   || fail "aippms run --problem baby --max-steps 5 failed"
 grep -q '"steps":5,' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial did not stop after 5 steps"
 grep -q '"truncated":true' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial is not marked truncated"
+
+# ---- the belief and solver examples ----
+for example in prior_belief random_solver; do
+  cmake -S "$source_dir/examples/$example" -B "$work/$example" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+  cmake --build "$work/$example" >/dev/null
+done
+path=(--plugin-path "$work/prior_belief/plugins" --plugin-path "$work/random_solver/plugins")
+listing=$("$aippms" list "${path[@]}" 2>&1)
+grep -E '^(belief   prior|solver   uniform) ' <<<"$listing" || true
+expect "$listing" '^belief   prior ' "aippms list does not show the prior belief"
+expect "$listing" '^solver   uniform ' "aippms list does not show the uniform solver"
+
+out=$work/run-prior-uniform
+"$aippms" run "${path[@]}" --problem tiger --belief prior --solver uniform --trials 3 --seed 1 --jobs 1 --out "$out" \
+  || fail "aippms run --problem tiger --belief prior --solver uniform exited with $?"
+file=$out/trials.jsonl
+[[ -f $file ]] || fail "prior+uniform: no $file"
+[[ $(wc -l <"$file") -eq 3 ]] || fail "prior+uniform: $file has $(wc -l <"$file") lines, not 3"
+for key in '"status":"ok"' '"problem":"tiger"' '"belief":"prior"' '"solver":"uniform"' '"steps":10,'; do
+  [[ $(grep -c -- "$key" "$file") -eq 3 ]] || fail "prior+uniform: not every line of $file has $key"
+done
+if command -v python3 >/dev/null; then
+  # Tiger's step count follows from the actions, so the prior belief keeps it and the episode ends at the
+  # horizon (10); the uniform solver makes one choice (iteration) a step, among tiger's three actions.
+  python3 - "$file" <<'EOF' || fail "prior+uniform: the trials in $file are not what the two plugins promise"
+import json, sys
+trials = [json.loads(line) for line in open(sys.argv[1])]
+assert [t["trial"] for t in trials] == [1, 2, 3], [t["trial"] for t in trials]
+for t in trials:
+    assert t["status"] == "ok" and t["belief"] == "prior" and t["solver"] == "uniform", t
+    assert len(t["actions"]) == 10 and set(t["actions"]) <= {"listen", "open_left", "open_right"}, t["actions"]
+    assert t["iterations"] == [1] * 10, t["iterations"]
+EOF
+fi
+
+# The prior belief refuses a field problem before any trial runs: a usage error, exit status 2.
+status=0
+refusal=$("$aippms" run "${path[@]}" --problem rover --belief prior --solver uniform --trials 1 --jobs 1 \
+  --out "$work/refused" 2>&1) || status=$?
+[[ $status -eq 2 ]] || fail "aippms run --problem rover --belief prior exited with $status, not 2: $refusal"
+expect "$refusal" "prior: problem 'rover' is a field problem" "the prior belief does not refuse the rover"
+
+# ---- what the example plugins link: the SDK, never the host ----
+command -v readelf >/dev/null || fail "readelf (binutils) is needed to check what the example plugins link"
+for plugin in "$work/baby/plugins/libaippms_baby.so" "$work/plugin/plugins/libaippms_cheapest.so" \
+              "$work/prior_belief/plugins/libaippms_prior.so" "$work/random_solver/plugins/libaippms_uniform.so"; do
+  [[ -f $plugin ]] || fail "no $plugin"
+  needed=$(readelf -d "$plugin" | grep '(NEEDED)' || true)
+  expect "$needed" '\[libaippms\.so(\.[0-9]+)*\]' "$(basename "$plugin") does not list libaippms.so as NEEDED"
+  if grep -q 'libaippms_host' <<<"$needed"; then fail "$(basename "$plugin") lists libaippms_host as NEEDED"; fi
+done
+echo "example plugins baby, cheapest, prior, uniform: each needs libaippms.so, none libaippms_host"
 
 # ---- the session example ----
 cmake -S "$source_dir/examples/session_loop" -B "$work/session" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
