@@ -8,6 +8,8 @@
 
 #include "aippms/host/configuration.hpp"
 #include "aippms/host/registry.hpp"
+#include "aippms/host/runner.hpp"
+#include "progress.hpp"
 
 namespace aippms::cli {
 
@@ -53,6 +55,11 @@ class ResultsLock {
  private:
   int fd_ = -1;
 };
+
+// The options of a run on `jobs` threads that writes each finished trial's line to `writer`, counts it in
+// `summary` and shows it on `progress` (all of which must outlive the run); installs the SIGINT and
+// SIGTERM handler, so that a stop keeps the finished trials.
+RunOptions recording_run(int jobs, JsonLinesWriter& writer, SummaryBuilder& summary, ProgressDisplay& progress);
 
 int list_command(const std::vector<std::string>& args);
 int describe_command(const std::vector<std::string>& args);

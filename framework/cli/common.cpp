@@ -137,6 +137,18 @@ std::uint64_t integer_option(const po::variables_map& values, const std::string&
   return value;
 }
 
+RunOptions recording_run(int jobs, JsonLinesWriter& writer, SummaryBuilder& summary, ProgressDisplay& progress) {
+  RunOptions run;
+  run.jobs = jobs;
+  install_interrupt_handler();
+  run.on_result = [&writer, &summary](const TrialJob& job, const TrialResult& result) {
+    writer.write(trial_json_line(job, result));
+    summary.add(job, result);
+  };
+  run.on_progress = [&progress](const Progress& p) { progress.update(p); };
+  return run;
+}
+
 std::string default_jobs() { return std::to_string(std::max(1u, std::thread::hardware_concurrency())); }
 
 void print_diagnostics(const Registry& registry) {

@@ -209,14 +209,7 @@ int experiment_command(const std::vector<std::string>& args) {
 
   JsonLinesWriter writer(trials_file, true);
   ProgressDisplay progress(shard ? fmt::format("{} (shard {})", experiment.name, shard->text()) : experiment.name);
-  RunOptions run;
-  run.jobs = jobs;
-  install_interrupt_handler();
-  run.on_result = [&](const TrialJob& job, const TrialResult& result) {
-    writer.write(trial_json_line(job, result));
-    summary.add(job, result);
-  };
-  run.on_progress = [&](const Progress& p) { progress.update(p); };
+  RunOptions run = recording_run(jobs, writer, summary, progress);
   const RunOutcome outcome =
       run_jobs(JobSource{remaining.size(), [&](std::size_t i) { return plan.jobs[remaining[i]]; }}, run);
   progress.finish();

@@ -119,14 +119,7 @@ int run_command(const std::vector<std::string>& args) {
   ProgressDisplay progress(config.label());
   SummaryBuilder summary;
   summary.declare(first, trials);
-  RunOptions run;
-  run.jobs = jobs;
-  install_interrupt_handler();
-  run.on_result = [&](const TrialJob& job, const TrialResult& result) {
-    writer.write(trial_json_line(job, result));
-    summary.add(job, result);
-  };
-  run.on_progress = [&](const Progress& p) { progress.update(p); };
+  RunOptions run = recording_run(jobs, writer, summary, progress);
   bool tree_kept = true;
   if (trees) {
     run.trial.after_plan = [&](int step, const Planner& planner) {

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cmath>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -18,6 +17,7 @@
 #include "support/field_fixture.hpp"
 #include "support/episode.hpp"
 #include "support/plugins.hpp"
+#include "support/tree_search.hpp"
 
 namespace {
 
@@ -36,9 +36,9 @@ std::unique_ptr<Planner> make_planner(std::shared_ptr<const Problem> problem, co
   return solver->planner(context);
 }
 
-using test::contains;
 using test::Episode;
 using test::mean_wall_ms;
+using test::widened_children;
 
 // An episode on a field problem from its own initial world, also checking after every step that the
 // belief's agent part follows the world's and that the cost spent never exceeds the budget.
@@ -125,12 +125,7 @@ TEST(MctsDpw, SameSeedGivesTheSameActions) {
     auto second = make_planner(problem, {"iterations=30"}, seed);
     const Episode a = run_episode(problem, belief, *first, 11, 20);
     const Episode b = run_episode(problem, belief, *second, 11, 20);
-    EXPECT_EQ(a.actions, b.actions) << "seed " << seed;
-    ASSERT_EQ(a.statistics.size(), b.statistics.size());
-    for (std::size_t i = 0; i < a.statistics.size(); ++i) {
-      EXPECT_EQ(a.statistics[i].nodes, b.statistics[i].nodes) << "seed " << seed << " step " << i;
-      EXPECT_EQ(a.statistics[i].max_depth, b.statistics[i].max_depth) << "seed " << seed << " step " << i;
-    }
+    test::expect_same_searches(a, b, seed);
   }
 }
 
@@ -183,12 +178,7 @@ TEST(MctsDpw, TerminalBeliefIsAnError) {
   const FixtureBelief terminal(problem, at_goal, prior->cells());
   ASSERT_TRUE(terminal.is_terminal());
   auto planner = make_planner(problem, {}, 1);
-  try {
-    planner->plan(terminal, nullptr);
-    FAIL() << "planning on a terminal belief did not throw";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("terminal"), std::string::npos) << e.what();
-  }
+  test::expect_planning_error(*planner, terminal, "terminal", "on a terminal belief");
   // The planner stays usable after the error.
   EXPECT_EQ(planner->plan(*prior, nullptr).status, PlanStatus::ok);
 }
@@ -197,25 +187,15 @@ TEST(MctsDpw, IterationsStatistic) {
   auto problem = test::make_fixture_problem(long_fixture());
   auto belief = test::make_fixture_belief(problem);
   {
+    // The root plus at most one new transition per iteration, at most depth 5 (the default) deep.
     auto planner = make_planner(problem, {"iterations=37", "max_time_ms=0"}, 1);
-    const Plan plan = planner->plan(*belief, nullptr);
-    EXPECT_EQ(plan.statistics.iterations, 37);
-    EXPECT_GE(plan.statistics.nodes, 2);
-    EXPECT_LE(plan.statistics.nodes, 1 + 37);  // the root plus at most one new transition per iteration
-    EXPECT_GE(plan.statistics.max_depth, 1);
-    EXPECT_LE(plan.statistics.max_depth, 5);
-    EXPECT_GE(plan.statistics.wall_ms, 0.0);
+    test::expect_budget_statistics(planner->plan(*belief, nullptr).statistics, 37, 5);
   }
   {
     auto planner = make_planner(problem, {"iterations=100000000", "max_time_ms=0.000001"}, 1);
-    const Plan plan = planner->plan(*belief, nullptr);
-    EXPECT_GE(plan.statistics.iterations, 1);
-    EXPECT_LT(plan.statistics.iterations, 100000000);
-    EXPECT_TRUE(contains([&] {
-      std::vector<Action> f;
-      belief->actions(f);
-      return f;
-    }(), plan.action));
+    std::vector<Action> feasible;
+    belief->actions(feasible);
+    test::expect_stopped_by_the_clock(planner->plan(*belief, nullptr), 100000000, feasible);
   }
 }
 
@@ -265,12 +245,7 @@ TEST(MctsDpw, ParameterValidation) {
   EXPECT_EQ(defaults.real("max_time_ms"), 0.0);
 }
 
-TEST(MctsDpw, NeedsARolloutPolicy) {
-  auto solver = make_solver(test::component("mcts_dpw"));
-  PlanningContext context;
-  context.problem = test::make_fixture_problem();
-  EXPECT_THROW(solver->planner(context), UsageError);
-}
+TEST(MctsDpw, NeedsARolloutPolicy) { test::expect_needs_a_rollout_policy("mcts_dpw", test::make_fixture_problem()); }
 
 // The tree as Planner::search_tree exports it (aippms run --tree-out), parsed from its JSON.
 nlohmann::json exported_tree(const Planner& planner, int depth_limit = 1000) {
@@ -340,16 +315,6 @@ TEST(MctsDpw, TreeExport) {
   bool any_cut = false;
   for (const auto& n : shallow["nodes"]) any_cut |= n.value("cut", false);
   EXPECT_EQ(any_cut, plan.statistics.max_depth > 1);
-}
-
-// How many children progressive widening allows after `visits` visits: one check per visit, before the
-// visit is counted (children <= k * N^alpha), capped by `available`.
-long widened_children(long visits, double k, double alpha, long available) {
-  long children = 0;
-  for (long n = 0; n < visits; ++n)
-    if (children < available && static_cast<double>(children) <= k * std::pow(static_cast<double>(n), alpha))
-      ++children;
-  return children;
 }
 
 TEST(MctsDpw, WideningFollowsTheSpec) {
