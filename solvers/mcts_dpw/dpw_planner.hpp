@@ -57,60 +57,55 @@ struct Settings {
   SearchEffort effort() const { return {static_cast<double>(iterations), static_cast<double>(depth)}; }
 };
 
-// The parameter schema of the plugin.
-inline std::vector<ParamSpec> parameters() {
-  std::vector<ParamSpec> p;
-  p.push_back(ParamSpec::integer("iterations", 100, "simulations per planning step (the primary budget)").at_least(1));
-  p.push_back(ParamSpec::integer("depth", 5,
-                                 "tree depth budget: belief-MDP steps a simulation may take from the root, the "
-                                 "rollout included when rollout_depth = remaining")
-                  .at_least(1));
-  p.push_back(ParamSpec::real("exploration", 1.0, "UCB constant c in Q + c * sqrt(ln N(b) / N(b,a))").at_least(0));
-  add_widening_parameters(p, "action", 10000.0, 0.5, "add an action while children <= k_action * N(b)^alpha_action");
-  add_widening_parameters(p, "state", 0.5, 0.5,
-                          "sample a new transition while children(b,a) <= k_state * N(b,a)^alpha_state");
-  p.push_back(ParamSpec::text("rollout", "random", "the rollout policy plugin that values a new tree node"));
-  {
-    ParamSpec s = ParamSpec::text("rollout_depth", "remaining",
-                                  "rollout length in belief-MDP steps: 'remaining' = the tree depth still unused "
-                                  "(d - 1, the paper's Algorithm 1), or a fixed number (50 = MCTS.jl's default)");
-    s.words = {"remaining"};
-    s.min = 0;
-    p.push_back(std::move(s));
+// 'remaining' (Settings::remaining) or a number of steps in [0, INT_MAX].
+inline int read_rollout_depth(const std::string& text) {
+  if (text == "remaining") return Settings::remaining;
+  try {
+    const long h = std::stol(text);
+    if (h < 0 || h > std::numeric_limits<int>::max()) throw std::out_of_range("rollout_depth");
+    return static_cast<int>(h);
+  } catch (const std::exception&) {
+    throw UsageError(fmt::format("{}: parameter 'rollout_depth' = '{}' is not allowed: expected remaining or an "
+                                 "integer in [0, {}]",
+                                 solver_name, text, std::numeric_limits<int>::max()));
   }
-  p.push_back(max_time_parameter("iteration"));
-  p.push_back(ParamSpec::boolean("keep_tree", false,
-                                 "keep the last search tree's beliefs after a planning step, so that the exported "
-                                 "tree (aippms run --tree-out) gives each node's total variance; off: they are "
-                                 "released when the step returns (the tree's shape, visits and values stay)"));
-  return p;
 }
 
-inline Settings settings_from(const ParamValues& values) {
-  Settings s;
-  s.iterations = static_cast<long>(values.integer("iterations"));
-  s.depth = static_cast<int>(values.integer("depth"));
-  s.exploration = values.real("exploration");
-  read_widening(values, "action", s.k_action, s.alpha_action);
-  read_widening(values, "state", s.k_state, s.alpha_state);
-  const std::string& rollout_depth = values.text("rollout_depth");
-  if (rollout_depth == "remaining") {
-    s.rollout_depth = Settings::remaining;
-  } else {
-    try {
-      const long h = std::stol(rollout_depth);
-      if (h < 0 || h > std::numeric_limits<int>::max()) throw std::out_of_range("rollout_depth");
-      s.rollout_depth = static_cast<int>(h);
-    } catch (const std::exception&) {
-      throw UsageError(fmt::format("{}: parameter 'rollout_depth' = '{}' is not allowed: expected remaining or an "
-                                   "integer in [0, {}]",
-                                   solver_name, rollout_depth, std::numeric_limits<int>::max()));
-    }
-  }
-  s.max_time_ms = values.real("max_time_ms");
-  s.keep_tree = values.has("keep_tree") && values.boolean("keep_tree");
-  return s;
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+inline const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> p;
+    p.bind("iterations", &Settings::iterations, "simulations per planning step (the primary budget)").at_least(1);
+    p.bind("depth", &Settings::depth,
+           "tree depth budget: belief-MDP steps a simulation may take from the root, the rollout included when "
+           "rollout_depth = remaining")
+        .at_least(1);
+    p.bind("exploration", &Settings::exploration, "UCB constant c in Q + c * sqrt(ln N(b) / N(b,a))").at_least(0);
+    bind_widening(p, "action", &Settings::k_action, &Settings::alpha_action,
+                  "add an action while children <= k_action * N(b)^alpha_action");
+    bind_widening(p, "state", &Settings::k_state, &Settings::alpha_state,
+                  "sample a new transition while children(b,a) <= k_state * N(b,a)^alpha_state");
+    p.add(ParamSpec::text("rollout", "random", "the rollout policy plugin that values a new tree node"));
+    ParamSpec rollout_depth = ParamSpec::text("rollout_depth", "remaining",
+                                              "rollout length in belief-MDP steps: 'remaining' = the tree depth still "
+                                              "unused (d - 1, the paper's Algorithm 1), or a fixed number (50 = "
+                                              "MCTS.jl's default)");
+    rollout_depth.words = {"remaining"};
+    rollout_depth.min = 0;
+    p.add(std::move(rollout_depth), [](const ParamValues& values, Settings& s) {
+      s.rollout_depth = read_rollout_depth(values.text("rollout_depth"));
+    });
+    p.add(max_time_parameter("iteration"), &Settings::max_time_ms);
+    p.bind("keep_tree", &Settings::keep_tree,
+           "keep the last search tree's beliefs after a planning step, so that the exported tree (aippms run "
+           "--tree-out) gives each node's total variance; off: they are released when the step returns (the tree's "
+           "shape, visits and values stay)");
+    return p;
+  }();
+  return schema;
 }
+inline std::vector<ParamSpec> parameters() { return schema().parameters(); }
+inline Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 class DpwPlanner final : public Planner {
  public:

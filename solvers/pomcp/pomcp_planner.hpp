@@ -55,17 +55,18 @@ inline constexpr const char* solver_name = "pomcp";
 // tree_queries, max_depth, exploration, max_time_ms and the preferred-action prior (all POMCP has).
 struct Settings : HistorySearchSettings {};
 
-inline std::vector<ParamSpec> parameters() {
-  return history_search_parameters("UCB constant c in V + c * sqrt(ln N / n)", "random",
-                                   "the rollout policy plugin that values a new tree node (random = POMCP, gcb = "
-                                   "POMCP-GCB)");
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+inline const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> s;
+    bind_history_search(s, "UCB constant c in V + c * sqrt(ln N / n)", "random",
+                        "the rollout policy plugin that values a new tree node (random = POMCP, gcb = POMCP-GCB)");
+    return s;
+  }();
+  return schema;
 }
-
-inline Settings settings_from(const ParamValues& values) {
-  Settings s;
-  read_history_search_settings(values, s);
-  return s;
-}
+inline std::vector<ParamSpec> parameters() { return schema().parameters(); }
+inline Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 class PomcpPlanner final : public HistorySearchPlanner<PomcpPlanner, Settings, HistoryNode, ActionEntry> {
  public:

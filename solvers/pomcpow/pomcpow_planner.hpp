@@ -73,27 +73,25 @@ struct Settings : HistorySearchSettings {
   bool check_repeat_obs = true;
 };
 
-inline std::vector<ParamSpec> parameters() {
-  std::vector<ParamSpec> p = history_search_parameters(
-      "UCB constant c in V + c * sqrt(ln N / n) (MaxUCB; an untried action scores +inf)", "gcb",
-      "the rollout policy plugin that values a new tree node");
-  add_widening_parameters(p, "action", 10.0, 0.5, "add an action while children <= k_action * N(h)^alpha_action");
-  add_widening_parameters(p, "observation", 0.5, 0.5,
-                          "generate a new observation while children(ha) <= k_observation * n(ha)^alpha_observation");
-  p.push_back(ParamSpec::boolean("check_repeat_obs", true,
-                                 "a generated observation equal to an existing child reuses that child (off: every "
-                                 "generated observation is a new child)"));
-  return p;
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+inline const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> s;
+    bind_history_search(s, "UCB constant c in V + c * sqrt(ln N / n) (MaxUCB; an untried action scores +inf)", "gcb",
+                        "the rollout policy plugin that values a new tree node");
+    bind_widening(s, "action", &Settings::k_action, &Settings::alpha_action,
+                  "add an action while children <= k_action * N(h)^alpha_action");
+    bind_widening(s, "observation", &Settings::k_observation, &Settings::alpha_observation,
+                  "generate a new observation while children(ha) <= k_observation * n(ha)^alpha_observation");
+    s.bind("check_repeat_obs", &Settings::check_repeat_obs,
+           "a generated observation equal to an existing child reuses that child (off: every generated observation "
+           "is a new child)");
+    return s;
+  }();
+  return schema;
 }
-
-inline Settings settings_from(const ParamValues& values) {
-  Settings s;
-  read_history_search_settings(values, s);
-  read_widening(values, "action", s.k_action, s.alpha_action);
-  read_widening(values, "observation", s.k_observation, s.alpha_observation);
-  s.check_repeat_obs = values.boolean("check_repeat_obs");
-  return s;
-}
+inline std::vector<ParamSpec> parameters() { return schema().parameters(); }
+inline Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 // The weight of particle (s', r) in the child for observation o of action a taken in s.
 inline double particle_weight(const Problem& problem, const State& s, Action a, const State& next,

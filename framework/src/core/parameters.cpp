@@ -46,20 +46,23 @@ ParamSpec ParamSpec::choice(std::string name, std::string value, std::vector<std
   return ParamSpec{std::move(name), ParamType::choice, std::move(value), std::move(help), {}, {}, false,
                    std::move(choices), {}};
 }
-ParamSpec&& ParamSpec::at_least(double bound) && {
+ParamSpec& ParamSpec::at_least(double bound) & {
   min = bound;
   min_exclusive = false;
-  return std::move(*this);
+  return *this;
 }
-ParamSpec&& ParamSpec::above(double bound) && {
+ParamSpec& ParamSpec::above(double bound) & {
   min = bound;
   min_exclusive = true;
-  return std::move(*this);
+  return *this;
 }
-ParamSpec&& ParamSpec::at_most(double bound) && {
+ParamSpec& ParamSpec::at_most(double bound) & {
   max = bound;
-  return std::move(*this);
+  return *this;
 }
+ParamSpec&& ParamSpec::at_least(double bound) && { return std::move(at_least(bound)); }
+ParamSpec&& ParamSpec::above(double bound) && { return std::move(above(bound)); }
+ParamSpec&& ParamSpec::at_most(double bound) && { return std::move(at_most(bound)); }
 
 std::string ParamSpec::allowed() const {
   auto number = [](double v) { return fmt::format("{}", v); };

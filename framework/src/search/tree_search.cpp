@@ -10,17 +10,6 @@ ParamSpec max_time_parameter(std::string_view iteration_word) {
       .at_least(0);
 }
 
-void add_widening_parameters(std::vector<ParamSpec>& out, const std::string& what, double k, double alpha,
-                             const std::string& rule) {
-  out.push_back(ParamSpec::real("k_" + what, k, what + " widening: " + rule).above(0));
-  out.push_back(ParamSpec::real("alpha_" + what, alpha, what + " widening exponent").at_least(0).at_most(1));
-}
-
-void read_widening(const ParamValues& values, const std::string& what, double& k, double& alpha) {
-  k = values.real("k_" + what);
-  alpha = values.real("alpha_" + what);
-}
-
 void require_problem_and_rollout(std::string_view solver, const Problem* problem, const RolloutPolicy* rollout) {
   if (!problem) throw UsageError(fmt::format("{}: no problem given", solver));
   if (!rollout) throw UsageError(fmt::format("{} needs a rollout policy (parameter 'rollout')", solver));

@@ -39,6 +39,10 @@ struct AIPPMS_API ParamSpec {
   ParamSpec&& at_least(double bound) &&;
   ParamSpec&& above(double bound) &&;  // exclusive lower bound
   ParamSpec&& at_most(double bound) &&;
+  // The same on a spec held elsewhere (SettingsSchema::bind hands out references).
+  ParamSpec& at_least(double bound) &;
+  ParamSpec& above(double bound) &;
+  ParamSpec& at_most(double bound) &;
 
   // "integer in [1, 1000000]", "one of belief|oracle", ...
   std::string allowed() const;

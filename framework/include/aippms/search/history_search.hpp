@@ -21,12 +21,17 @@
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/pomdp.hpp"
 #include "aippms/core/random.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/planning_budget.hpp"
 #include "aippms/search/rollout.hpp"
 #include "aippms/search/search_tree.hpp"
 #include "aippms/search/tree_store.hpp"
 
 namespace aippms {
+
+// The parameter `max_time_ms` of a tree search (PlanningBudget::max_wall_ms), with `iteration_word` the
+// name its help gives one iteration ("query", "iteration").
+AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
 
 // The settings every particle tree search over histories (POMCP, POMCPOW) has.
 struct HistorySearchSettings {
@@ -38,12 +43,26 @@ struct HistorySearchSettings {
   PlanningBudget budget() const { return {tree_queries, max_time_ms, 0.0}; }
   SearchEffort effort() const { return {static_cast<double>(tree_queries), static_cast<double>(max_depth)}; }
 };
-// Their parameters: tree_queries, max_depth, exploration (with `exploration_help`), rollout (default and
-// help given), max_time_ms and the preferred-action prior's.
-AIPPMS_API std::vector<ParamSpec> history_search_parameters(const std::string& exploration_help,
-                                                            const std::string& rollout_default,
-                                                            const std::string& rollout_help);
-AIPPMS_API void read_history_search_settings(const ParamValues& values, HistorySearchSettings& out);
+// Their parameters, bound to those settings: tree_queries, max_depth, exploration (with `exploration_help`),
+// rollout (default and help given; the framework reads it), max_time_ms and the preferred-action prior's.
+template <std::derived_from<HistorySearchSettings> Settings>
+void bind_history_search(SettingsSchema<Settings>& schema, const std::string& exploration_help,
+                         const std::string& rollout_default, const std::string& rollout_help) {
+  schema.bind("tree_queries", &HistorySearchSettings::tree_queries,
+              "simulations (queries) per planning step (the primary budget)")
+      .at_least(1);
+  schema.bind("max_depth", &HistorySearchSettings::max_depth,
+              "depth of tree plus rollout: the problem steps one query may take from the root, the rollout from a "
+              "new node included")
+      .at_least(1);
+  schema.bind("exploration", &HistorySearchSettings::exploration, exploration_help).at_least(0);
+  schema.add(ParamSpec::text("rollout", rollout_default, rollout_help));
+  schema.add(max_time_parameter("query"), &HistorySearchSettings::max_time_ms);
+  // The prior's three parameters are read together (rollout.hpp).
+  const std::vector<ParamSpec> prior = preferred_action_parameters();
+  for (std::size_t i = 0; i + 1 < prior.size(); ++i) schema.add(prior[i]);
+  schema.add(prior.back(), [](const ParamValues& values, Settings& s) { s.preferred = preferred_action_prior(values); });
+}
 
 // One scratch observation per tree depth 0..max_depth (the last one for rollouts), made once per planner.
 AIPPMS_API std::vector<std::unique_ptr<Observation>> make_observations(const Problem& problem, int max_depth);

@@ -18,6 +18,7 @@
 #include "aippms/core/parameters.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/pomdp.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/history_search.hpp"
 #include "aippms/search/planning_budget.hpp"
 #include "aippms/search/rollout.hpp"
@@ -29,20 +30,19 @@ namespace aippms {
 
 // The two parameters of one progressive widening, children <= k * N^alpha, for `what` ("action",
 // "state", "observation"): k_<what> (above 0; `rule` says what is added when, for the help) and
-// alpha_<what> (in [0, 1]).
-AIPPMS_API void add_widening_parameters(std::vector<ParamSpec>& out, const std::string& what, double k, double alpha,
-                                        const std::string& rule);
-AIPPMS_API void read_widening(const ParamValues& values, const std::string& what, double& k, double& alpha);
+// alpha_<what> (in [0, 1]), bound to the settings' fields `k` and `alpha` (whose defaults they take).
+template <class Settings, class Owner>
+void bind_widening(SettingsSchema<Settings>& schema, const std::string& what, double Owner::*k, double Owner::*alpha,
+                   const std::string& rule) {
+  schema.bind("k_" + what, k, what + " widening: " + rule).above(0);
+  schema.bind("alpha_" + what, alpha, what + " widening exponent").at_least(0).at_most(1);
+}
 
 // The context checks every tree search makes: a problem, and a rollout policy (UsageError naming `solver`).
 AIPPMS_API void require_problem_and_rollout(std::string_view solver, const Problem* problem,
                                             const RolloutPolicy* rollout);
 
 // ---- Parameters and the descriptor ----
-
-// The parameter `max_time_ms` of a tree search (PlanningBudget::max_wall_ms), with `iteration_word` the
-// name its help gives one iteration ("query", "iteration").
-AIPPMS_API ParamSpec max_time_parameter(std::string_view iteration_word);
 
 // The descriptor of a tree-search solver plugin that takes a rollout policy (and has `requirements`):
 // `settings_from` reads the resolved parameters into PlannerType's settings, and each trial's planner is

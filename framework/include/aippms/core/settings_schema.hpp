@@ -1,0 +1,98 @@
+#pragma once
+// A plugin's parameters bound to the fields of its settings, so that each is written once: the field's
+// default in the settings struct is the parameter's default, and one line gives its name, help and range
+// and reads it back:
+//
+//   struct Settings { long iterations = 100; double exploration = 1.0; };
+//   SettingsSchema<Settings> schema;
+//   schema.bind("iterations", &Settings::iterations, "simulations per planning step").at_least(1);
+//   schema.bind("exploration", &Settings::exploration, "UCB constant").at_least(0);
+//   ... descriptor parameters: schema.parameters(); reading: schema.read(values)
+//
+// A parameter whose value the settings hold in another form (a word or a number, say) is added with its
+// own reader; one that the framework reads itself (a solver's `rollout`) with none.
+#include <concepts>
+#include <deque>
+#include <stdexcept>
+#include <functional>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "aippms/core/parameters.hpp"
+
+namespace aippms {
+
+template <class Settings>
+class SettingsSchema {
+ public:
+  using Reader = std::function<void(const ParamValues&, Settings&)>;
+
+  // An integer, real, boolean or text parameter stored in `field` (of Settings or of a base of it); its
+  // default is Settings{}.*field.
+  template <class Owner, class Field>
+    requires std::derived_from<Settings, Owner>
+  ParamSpec& bind(std::string name, Field Owner::*field, std::string help) {
+    const Field value = Settings{}.*field;
+    if constexpr (std::same_as<Field, bool>) {
+      return add(ParamSpec::boolean(name, value, std::move(help)), field);
+    } else if constexpr (std::integral<Field>) {
+      return add(ParamSpec::integer(name, static_cast<std::int64_t>(value), std::move(help)), field);
+    } else if constexpr (std::floating_point<Field>) {
+      return add(ParamSpec::real(name, static_cast<double>(value), std::move(help)), field);
+    } else {
+      static_assert(std::same_as<Field, std::string>, "a bound field is an integer, a real, a bool or a string");
+      return add(ParamSpec::text(name, value, std::move(help)), field);
+    }
+  }
+
+  // A parameter made elsewhere (a helper's, such as max_time_parameter) stored in `field`. Its default must
+  // be the field's: a mismatch is an Error when the schema is made.
+  template <class Owner, class Field>
+    requires std::derived_from<Settings, Owner>
+  ParamSpec& add(ParamSpec spec, Field Owner::*field) {
+    const std::string name = spec.name;
+    ParamSpec& added = add(std::move(spec), [field, name](const ParamValues& values, Settings& s) {
+      if constexpr (std::same_as<Field, bool>) s.*field = values.boolean(name);
+      else if constexpr (std::integral<Field>) s.*field = static_cast<Field>(values.integer(name));
+      else if constexpr (std::floating_point<Field>) s.*field = static_cast<Field>(values.real(name));
+      else s.*field = values.text(name);
+    });
+    check_default(added, Settings{}.*field);
+    return added;
+  }
+
+  // A parameter read by `read` (null: declared here, read by the framework).
+  ParamSpec& add(ParamSpec spec, Reader read = {}) {
+    specs_.push_back(std::move(spec));
+    readers_.push_back(std::move(read));
+    return specs_.back();
+  }
+
+  std::vector<ParamSpec> parameters() const { return {specs_.begin(), specs_.end()}; }
+
+  // The settings of resolved values: the defaults of Settings, then every parameter read into them.
+  Settings read(const ParamValues& values) const {
+    Settings s{};
+    for (const auto& reader : readers_)
+      if (reader) reader(values, s);
+    return s;
+  }
+
+ private:
+  template <class Field>
+  static void check_default(const ParamSpec& spec, const Field& value) {
+    bool same = false;
+    if constexpr (std::same_as<Field, bool>) same = std::get<bool>(spec.default_value) == value;
+    else if constexpr (std::integral<Field>) same = std::get<std::int64_t>(spec.default_value) == value;
+    else if constexpr (std::floating_point<Field>) same = std::get<double>(spec.default_value) == value;
+    else same = std::get<std::string>(spec.default_value) == value;
+    if (!same) throw std::logic_error("parameter '" + spec.name + "': its default is not its settings field's");
+  }
+
+  std::deque<ParamSpec> specs_;  // a deque: bind() hands out references that later adds must not move
+  std::vector<Reader> readers_;
+};
+
+}  // namespace aippms
