@@ -26,6 +26,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/solver_support.hpp"
 #include "aippms/core/stop.hpp"
 
@@ -247,36 +248,38 @@ class ClairvoyantPlanner final : public Planner {
   std::vector<Node> nodes_;
 };
 
-Settings settings_from(const ParamValues& values) {
-  return Settings{.iterations = values.integer("iterations"),
-                  .horizon = static_cast<int>(values.integer("search_horizon")),
-                  .rollout_steps = static_cast<int>(values.integer("rollout_steps")),
-                  .exploration = values.real("exploration")};
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> s;
+    s.bind("iterations", &Settings::iterations,
+           "simulations per step of the search used when the problem has no perfect-information plan")
+        .at_least(1);
+    s.bind("search_horizon", &Settings::horizon, "search: steps a simulation may take from the root, rollout included")
+        .at_least(1)
+        .at_most(100000);
+    s.bind("exploration", &Settings::exploration, "search: UCB constant").at_least(0.0);
+    s.bind("rollout_steps", &Settings::rollout_steps,
+           "search: length of the random rollout that values a new node (0: none, the tree alone)")
+        .at_least(0)
+        .at_most(100000);
+    return s;
+  }();
+  return schema;
 }
+
+Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
   return std::make_unique<ClairvoyantPlanner>(settings, require_problem("clairvoyant", context), context.seed);
 }
 
 PluginDescriptor describe() {
-  const std::vector<ParamSpec> parameters = {
-      ParamSpec::integer("iterations", 2000,
-                         "simulations per step of the search used when the problem has no perfect-information plan")
-          .at_least(1),
-      ParamSpec::integer("search_horizon", 200, "search: steps a simulation may take from the root, rollout included")
-          .at_least(1)
-          .at_most(100000),
-      ParamSpec::real("exploration", 10.0, "search: UCB constant").at_least(0.0),
-      ParamSpec::integer("rollout_steps", 200,
-                         "search: length of the random rollout that values a new node (0: none, the tree alone)")
-          .at_least(0)
-          .at_most(100000),
-  };
   return solver_descriptor("clairvoyant",
                            "oracle: plans with the true world (only with planner_model = oracle); the problem's "
                            "exact perfect-information plan where it has one (rover, isrs), else a search on the "
                            "fully observed problem (a lower bound)",
-                           parameters, Requirements{.world = true}, settings_from, make_planner);
+                           schema().parameters(), Requirements{.world = true}, settings_from, make_planner);
 }
 
 }  // namespace

@@ -29,6 +29,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/solver_support.hpp"
 
 namespace {
@@ -36,9 +37,11 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  WorldBatches worlds;  // samples, max_time_ms
+  long samples = 16;
+  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
   double information_weight = 0.0;
   double slack_weight = 0.01;
+  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class HindsightPlanner final : public Planner {
@@ -55,7 +58,7 @@ class HindsightPlanner final : public Planner {
     if (actions_.empty()) throw Error("hindsight: no feasible action at the belief");
     sum_.assign(actions_.size(), 0.0);
     slack_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
       const std::unique_ptr<State> world = b.sample(rng_);
       if (!problem_->perfect_information_action_values(*world, actions_, values_))
         throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
@@ -107,35 +110,38 @@ class HindsightPlanner final : public Planner {
   std::vector<double> sum_, slack_;
 };
 
-Settings settings_from(const ParamValues& values) {
-  return Settings{.worlds = world_batches_from(values),
-                  .information_weight = values.real("information_weight"),
-                  .slack_weight = values.real("slack_weight")};
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> s;
+    s.bind("samples", &Settings::samples, "worlds drawn from the belief per planning step (the primary budget)")
+        .at_least(1)
+        .at_most(1000000);
+    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    s.bind("information_weight", &Settings::information_weight,
+           "weight of the problem's belief reward (after one simulated reading) added to actions that "
+           "collect no reward (moves, sensing); 0 = pure hindsight")
+        .at_least(0.0);
+    s.bind("slack_weight", &Settings::slack_weight,
+           "weight of the mean slack (budget the best continuation leaves unused) added to Q")
+        .at_least(0.0);
+    return s;
+  }();
+  return schema;
 }
+
+Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
   return std::make_unique<HindsightPlanner>(settings, require_field_problem("hindsight", context), context.seed);
 }
 
 PluginDescriptor describe() {
-  const std::vector<ParamSpec> parameters = {
-      ParamSpec::integer("samples", 16, "worlds drawn from the belief per planning step (the primary budget)")
-          .at_least(1)
-          .at_most(1000000),
-      batch_time_parameter(),
-      ParamSpec::real("information_weight", 0.0,
-                      "weight of the problem's belief reward (after one simulated reading) added to actions that "
-                      "collect no reward (moves, sensing); 0 = pure hindsight")
-          .at_least(0.0),
-      ParamSpec::real("slack_weight", 0.01,
-                      "weight of the mean slack (budget the best continuation leaves unused) added to Q")
-          .at_least(0.0),
-  };
   return solver_descriptor("hindsight",
                            "hindsight optimisation: the action best on average over worlds sampled from the belief, "
                            "each solved to the end of the budget with the problem's perfect-information plan "
                            "(honest: never reads the true world)",
-                           parameters,
+                           schema().parameters(),
                            Requirements{.field_problem = true, .field_belief = true, .perfect_information = true},
                            settings_from, make_planner);
 }

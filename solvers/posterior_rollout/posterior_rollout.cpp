@@ -37,6 +37,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/solver_support.hpp"
 
 namespace {
@@ -44,11 +45,13 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  WorldBatches worlds;  // samples, max_time_ms
+  long samples = 64;
+  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
   double time_discount = 0.995;
   int readings = 4;                 // readings the continuation may take (field problems, see below)
   double reading_confidence = 0.9;  // it reads before a reward whose value its belief holds below this
   double reading_ratio = 2.0;       // ... with the action whose likelihood ratio for that value is largest, if >= this
+  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class PosteriorRolloutPlanner final : public Planner {
@@ -64,7 +67,7 @@ class PosteriorRolloutPlanner final : public Planner {
     belief.actions(actions_);
     if (actions_.empty()) throw Error("posterior_rollout: no feasible action at the belief");
     sum_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
       const std::unique_ptr<State> world = belief.sample(rng_);
       const std::uint64_t stream = rng_.next();
       for (std::size_t i = 0; i < actions_.size(); ++i) {
@@ -247,13 +250,37 @@ class PosteriorRolloutPlanner final : public Planner {
   std::vector<int> locations_, reward_location_;
 };
 
-Settings settings_from(const ParamValues& values) {
-  return Settings{.worlds = world_batches_from(values),
-                  .time_discount = values.real("time_discount"),
-                  .readings = static_cast<int>(values.integer("readings")),
-                  .reading_confidence = values.real("reading_confidence"),
-                  .reading_ratio = values.real("reading_ratio")};
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    SettingsSchema<Settings> s;
+    s.bind("samples", &Settings::samples, "worlds drawn from the belief per planning step (the primary budget)")
+        .at_least(1)
+        .at_most(1000000);
+    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    s.bind("time_discount", &Settings::time_discount,
+           "the rollouts' own discount per step, on top of the problem's: of two actions whose plans "
+           "collect the same, the one that collects sooner wins (1 = none)")
+        .at_least(0.0)
+        .at_most(1.0);
+    s.bind("readings", &Settings::readings,
+           "readings the continuation may take per rollout before the rewards its plan counts on "
+           "(field problems with a per-location belief such as `discrete`; 0 = it never reads)")
+        .at_least(0)
+        .at_most(1000);
+    s.bind("reading_confidence", &Settings::reading_confidence,
+           "the continuation reads before a reward whose value the belief holds with less than this")
+        .at_least(0.0)
+        .at_most(1.0);
+    s.bind("reading_ratio", &Settings::reading_ratio,
+           "a reading it takes must tell the location's values apart by at least this likelihood ratio")
+        .at_least(1.0);
+    return s;
+  }();
+  return schema;
 }
+
+Settings settings_from(const ParamValues& values) { return schema().read(values); }
 
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
   return std::make_unique<PosteriorRolloutPlanner>(settings, require_problem("posterior_rollout", context),
@@ -261,35 +288,12 @@ std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningCo
 }
 
 PluginDescriptor describe() {
-  const std::vector<ParamSpec> parameters = {
-      ParamSpec::integer("samples", 64, "worlds drawn from the belief per planning step (the primary budget)")
-          .at_least(1)
-          .at_most(1000000),
-      batch_time_parameter(),
-      ParamSpec::real("time_discount", 0.995,
-                      "the rollouts' own discount per step, on top of the problem's: of two actions whose plans "
-                      "collect the same, the one that collects sooner wins (1 = none)")
-          .at_least(0.0)
-          .at_most(1.0),
-      ParamSpec::integer("readings", 4,
-                         "readings the continuation may take per rollout before the rewards its plan counts on "
-                         "(field problems with a per-location belief such as `discrete`; 0 = it never reads)")
-          .at_least(0)
-          .at_most(1000),
-      ParamSpec::real("reading_confidence", 0.9,
-                      "the continuation reads before a reward whose value the belief holds with less than this")
-          .at_least(0.0)
-          .at_most(1.0),
-      ParamSpec::real("reading_ratio", 2.0,
-                      "a reading it takes must tell the location's values apart by at least this likelihood ratio")
-          .at_least(1.0),
-  };
   return solver_descriptor("posterior_rollout",
                            "one-step lookahead over rollouts of posterior sampling: each action, then the "
                            "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
                            "from the belief, with readings before the rewards the belief doubts (honest: never "
                            "reads the true world)",
-                           parameters, Requirements{.perfect_information = true}, settings_from, make_planner);
+                           schema().parameters(), Requirements{.perfect_information = true}, settings_from, make_planner);
 }
 
 }  // namespace

@@ -36,6 +36,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 
 namespace {
 
@@ -130,6 +131,22 @@ class RasterPlanner final : public aippms::Planner {
   std::vector<Action> feasible_;
 };
 
+struct Settings {
+  double drill_every = 30.0;
+};
+
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const aippms::SettingsSchema<Settings>& schema() {
+  static const aippms::SettingsSchema<Settings> schema = [] {
+    aippms::SettingsSchema<Settings> s;
+    s.bind("drill_every", &Settings::drill_every,
+           "drill whenever the cost spent is a multiple of this (and not at the start)")
+        .above(0.0);
+    return s;
+  }();
+  return schema;
+}
+
 class RasterSolver final : public aippms::Solver {
  public:
   explicit RasterSolver(double drill_every) : drill_every_(drill_every) {}
@@ -150,15 +167,11 @@ aippms::PluginDescriptor describe() {
   d.kind = aippms::PluginKind::solver;
   d.name = "raster";
   d.summary = "boustrophedon sweep from (1,1) to (n,n) that drills at regular spent cost (a baseline)";
-  d.parameters = {
-      aippms::ParamSpec::real("drill_every", 30.0,
-                              "drill whenever the cost spent is a multiple of this (and not at the start)")
-          .above(0.0),
-  };
+  d.parameters = schema().parameters();
   d.requirements.field_problem = true;
   d.requirements.sweep = true;
   d.create_solver = [](const aippms::ParamValues& values) {
-    return std::static_pointer_cast<aippms::Solver>(std::make_shared<RasterSolver>(values.real("drill_every")));
+    return std::static_pointer_cast<aippms::Solver>(std::make_shared<RasterSolver>(schema().read(values).drill_every));
   };
   return d;
 }

@@ -39,6 +39,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/search/solver_support.hpp"
 #include "aippms/core/stop.hpp"
 
@@ -63,11 +64,13 @@ constexpr long readings_most = 100;
 enum class Lookahead { policies, actions };
 
 struct Settings {
-  WorldBatches worlds;  // samples, max_time_ms
+  long samples = 64;         // 0: act with the base policy alone
+  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
   Thresholds base;
   std::vector<Thresholds> alternatives;  // the other members of the policy family
   Lookahead lookahead = Lookahead::policies;
   double override_margin = 3.0;  // lookahead = actions
+  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 // One rollout candidate: the first action, then the policy with these thresholds.
@@ -211,10 +214,10 @@ class LookaheadPlanner final : public Planner {
     long worlds = 0;
     const std::size_t n = candidates_.size();
     std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
-    if (settings_.worlds.samples > 0 && undecided) {
+    if (settings_.samples > 0 && undecided) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
-      worlds = draw_world_batches(settings_.worlds, cpu_started, [&] {
+      worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
         const std::unique_ptr<State> world = b.sample(rng_);
         const std::uint64_t noise_seed = rng_.next();
         for (std::size_t i = 0; i < n; ++i)
@@ -422,18 +425,6 @@ std::vector<Thresholds> alternatives_from(const std::string& text) {
   return members;
 }
 
-Settings settings_from(const ParamValues& values) {
-  return Settings{.worlds = world_batches_from(values),
-                  .base = {.drill = values.real("drill_threshold"),
-                           .confirm = values.real("confirm_threshold"),
-                           .readings = values.integer("confirm_readings"),
-                           .target = values.real("target_threshold"),
-                           .detour = values.text("route") == "detour"},
-                  .alternatives = alternatives_from(values.text("alternatives")),
-                  .lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies,
-                  .override_margin = values.real("override_margin")};
-}
-
 // The planner of a field problem with sample and wait actions (the rover).
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
   auto field = require_field_problem("rollout_lookahead", context);
@@ -447,48 +438,72 @@ std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningCo
 // about targets (0.5, up to three re-readings).
 constexpr const char* default_alternatives = "0.3/0.3/1/0.3, 0.7/0.2/3/0.3, 0.5/1/0/0.3, 0.5/0.35/3/0.5";
 
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp); the base policy's
+// thresholds, the route, the lookahead and the alternatives are read into their fields by readers.
+const SettingsSchema<Settings>& schema() {
+  static const SettingsSchema<Settings> schema = [] {
+    const Thresholds base{};
+    SettingsSchema<Settings> s;
+    s.bind("samples", &Settings::samples,
+           "worlds drawn from the belief per planning step, each rolled out with every candidate "
+           "(the primary budget); 0 = act with the base policy alone")
+        .at_least(0)
+        .at_most(1000000);
+    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    s.add(ParamSpec::real("drill_threshold", base.drill,
+                          "the policy drills where the expected reward of a drill is at least this"),
+          [](const ParamValues& values, Settings& t) { t.base.drill = values.real("drill_threshold"); })
+        .at_least(drill_least)
+        .at_most(drill_most);
+    s.add(ParamSpec::real("confirm_threshold", base.confirm,
+                          "the policy re-reads (waits) where the probability that a drill pays is at least this"),
+          [](const ParamValues& values, Settings& t) { t.base.confirm = values.real("confirm_threshold"); })
+        .at_least(probability_least)
+        .at_most(probability_most);
+    s.add(ParamSpec::integer("confirm_readings", base.readings,
+                             "extra readings of one cell the policy takes at most before leaving"),
+          [](const ParamValues& values, Settings& t) { t.base.readings = values.integer("confirm_readings"); })
+        .at_least(0)
+        .at_most(readings_most);
+    s.add(ParamSpec::real("target_threshold", base.target,
+                          "the policy heads first for cells where the probability that a drill pays is at least this "
+                          "(for any other only when none has that much)"),
+          [](const ParamValues& values, Settings& t) { t.base.target = values.real("target_threshold"); })
+        .at_least(probability_least)
+        .at_most(probability_most);
+    s.add(ParamSpec::choice("route", base.detour ? "detour" : "walk", {"walk", "detour"},
+                            "how the policy ranks the cells it heads for: walk = p / (distance + drill cost); detour = "
+                            "p / (what going there adds to the way to the goal + drill cost)"),
+          [](const ParamValues& values, Settings& t) { t.base.detour = values.text("route") == "detour"; });
+    s.add(ParamSpec::choice("lookahead", Settings{}.lookahead == Lookahead::actions ? "actions" : "policies",
+                            {"policies", "actions"},
+                            "policies: take the first action of the best of the policy family (the base policy and "
+                            "the alternatives); actions: the best first action followed by the base policy"),
+          [](const ParamValues& values, Settings& t) {
+            t.lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies;
+          });
+    s.add(ParamSpec::text("alternatives", default_alternatives,
+                          "the policy family's other members, drill/confirm/readings/target thresholds each, "
+                          "optionally /walk or /detour (the route), separated by commas (lookahead = policies)"),
+          [](const ParamValues& values, Settings& t) { t.alternatives = alternatives_from(values.text("alternatives")); });
+    s.bind("override_margin", &Settings::override_margin,
+           "lookahead = actions: the policy's action is replaced only by one better by more than this "
+           "many standard errors of the paired difference")
+        .at_least(0.0);
+    return s;
+  }();
+  return schema;
+}
+
+Settings settings_from(const ParamValues& values) { return schema().read(values); }
+
 PluginDescriptor describe() {
-  const std::vector<ParamSpec> parameters = {
-      ParamSpec::integer("samples", 64,
-                         "worlds drawn from the belief per planning step, each rolled out with every candidate "
-                         "(the primary budget); 0 = act with the base policy alone")
-          .at_least(0)
-          .at_most(1000000),
-      batch_time_parameter(),
-      ParamSpec::real("drill_threshold", 0.5, "the policy drills where the expected reward of a drill is at least this")
-          .at_least(drill_least)
-          .at_most(drill_most),
-      ParamSpec::real("confirm_threshold", 0.3,
-                      "the policy re-reads (waits) where the probability that a drill pays is at least this")
-          .at_least(probability_least)
-          .at_most(probability_most),
-      ParamSpec::integer("confirm_readings", 2, "extra readings of one cell the policy takes at most before leaving")
-          .at_least(0)
-          .at_most(readings_most),
-      ParamSpec::real("target_threshold", 0.3,
-                      "the policy heads first for cells where the probability that a drill pays is at least this "
-                      "(for any other only when none has that much)")
-          .at_least(probability_least)
-          .at_most(probability_most),
-      ParamSpec::choice("route", "walk", {"walk", "detour"},
-                        "how the policy ranks the cells it heads for: walk = p / (distance + drill cost); detour = "
-                        "p / (what going there adds to the way to the goal + drill cost)"),
-      ParamSpec::choice("lookahead", "policies", {"policies", "actions"},
-                        "policies: take the first action of the best of the policy family (the base policy and "
-                        "the alternatives); actions: the best first action followed by the base policy"),
-      ParamSpec::text("alternatives", default_alternatives,
-                      "the policy family's other members, drill/confirm/readings/target thresholds each, "
-                      "optionally /walk or /detour (the route), separated by commas (lookahead = policies)"),
-      ParamSpec::real("override_margin", 3.0,
-                      "lookahead = actions: the policy's action is replaced only by one better by more than this "
-                      "many standard errors of the paired difference")
-          .at_least(0.0),
-  };
   return solver_descriptor("rollout_lookahead",
                            "one-step lookahead over rollouts of honest read-then-drill policies in worlds sampled "
                            "from the belief: the best of a family of them (policy switching) or the best first "
                            "action (best: discrete with prior = problem; never reads the true world)",
-                           parameters, Requirements{.field_problem = true, .field_belief = true, .sweep = true},
+                           schema().parameters(),
+                           Requirements{.field_problem = true, .field_belief = true, .sweep = true},
                            settings_from, make_planner);
 }
 

@@ -60,6 +60,9 @@ function(aippms_add_fuzzer name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE aippms_host ${_aippms_fuzz_libs})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The host's sources a target compiles itself need what libaippms_host is built with.
+  target_compile_definitions(${name} PRIVATE AIPPMS_DEFAULT_PROBLEM="${AIPPMS_DEFAULT_PROBLEM}"
+                                             AIPPMS_DEFAULT_SOLVER="${AIPPMS_DEFAULT_SOLVER}")
   # -O1 for the code under test whatever the build type (a tree built at -O0 for speed still fuzzes at -O1: only
   # the targets' own sources run hot).
   target_compile_options(${name} PRIVATE -O1 ${_aippms_fuzz_compile})
