@@ -44,6 +44,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 
 namespace {
 
@@ -307,6 +308,11 @@ std::shared_ptr<const Layout> build_layout(const FieldProblem& problem, bool pro
   return layout;
 }
 
+// The plugin's settings: each field's initializer is its parameter's default.
+struct Settings {
+  std::string prior = "uniform";  // uniform | problem
+};
+
 class DiscreteBeliefModel final : public aippms::BeliefModel {
  public:
   explicit DiscreteBeliefModel(bool problem_prior) : problem_prior_(problem_prior) {}
@@ -342,16 +348,25 @@ class DiscreteBeliefModel final : public aippms::BeliefModel {
   mutable std::shared_ptr<const Layout> cached_layout_;
 };
 
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const aippms::SettingsSchema<Settings>& schema() {
+  static const aippms::SettingsSchema<Settings> schema = [] {
+    aippms::SettingsSchema<Settings> s;
+    s.add(aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
+                                    "each location's prior: uniform over its values, or the problem's own prior "
+                                    "(FieldProblem::value_prior; the rover's exact marginal)"),
+          &Settings::prior);
+    return s;
+  }();
+  return schema;
+}
+
 aippms::PluginDescriptor describe() {
   return aippms::belief_descriptor(
       plugin_name, "discrete belief: an independent distribution over each location's value support (Bayes per cell)",
-      {
-          aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
-                                    "each location's prior: uniform over its values, or the problem's own prior "
-                                    "(FieldProblem::value_prior; the rover's exact marginal)"),
-      },
-      aippms::Requirements{.field_problem = true}, /*field_belief=*/true, [](const aippms::ParamValues& values) {
-        return std::make_shared<DiscreteBeliefModel>(values.text("prior") == "problem");
+      schema().parameters(), aippms::Requirements{.field_problem = true}, /*field_belief=*/true,
+      [](const aippms::ParamValues& values) {
+        return std::make_shared<DiscreteBeliefModel>(schema().read(values).prior == "problem");
       });
 }
 

@@ -4,23 +4,37 @@
 
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "gcb_policy.hpp"
 
 namespace {
+
+// The plugin's settings: each field's initializer is its parameter's default.
+struct Settings {
+  double lambda = 1.0;
+};
+
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const aippms::SettingsSchema<Settings>& schema() {
+  static const aippms::SettingsSchema<Settings> schema = [] {
+    aippms::SettingsSchema<Settings> s;
+    s.bind("lambda", &Settings::lambda,
+           "weight of expected reward against information gain; the paper uses 1.0 on ISRS and 0.5 on the rover")
+        .at_least(0.0);
+    return s;
+  }();
+  return schema;
+}
 
 aippms::PluginDescriptor describe() {
   return aippms::rollout_descriptor(
       "gcb",
       "rollout policy: generalised cost-benefit, a feasible action drawn with probability proportional to "
       "exp(utility / cost) (expected reward or information gain under the belief carried along the rollout)",
-      {
-          aippms::ParamSpec::real("lambda", 1.0,
-                                  "weight of expected reward against information gain; the paper uses 1.0 on ISRS "
-                                  "and 0.5 on the rover")
-              .at_least(0.0),
-      },
-      aippms::Requirements{.field_problem = true, .field_belief = true},
-      [](const aippms::ParamValues& values) { return std::make_shared<aippms::gcb::GcbPolicy>(values.real("lambda")); });
+      schema().parameters(), aippms::Requirements{.field_problem = true, .field_belief = true},
+      [](const aippms::ParamValues& values) {
+        return std::make_shared<aippms::gcb::GcbPolicy>(schema().read(values).lambda);
+      });
 }
 
 }  // namespace

@@ -40,6 +40,7 @@
 #include "aippms/core/field.hpp"
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 
 namespace {
 
@@ -305,25 +306,26 @@ class LatentBeliefModel final : public aippms::BeliefModel {
   Settings settings_;
 };
 
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const aippms::SettingsSchema<Settings>& schema() {
+  static const aippms::SettingsSchema<Settings> schema = [] {
+    aippms::SettingsSchema<Settings> s;
+    s.bind("sweeps", &Settings::sweeps, "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
+        .at_least(1)
+        .at_most(1000000);
+    s.bind("burn_in", &Settings::burn_in, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000);
+    return s;
+  }();
+  return schema;
+}
+
 aippms::PluginDescriptor describe() {
   return aippms::belief_descriptor(
       plugin_name,
       "the joint posterior over the problem's latent field generator, by Gibbs sampling (keeps the "
       "correlations that per-location beliefs drop; the rover)",
-      {
-          aippms::ParamSpec::integer("sweeps", 1000,
-                                     "Gibbs sweeps whose states make the posterior (more: less Monte Carlo error)")
-              .at_least(1)
-              .at_most(1000000),
-          aippms::ParamSpec::integer("burn_in", 200, "Gibbs sweeps run and discarded first").at_least(0).at_most(1000000),
-      },
-      aippms::Requirements{.field_problem = true, .latent_field = true}, /*field_belief=*/true,
-      [](const aippms::ParamValues& values) {
-        Settings s;
-        s.sweeps = static_cast<int>(values.integer("sweeps"));
-        s.burn_in = static_cast<int>(values.integer("burn_in"));
-        return std::make_shared<LatentBeliefModel>(s);
-      });
+      schema().parameters(), aippms::Requirements{.field_problem = true, .latent_field = true}, /*field_belief=*/true,
+      [](const aippms::ParamValues& values) { return std::make_shared<LatentBeliefModel>(schema().read(values)); });
 }
 
 }  // namespace

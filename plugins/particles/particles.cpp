@@ -51,6 +51,7 @@
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "particle_belief.hpp"
 
 namespace {
@@ -311,43 +312,46 @@ class ParticleBeliefModel final : public aippms::BeliefModel {
   Settings settings_;
 };
 
-Settings read_settings(const aippms::ParamValues& values) {
-  Settings s;
-  s.particles = static_cast<std::size_t>(values.integer("particles"));
-  s.resample_threshold = values.real("resample_threshold");
-  s.rejection_attempts = values.integer("rejection_attempts");
-  const std::string& weighting = values.text("weighting");
-  s.mode = weighting == "likelihood" ? Mode::likelihood : weighting == "rejection" ? Mode::rejection : Mode::automatic;
-  return s;
-}
-
-aippms::PluginDescriptor describe() {
+// The parameters, each bound to its field of Settings (core/settings_schema.hpp).
+const aippms::SettingsSchema<Settings>& schema() {
   using aippms::ParamSpec;
-  return aippms::belief_descriptor(
-      plugin_name,
-      "weighted particle filter for any problem (likelihood weighting or rejection, low-variance resampling)",
-      {
-          ParamSpec::integer("particles", 1000, "number of particles; also the count after resampling and the "
-                                                "number a rejection update tries to keep")
-              .at_least(1)
-              .at_most(10000000),
-          ParamSpec::real("resample_threshold", 0.5,
-                          "resample when the effective sample size 1/sum(w^2) falls below this fraction of "
-                          "`particles` (1: after every likelihood update)")
-              .above(0.0)
-              .at_most(1.0),
-          ParamSpec::integer("rejection_attempts", 100,
-                             "rejection updates give up after this many propagations per particle wanted "
-                             "(rejection_attempts x particles in all)")
-              .at_least(1)
-              .at_most(1000000),
-          ParamSpec::choice("weighting", "auto", {"auto", "likelihood", "rejection"},
+  static const aippms::SettingsSchema<Settings> schema = [] {
+    aippms::SettingsSchema<Settings> s;
+    s.bind("particles", &Settings::particles,
+           "number of particles; also the count after resampling and the number a rejection update tries to keep")
+        .at_least(1)
+        .at_most(10000000);
+    s.bind("resample_threshold", &Settings::resample_threshold,
+           "resample when the effective sample size 1/sum(w^2) falls below this fraction of "
+           "`particles` (1: after every likelihood update)")
+        .above(0.0)
+        .at_most(1.0);
+    s.bind("rejection_attempts", &Settings::rejection_attempts,
+           "rejection updates give up after this many propagations per particle wanted "
+           "(rejection_attempts x particles in all)")
+        .at_least(1)
+        .at_most(1000000);
+    s.add(ParamSpec::choice("weighting", "auto", {"auto", "likelihood", "rejection"},
                             "likelihood: weigh by the problem's observation likelihood; rejection: keep particles "
                             "whose simulated observation equals the real one; auto: the likelihood if the problem "
                             "defines one, else rejection"),
-      },
-      aippms::Requirements{.observation_model = true}, /*field_belief=*/false,
-      [](const aippms::ParamValues& values) { return std::make_shared<ParticleBeliefModel>(read_settings(values)); });
+          [](const aippms::ParamValues& values, Settings& settings) {
+            const std::string& weighting = values.text("weighting");
+            settings.mode = weighting == "likelihood" ? Mode::likelihood
+                            : weighting == "rejection" ? Mode::rejection
+                                                       : Mode::automatic;
+          });
+    return s;
+  }();
+  return schema;
+}
+
+aippms::PluginDescriptor describe() {
+  return aippms::belief_descriptor(
+      plugin_name,
+      "weighted particle filter for any problem (likelihood weighting or rejection, low-variance resampling)",
+      schema().parameters(), aippms::Requirements{.observation_model = true}, /*field_belief=*/false,
+      [](const aippms::ParamValues& values) { return std::make_shared<ParticleBeliefModel>(schema().read(values)); });
 }
 
 }  // namespace

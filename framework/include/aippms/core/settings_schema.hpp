@@ -85,7 +85,7 @@ class SettingsSchema {
   static void check_default(const ParamSpec& spec, const Field& value) {
     bool same = false;
     if constexpr (std::same_as<Field, bool>) same = std::get<bool>(spec.default_value) == value;
-    else if constexpr (std::integral<Field>) same = std::get<std::int64_t>(spec.default_value) == value;
+    else if constexpr (std::integral<Field>) same = std::cmp_equal(std::get<std::int64_t>(spec.default_value), value);
     else if constexpr (std::floating_point<Field>) same = std::get<double>(spec.default_value) == value;
     else same = std::get<std::string>(spec.default_value) == value;
     if (!same) throw std::logic_error("parameter '" + spec.name + "': its default is not its settings field's");
