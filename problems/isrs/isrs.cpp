@@ -41,6 +41,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "tour_search.hpp"
 
 namespace {
@@ -569,41 +570,49 @@ class IsrsProblem final : public aippms::FieldProblem {
   bool start_walled_ = false;
 };
 
+// The parameters, each bound to its field of IsrsSettings (core/settings_schema.hpp).
+const aippms::SettingsSchema<IsrsSettings>& schema() {
+  using S = IsrsSettings;
+  static const aippms::SettingsSchema<S> schema = [] {
+    aippms::SettingsSchema<S> s;
+    s.bind("size", &S::size, "grid side n (start and goal (1,1))").at_least(2).at_most(1000);
+    s.bind("rocks", &S::rocks, "number of rocks k, on distinct random cells other than (1,1) (k <= n*n - 1)")
+        .at_least(0);
+    s.bind("beacons", &S::beacons,
+           "number of beacons b, on distinct random cells holding no rock (rocks + beacons <= n*n)")
+        .at_least(0);
+    s.bind("good_probability", &S::good_probability,
+           "probability p that a rock is good, independently for every rock")
+        .at_least(0.0)
+        .at_most(1.0);
+    s.bind("budget", &S::budget, "travel budget B; an action is feasible if spent + cost + dist(next, start) <= B")
+        .above(0.0);
+    s.bind("info_weight", &S::info_weight,
+           "weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward of sensing")
+        .at_least(0.0);
+    s.bind("near_cost", &S::near_cost, "cost of the near sensor (sense_near, at a beacon)").above(0.0);
+    s.bind("near_efficiency", &S::near_efficiency,
+           "efficiency e of the near sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
+        .above(0.0);
+    s.bind("far_cost", &S::far_cost, "cost of the far sensor (sense_far, at a beacon)").above(0.0);
+    s.bind("far_efficiency", &S::far_efficiency,
+           "efficiency e of the far sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
+        .above(0.0);
+    return s;
+  }();
+  return schema;
+}
+
 aippms::PluginDescriptor describe() {
-  using aippms::ParamSpec;
   auto d = aippms::problem_descriptor(
       "isrs",
       "Information Search RockSample: sample good rocks on an n x n grid, sensing them from beacons, and return to "
       "(1,1) within a budget",
-      {
-          ParamSpec::integer("size", 10, "grid side n (start and goal (1,1))").at_least(2).at_most(1000),
-          ParamSpec::integer("rocks", 10, "number of rocks k, on distinct random cells other than (1,1) (k <= n*n - 1)")
-              .at_least(0),
-          ParamSpec::integer("beacons", 10,
-                             "number of beacons b, on distinct random cells holding no rock (rocks + beacons <= n*n)")
-              .at_least(0),
-          ParamSpec::real("good_probability", 0.5, "probability p that a rock is good, independently for every rock")
-              .at_least(0.0)
-              .at_most(1.0),
-          ParamSpec::real("budget", 100.0,
-                          "travel budget B; an action is feasible if spent + cost + dist(next, start) <= B")
-              .above(0.0),
-          ParamSpec::real("info_weight", 0.6,
-                          "weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward of sensing")
-              .at_least(0.0),
-          ParamSpec::real("near_cost", 0.5, "cost of the near sensor (sense_near, at a beacon)").above(0.0),
-          ParamSpec::real("near_efficiency", 2.5,
-                          "efficiency e of the near sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
-              .above(0.0),
-          ParamSpec::real("far_cost", 2.0, "cost of the far sensor (sense_far, at a beacon)").above(0.0),
-          ParamSpec::real("far_efficiency", 10.0,
-                          "efficiency e of the far sensor: a reading is right with probability 0.5 (1 + 2^(-4 d / e))")
-              .above(0.0),
-      },
+      schema().parameters(),
       [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
         // The instance is the rock and beacon layout (from instance_seed); initial_state draws the goodness.
-        IsrsSettings s;
-        s.size = static_cast<int>(values.integer("size"));
+        const IsrsSettings s = schema().read(values);
+        // Checked as read (64 bits), before the settings' ints are used.
         const std::int64_t rocks = values.integer("rocks"), beacons = values.integer("beacons");
         const std::int64_t cells = static_cast<std::int64_t>(s.size) * s.size;
         if (rocks > cells - 1)
@@ -614,15 +623,6 @@ aippms::PluginDescriptor describe() {
               "isrs: {} rocks and {} beacons do not fit on a {} x {} board (at most {} together: a beacon never shares "
               "a cell with a rock)",
               rocks, beacons, s.size, s.size, cells));
-        s.rocks = static_cast<int>(rocks);
-        s.beacons = static_cast<int>(beacons);
-        s.good_probability = values.real("good_probability");
-        s.budget = values.real("budget");
-        s.info_weight = values.real("info_weight");
-        s.near_cost = values.real("near_cost");
-        s.near_efficiency = values.real("near_efficiency");
-        s.far_cost = values.real("far_cost");
-        s.far_efficiency = values.real("far_efficiency");
         return std::make_shared<IsrsProblem>(s, instance_seed);
       });
   return d;

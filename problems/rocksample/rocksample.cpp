@@ -69,6 +69,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "rocksample_state.hpp"
 
 namespace {
@@ -311,39 +312,56 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
   std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
 };
 
-aippms::PluginDescriptor describe() {
+struct RockSampleSettings {
+  int size = 4;
+  int rocks = 4;
+  double half_efficiency_distance = 20.0;
+  std::string layout = "standard";
+};
+
+// The parameters, each bound to its field of RockSampleSettings (core/settings_schema.hpp).
+const aippms::SettingsSchema<RockSampleSettings>& schema() {
   using aippms::ParamSpec;
+  static const aippms::SettingsSchema<RockSampleSettings> schema = [] {
+    aippms::SettingsSchema<RockSampleSettings> s;
+    s.bind("size", &RockSampleSettings::size, "grid side n; the rover starts at (0, n/2) on the west edge")
+        .at_least(1)
+        .at_most(1000);
+    s.bind("rocks", &RockSampleSettings::rocks, "number of rocks k, on distinct cells (k <= n*n)")
+        .at_least(0)
+        .at_most(max_rocks);
+    s.bind("half_efficiency_distance", &RockSampleSettings::half_efficiency_distance,
+           "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
+        .above(0.0);
+    s.add(ParamSpec::choice("layout", "standard", {"standard", "random"},
+                            "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
+                            "from the instance seed; random = always drawn from the instance seed"),
+          &RockSampleSettings::layout);
+    return s;
+  }();
+  return schema;
+}
+
+aippms::PluginDescriptor describe() {
   auto d = aippms::problem_descriptor(
       "rocksample",
       "RockSample(n, k) (Smith and Simmons 2004): sample the good rocks on an n x n grid, checking them with a "
       "noisy long-range sensor, and leave by the east edge",
-      {
-          ParamSpec::integer("size", 4, "grid side n; the rover starts at (0, n/2) on the west edge")
-              .at_least(1)
-              .at_most(1000),
-          ParamSpec::integer("rocks", 4, "number of rocks k, on distinct cells (k <= n*n)")
-              .at_least(0)
-              .at_most(max_rocks),
-          ParamSpec::real("half_efficiency_distance", 20.0,
-                          "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
-              .above(0.0),
-          ParamSpec::choice("layout", "standard", {"standard", "random"},
-                            "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
-                            "from the instance seed; random = always drawn from the instance seed"),
-      },
+      schema().parameters(),
       [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
-        const int size = static_cast<int>(values.integer("size"));
-        const int rock_count = static_cast<int>(values.integer("rocks"));
+        const RockSampleSettings settings = schema().read(values);
+        const int size = settings.size;
+        const int rock_count = settings.rocks;
         const std::int64_t cells = static_cast<std::int64_t>(size) * size;
         if (rock_count > cells)
           throw aippms::UsageError(fmt::format(
               "rocksample: {} rocks do not fit on a {} x {} grid (at most {}, one per cell)", rock_count, size, size, cells));
         std::vector<Cell> rocks;
-        if (values.text("layout") == "standard")
+        if (settings.layout == "standard")
           for (const auto& layout : standard_layouts())
             if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
         if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
-        return std::make_shared<RockSampleProblem>(size, std::move(rocks), values.real("half_efficiency_distance"));
+        return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance);
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     aippms::ProblemSuggestions suggestions;

@@ -36,6 +36,7 @@
 #include "aippms/core/field.hpp"
 #include "aippms/gp/gaussian_process.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "graph_file.hpp"
 
 namespace {
@@ -339,71 +340,66 @@ aippms::ParamSpec node_parameter(std::string name, const char* word, std::string
   return spec;
 }
 
+// The parameters, each bound to its field of SurveySettings (core/settings_schema.hpp).
+const aippms::SettingsSchema<SurveySettings>& schema() {
+  using S = SurveySettings;
+  static const aippms::SettingsSchema<S> schema = [] {
+    aippms::SettingsSchema<S> s;
+    s.bind("graph", &S::graph_file,
+           "graph file: a 'nodes' section of id,x,y lines, then an 'edges' section of a,b[,cost] lines "
+           "(docs/survey.md); empty = a random geometric graph from the instance seed");
+    s.bind("nodes", &S::nodes, "random graph: number of nodes, uniform in [0, area]^2").at_least(2).at_most(2000);
+    s.bind("radius", &S::radius,
+           "random graph: nodes at most this far apart are joined; parts left apart are joined by their "
+           "shortest gaps")
+        .above(0.0);
+    s.bind("area", &S::area, "random graph: side of the square survey area").above(0.0);
+    s.add(node_parameter("start", first_node,
+                         "start node id; first = the smallest id (random graph: the node nearest the bottom-left corner)"),
+          &S::start);
+    s.add(node_parameter("goal", last_node,
+                         "goal node id; last = the largest id (random graph: the node nearest the top-right corner)"),
+          &S::goal);
+    s.bind("budget", &S::budget,
+           "budget B for moves and sensing; an action is feasible if spent + cost + dist(next, goal) <= B")
+        .above(0.0);
+    s.bind("sense_wide_cost", &S::sense_wide_cost, "cost of sense_wide, the averaging sensor").above(0.0);
+    s.bind("sense_point_cost", &S::sense_point_cost, "cost of sense_point, the exact point sensor").above(0.0);
+    s.bind("footprint_radius", &S::footprint_radius,
+           "sense_wide reads the average over the nodes within this distance of the vehicle's node")
+        .at_least(0.0);
+    s.bind("sigma_wide", &S::sigma_wide, "standard deviation of sense_wide's Gaussian noise").at_least(0.0);
+    // The GP prior's range (gaussian_process.cpp): the length scale and the variance field_sigma^2 must
+    // have squares that neither underflow nor overflow.
+    s.bind("length_scale", &S::length_scale,
+           "squared exponential length scale of the hidden field, the reference GP and the suggested GP prior")
+        .at_least(1e-150)
+        .at_most(1e150);
+    s.bind("field_sigma", &S::field_sigma,
+           "standard deviation of the GP draw (mean 0.5) the hidden field is made from, before clipping to "
+           "[0, 1]")
+        .at_least(1e-74)
+        .at_most(1e74);
+    s.bind("levels", &S::levels, "the field's levels: 0, 1/(levels-1), ..., 1 (the drawn field is rounded to them)")
+        .at_least(2)
+        .at_most(1001);
+    s.bind("info_weight", &S::info_weight,
+           "lambda: an action's reward is lambda times the drop of the reference GP's TrSigma "
+           "(the belief reward: of the belief's)")
+        .at_least(0.0);
+    return s;
+  }();
+  return schema;
+}
+
 aippms::PluginDescriptor describe() {
-  using aippms::ParamSpec;
   auto d = aippms::problem_descriptor(
       "survey",
       "Survey: map a concentration field on an irregular graph (random or from a file) with a cheap averaging sensor "
       "and an exact point sensor",
-      {
-          ParamSpec::text("graph", "",
-                          "graph file: a 'nodes' section of id,x,y lines, then an 'edges' section of a,b[,cost] lines "
-                          "(docs/survey.md); empty = a random geometric graph from the instance seed"),
-          ParamSpec::integer("nodes", 50, "random graph: number of nodes, uniform in [0, area]^2").at_least(2).at_most(2000),
-          ParamSpec::real("radius", 2.0,
-                          "random graph: nodes at most this far apart are joined; parts left apart are joined by their "
-                          "shortest gaps")
-              .above(0.0),
-          ParamSpec::real("area", 10.0, "random graph: side of the square survey area").above(0.0),
-          node_parameter("start", first_node,
-                         "start node id; first = the smallest id (random graph: the node nearest the bottom-left corner)"),
-          node_parameter("goal", last_node,
-                         "goal node id; last = the largest id (random graph: the node nearest the top-right corner)"),
-          ParamSpec::real("budget", 40.0,
-                          "budget B for moves and sensing; an action is feasible if spent + cost + dist(next, goal) <= B")
-              .above(0.0),
-          ParamSpec::real("sense_wide_cost", 0.5, "cost of sense_wide, the averaging sensor").above(0.0),
-          ParamSpec::real("sense_point_cost", 2.0, "cost of sense_point, the exact point sensor").above(0.0),
-          ParamSpec::real("footprint_radius", 1.5,
-                          "sense_wide reads the average over the nodes within this distance of the vehicle's node")
-              .at_least(0.0),
-          ParamSpec::real("sigma_wide", 0.1, "standard deviation of sense_wide's Gaussian noise").at_least(0.0),
-          // The GP prior's range (gaussian_process.cpp): the length scale and the variance field_sigma^2 must
-          // have squares that neither underflow nor overflow.
-          ParamSpec::real("length_scale", 2.0,
-                          "squared exponential length scale of the hidden field, the reference GP and the suggested GP prior")
-              .at_least(1e-150)
-              .at_most(1e150),
-          ParamSpec::real("field_sigma", 0.25,
-                          "standard deviation of the GP draw (mean 0.5) the hidden field is made from, before clipping to "
-                          "[0, 1]")
-              .at_least(1e-74)
-              .at_most(1e74),
-          ParamSpec::integer("levels", 11, "the field's levels: 0, 1/(levels-1), ..., 1 (the drawn field is rounded to them)")
-              .at_least(2)
-              .at_most(1001),
-          ParamSpec::real("info_weight", 1.0,
-                          "lambda: an action's reward is lambda times the drop of the reference GP's TrSigma "
-                          "(the belief reward: of the belief's)")
-              .at_least(0.0),
-      },
+      schema().parameters(),
       [](const aippms::ParamValues& values, std::uint64_t instance_seed) {
-        SurveySettings s;
-        s.graph_file = values.text("graph");
-        s.nodes = static_cast<int>(values.integer("nodes"));
-        s.radius = values.real("radius");
-        s.area = values.real("area");
-        s.start = values.text("start");
-        s.goal = values.text("goal");
-        s.budget = values.real("budget");
-        s.sense_wide_cost = values.real("sense_wide_cost");
-        s.sense_point_cost = values.real("sense_point_cost");
-        s.footprint_radius = values.real("footprint_radius");
-        s.sigma_wide = values.real("sigma_wide");
-        s.length_scale = values.real("length_scale");
-        s.field_sigma = values.real("field_sigma");
-        s.levels = static_cast<int>(values.integer("levels"));
-        s.info_weight = values.real("info_weight");
+        const SurveySettings s = schema().read(values);
         // The instance is the graph (random graphs: from the instance seed); the field comes from initial_state.
         return std::make_shared<SurveyProblem>(s, make_instance(s, instance_seed));
       });

@@ -47,6 +47,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "tiger_state.hpp"
 
 namespace {
@@ -166,29 +167,32 @@ class TigerProblem final : public aippms::Problem, public aippms::ObservationTex
 // The largest horizon: an episode cap is an int, and a longer Tiger episode means nothing at discount < 1.
 constexpr std::int64_t max_horizon = 1000000;
 
+// The parameters, each bound to its field of TigerSettings (core/settings_schema.hpp).
+const aippms::SettingsSchema<TigerSettings>& schema() {
+  static const aippms::SettingsSchema<TigerSettings> schema = [] {
+    aippms::SettingsSchema<TigerSettings> s;
+    s.bind("listen_accuracy", &TigerSettings::listen_accuracy,
+           "probability that listening hears the tiger behind the correct door")
+        .at_least(0.5)
+        .at_most(1.0);
+    s.bind("discount", &TigerSettings::discount, "discount factor").above(0.0).at_most(1.0);
+    s.bind("horizon", &TigerSettings::horizon,
+           "steps per episode: the state is terminal once this many steps are taken; 0 = never terminal")
+        .at_least(0)
+        .at_most(static_cast<double>(max_horizon));
+    return s;
+  }();
+  return schema;
+}
+
 aippms::PluginDescriptor describe() {
-  using aippms::ParamSpec;
   auto d = aippms::problem_descriptor(
       "tiger",
       "the Tiger POMDP (Kaelbling, Littman, Cassandra 1998): listen (-1) or open one of two doors (-100 tiger, "
       "+10 treasure, then reset)",
-      {
-          ParamSpec::real("listen_accuracy", 0.85,
-                          "probability that listening hears the tiger behind the correct door")
-              .at_least(0.5)
-              .at_most(1.0),
-          ParamSpec::real("discount", 0.95, "discount factor").above(0.0).at_most(1.0),
-          ParamSpec::integer("horizon", 10,
-                             "steps per episode: the state is terminal once this many steps are taken; 0 = never "
-                             "terminal")
-              .at_least(0)
-              .at_most(static_cast<double>(max_horizon)),
-      },
+      schema().parameters(),
       [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
-        TigerSettings s;
-        s.listen_accuracy = values.real("listen_accuracy");
-        s.discount = values.real("discount");
-        s.horizon = static_cast<int>(values.integer("horizon"));
+        const TigerSettings s = schema().read(values);
         if (s.discount == 1.0 && s.horizon == 0)
           throw aippms::UsageError(
               "tiger: discount = 1 needs a horizon > 0 (an endless undiscounted episode has no finite return)");
