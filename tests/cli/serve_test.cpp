@@ -168,6 +168,25 @@ TEST(CliServe, SessionsOutliveTheirClientsAndSigtermStopsTheServerPromptly) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliServe, AClientBeyondMaxConnectionsGetsOneErrorLine) {
+  const auto dir = fresh_dir("serve_test", "connections");
+  CliProcess server({"serve", "--listen", "127.0.0.1:0", "--max-connections", "1"}, dir);
+  ASSERT_TRUE(server.started());
+  const std::string address = start_listening(server);
+  ASSERT_FALSE(address.empty());
+  Client first(address);
+  ASSERT_TRUE(first.connected());
+  EXPECT_EQ(first.request({{"op", "sessions"}})["ok"], true);  // the first is being served
+  Client second(address);
+  ASSERT_TRUE(second.connected());
+  const json refused = second.request({{"op", "sessions"}});
+  EXPECT_EQ(refused["error"]["code"], "too_many_connections") << refused.dump();
+  EXPECT_EQ(first.request({{"op", "sessions"}})["ok"], true);  // and the first goes on
+  server.signal(SIGTERM);
+  ASSERT_TRUE(server.wait_for(std::chrono::seconds(5)));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliServe, TheWorldListensOnAUnixSocket) {
   const auto dir = fresh_dir("serve_test", "unix");
   std::filesystem::create_directories(dir);

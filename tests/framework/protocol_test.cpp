@@ -201,6 +201,25 @@ TEST(Protocol, AProblemWithoutObservationTextIsRefusedNamingTheCapability) {
   EXPECT_EQ(server.open_sessions(), 0u);
 }
 
+TEST(Protocol, APluginThatThrowsIsAPluginErrorAndTheSessionGoesOn) {
+  const Registry registry(std::vector<std::filesystem::path>{AIPPMS_TEST_PLUGIN_DIR, AIPPMS_TEST_FIXTURE_DIR "/good"});
+  ProtocolServer server(registry);
+  // The fixture rollout throws on its third call: the first act's rollouts reach it.
+  const json created = send(server, json{{"op", "create"}, {"problem", "tiger"}, {"solver", "pomcp"},
+                                         {"settings", {"rollout=fixture_failing_rollout", "tree_queries=20"}}});
+  ASSERT_TRUE(created["ok"].get<bool>()) << created.dump();
+  const json failed = send(server, json{{"op", "act"}, {"session", created["session"]}});
+  EXPECT_EQ(code_of(failed), "plugin_error");
+  EXPECT_NE(failed["error"]["message"].get<std::string>().find("fixture_failing_rollout"), std::string::npos)
+      << failed.dump();
+  // The session is still there and still takes observations.
+  ok(send(server, json{{"op", "observe"}, {"session", created["session"]}, {"action", "listen"}, {"observation", "left"}}));
+  // A solver that throws when it is made is refused at create, naming it.
+  const json refused = send(server, json{{"op", "create"}, {"problem", "tiger"}, {"solver", "fixture_throwing"}});
+  EXPECT_TRUE(code_of(refused) == "plugin_error" || code_of(refused) == "usage") << refused.dump();
+  EXPECT_NE(refused["error"]["message"].get<std::string>().find("fixture_throwing"), std::string::npos) << refused.dump();
+}
+
 TEST(Protocol, SessionsOnSeveralThreadsAtOnceMakeTheirOwnEpisodes) {
   ProtocolServer server(plugins());
   auto episode = [&](const std::string& session) {
