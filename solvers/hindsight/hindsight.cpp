@@ -114,10 +114,7 @@ class HindsightPlanner final : public Planner {
 const SettingsSchema<Settings>& schema() {
   static const SettingsSchema<Settings> schema = [] {
     SettingsSchema<Settings> s;
-    s.bind("samples", &Settings::samples, "worlds drawn from the belief per planning step (the primary budget)")
-        .at_least(1)
-        .at_most(1000000);
-    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
     s.bind("information_weight", &Settings::information_weight,
            "weight of the problem's belief reward (after one simulated reading) added to actions that "
            "collect no reward (moves, sensing); 0 = pure hindsight")

@@ -254,10 +254,7 @@ class PosteriorRolloutPlanner final : public Planner {
 const SettingsSchema<Settings>& schema() {
   static const SettingsSchema<Settings> schema = [] {
     SettingsSchema<Settings> s;
-    s.bind("samples", &Settings::samples, "worlds drawn from the belief per planning step (the primary budget)")
-        .at_least(1)
-        .at_most(1000000);
-    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
     s.bind("time_discount", &Settings::time_discount,
            "the rollouts' own discount per step, on top of the problem's: of two actions whose plans "
            "collect the same, the one that collects sooner wins (1 = none)")

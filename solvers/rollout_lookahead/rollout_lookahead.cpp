@@ -444,12 +444,10 @@ const SettingsSchema<Settings>& schema() {
   static const SettingsSchema<Settings> schema = [] {
     const Thresholds base{};
     SettingsSchema<Settings> s;
-    s.bind("samples", &Settings::samples,
-           "worlds drawn from the belief per planning step, each rolled out with every candidate "
-           "(the primary budget); 0 = act with the base policy alone")
-        .at_least(0)
-        .at_most(1000000);
-    s.add(batch_time_parameter(), &Settings::max_time_ms);
+    bind_world_batches(s, &Settings::samples, &Settings::max_time_ms,
+                       "worlds drawn from the belief per planning step, each rolled out with every candidate "
+                       "(the primary budget); 0 = act with the base policy alone",
+                       0);
     s.add(ParamSpec::real("drill_threshold", base.drill,
                           "the policy drills where the expected reward of a drill is at least this"),
           [](const ParamValues& values, Settings& t) { t.base.drill = values.real("drill_threshold"); })

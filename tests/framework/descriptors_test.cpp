@@ -108,7 +108,9 @@ TEST(Descriptors, EveryProblemInTheRegistryHasTheCapabilitiesItShows) {
     EXPECT_EQ(c.observation_text, has_observation_text(*problem));
     if (const auto* field = dynamic_cast<const FieldProblem*>(problem.get())) {
       EXPECT_TRUE(c.belief_reward);
-      if (!c.sweep) EXPECT_FALSE(field->sweep_actions().has_value());
+      if (!c.sweep) {
+        EXPECT_FALSE(field->sweep_actions().has_value());
+      }
     }
     if (!c.perfect_information) {
       Rng rng(1);

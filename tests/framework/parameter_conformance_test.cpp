@@ -79,9 +79,10 @@ TEST(ParameterConformance, EveryBoundIsEnforcedWithAMessageNamingThePluginAndThe
         expect_refused(d, integral ? fmt::format("{:.0f}", below) : text_of(below));
         ++bounds;
       }
-      if (!s.min_exclusive && std::abs(*s.min) < 9e15)
+      if (!s.min_exclusive && std::abs(*s.min) < 9e15) {
         EXPECT_EQ(refusal(d, integral ? fmt::format("{:.0f}", std::ceil(*s.min)) : text_of(*s.min)), "")
             << "the bound itself is allowed";
+      }
     }
     if (s.max && std::abs(*s.max) < 9e15) {
       const double above = integral ? std::floor(*s.max) + 1.0 : std::nextafter(*s.max, std::numeric_limits<double>::infinity());

@@ -13,6 +13,16 @@ double Problem::observation_likelihood(const State&, Action, const State&, const
   throw Error(fmt::format("problem '{}' does not define an observation likelihood", name()));
 }
 
+void require_feasible(const Problem& problem, Action action, const std::vector<Action>& feasible) {
+  if (std::find(feasible.begin(), feasible.end(), action) != feasible.end()) return;
+  std::string names;
+  for (Action a : feasible) names += (names.empty() ? "" : ", ") + problem.action_name(a);
+  const std::string what = action >= 0 && action < problem.action_count()
+                               ? fmt::format("'{}'", problem.action_name(action))
+                               : std::to_string(action);
+  throw UsageError(fmt::format("action {} is not feasible here (feasible: {})", what, names.empty() ? "none" : names));
+}
+
 bool Problem::perfect_information_action_values(const State& state, std::span<const Action> actions,
                                                 std::vector<PerfectInformationValue>& out) const {
   out.clear();

@@ -19,12 +19,6 @@ using nlohmann::json;
 
 const ObservationText* text_of(const Problem& problem) { return dynamic_cast<const ObservationText*>(&problem); }
 
-[[noreturn]] void no_text(const Problem& problem) {
-  throw UsageError(fmt::format("problem '{}' cannot read or write its observations as JSON (it is not a field "
-                               "problem and does not implement ObservationText)",
-                               problem.name()));
-}
-
 json field_observation_to_json(const FieldObservation& o) {
   json readings = json::array();
   for (const Measurement& m : o.measurements) {
@@ -110,10 +104,17 @@ bool has_observation_text(const Problem& problem) {
   return dynamic_cast<const FieldProblem*>(&problem) != nullptr || text_of(problem) != nullptr;
 }
 
+void require_observation_text(const Problem& problem) {
+  if (!has_observation_text(problem))
+    throw UsageError(fmt::format("problem '{}' cannot read or write its observations as JSON (it is not a field "
+                                 "problem and does not implement ObservationText)",
+                                 problem.name()));
+}
+
 json observation_to_json(const Problem& problem, const Observation& observation) {
   if (dynamic_cast<const FieldProblem*>(&problem)) return field_observation_to_json(as_field_observation(observation));
-  if (const auto* text = text_of(problem)) return text->observation_to_json(observation);
-  no_text(problem);
+  require_observation_text(problem);
+  return text_of(problem)->observation_to_json(observation);
 }
 
 void observation_from_json(const Problem& problem, const Belief& belief, Action action, const json& text,
@@ -122,8 +123,8 @@ void observation_from_json(const Problem& problem, const Belief& belief, Action 
     field_observation_from_json(*field, belief, action, text, as_field_observation(out));
     return;
   }
+  require_observation_text(problem);
   const auto* codec = text_of(problem);
-  if (!codec) no_text(problem);
   Rng rng(0);
   const std::unique_ptr<State> state = belief.sample(rng);
   codec->observation_from_json(text, *state, action, out);

@@ -145,12 +145,23 @@ Action parse_action(const Problem& problem, const json& request) {
   }
 }
 
-// "action 'left' is not feasible here (feasible: up, right, drill)".
-[[noreturn]] void refuse_infeasible(const Problem& problem, Action action, const std::vector<Action>& feasible) {
-  std::string names;
-  for (Action a : feasible) names += (names.empty() ? "" : ", ") + problem.action_name(a);
-  refuse("infeasible_action", fmt::format("action '{}' is not feasible here (feasible: {})", problem.action_name(action),
-                                          names.empty() ? "none" : names));
+// The refusal of a problem whose observations have no JSON form.
+void require_text(const Problem& problem) {
+  try {
+    require_observation_text(problem);
+  } catch (const UsageError& e) {
+    refuse("no_observation_text", e.what());
+  }
+}
+
+// Refuses an action `check` (a session's or a world's require_feasible) does not allow.
+template <class Check>
+void require_feasible_action(Check&& check) {
+  try {
+    check();
+  } catch (const UsageError& e) {
+    refuse("infeasible_action", e.what());
+  }
 }
 
 json describe_planner(Entry& entry) {
@@ -194,13 +205,10 @@ void start(Entry& entry) {
 json observe(Entry& entry, const json& request) {
   Session& session = *entry.planner;
   const Problem& problem = *session.problem();
-  if (!has_observation_text(problem))
-    refuse("no_observation_text", fmt::format("problem '{}' cannot read its observations as JSON (it is not a field "
-                                              "problem and does not implement ObservationText)", problem.name()));
+  require_text(problem);
   if (session.done()) refuse("episode_over", "the episode is over: no more observations (reset for another)");
   const Action action = parse_action(problem, request);
-  const std::vector<Action> feasible = session.feasible_actions();
-  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end()) refuse_infeasible(problem, action, feasible);
+  require_feasible_action([&] { session.require_feasible(action); });
   const json* observation = field(request, "observation");
   if (!observation) refuse("bad_request", "observe needs \"observation\"");
   try {
@@ -258,13 +266,10 @@ json act(Entry& entry) {
 json world_step(Entry& entry, const json& request) {
   SimulatedWorld& world = *entry.world;
   const Problem& problem = world.problem();
-  if (!has_observation_text(problem))
-    refuse("no_observation_text", fmt::format("problem '{}' cannot write its observations as JSON", problem.name()));
+  require_text(problem);
   if (world.done()) refuse("episode_over", "the episode is over: the world takes no more actions (reset for another)");
   const Action action = parse_action(problem, request);
-  std::vector<Action> feasible;
-  problem.actions(world.state(), feasible);
-  if (std::find(feasible.begin(), feasible.end(), action) == feasible.end()) refuse_infeasible(problem, action, feasible);
+  require_feasible_action([&] { world.require_feasible(action); });
   const WorldStep step = world.step(action, *entry.observation);
   json out = {{"observation", observation_to_json(problem, *entry.observation)},
               {"reward", optional_number(step.reward)}, {"steps", world.steps()}, {"done", world.done()}};
@@ -342,10 +347,7 @@ struct ProtocolServer::State {
       refuse("usage", "planner_model = oracle plans with the true world, which a session driven from outside does "
                       "not have: use planner_model = belief");
     start(*entry);
-    if (entry->role == "planner" && !has_observation_text(*entry->planner->problem()))
-      refuse("no_observation_text", fmt::format("problem '{}' cannot read its observations as JSON (it is not a "
-                                                "field problem and does not implement ObservationText)",
-                                                entry->config->problem.name()));
+    if (entry->role == "planner") require_text(*entry->planner->problem());
     if (history) {
       int i = 0;
       for (const json& item : *history) {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
@@ -72,37 +71,35 @@ Decision Session::act(const State* oracle_world) {
   return decision;
 }
 
+void Session::require_feasible(Action action) const {
+  belief_->actions(feasible_);
+  aippms::require_feasible(*problem_, action, feasible_);
+}
+
 void Session::observe(Action action, const Observation& observation) {
   if (done()) throw UsageError("the episode is over: no more observations (reset the session for another episode)");
-  belief_->actions(feasible_);
-  if (std::find(feasible_.begin(), feasible_.end(), action) == feasible_.end()) {
-    std::vector<std::string> names;
-    for (Action a : feasible_) names.push_back(problem_->action_name(a));
-    const std::string what = action >= 0 && action < problem_->action_count()
-                                 ? fmt::format("'{}'", problem_->action_name(action))
-                                 : std::to_string(action);
-    throw UsageError(fmt::format("action {} is not feasible here (feasible: {})", what,
-                                 names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
-  }
+  require_feasible(action);
+  condition(action, observation);
+}
+
+void Session::observe(const nlohmann::json& action_text, const nlohmann::json& observation_text) {
+  require_observation_text(*problem_);
+  if (done()) throw UsageError("the episode is over: no more observations (reset the session for another episode)");
+  const Action action = action_from_json(*problem_, action_text);
+  require_feasible(action);  // before its observation is read
+  if (!scratch_) scratch_ = problem_->make_observation();
+  call_plugin(config_->problem.name(), "observation_from_json",
+              [&] { observation_from_json(*problem_, *belief_, action, observation_text, *scratch_); });
+  condition(action, *scratch_);
+}
+
+void Session::condition(Action action, const Observation& observation) {
   if (field_problem_)
     for (const auto& m : as_field_observation(observation).measurements)
       check_measurement(m, field_problem_->graph().size(), config_->problem.name());
   belief_ = call_plugin(config_->belief.name(), "update",
                         [&] { return belief_->update(action, observation, *belief_rng_); });
   ++steps_;
-}
-
-void Session::observe(const nlohmann::json& action_text, const nlohmann::json& observation_text) {
-  if (!has_observation_text(*problem_)) observation_to_json(*problem_, *problem_->make_observation());  // throws
-  if (done()) throw UsageError("the episode is over: no more observations (reset the session for another episode)");
-  const Action action = action_from_json(*problem_, action_text);
-  if (!scratch_) scratch_ = problem_->make_observation();
-  belief_->actions(feasible_);
-  // An infeasible action is refused by observe() below, before its observation is read.
-  if (std::find(feasible_.begin(), feasible_.end(), action) != feasible_.end())
-    call_plugin(config_->problem.name(), "observation_from_json",
-                [&] { observation_from_json(*problem_, *belief_, action, observation_text, *scratch_); });
-  observe(action, *scratch_);
 }
 
 }  // namespace aippms

@@ -8,13 +8,6 @@
 
 namespace aippms {
 
-namespace {
-// "3 ('drill')", or "3" for an index the problem does not name.
-std::string describe_action(const Problem& problem, Action action) {
-  if (action < 0 || action >= problem.action_count()) return std::to_string(action);
-  return fmt::format("{} ('{}')", action, problem.action_name(action));
-}
-}  // namespace
 
 SimulatedWorld::SimulatedWorld(const RunConfiguration& config, std::shared_ptr<const Problem> problem,
                                std::uint64_t seed, int trial)
@@ -37,13 +30,16 @@ SimulatedWorld::~SimulatedWorld() = default;
 
 bool SimulatedWorld::done() const { return problem_->is_terminal(*state_) || steps_ >= config_.run.max_steps; }
 
+void SimulatedWorld::require_feasible(Action action) const {
+  problem_->actions(*state_, feasible_);
+  aippms::require_feasible(*problem_, action, feasible_);
+}
+
 std::string SimulatedWorld::evaluation_grid() const { return evaluation_ ? to_string(evaluation_->grid()) : "none"; }
 
 WorldStep SimulatedWorld::step(Action action, Observation& out) {
   if (done()) throw UsageError("the episode is over: the world takes no more actions");
-  problem_->actions(*state_, feasible_);
-  if (std::find(feasible_.begin(), feasible_.end(), action) == feasible_.end())
-    throw UsageError(fmt::format("action {} is not feasible here", describe_action(*problem_, action)));
+  require_feasible(action);
   const std::string& name = config_.problem.name();
   WorldStep step;
   step.reward = call_plugin(name, "step", [&] { return problem_->step(*state_, action, rng_, out); });

@@ -35,6 +35,8 @@ class FieldProblem;
 // Whether the problem's observations can cross the boundary as JSON (a field problem, or an
 // ObservationText).
 AIPPMS_API bool has_observation_text(const Problem& problem);
+// A UsageError naming the problem and the missing capability unless it has_observation_text.
+AIPPMS_API void require_observation_text(const Problem& problem);
 // The observation as JSON; throws UsageError naming the problem if it has no observation text.
 AIPPMS_API nlohmann::json observation_to_json(const Problem& problem, const Observation& observation);
 // The observation of taking `action` from `belief`, read from `text` into `out` (from make_observation()).

@@ -118,6 +118,10 @@ class AIPPMS_API Problem {
                                                  std::vector<PerfectInformationValue>& out) const;
 };
 
+// Throws UsageError "action 'name' is not feasible here (feasible: ...)" unless `action` is among
+// `feasible`: the one refusal of an action the state does not allow (a session's, a world's).
+AIPPMS_API void require_feasible(const Problem& problem, Action action, const std::vector<Action>& feasible);
+
 // An immutable belief. update() returns a new belief and leaves this one valid (tree search keeps both).
 // Randomness reaches a belief only through the Rng it is given (a particle filter propagates and
 // resamples with it; the GP and discrete beliefs ignore it).

@@ -71,10 +71,15 @@ class AIPPMS_API Session {
   const FieldBelief* field_belief() const;
   const Planner& planner() const { return *planner_; }
   std::vector<Action> feasible_actions() const;
+  // UsageError naming the feasible actions unless `action` is one of them now.
+  void require_feasible(Action action) const;
   // `count` states drawn from the belief with `rng` (not one of the session's streams).
   std::vector<std::unique_ptr<State>> sample_states(int count, Rng& rng) const;
 
  private:
+  // The belief after `action` and `observation`, the observation's readings checked first.
+  void condition(Action action, const Observation& observation);
+
   std::shared_ptr<const RunConfiguration> config_;
   std::uint64_t seed_ = 0;
   int trial_ = 1;
@@ -88,7 +93,7 @@ class AIPPMS_API Session {
   std::shared_ptr<const Belief> belief_;
   std::unique_ptr<Rng> belief_rng_;
   std::unique_ptr<Observation> scratch_;  // observe(json)'s observation, reused
-  std::vector<Action> feasible_;
+  mutable std::vector<Action> feasible_;  // require_feasible's scratch
 };
 
 }  // namespace aippms

@@ -55,6 +55,8 @@ class AIPPMS_API SimulatedWorld {
   // Takes `action` (feasible in the true state, else UsageError) and writes the observation into `out`
   // (from problem().make_observation()). A field problem's measurements are checked (check_measurement).
   WorldStep step(Action action, Observation& out);
+  // UsageError naming the feasible actions unless `action` is one of them in the true state.
+  void require_feasible(Action action) const;
   // The outcome of the episode as it stands; `mission_failure`: the planner gave up (PlanStatus).
   WorldOutcome finish(bool mission_failure = false);
 
@@ -78,7 +80,7 @@ class AIPPMS_API SimulatedWorld {
   std::optional<EvaluationGp> evaluation_;
   std::optional<double> initial_trace_sigma_, initial_rmse_;
   std::vector<double> initial_field_;
-  std::vector<Action> feasible_;
+  mutable std::vector<Action> feasible_;  // require_feasible's scratch
 };
 
 }  // namespace aippms

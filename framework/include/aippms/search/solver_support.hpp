@@ -13,6 +13,7 @@
 #include "aippms/core/parameters.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/pomdp.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "aippms/core/stop.hpp"
 
 namespace aippms {
@@ -69,6 +70,15 @@ struct WorldBatches {
 };
 // The parameter `max_time_ms` of WorldBatches (the solver declares its own `samples`).
 AIPPMS_API ParamSpec batch_time_parameter();
+// The two parameters of WorldBatches, bound to a solver's settings fields: `samples` (at least `least`,
+// at most 10^6, with `samples_help`) and batch_time_parameter()'s `max_time_ms`.
+template <class Settings, class Owner>
+void bind_world_batches(SettingsSchema<Settings>& schema, long Owner::*samples, double Owner::*max_time_ms,
+                        std::string samples_help = "worlds drawn from the belief per planning step (the primary budget)",
+                        double least = 1) {
+  schema.bind("samples", samples, std::move(samples_help)).at_least(least).at_most(1000000);
+  schema.add(batch_time_parameter(), max_time_ms);
+}
 // WorldBatches from the resolved parameters `samples` and `max_time_ms`.
 AIPPMS_API WorldBatches world_batches_from(const ParamValues& values);
 
