@@ -16,7 +16,8 @@ std::string requirement_text(const Requirements& r) {
   std::vector<std::string> needs;
   if (r.field_problem) needs.push_back("a field problem");
   if (r.field_belief) needs.push_back("a field belief");
-  if (r.belief_reward) needs.push_back("the problem's belief reward");
+  if (r.belief_mdp) needs.push_back("the problem's belief MDP (belief_mdp)");
+  if (r.discrete_field) needs.push_back("the problem's value support (discrete_field)");
   if (r.observation_likelihood) needs.push_back("the problem's observation likelihood");
   if (r.observation_model) needs.push_back("an observation likelihood or observation equality");
   if (r.sweep) needs.push_back("the problem's sweep actions");
@@ -30,7 +31,8 @@ std::string requirement_text(const Requirements& r) {
 std::string capability_text(const ProblemCapabilities& c) {
   std::vector<std::string> has;
   if (c.field) has.push_back("field");
-  if (c.belief_reward) has.push_back("belief_reward");
+  if (c.belief_mdp) has.push_back("belief_mdp");
+  if (c.discrete_field) has.push_back("discrete_field");
   if (c.observation_likelihood) has.push_back("observation_likelihood");
   if (c.observation_equality) has.push_back("observation_equality");
   if (c.preferred_actions) has.push_back("preferred_actions");

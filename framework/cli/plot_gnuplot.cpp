@@ -202,22 +202,18 @@ void write_field(const fs::path& figures, const TrialLine& line, const FinalFiel
     for (const auto& m : markers) dat << number(m.at.x) << ' ' << number(m.at.y) << " \"" << m.label << "\"\n";
   }
 
-  // The script. Point styles per kind of marker; anything a problem names beyond these gets a default.
+  // The script. Each kind of marker (a label the problem chose) gets the next style of one palette, in
+  // the order the kinds first appear: the framework knows no problem's words.
   struct Style {
-    const char* kind;
     int point_type;
     const char* colour;
     double size;
   };
-  const std::vector<Style> known{{"good rock", 7, "#00c000", 1.6},
-                                 {"bad rock", 5, "#e00000", 1.4},
-                                 {"beacon", 9, "#00e5ff", 1.6},
-                                 {"drill site", 3, "#ff2020", 1.8}};
+  const std::vector<Style> palette{{7, "#00c000", 1.6}, {5, "#e00000", 1.4}, {9, "#00e5ff", 1.6},
+                                   {3, "#ff2020", 1.8}, {11, "#ff8000", 1.5}, {13, "#c000c0", 1.5}};
   std::string styles, marker_plots;
   for (std::size_t k = 0; k < kinds.size(); ++k) {
-    Style style{nullptr, 6 + 2 * static_cast<int>(k), "#ff8000", 1.5};
-    for (const auto& s : known)
-      if (kinds[k] == s.kind) style = s;
+    const Style& style = palette[k % palette.size()];
     const std::size_t n = k + 1;
     styles += fmt::format("marker_{0} = {1}; marker_{0}_pt = {2}; marker_{0}_colour = \"{3}\"; marker_{0}_size = {4}\n",
                           n, gp_string(kinds[k]), style.point_type, style.colour, style.size);

@@ -1,7 +1,7 @@
 // `discrete`: the discrete-per-cell field belief (Choudhury-style; what POMCP and POMCP-GCB use).
 //
-// Every location holds an independent probability vector over problem.value_support(location), uniform at
-// the start (parameter `prior = uniform`) or the problem's own prior FieldProblem::value_prior
+// Every location holds an independent probability vector over the problem's value_support(location), uniform at
+// the start (parameter `prior = uniform`) or the problem's own prior DiscreteField::value_prior
 // (`prior = problem`: the rover's exact marginal of its field generator); a location whose support has a single value is known and holds no vector. A point reading
 // of location c (one term, weight w) updates c alone, by the reading's noise model:
 //   exact        collapses c onto the support value v whose w v is nearest the reading (the nearest one
@@ -43,6 +43,7 @@
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/settings_schema.hpp"
 
@@ -268,9 +269,10 @@ class DiscreteBelief final : public FieldBelief {
 // The prior of location v over its `support`: uniform, or the problem's value_prior (normalised).
 std::vector<double> prior_weights(const FieldProblem& problem, int v, std::span<const double> support,
                                   bool problem_prior) {
+  const auto& values = aippms::require_problem_interface<aippms::DiscreteField>(problem, plugin_name);
   std::vector<double> weights(support.size(), 1.0 / static_cast<double>(support.size()));
   if (!problem_prior) return weights;
-  const std::span<const double> prior = problem.value_prior(v);
+  const std::span<const double> prior = values.value_prior(v);
   if (prior.size() != support.size())
     throw aippms::UsageError(fmt::format("{}: problem '{}' states no value prior (prior = problem needs one)",
                                          plugin_name, problem.name()));
@@ -281,11 +283,12 @@ std::vector<double> prior_weights(const FieldProblem& problem, int v, std::span<
 }
 
 std::shared_ptr<const Layout> build_layout(const FieldProblem& problem, bool problem_prior) {
+  const auto& values = aippms::require_problem_interface<aippms::DiscreteField>(problem, plugin_name);
   auto layout = std::make_shared<Layout>();
   const int n = problem.graph().size();
   layout->cells.resize(static_cast<std::size_t>(n));
   for (int v = 0; v < n; ++v) {
-    const std::span<const double> support = problem.value_support(v);
+    const std::span<const double> support = values.value_support(v);
     if (support.empty())
       throw aippms::UsageError(
           fmt::format("{}: problem '{}' gives location {} no value support", plugin_name, problem.name(), v));
@@ -354,7 +357,7 @@ const aippms::SettingsSchema<Settings>& schema() {
     aippms::SettingsSchema<Settings> s;
     s.add(aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
                                     "each location's prior: uniform over its values, or the problem's own prior "
-                                    "(FieldProblem::value_prior; the rover's exact marginal)"),
+                                    "(DiscreteField::value_prior; the rover's exact marginal)"),
           &Settings::prior);
     return s;
   }();
@@ -364,7 +367,7 @@ const aippms::SettingsSchema<Settings>& schema() {
 aippms::PluginDescriptor describe() {
   return aippms::belief_descriptor(
       plugin_name, "discrete belief: an independent distribution over each location's value support (Bayes per cell)",
-      schema().parameters(), aippms::Requirements{.field_problem = true}, /*field_belief=*/true,
+      schema().parameters(), aippms::Requirements{.field_problem = true, .discrete_field = true}, /*field_belief=*/true,
       [](const aippms::ParamValues& values) {
         return std::make_shared<DiscreteBeliefModel>(schema().read(values).prior == "problem");
       });

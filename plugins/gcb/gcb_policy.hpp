@@ -3,15 +3,15 @@
 // tests can check its utilities exactly (tests/plugins/gcb_test.cpp); gcb_rollout.cpp registers it.
 //
 // For every feasible action a of the belief's agent:
-//   cost(a)    = problem.action_cost(agent, a), at least min_cost (a zero-cost action would divide by 0);
-//   utility(a) = lambda * problem.expected_reward(belief, a) for actions that collect reward (the problem
+//   cost(a)    = problem.field.action_cost(agent, a), at least min_cost (a zero-cost action would divide by 0);
+//   utility(a) = lambda * problem.mdp.expected_reward(belief, a) for actions that collect reward (the problem
 //                returns a value), otherwise the expected information gain: with maxprob(b, v) the largest
 //                probability the belief b gives location v's value,
 //                  gain = avg_v maxprob(b', v) - avg_v maxprob(b, v)
 //                for b' = b updated with ONE observation simulated from b: the values the action reads
-//                (problem.observed_locations) are drawn jointly from b (sample_field, then
+//                (problem.mdp.observed_locations) are drawn jointly from b (sample_field, then
 //                field_from_sample), put into a scratch state whose other locations hold NaN, and
-//                problem.step() makes the observation.
+//                problem.field.step() makes the observation.
 // and a is drawn with probability proportional to exp(utility(a) / cost(a)).
 //
 // maxprob(b, v): the largest entry of b.probabilities(v) when the belief has per-location probabilities
@@ -32,9 +32,23 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/pomdp.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/random.hpp"
 
 namespace aippms::gcb {
+
+// The problem as GCB reads it: a field problem with its belief-MDP model (the locations an action reads,
+// expected rewards) and its discrete values (maxprob). Implicit, so a field problem can be passed where
+// one is expected; a UsageError if the problem lacks either interface.
+struct GcbProblem {
+  GcbProblem(const FieldProblem& problem)  // NOLINT(google-explicit-constructor)
+      : field(problem),
+        mdp(require_problem_interface<BeliefMdpModel>(problem, "gcb")),
+        values(require_problem_interface<DiscreteField>(problem, "gcb")) {}
+  const FieldProblem& field;
+  const BeliefMdpModel& mdp;
+  const DiscreteField& values;
+};
 
 // Costs below this count as this (no division by zero for a free action).
 constexpr double min_cost = 1e-6;
@@ -66,9 +80,9 @@ struct SupportShape {
 // nothing underflows to 0/0 and the largest normalised density is 1 / sum. This runs for every location
 // of every simulated belief, so an evenly spaced support (the rover's k / beta) gets its weights by the
 // geometric recurrence of Gaussian weights on a lattice: three exp() per location instead of one per value.
-inline double gaussian_max_probability(const FieldProblem& problem, const FieldBelief& belief, int v,
+inline double gaussian_max_probability(const GcbProblem& problem, const FieldBelief& belief, int v,
                                        SupportShape& shape) {
-  const std::span<const double> support = problem.value_support(v);
+  const std::span<const double> support = problem.values.value_support(v);
   const std::size_t k = support.size();
   if (k <= 1) return 1.0;
   const double mu = belief.mean(v);
@@ -114,12 +128,12 @@ inline double gaussian_max_probability(const FieldProblem& problem, const FieldB
   return 1.0 / sum;
 }
 
-inline double max_probability(const FieldProblem& problem, const FieldBelief& belief, int v, SupportShape& shape) {
+inline double max_probability(const GcbProblem& problem, const FieldBelief& belief, int v, SupportShape& shape) {
   const std::span<const double> p = belief.probabilities(v);
   if (p.empty()) return gaussian_max_probability(problem, belief, v, shape);
   return *std::max_element(p.begin(), p.end());
 }
-inline double max_probability(const FieldProblem& problem, const FieldBelief& belief, int v) {
+inline double max_probability(const GcbProblem& problem, const FieldBelief& belief, int v) {
   SupportShape shape;
   return max_probability(problem, belief, v, shape);
 }
@@ -132,8 +146,8 @@ inline bool has_probabilities(const FieldBelief& belief, int locations) {
 }
 
 // avg_v maxprob(b, v) over all locations.
-inline double average_max_probability(const FieldProblem& problem, const FieldBelief& belief) {
-  const int n = problem.graph().size();
+inline double average_max_probability(const GcbProblem& problem, const FieldBelief& belief) {
+  const int n = problem.field.graph().size();
   SupportShape shape;
   double sum = 0.0;
   for (int v = 0; v < n; ++v) sum += max_probability(problem, belief, v, shape);
@@ -146,15 +160,15 @@ struct BeliefSummary {
   double average_max = 0.0;    // avg maxprob(b), for a belief without probabilities
 };
 
-inline BeliefSummary summarise(const FieldProblem& problem, const FieldBelief& belief) {
+inline BeliefSummary summarise(const GcbProblem& problem, const FieldBelief& belief) {
   BeliefSummary s;
-  s.discrete = has_probabilities(belief, problem.graph().size());
+  s.discrete = has_probabilities(belief, problem.field.graph().size());
   if (!s.discrete) s.average_max = average_max_probability(problem, belief);
   return s;
 }
 
 // The expected information gain of `action` from one observation simulated from the belief.
-inline double information_gain(const FieldProblem& problem, const FieldBelief& belief, Action action, Rng& rng,
+inline double information_gain(const GcbProblem& problem, const FieldBelief& belief, Action action, Rng& rng,
                                const BeliefSummary& summary) {
   struct Scratch {
     std::vector<int> locations;
@@ -164,22 +178,22 @@ inline double information_gain(const FieldProblem& problem, const FieldBelief& b
     FieldObservation observation;
   };
   thread_local Scratch scratch;
-  const int n = problem.graph().size();
+  const int n = problem.field.graph().size();
   if (n == 0) return 0.0;
   const AgentState& agent = belief.agent();
-  problem.observed_locations(agent, action, scratch.locations);
+  problem.mdp.observed_locations(agent, action, scratch.locations);
   // An action that reads no hidden value yields no measurement: the belief cannot change.
   if (scratch.locations.empty()) return 0.0;
 
   const std::size_t k = scratch.locations.size();
   scratch.values.resize(k);
   belief.sample_field(scratch.locations, rng, scratch.values);
-  problem.field_from_sample(scratch.locations, scratch.values);
+  problem.field.field_from_sample(scratch.locations, scratch.values);
   FieldState& state = scratch.state;
   state.agent = agent;  // copy-assignment reuses `collected`'s storage
   state.field.assign(static_cast<std::size_t>(n), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < k; ++i) state.field[static_cast<std::size_t>(scratch.locations[i])] = scratch.values[i];
-  problem.step(state, action, rng, scratch.observation);
+  problem.field.step(state, action, rng, scratch.observation);
   const std::shared_ptr<const Belief> next_pointer = belief.update(action, scratch.observation, rng);
   const FieldBelief& next = as_field_belief(*next_pointer);
 
@@ -196,19 +210,19 @@ inline double information_gain(const FieldProblem& problem, const FieldBelief& b
 }
 
 // utility(a) / cost(a) for one action.
-inline double exponent(const FieldProblem& problem, const FieldBelief& belief, Action action, double lambda, Rng& rng,
+inline double exponent(const GcbProblem& problem, const FieldBelief& belief, Action action, double lambda, Rng& rng,
                        const BeliefSummary& summary) {
-  double cost = problem.action_cost(belief.agent(), action);
+  double cost = problem.field.action_cost(belief.agent(), action);
   if (!(cost >= min_cost)) cost = min_cost;  // also catches NaN
-  const std::optional<double> reward = problem.expected_reward(belief, action);
+  const std::optional<double> reward = problem.mdp.expected_reward(belief, action);
   const double utility = reward ? lambda * *reward : information_gain(problem, belief, action, rng, summary);
   return utility / cost;
 }
 
 // The exponents of every feasible action (`actions` gets the feasible actions, `exponents` one per action).
-inline void exponents(const FieldProblem& problem, const FieldBelief& belief, double lambda, Rng& rng,
+inline void exponents(const GcbProblem& problem, const FieldBelief& belief, double lambda, Rng& rng,
                       std::vector<Action>& actions, std::vector<double>& out) {
-  problem.feasible_actions(belief.agent(), actions);
+  problem.field.feasible_actions(belief.agent(), actions);
   out.resize(actions.size());
   if (actions.empty()) return;
   const BeliefSummary summary = summarise(problem, belief);

@@ -31,7 +31,7 @@ aippms::PluginDescriptor describe() {
       "gcb",
       "rollout policy: generalised cost-benefit, a feasible action drawn with probability proportional to "
       "exp(utility / cost) (expected reward or information gain under the belief carried along the rollout)",
-      schema().parameters(), aippms::Requirements{.field_problem = true, .field_belief = true},
+      schema().parameters(), aippms::Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .discrete_field = true},
       [](const aippms::ParamValues& values) {
         return std::make_shared<aippms::gcb::GcbPolicy>(schema().read(values).lambda);
       });

@@ -38,6 +38,7 @@
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/settings_schema.hpp"
@@ -70,6 +71,7 @@ struct Structure {
 };
 
 std::shared_ptr<const Structure> build_structure(const FieldProblem& problem, const LatentFieldModel& model) {
+  const auto& values = aippms::require_problem_interface<aippms::DiscreteField>(problem, plugin_name);
   auto s = std::make_shared<Structure>();
   s->model = &model;
   s->locations = problem.graph().size();
@@ -84,7 +86,7 @@ std::shared_ptr<const Structure> build_structure(const FieldProblem& problem, co
   s->offset.assign(1, 0);
   s->children.resize(static_cast<std::size_t>(s->latents));
   for (int c = 0; c < s->locations; ++c) {
-    const auto support = problem.value_support(c);
+    const auto support = values.value_support(c);
     if (support.empty())
       throw aippms::UsageError(fmt::format("{}: problem '{}' gives location {} no value support", plugin_name,
                                            problem.name(), c));
@@ -324,7 +326,7 @@ aippms::PluginDescriptor describe() {
       plugin_name,
       "the joint posterior over the problem's latent field generator, by Gibbs sampling (keeps the "
       "correlations that per-location beliefs drop; the rover)",
-      schema().parameters(), aippms::Requirements{.field_problem = true, .latent_field = true}, /*field_belief=*/true,
+      schema().parameters(), aippms::Requirements{.field_problem = true, .discrete_field = true, .latent_field = true}, /*field_belief=*/true,
       [](const aippms::ParamValues& values) { return std::make_shared<LatentBeliefModel>(schema().read(values)); });
 }
 

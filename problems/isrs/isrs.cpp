@@ -41,6 +41,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "tour_search.hpp"
 
@@ -101,7 +102,11 @@ std::vector<int> pick(std::vector<int> candidates, int count, aippms::Rng& rng) 
   return candidates;
 }
 
-class IsrsProblem final : public aippms::FieldProblem {
+class IsrsProblem final : public aippms::FieldProblem,
+                          public aippms::BeliefMdpModel,
+                          public aippms::DiscreteField,
+                          public aippms::PerfectInformation,
+                          public aippms::FigureHints {
  public:
   IsrsProblem(const IsrsSettings& s, std::uint64_t instance_seed)
       : FieldProblem(aippms::LocationGraph::grid(s.size, aippms::GridConnectivity::four), 0, 0, s.budget,

@@ -36,6 +36,7 @@
 #include "aippms/core/field.hpp"
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "perfect_information.hpp"
 
@@ -88,7 +89,13 @@ struct RoverSettings {
   bool discretized_noise = false;  // noise = discretized
 };
 
-class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFieldModel {
+class RoverProblem final : public aippms::FieldProblem,
+                           public aippms::BeliefMdpModel,
+                           public aippms::DiscreteField,
+                           public aippms::PerfectInformation,
+                           public aippms::GridSweep,
+                           public aippms::FigureHints,
+                           public aippms::LatentFieldModel {
  public:
   explicit RoverProblem(const RoverSettings& s)
       : FieldProblem(aippms::LocationGraph::grid(s.size, aippms::GridConnectivity::eight), 0,
@@ -343,7 +350,7 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
     const aippms::AgentState& agent = world.agent;
     std::vector<int> value_of;
     const int m = new_values(world, value_of);
-    if (m > aippms::rover::max_exact_values) return Problem::perfect_information_action_values(state, actions, out);
+    if (m > aippms::rover::max_exact_values) return PerfectInformation::perfect_information_action_values(state, actions, out);
     const aippms::rover::DrillValueTable table(*this, drill_cost_, agent, value_of, m);
     out.clear();
     for (Action a : actions) {
@@ -368,7 +375,7 @@ class RoverProblem final : public aippms::FieldProblem, public aippms::LatentFie
     return std::nullopt;
   }
 
-  std::optional<aippms::SweepActions> sweep_actions() const override {
+  aippms::SweepActions sweep_actions() const override {
     return aippms::SweepActions{up, down, right, drill, wait};
   }
 

@@ -36,6 +36,7 @@
 #include "aippms/core/field.hpp"
 #include "aippms/gp/gaussian_process.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "graph_file.hpp"
 
@@ -126,7 +127,10 @@ std::shared_ptr<const aippms::GaussianProcessPrior> prior_at_nodes(const aippms:
   return std::make_shared<const aippms::GaussianProcessPrior>(std::move(points), kernel, mean);
 }
 
-class SurveyProblem final : public aippms::FieldProblem {
+class SurveyProblem final : public aippms::FieldProblem,
+                            public aippms::BeliefMdpModel,
+                            public aippms::DiscreteField,
+                            public aippms::FigureHints {
  public:
   SurveyProblem(const SurveySettings& s, SurveyInstance instance)
       : FieldProblem(std::move(instance.graph.graph), instance.start, instance.goal, s.budget,

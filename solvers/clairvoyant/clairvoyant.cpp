@@ -2,7 +2,7 @@
 //
 // It is refused unless the run hands the planner the true world (planner_model = oracle), so every
 // trial it plays is recorded as an oracle trial. At each step:
-//   - if the problem provides Problem::perfect_information_plan (rover, isrs), it follows that plan: an
+//   - if the problem provides PerfectInformation::perfect_information_plan (rover, isrs), it follows that plan: an
 //     open-loop action sequence from the world, which it replays on a copy of the world to check that
 //     every action is feasible and that the rewards sum to the plan's value (a mismatch is an Error). The
 //     plan is kept while the world stays on it, so it is computed once per trial;
@@ -23,6 +23,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
@@ -85,7 +86,8 @@ class ClairvoyantPlanner final : public Planner {
 
   // Asks the problem for its plan and replays it on a copy of the world; false if it has none.
   bool make_plan(const State& world) {
-    plan_ = problem_->perfect_information_plan(world);
+    const auto* perfect = problem_interface<PerfectInformation>(*problem_);
+    plan_ = perfect ? perfect->perfect_information_plan(world) : std::nullopt;
     next_ = 0;
     if (!plan_) return false;
     if (plan_->actions.empty()) throw Error(fmt::format("clairvoyant: problem '{}' returned an empty plan from a "

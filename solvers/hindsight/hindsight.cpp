@@ -4,11 +4,11 @@
 // mapped onto the problem's values by field_from_sample), and scores every feasible action a by
 //   Q(a) = mean over the sampled worlds w of [ r_w(a) + V*_w(after a) ],
 // V*_w the perfect-information value of the world w from the state a leads to, as the problem computes
-// it (Problem::perfect_information_action_values: the rover's exact DP over drill sites, ISRS's best
+// it (PerfectInformation::perfect_information_action_values: the rover's exact DP over drill sites, ISRS's best
 // tour through good rocks). So it plans to the end of the budget in every sampled world, not a few steps.
 // It picks the action with the highest Q + slack_weight x (mean slack: the budget the best continuation
 // leaves unused), ties to the earliest feasible action. With `information_weight` > 0 the actions
-// whose value is information (FieldProblem::expected_reward gives none: moves, sensing) also earn
+// whose value is information (BeliefMdpModel::expected_reward gives none: moves, sensing) also earn
 // information_weight times the problem's belief reward after one reading drawn from the belief (what MCTS-DPW
 // maximises), a term hindsight alone never values (in a known world there is nothing to learn).
 // It never reads the true world: `world` is ignored even when the run is an oracle run.
@@ -26,6 +26,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
@@ -47,7 +48,11 @@ struct Settings {
 class HindsightPlanner final : public Planner {
  public:
   HindsightPlanner(Settings settings, std::shared_ptr<const FieldProblem> problem, std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), rng_(seed) {}
+      : settings_(settings),
+        problem_(std::move(problem)),
+        perfect_(require_problem_interface<PerfectInformation>(*problem_, "hindsight")),
+        mdp_(require_problem_interface<BeliefMdpModel>(*problem_, "hindsight")),
+        rng_(seed) {}
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
     const auto started = std::chrono::steady_clock::now();
@@ -60,7 +65,7 @@ class HindsightPlanner final : public Planner {
     slack_.assign(actions_.size(), 0.0);
     const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
       const std::unique_ptr<State> world = b.sample(rng_);
-      if (!problem_->perfect_information_action_values(*world, actions_, values_))
+      if (!perfect_.perfect_information_action_values(*world, actions_, values_))
         throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
                                      problem_->name()));
       for (std::size_t i = 0; i < actions_.size(); ++i) {
@@ -94,16 +99,18 @@ class HindsightPlanner final : public Planner {
   void add_information(const FieldBelief& b, std::vector<double>& q) {
     auto observation = problem_->make_observation();
     for (std::size_t i = 0; i < actions_.size(); ++i) {
-      if (problem_->expected_reward(b, actions_[i])) continue;
+      if (mdp_.expected_reward(b, actions_[i])) continue;
       std::unique_ptr<State> world = b.sample(rng_);
       problem_->step(*world, actions_[i], rng_, *observation);
       const auto after = b.update(actions_[i], *observation, rng_);
-      q[i] += settings_.information_weight * problem_->belief_reward(b, actions_[i], as_field_belief(*after));
+      q[i] += settings_.information_weight * mdp_.belief_reward(b, actions_[i], as_field_belief(*after));
     }
   }
 
   Settings settings_;
   std::shared_ptr<const FieldProblem> problem_;
+  const PerfectInformation& perfect_;
+  const BeliefMdpModel& mdp_;
   Rng rng_;
   std::vector<Action> actions_;
   std::vector<PerfectInformationValue> values_;
@@ -139,7 +146,7 @@ PluginDescriptor describe() {
                            "each solved to the end of the budget with the problem's perfect-information plan "
                            "(honest: never reads the true world)",
                            schema().parameters(),
-                           Requirements{.field_problem = true, .field_belief = true, .perfect_information = true},
+                           Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .perfect_information = true},
                            settings_from, make_planner);
 }
 

@@ -9,7 +9,7 @@ namespace {
 aippms::PluginDescriptor describe() {
   using namespace aippms;
   Requirements needs;  // the belief MDP: a field problem with a belief reward, and field beliefs
-  needs.field_problem = needs.belief_reward = needs.field_belief = true;
+  needs.field_problem = needs.belief_mdp = needs.field_belief = true;
   return tree_search_descriptor<mcts_dpw::DpwPlanner>(
       mcts_dpw::solver_name, "MCTS with double progressive widening on the belief MDP (the paper's method)",
       mcts_dpw::parameters(), mcts_dpw::settings_from, needs);

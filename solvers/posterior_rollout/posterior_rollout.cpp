@@ -3,14 +3,15 @@
 //
 // At each step it draws `samples` worlds w from the belief. In each, every feasible action a is stepped
 // (its reward and its observation o in w), the belief is updated with (a, o), a second world w' is drawn
-// from that posterior, and the perfect-information plan of w' (Problem::perfect_information_plan at
+// from that posterior, and the perfect-information plan of w' (PerfectInformation::perfect_information_plan at
 // PlanEffort::fast) is replayed in w to the end of the episode. Q(a) is the mean return, the rewards
 // after the first discounted by `time_discount` per step (so that of two actions whose plans collect the
 // same the sooner wins, and the agent does not dither while the budget is slack); the highest Q wins,
 // ties to the earliest feasible action. All actions share each world and its random stream.
 //
-// On a field problem with a belief that holds per-location probabilities (`discrete`), the continuation
-// may also read (`readings`, see reading_continuation): before a reward its plan counts on but its belief
+// On a field problem that is also a BeliefMdpModel and a DiscreteField (it says which locations an action
+// reads and which values they hold), with a belief that holds per-location probabilities (`discrete`), the
+// continuation may also read (`readings`, see reading_continuation): before a reward its plan counts on but its belief
 // doubts, it takes the most telling reading feasible where it stands and replans if the posterior now
 // disagrees. A plan that only walks makes every state that still needs a reading look worse than it is.
 //
@@ -34,6 +35,7 @@
 
 #include <fmt/format.h>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/plugin.hpp"
@@ -57,7 +59,16 @@ struct Settings {
 class PosteriorRolloutPlanner final : public Planner {
  public:
   PosteriorRolloutPlanner(Settings settings, std::shared_ptr<const Problem> problem, std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), observation_(problem_->make_observation()), rng_(seed) {}
+      : settings_(settings),
+        problem_(std::move(problem)),
+        perfect_(require_problem_interface<PerfectInformation>(*problem_, "posterior_rollout")),
+        observation_(problem_->make_observation()),
+        rng_(seed) {
+    if (field_problem_) {
+      mdp_ = problem_interface<BeliefMdpModel>(*field_problem_);
+      values_ = problem_interface<DiscreteField>(*field_problem_);
+    }
+  }
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
     const auto started = std::chrono::steady_clock::now();
@@ -95,14 +106,14 @@ class PosteriorRolloutPlanner final : public Planner {
     double total = problem_->step(*state, action, rng, *observation_);
     if (problem_->is_terminal(*state)) return total;
     const auto posterior = belief.update(action, *observation_, rng);
-    if (settings_.readings > 0 && field_problem_) {
+    if (settings_.readings > 0 && mdp_ && values_) {
       const auto* field_belief = dynamic_cast<const FieldBelief*>(posterior.get());
       if (field_belief && !field_belief->probabilities(field_belief->agent().location).empty())
         return total + reading_continuation(std::static_pointer_cast<const FieldBelief>(posterior),
                                             as_field_state(*state), rng);
     }
     const std::unique_ptr<State> believed = posterior->sample(rng);
-    const auto plan = problem_->perfect_information_plan(*believed, PlanEffort::fast);
+    const auto plan = perfect_.perfect_information_plan(*believed, PlanEffort::fast);
     if (!plan)
       throw UsageError(fmt::format("posterior_rollout: problem '{}' has no perfect-information plan to plan with",
                                    problem_->name()));
@@ -135,7 +146,7 @@ class PosteriorRolloutPlanner final : public Planner {
     while (!problem.is_terminal(state)) {
       if (!believed) believed = belief->sample(rng);
       FieldState& imagined = as_field_state(*believed);
-      const auto plan = problem.perfect_information_plan(imagined, PlanEffort::fast);
+      const auto plan = perfect_.perfect_information_plan(imagined, PlanEffort::fast);
       if (!plan) throw UsageError(fmt::format("posterior_rollout: problem '{}' has no perfect-information plan",
                                               problem.name()));
       if (plan->actions.empty()) break;
@@ -146,7 +157,7 @@ class PosteriorRolloutPlanner final : public Planner {
         FieldState replay = imagined;
         Rng replay_rng(rng.next());
         for (std::size_t i = 0; i < length && !problem.is_terminal(replay); ++i) {
-          problem.observed_locations(replay.agent, plan->actions[i], locations_);
+          mdp_->observed_locations(replay.agent, plan->actions[i], locations_);
           if (problem.step(replay, plan->actions[i], replay_rng, *observation_) > 0.0 && !locations_.empty())
             reward_location_[i] = locations_.front();
         }
@@ -198,9 +209,9 @@ class PosteriorRolloutPlanner final : public Planner {
   }
 
   // The belief's probability that `location` holds `value` (one of the problem's values there).
-  static double belief_of_value(const FieldBelief& belief, int location, double value) {
+  double belief_of_value(const FieldBelief& belief, int location, double value) const {
     const std::span<const double> probabilities = belief.probabilities(location);
-    const std::span<const double> support = belief.problem().value_support(location);
+    const std::span<const double> support = values_->value_support(location);
     for (std::size_t v = 0; v < support.size() && v < probabilities.size(); ++v)
       if (std::abs(support[v] - value) <= 1e-9) return probabilities[v];
     return 0.0;
@@ -210,13 +221,13 @@ class PosteriorRolloutPlanner final : public Planner {
   // between the target's values (at least reading_ratio) and collects nothing in w', or no_action.
   Action most_telling_reading(const FieldState& imagined, const AgentState& agent, int target, Action planned) {
     const FieldProblem& problem = *field_problem_;
-    const std::span<const double> support = problem.value_support(target);
+    const std::span<const double> support = values_->value_support(target);
     problem.feasible_actions(agent, candidates_);
     Action best = no_action;
     double best_ratio = settings_.reading_ratio;
     for (const Action a : candidates_) {
       if (a == planned) continue;
-      problem.observed_locations(agent, a, locations_);
+      mdp_->observed_locations(agent, a, locations_);
       if (std::find(locations_.begin(), locations_.end(), target) == locations_.end()) continue;
       FieldState probe = imagined;
       probe.agent = agent;
@@ -242,9 +253,12 @@ class PosteriorRolloutPlanner final : public Planner {
 
   Settings settings_;
   std::shared_ptr<const Problem> problem_;
+  const PerfectInformation& perfect_;
   std::unique_ptr<Observation> observation_;
   Rng rng_;
   std::shared_ptr<const FieldProblem> field_problem_ = std::dynamic_pointer_cast<const FieldProblem>(problem_);
+  const BeliefMdpModel* mdp_ = nullptr;    // both set: the continuation may read (see the top of this file)
+  const DiscreteField* values_ = nullptr;
   std::vector<Action> actions_, candidates_;
   std::vector<double> sum_;
   std::vector<int> locations_, reward_location_;

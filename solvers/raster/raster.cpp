@@ -22,7 +22,7 @@
 // plan is PlanStatus::mission_failure (it cannot reach the goal within the budget).
 //
 // It reads only the agent part of the belief and takes its actions from the sweep the problem declares
-// (FieldProblem::sweep_actions: up, down, right, the sampling action, optionally wait), so it depends on
+// (GridSweep::sweep_actions: up, down, right, the sampling action, optionally wait), so it depends on
 // no problem plugin. "Drill" below is that sampling action.
 #include <chrono>
 #include <cmath>
@@ -35,6 +35,7 @@
 
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/settings_schema.hpp"
 
@@ -55,16 +56,16 @@ class RasterPlanner final : public aippms::Planner {
       throw aippms::UsageError(fmt::format(
           "raster: it sweeps from (1,1) to a goal at ({0},{0}), and problem '{1}' does not start and end there", n_,
           p.name()));
-    const std::optional<aippms::SweepActions> sweep = p.sweep_actions();
-    if (!sweep || sweep->up == aippms::no_action || sweep->down == aippms::no_action ||
-        sweep->right == aippms::no_action || sweep->sample == aippms::no_action)
+    const aippms::SweepActions sweep = aippms::require_problem_interface<aippms::GridSweep>(p, "raster").sweep_actions();
+    if (sweep.up == aippms::no_action || sweep.down == aippms::no_action || sweep.right == aippms::no_action ||
+        sweep.sample == aippms::no_action)
       throw aippms::UsageError(fmt::format(
           "raster: problem '{}' declares no sweep actions (up, down, right and a sampling action)", p.name()));
-    up_ = sweep->up;
-    down_ = sweep->down;
-    right_ = sweep->right;
-    drill_ = sweep->sample;
-    wait_ = sweep->wait;
+    up_ = sweep.up;
+    down_ = sweep.down;
+    right_ = sweep.right;
+    drill_ = sweep.sample;
+    wait_ = sweep.wait;
   }
 
   aippms::Plan plan(const aippms::Belief& belief, const aippms::State* /*world*/) override {

@@ -38,6 +38,7 @@
 
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "aippms/search/solver_support.hpp"
@@ -163,11 +164,16 @@ class LookaheadPlanner final : public Planner {
  public:
   LookaheadPlanner(Settings settings, std::shared_ptr<const FieldProblem> problem, SweepActions sweep,
                    std::uint64_t seed)
-      : settings_(settings), problem_(std::move(problem)), sweep_(sweep), rng_(seed) {
-    const auto support = problem_->value_support(0);
+      : settings_(settings),
+        problem_(std::move(problem)),
+        mdp_(require_problem_interface<BeliefMdpModel>(*problem_, "rollout_lookahead")),
+        values_(require_problem_interface<DiscreteField>(*problem_, "rollout_lookahead")),
+        sweep_(sweep),
+        rng_(seed) {
+    const auto support = values_.value_support(0);
     support_.assign(support.begin(), support.end());
     for (int v = 1; v < problem_->graph().size(); ++v) {
-      const auto s = problem_->value_support(v);
+      const auto s = values_.value_support(v);
       if (!std::equal(s.begin(), s.end(), support_.begin(), support_.end()))
         throw UsageError(fmt::format("rollout_lookahead: problem '{}' has different values at different locations",
                                      problem_->name()));
@@ -244,7 +250,7 @@ class LookaheadPlanner final : public Planner {
     const Action chosen = candidates_[best].first;
     readings_here_ = next_readings(chosen, readings_here_);
     observed_.clear();
-    if (chosen != sweep_.sample) problem_->observed_locations(agent, chosen, observed_);
+    if (chosen != sweep_.sample) mdp_.observed_locations(agent, chosen, observed_);
     last_location_ = observed_.empty() ? agent.location : observed_.front();
     last_steps_ = agent.steps + 1;
     Plan result;
@@ -357,7 +363,7 @@ class LookaheadPlanner final : public Planner {
     for (Action a : feasible_) {
       if (a == sweep_.wait || a == sweep_.sample) continue;
       observed_.clear();
-      problem_->observed_locations(agent, a, observed_);
+      mdp_.observed_locations(agent, a, observed_);
       if (observed_.empty()) continue;
       const int next = observed_.front();
       if (std::abs(problem_->action_cost(agent, a) + to_target[next] - to_target[agent.location]) > 1e-9) continue;
@@ -371,6 +377,8 @@ class LookaheadPlanner final : public Planner {
 
   Settings settings_;
   std::shared_ptr<const FieldProblem> problem_;
+  const BeliefMdpModel& mdp_;
+  const DiscreteField& values_;
   SweepActions sweep_;
   Rng rng_;
   std::vector<double> support_;
@@ -428,10 +436,10 @@ std::vector<Thresholds> alternatives_from(const std::string& text) {
 // The planner of a field problem with sample and wait actions (the rover).
 std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
   auto field = require_field_problem("rollout_lookahead", context);
-  const auto sweep = field->sweep_actions();
-  if (!sweep || sweep->sample == no_action || sweep->wait == no_action)
+  const SweepActions sweep = require_problem_interface<GridSweep>(*field, "rollout_lookahead").sweep_actions();
+  if (sweep.sample == no_action || sweep.wait == no_action)
     throw UsageError(fmt::format("rollout_lookahead: problem '{}' has no sample and wait actions", field->name()));
-  return std::make_unique<LookaheadPlanner>(settings, std::move(field), *sweep, context.seed);
+  return std::make_unique<LookaheadPlanner>(settings, std::move(field), sweep, context.seed);
 }
 
 // Eager (drill at 0.3, one re-reading), careful (drill at 0.7, up to three), never re-reading, and picky
@@ -501,7 +509,7 @@ PluginDescriptor describe() {
                            "from the belief: the best of a family of them (policy switching) or the best first "
                            "action (best: discrete with prior = problem; never reads the true world)",
                            schema().parameters(),
-                           Requirements{.field_problem = true, .field_belief = true, .sweep = true},
+                           Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .discrete_field = true, .sweep = true},
                            settings_from, make_planner);
 }
 

@@ -103,7 +103,7 @@ TEST(CliList, BeliefsSayWhatTheyNeed) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const auto& [name, needs] : std::vector<std::pair<std::string, std::string>>{
            {"gp", "(needs: a field problem)"},
-           {"discrete", "(needs: a field problem)"},
+           {"discrete", "(needs: a field problem, the problem's value support (discrete_field))"},
            {"particles", "(needs: an observation likelihood or observation equality)"}}) {
     const auto at = r.out.find("belief   " + name + " ");
     ASSERT_NE(at, std::string::npos) << name << " in " << r.out;
@@ -115,7 +115,7 @@ TEST(CliList, BeliefsSayWhatTheyNeed) {
 TEST(CliDescribe, ShowsRequirementsCapabilitiesSuggestionsAndOrigins) {
   const auto solver = run_cli("describe mcts_dpw");
   ASSERT_EQ(solver.exit_code, 0) << solver.err;
-  EXPECT_NE(solver.out.find("needs: a field problem, a field belief, the problem's belief reward"), std::string::npos)
+  EXPECT_NE(solver.out.find("needs: a field problem, a field belief, the problem's belief MDP (belief_mdp)"), std::string::npos)
       << solver.out;
   const auto problem = run_cli("describe tiger");
   ASSERT_EQ(problem.exit_code, 0) << problem.err;
@@ -163,7 +163,7 @@ TEST(CliUsage, HelpAndVersionOnEverySubcommand) {
   }
   const auto v = run_cli("--version");
   EXPECT_EQ(v.exit_code, 0);
-  EXPECT_EQ(v.out.rfind("aippms 0.6.0\nplugin ABI aippms-0.6|", 0), 0u) << v.out;
+  EXPECT_EQ(v.out.rfind("aippms 0.6.1\nplugin ABI aippms-0.6r2|", 0), 0u) << v.out;
 }
 
 }  // namespace

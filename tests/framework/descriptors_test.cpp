@@ -2,6 +2,7 @@
 // every problem in the registry shows capabilities its objects have.
 #include <gtest/gtest.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/latent_field.hpp"
@@ -12,7 +13,7 @@
 namespace aippms::test {
 namespace {
 
-// The least a field problem writes: nothing optional overridden.
+// The least a field problem writes: the eight functions every field problem has, nothing optional.
 class PlainField : public FieldProblem {
  public:
   PlainField() : FieldProblem(LocationGraph::grid(2, GridConnectivity::four), 0, 3, 10.0, BudgetRule::inclusive) {}
@@ -24,20 +25,26 @@ class PlainField : public FieldProblem {
   void feasible_actions(const AgentState&, std::vector<Action>& out) const override { out.clear(); }
   double action_cost(const AgentState&, Action) const override { return 1.0; }
   void advance(AgentState&, Action, const FieldObservation&) const override {}
-  void observed_locations(const AgentState&, Action, std::vector<int>& out) const override { out.clear(); }
-  std::span<const double> value_support(int) const override { return {}; }
-  double belief_reward(const FieldBelief&, Action, const FieldBelief&) const override { return 0.0; }
 };
 
 // Every optional interface at once.
-class RichField final : public PlainField, public LatentFieldModel {
+class RichField final : public PlainField,
+                        public BeliefMdpModel,
+                        public DiscreteField,
+                        public PerfectInformation,
+                        public GridSweep,
+                        public FigureHints,
+                        public LatentFieldModel {
  public:
+  void observed_locations(const AgentState&, Action, std::vector<int>& out) const override { out.clear(); }
+  double belief_reward(const FieldBelief&, Action, const FieldBelief&) const override { return 0.0; }
+  std::span<const double> value_support(int) const override { return {}; }
   double observation_likelihood(const State&, Action, const State&, const Observation&) const override { return 1; }
   void preferred_actions(const State&, std::vector<Action>& out) const override { out.clear(); }
   std::optional<PerfectInformationPlan> perfect_information_plan(const State&, PlanEffort) const override {
     return std::nullopt;
   }
-  std::optional<SweepActions> sweep_actions() const override { return std::nullopt; }
+  SweepActions sweep_actions() const override { return {}; }
   int latent_count() const override { return 0; }
   int latent_values() const override { return 1; }
   std::span<const int> latent_parents(int) const override { return {}; }
@@ -54,7 +61,8 @@ class TextTiger final : public TigerProblem, public ObservationText {
 TEST(Descriptors, AFieldProblemHasWhatEveryFieldProblemHasAndNoMore) {
   constexpr ProblemCapabilities c = capabilities_of<PlainField>();
   EXPECT_TRUE(c.field);
-  EXPECT_TRUE(c.belief_reward);
+  EXPECT_FALSE(c.belief_mdp);
+  EXPECT_FALSE(c.discrete_field);
   EXPECT_TRUE(c.observation_text);
   EXPECT_FALSE(c.observation_likelihood);
   EXPECT_FALSE(c.observation_equality);
@@ -67,6 +75,8 @@ TEST(Descriptors, AFieldProblemHasWhatEveryFieldProblemHasAndNoMore) {
 TEST(Descriptors, EachOverriddenInterfaceIsACapability) {
   constexpr ProblemCapabilities c = capabilities_of<RichField>(ProblemTraits{.observation_equality = true});
   EXPECT_TRUE(c.field);
+  EXPECT_TRUE(c.belief_mdp);
+  EXPECT_TRUE(c.discrete_field);
   EXPECT_TRUE(c.observation_likelihood);
   EXPECT_TRUE(c.observation_equality);
   EXPECT_TRUE(c.preferred_actions);
@@ -79,7 +89,8 @@ TEST(Descriptors, AGenericProblemHasNoFieldCapabilities) {
   // support/tiger.hpp's Tiger overrides observation_likelihood and nothing else optional.
   constexpr ProblemCapabilities c = capabilities_of<TigerProblem>();
   EXPECT_FALSE(c.field);
-  EXPECT_FALSE(c.belief_reward);
+  EXPECT_FALSE(c.belief_mdp);
+  EXPECT_FALSE(c.discrete_field);
   EXPECT_FALSE(c.sweep);
   EXPECT_FALSE(c.observation_text);
   EXPECT_EQ(c.observation_likelihood, true);
@@ -104,17 +115,15 @@ TEST(Descriptors, EveryProblemInTheRegistryHasTheCapabilitiesItShows) {
     const ProblemCapabilities& c = record->descriptor.capabilities;
     const auto problem = make_problem(record->descriptor.name);
     EXPECT_EQ(c.field, dynamic_cast<const FieldProblem*>(problem.get()) != nullptr);
-    EXPECT_EQ(c.latent_field, dynamic_cast<const LatentFieldModel*>(problem.get()) != nullptr);
+    EXPECT_EQ(c.latent_field, problem_interface<LatentFieldModel>(*problem) != nullptr);
+    EXPECT_EQ(c.belief_mdp, problem_interface<BeliefMdpModel>(*problem) != nullptr);
+    EXPECT_EQ(c.discrete_field, problem_interface<DiscreteField>(*problem) != nullptr);
+    EXPECT_EQ(c.perfect_information, problem_interface<PerfectInformation>(*problem) != nullptr);
+    EXPECT_EQ(c.sweep, problem_interface<GridSweep>(*problem) != nullptr);
     EXPECT_EQ(c.observation_text, has_observation_text(*problem));
-    if (const auto* field = dynamic_cast<const FieldProblem*>(problem.get())) {
-      EXPECT_TRUE(c.belief_reward);
-      if (!c.sweep) {
-        EXPECT_FALSE(field->sweep_actions().has_value());
-      }
-    }
-    if (!c.perfect_information) {
+    if (c.perfect_information) {
       Rng rng(1);
-      EXPECT_FALSE(problem->perfect_information_plan(*problem->initial_state(rng)).has_value());
+      EXPECT_TRUE(perfect_information(*problem).perfect_information_plan(*problem->initial_state(rng)).has_value());
     }
     ++problems;
   }

@@ -15,6 +15,7 @@
 
 #include <Eigen/Dense>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -129,7 +130,7 @@ class BeliefConformance : public ::testing::TestWithParam<std::tuple<std::string
 
   // A support value of `location` other than the first (for exact readings that the discrete belief keeps).
   double support_value(int location, std::size_t j = 1) const {
-    auto s = problem->value_support(location);
+    auto s = discrete_field(*problem).value_support(location);
     return s[std::min(j, s.size() - 1)];
   }
 

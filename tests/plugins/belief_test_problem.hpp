@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/location_graph.hpp"
 #include "aippms/core/pomdp.hpp"
@@ -30,7 +31,7 @@ struct GridTestOptions {
   double reading_variance = 0.25;
 };
 
-class GridTestProblem final : public FieldProblem {
+class GridTestProblem final : public FieldProblem, public BeliefMdpModel, public DiscreteField {
  public:
   static constexpr int side = 3;
   enum : Action { stay = 0 };

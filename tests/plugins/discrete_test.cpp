@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -212,7 +213,7 @@ Measurement footprint(std::vector<MeasurementTerm> terms, double reading, Sensor
 std::vector<double> brute_force_marginal(const FieldBelief& b, const std::vector<MeasurementTerm>& terms,
                                          double reading, double s2, int cell) {
   const FieldProblem& problem = b.problem();
-  const auto target_support = problem.value_support(cell);
+  const auto target_support = discrete_field(problem).value_support(cell);
   std::vector<double> marginal(target_support.size(), 0.0);
   std::vector<std::size_t> index(terms.size(), 0);
   for (;;) {
@@ -220,13 +221,13 @@ std::vector<double> brute_force_marginal(const FieldBelief& b, const std::vector
     std::size_t target = 0;
     for (std::size_t i = 0; i < terms.size(); ++i) {
       const int c = terms[i].location;
-      value += terms[i].weight * problem.value_support(c)[index[i]];
+      value += terms[i].weight * discrete_field(problem).value_support(c)[index[i]];
       prior *= b.probabilities(c)[index[i]];
       if (c == cell) target = index[i];
     }
     marginal[target] += prior * std::exp(-0.5 * (reading - value) * (reading - value) / s2);
     std::size_t i = 0;
-    while (i < terms.size() && ++index[i] == problem.value_support(terms[i].location).size()) index[i++] = 0;
+    while (i < terms.size() && ++index[i] == discrete_field(problem).value_support(terms[i].location).size()) index[i++] = 0;
     if (i == terms.size()) break;
   }
   double total = 0.0;

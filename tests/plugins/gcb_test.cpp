@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/interfaces.hpp"
 #include "../../plugins/gcb/gcb_policy.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
@@ -32,7 +33,7 @@ struct TinyAction {
   double cost = 1.0;
 };
 
-class TinyProblem final : public FieldProblem {
+class TinyProblem final : public FieldProblem, public BeliefMdpModel, public DiscreteField {
  public:
   explicit TinyProblem(std::vector<TinyAction> actions)
       : FieldProblem(one_location(), 0, 0, 1e9, BudgetRule::inclusive), actions_(std::move(actions)) {}
@@ -351,7 +352,7 @@ TEST(GcbRollout, GaussianMaxProbabilityMatchesTheDirectFormula) {
       if (trial == 0) means.assign(9, 0.5);
       GaussianTestBelief belief(grid, means, variances);
       for (int v = 0; v < 9; ++v) {
-        const auto support = grid->value_support(v);
+        const auto support = discrete_field(*grid).value_support(v);
         const long double var = std::max(variance, gcb::min_variance);
         long double best = -1e300L, top = 0.0L, sum = 0.0L;
         for (double x : support) best = std::max(best, -(x - means[v]) * (x - means[v]) / (2.0L * var));
@@ -453,7 +454,7 @@ TEST(GcbRollout, IsrsPrefersARockKnownToBeGood) {
   const LocationGraph& graph = problem->graph();
   auto prior = initial_belief("discrete", problem);
   // A rock cell (support {0, 1}) with a 4-neighbour that is no rock; the agent stands on that neighbour.
-  const auto is_rock = [&](int v) { return problem->value_support(v).size() == 2; };
+  const auto is_rock = [&](int v) { return discrete_field(*problem).value_support(v).size() == 2; };
   int rock = -1, from = -1;
   for (int v = 0; v < graph.size() && rock < 0; ++v) {
     if (!is_rock(v)) continue;
@@ -491,7 +492,7 @@ TEST(GcbRollout, IsrsPrefersARockKnownToBeGood) {
   gcb::exponents(*problem, *belief, 1.0, rng, actions, exponents);
   Action enter = no_action;
   for (std::size_t i = 0; i < actions.size(); ++i) {
-    const auto reward = problem->expected_reward(*belief, actions[i]);
+    const auto reward = belief_mdp(*problem).expected_reward(*belief, actions[i]);
     if (reward && *reward == 10.0) {
       enter = actions[i];
       EXPECT_DOUBLE_EQ(exponents[i], 10.0);  // (20 * 1 - 10) / 1

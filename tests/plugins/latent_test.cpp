@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -84,7 +85,7 @@ TEST_F(LatentBelief, MatchesExactEnumerationOnATwoByTwoRover) {
   // Cell 2 was never read, yet it shares both parents with cell 1: its posterior is not its prior (a
   // per-cell belief would leave it there).
   double moved = 0.0;
-  for (int j = 0; j < 10; ++j) moved += std::abs(exact[2][j] / total - rover->value_prior(2)[j]);
+  for (int j = 0; j < 10; ++j) moved += std::abs(exact[2][j] / total - discrete_field(*rover).value_prior(2)[j]);
   EXPECT_GT(moved, 0.2);
 }
 
@@ -95,7 +96,7 @@ TEST_F(LatentBelief, StartsAtTheRoversExactMarginal) {
   const auto b = latent_belief(rover, {"sweeps=4000"});
   for (int v : {0, 5, 9, 55, 99})
     for (int j = 0; j < 10; ++j)
-      EXPECT_NEAR(probabilities(*b, v)[j], rover->value_prior(v)[j], 0.02) << "location " << v << ", value " << j;
+      EXPECT_NEAR(probabilities(*b, v)[j], discrete_field(*rover).value_prior(v)[j], 0.02) << "location " << v << ", value " << j;
   EXPECT_DOUBLE_EQ(b->variance(0), 0.0);  // the start holds 0.0
 }
 

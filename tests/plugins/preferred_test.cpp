@@ -77,7 +77,7 @@ TEST(PreferredRollout, DescriptorIsARolloutWithoutRequirements) {
   EXPECT_TRUE(d.parameters.empty());
   EXPECT_FALSE(d.requirements.field_problem);
   EXPECT_FALSE(d.requirements.field_belief);
-  EXPECT_FALSE(d.requirements.belief_reward);
+  EXPECT_FALSE(d.requirements.belief_mdp);
   EXPECT_FALSE(d.requirements.observation_likelihood);
   EXPECT_FALSE(d.requirements.observation_model);
   EXPECT_FALSE(d.requirements.sweep);

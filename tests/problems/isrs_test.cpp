@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/search/belief_mdp.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
@@ -82,7 +83,7 @@ SensorNoise binary(double p) { return SensorNoise::problem_defined(p, 1.0 - p); 
 std::vector<int> rock_cells(const FieldProblem& problem) {
   std::vector<int> out;
   for (int v = 0; v < problem.graph().size(); ++v)
-    if (problem.value_support(v).size() == 2) out.push_back(v);
+    if (discrete_field(problem).value_support(v).size() == 2) out.push_back(v);
   return out;
 }
 
@@ -156,7 +157,7 @@ TEST(IsrsProblem, DescriptorDeclaresParametersAndCapabilities) {
   const auto& d = test::plugins().require("isrs", PluginKind::problem).descriptor;
   EXPECT_EQ(d.kind, PluginKind::problem);
   EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_reward);
+  EXPECT_TRUE(d.capabilities.belief_mdp);
   EXPECT_TRUE(d.capabilities.observation_likelihood);
   EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
@@ -223,7 +224,7 @@ TEST(IsrsProblem, InstanceGenerationPlacesDistinctRocksAndBeacons) {
     for (int b : beacons) EXPECT_EQ(std::count(rocks.begin(), rocks.end(), b), 0) << "beacon on a rock, seed " << seed;
     // Support {0, 1} at rocks, {0} everywhere else.
     for (int v = 0; v < 100; ++v) {
-      const auto support = problem->value_support(v);
+      const auto support = discrete_field(*problem).value_support(v);
       if (std::count(rocks.begin(), rocks.end(), v)) {
         EXPECT_EQ(std::vector<double>(support.begin(), support.end()), (std::vector<double>{0.0, 1.0}));
       } else {
@@ -716,7 +717,7 @@ TEST(IsrsProblem, NextAgentAndObservedLocationsFollowStep) {
     problem->feasible_actions(world.agent, actions);
     ASSERT_FALSE(actions.empty());
     const Action a = actions[rng.uniform_int(static_cast<int>(actions.size()))];
-    problem->observed_locations(world.agent, a, observed);
+    belief_mdp(*problem).observed_locations(world.agent, a, observed);
     const AgentState before = world.agent;
     problem->step(world, a, rng, *obs);
     const auto& o = as_field_observation(*obs);
@@ -763,18 +764,18 @@ TEST(IsrsBelief, BeliefRewardForRocksMovesAndSensing) {
   const FixedBelief before(problem, at_start, 0.7, 2.0);
   const FixedBelief after(problem, at_start, 0.7, 1.5);
   // Into rock (2,1): 20 * 0.7 - 10 = 4, from the belief before.
-  EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "right"), after), 4.0, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action_named(*problem, "right"), after), 4.0, 1e-12);
   const FixedBelief low(problem, at_start, 0.1, 2.0);
-  EXPECT_NEAR(problem->belief_reward(low, action_named(*problem, "right"), after), -8.0, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(low, action_named(*problem, "right"), after), -8.0, 1e-12);
   // Into (1,2), no rock: 0, whatever the variances.
-  EXPECT_EQ(problem->belief_reward(before, action_named(*problem, "up"), after), 0.0);
+  EXPECT_EQ(belief_mdp(*problem).belief_reward(before, action_named(*problem, "up"), after), 0.0);
   // Sensing: 0.6 * (2 - 1.5) = 0.3; with info_weight 0.25: 0.125.
-  EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "sense_near"), after), 0.3, 1e-12);
-  EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "sense_far"), after), 0.3, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action_named(*problem, "sense_near"), after), 0.3, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action_named(*problem, "sense_far"), after), 0.3, 1e-12);
   const auto weighted = make_isrs({"info_weight=0.25"});
   const FixedBelief b2(weighted, agent_at(cell(3, 3), 1.0, left_start(*weighted)), 0.0, 10.0);
   const FixedBelief a2(weighted, agent_at(cell(3, 3), 1.0, left_start(*weighted)), 0.0, 9.5);
-  EXPECT_NEAR(weighted->belief_reward(b2, action_named(*weighted, "sense_far"), a2), 0.125, 1e-12);
+  EXPECT_NEAR(belief_mdp(*weighted).belief_reward(b2, action_named(*weighted, "sense_far"), a2), 0.125, 1e-12);
 }
 
 TEST(IsrsBelief, ExpectedRewardOfEnteringARock) {
@@ -784,16 +785,16 @@ TEST(IsrsBelief, ExpectedRewardOfEnteringARock) {
   const Action right = action_named(*problem, "right"), up = action_named(*problem, "up");
   // With probabilities over {0, 1}: 20 P(good) - 10 = 20 * 0.8 - 10 = 6 (the mean is ignored).
   const FixedBelief discrete(problem, at_start, 0.3, 1.0, 0.8);
-  ASSERT_TRUE(problem->expected_reward(discrete, right).has_value());
-  EXPECT_NEAR(*problem->expected_reward(discrete, right), 6.0, 1e-12);
+  ASSERT_TRUE(belief_mdp(*problem).expected_reward(discrete, right).has_value());
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(discrete, right), 6.0, 1e-12);
   // Without probabilities: the mean clamped to [0, 1]: 0.3 -> -4, 1.4 -> 1 -> +10, -0.2 -> 0 -> -10.
-  EXPECT_NEAR(*problem->expected_reward(FixedBelief(problem, at_start, 0.3, 1.0), right), -4.0, 1e-12);
-  EXPECT_NEAR(*problem->expected_reward(FixedBelief(problem, at_start, 1.4, 1.0), right), 10.0, 1e-12);
-  EXPECT_NEAR(*problem->expected_reward(FixedBelief(problem, at_start, -0.2, 1.0), right), -10.0, 1e-12);
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(FixedBelief(problem, at_start, 0.3, 1.0), right), -4.0, 1e-12);
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(FixedBelief(problem, at_start, 1.4, 1.0), right), 10.0, 1e-12);
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(FixedBelief(problem, at_start, -0.2, 1.0), right), -10.0, 1e-12);
   // Other actions: no reward to expect.
-  EXPECT_FALSE(problem->expected_reward(discrete, up).has_value());
-  EXPECT_FALSE(problem->expected_reward(discrete, action_named(*problem, "sense_near")).has_value());
-  EXPECT_FALSE(problem->expected_reward(discrete, action_named(*problem, "sense_far")).has_value());
+  EXPECT_FALSE(belief_mdp(*problem).expected_reward(discrete, up).has_value());
+  EXPECT_FALSE(belief_mdp(*problem).expected_reward(discrete, action_named(*problem, "sense_near")).has_value());
+  EXPECT_FALSE(belief_mdp(*problem).expected_reward(discrete, action_named(*problem, "sense_far")).has_value());
 }
 
 TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
@@ -811,7 +812,7 @@ TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
   EXPECT_DOUBLE_EQ(p_good(b), 0.5);
   EXPECT_NEAR(field()->total_variance(), 0.5, 1e-15);
   EXPECT_EQ(field()->variance(cell(1, 1, 2)), 0.0);
-  EXPECT_NEAR(*problem->expected_reward(*field(), action_named(*problem, "right")), 0.0, 1e-15);
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(*field(), action_named(*problem, "right")), 0.0, 1e-15);
 
   // Near sensor from (1,1): A reads good, B reads bad. Bayes from 0.5: P(A good) = p_A = 0.6649384888466118,
   // P(B good) = 1 - p_B = 0.3958121969846452.
@@ -828,9 +829,9 @@ TEST(IsrsBelief, DiscreteBeliefIsABayesUpdateOfTheReadings) {
   // TrSigma = p_A (1 - p_A) + p_B (1 - p_B) = 0.46194019659982977; the sensing reward is
   // 0.6 * (0.5 - 0.46194019659982977) = 0.02283588204010214.
   EXPECT_NEAR(field()->total_variance(), 0.46194019659982977, 1e-14);
-  EXPECT_NEAR(problem->belief_reward(as_field_belief(*prior), near, *field()), 0.02283588204010214, 1e-14);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(as_field_belief(*prior), near, *field()), 0.02283588204010214, 1e-14);
   // Expected reward of entering A: 20 * 0.6649384888466118 - 10 = 3.298769776932236.
-  EXPECT_NEAR(*problem->expected_reward(*field(), action_named(*problem, "right")), 3.298769776932236, 1e-13);
+  EXPECT_NEAR(*belief_mdp(*problem).expected_reward(*field(), action_named(*problem, "right")), 3.298769776932236, 1e-13);
 
   // A second good reading of A: p^2 / (p^2 + (1 - p)^2) = 0.7975030470448253.
   belief = belief->update(near, o, belief_rng);
@@ -931,7 +932,7 @@ std::vector<PerfectInformationValue> values_at(const FieldProblem& problem, cons
                                                std::vector<Action>& actions) {
   problem.actions(world, actions);
   std::vector<PerfectInformationValue> values;
-  EXPECT_TRUE(problem.perfect_information_action_values(world, actions, values));
+  EXPECT_TRUE(perfect_information(problem).perfect_information_action_values(world, actions, values));
   return values;
 }
 
@@ -947,7 +948,7 @@ TEST(IsrsPerfectInformation, AStartWalledInByOneBadRockIsLeftThroughIt) {
   ASSERT_TRUE(problem);
   FieldState world = world_of(*problem, problem->initial_agent(), 1.0);
   world.field[cell(2, 1, 4)] = 0.0;
-  const auto plan = problem->perfect_information_plan(world);
+  const auto plan = perfect_information(*problem).perfect_information_plan(world);
   ASSERT_TRUE(plan);
   EXPECT_DOUBLE_EQ(plan->value, 20.0);
   EXPECT_DOUBLE_EQ(replay(*problem, world, plan->actions), 20.0);
@@ -968,7 +969,7 @@ TEST(IsrsPerfectInformation, AStartWalledInByTwoBadRocksPaysBothEntries) {
   FieldState world = world_of(*problem, problem->initial_agent(), 1.0);
   world.field[cell(2, 1, 4)] = 0.0;
   world.field[cell(1, 2, 4)] = 0.0;
-  const auto plan = problem->perfect_information_plan(world);
+  const auto plan = perfect_information(*problem).perfect_information_plan(world);
   ASSERT_TRUE(plan);
   EXPECT_DOUBLE_EQ(plan->value, 0.0);
   EXPECT_DOUBLE_EQ(replay(*problem, world, plan->actions), 0.0);
@@ -976,7 +977,7 @@ TEST(IsrsPerfectInformation, AStartWalledInByTwoBadRocksPaysBothEntries) {
   for (const auto& v : values_at(*problem, world, actions)) EXPECT_DOUBLE_EQ(v.value, 0.0);
 
   FieldState home = world_of(*problem, agent_at(problem->start(), 20.0, left_start(*problem)), 0.0);
-  const auto again = problem->perfect_information_plan(home);
+  const auto again = perfect_information(*problem).perfect_information_plan(home);
   ASSERT_TRUE(again);
   EXPECT_DOUBLE_EQ(again->value, -20.0);
   EXPECT_DOUBLE_EQ(replay(*problem, home, again->actions), -20.0);
@@ -1003,7 +1004,7 @@ TEST(IsrsPerfectInformation, WhereARockFreeTourExistsItIsTheOne) {
       EXPECT_DOUBLE_EQ(v.value, value) << "budget " << budget;
       EXPECT_NEAR(v.slack, slack, 1e-6) << "budget " << budget;
     }
-    const auto plan = problem->perfect_information_plan(world);
+    const auto plan = perfect_information(*problem).perfect_information_plan(world);
     ASSERT_TRUE(plan);
     EXPECT_DOUBLE_EQ(plan->value, value);
     EXPECT_TRUE(plan->exact());
@@ -1011,7 +1012,7 @@ TEST(IsrsPerfectInformation, WhereARockFreeTourExistsItIsTheOne) {
 }
 
 // The fast action values equal stepping each action and replaying the successor's plan (the framework's
-// Problem::perfect_information_action_values): a tour's value is what step() pays along it, walled-in
+// PerfectInformation::perfect_information_action_values): a tour's value is what step() pays along it, walled-in
 // starts included. Random 4 x 4 boards with 5 rocks and no beacon (walled-in starts are common there),
 // by Held-Karp; and 10 x 10 boards with 30 rocks, 27 good on average, where both use the heuristic tour.
 TEST(IsrsPerfectInformation, ActionValuesArePaidByThePlan) {
@@ -1032,8 +1033,8 @@ TEST(IsrsPerfectInformation, ActionValuesArePaidByThePlan) {
       for (int step = 0; step < 5 && !problem->is_terminal(world); ++step) {
         problem->actions(world, actions);
         std::vector<PerfectInformationValue> fast, slow;
-        ASSERT_TRUE(problem->perfect_information_action_values(world, actions, fast));
-        ASSERT_TRUE(problem->Problem::perfect_information_action_values(world, actions, slow));
+        ASSERT_TRUE(perfect_information(*problem).perfect_information_action_values(world, actions, fast));
+        ASSERT_TRUE(perfect_information(*problem).PerfectInformation::perfect_information_action_values(world, actions, slow));
         for (std::size_t i = 0; i < actions.size(); ++i, ++compared)
           EXPECT_DOUBLE_EQ(fast[i].value, slow[i].value) << "instance " << instance << " seed " << seed << " step " << step
                                                          << " action " << problem->action_name(actions[i]);
@@ -1066,8 +1067,8 @@ TEST(IsrsPerfectInformation, HeuristicTourIsNearlyOptimal) {
     std::vector<Action> actions;
     problem->actions(world, actions);
     std::vector<PerfectInformationValue> fast, exact;
-    ASSERT_TRUE(problem->perfect_information_action_values(world, actions, fast));
-    ASSERT_TRUE(problem->Problem::perfect_information_action_values(world, actions, exact));
+    ASSERT_TRUE(perfect_information(*problem).perfect_information_action_values(world, actions, fast));
+    ASSERT_TRUE(perfect_information(*problem).PerfectInformation::perfect_information_action_values(world, actions, exact));
     for (std::size_t i = 0; i < actions.size(); ++i, ++compared) {
       EXPECT_LE(fast[i].value, exact[i].value + 1e-9) << "instance " << instance << " action " << i;
       optimal += std::abs(fast[i].value - exact[i].value) < 1e-9;
@@ -1091,8 +1092,8 @@ TEST(IsrsPerfectInformation, AFastPlanIsTheBestUpToTenGoodRocksAndPaysWhatItProm
     const FieldState world = as_field_state(*problem->initial_state(rng));
     int good = 0;
     for (int r : rock_cells(*problem)) good += world.field[r] == 1.0;
-    const auto best = problem->perfect_information_plan(world, PlanEffort::best);
-    const auto fast = problem->perfect_information_plan(world, PlanEffort::fast);
+    const auto best = perfect_information(*problem).perfect_information_plan(world, PlanEffort::best);
+    const auto fast = perfect_information(*problem).perfect_information_plan(world, PlanEffort::fast);
     ASSERT_TRUE(best && fast);
     EXPECT_DOUBLE_EQ(replay(*problem, world, fast->actions), fast->value) << "instance " << instance;
     EXPECT_LE(fast->value, best->value + 1e-9) << "instance " << instance;

@@ -131,7 +131,7 @@ TEST(RockSampleProblem, DescriptorDeclaresParametersAndCapabilities) {
   EXPECT_TRUE(d.capabilities.observation_equality);
   EXPECT_TRUE(d.capabilities.preferred_actions);
   EXPECT_FALSE(d.capabilities.field);
-  EXPECT_FALSE(d.capabilities.belief_reward);
+  EXPECT_FALSE(d.capabilities.belief_mdp);
   EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_EQ(defaults.integer("size"), 4);

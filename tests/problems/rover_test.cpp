@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -87,7 +88,7 @@ TEST(RoverProblem, DescriptorDeclaresParametersAndCapabilities) {
   const auto& record = test::plugins().require("rover", PluginKind::problem);
   const auto& d = record.descriptor;
   EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_reward);
+  EXPECT_TRUE(d.capabilities.belief_mdp);
   EXPECT_TRUE(d.capabilities.observation_likelihood);
   EXPECT_TRUE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
@@ -123,7 +124,7 @@ TEST(RoverProblem, InstanceShape) {
   EXPECT_EQ(prior.kernel, "squared_exponential");
   EXPECT_DOUBLE_EQ(prior.length_scale, 1.0);
   EXPECT_DOUBLE_EQ(prior.prior_mean, 0.0);
-  const auto support = problem->value_support(cell(4, 7));
+  const auto support = discrete_field(*problem).value_support(cell(4, 7));
   ASSERT_EQ(support.size(), 10u);
   for (int k = 0; k < 10; ++k) EXPECT_EQ(support[k], k / 10.0);
   EXPECT_EQ(problem->initial_agent().location, cell(1, 1));
@@ -267,7 +268,7 @@ TEST(RoverProblem, NextAgentMatchesStepAndObservedLocations) {
   std::vector<int> observed;
   for (const char* name : {"NE", "drill", "up", "wait", "drill", "SE", "left", "drill", "down"}) {
     const Action a = action_named(*problem, name);
-    problem->observed_locations(world.agent, a, observed);
+    belief_mdp(*problem).observed_locations(world.agent, a, observed);
     const AgentState before = world.agent;
     problem->step(world, a, rng, *obs);
     AgentState next = before;
@@ -283,9 +284,9 @@ TEST(RoverProblem, NextAgentMatchesStepAndObservedLocations) {
   // (1,1) -NE-> (2,2) drill 0.8 -up-> (2,3) wait drill 0.2 -SE-> (3,2) -left-> (2,2) drill 0.8 -down-> (2,1).
   EXPECT_EQ(drilled_values(problem, world.agent), (std::vector<double>{0.2, 0.8}));
   EXPECT_EQ(world.agent.location, cell(2, 1));
-  problem->observed_locations(agent_at(4, 4), action_named(*problem, "NW"), observed);
+  belief_mdp(*problem).observed_locations(agent_at(4, 4), action_named(*problem, "NW"), observed);
   EXPECT_EQ(observed, (std::vector<int>{cell(3, 5)}));
-  problem->observed_locations(agent_at(4, 4), action_named(*problem, "drill"), observed);
+  belief_mdp(*problem).observed_locations(agent_at(4, 4), action_named(*problem, "drill"), observed);
   EXPECT_EQ(observed, (std::vector<int>{cell(4, 4)}));
 }
 
@@ -325,7 +326,7 @@ TEST(RoverProblem, FieldGenerationIsDeterministicPerSeedAndOnTheSampleTypes) {
   };
   EXPECT_EQ(field_of(42), field_of(42));
   EXPECT_NE(field_of(42), field_of(43));
-  const auto support = problem->value_support(0);
+  const auto support = discrete_field(*problem).value_support(0);
   for (std::uint64_t seed = 1; seed <= 50; ++seed) {
     const auto field = field_of(seed);
     ASSERT_EQ(field.size(), 100u);
@@ -392,7 +393,7 @@ TEST(RoverProblem, FieldGenerationZeroesAboutFivePercent) {
 
 TEST(RoverProblem, OtherSampleTypeCountsRoundTheMeansToATenth) {
   const auto problem = test::make_field_problem("rover", {"sample_types=4", "size=6", "budget=50"});
-  const auto support = problem->value_support(3);
+  const auto support = discrete_field(*problem).value_support(3);
   EXPECT_EQ(std::vector<double>(support.begin(), support.end()), (std::vector<double>{0.0, 0.25, 0.5, 0.75}));
   Rng rng(2);
   auto state = problem->initial_state(rng);
@@ -435,7 +436,7 @@ TEST(RoverBelief, DrillRewardFromTheBeliefBeforeDrilling) {
     const AgentState agent = with_drilled(*problem, agent_at(4, 4, 20.0), drilled);
     const FixedBelief before(problem, agent, mu, variance);
     const FixedBelief after(problem, agent, mu, variance);
-    return problem->belief_reward(before, drill, after);
+    return belief_mdp(*problem).belief_reward(before, drill, after);
   };
   // mu = 0.5, sd = 0.1: the band is [0.36, 0.64].
   EXPECT_EQ(reward(0.5, 0.01, {0.6}), -1.0);
@@ -454,12 +455,12 @@ TEST(RoverBelief, InformationRewardForMovesAndWait) {
   const AgentState agent = agent_at(4, 4, 20.0);
   const FixedBelief before(problem, agent, 0.0, 1.0);  // TrSigma = 100
   const FixedBelief after(problem, agent, 0.0, 0.5);   // TrSigma = 50
-  EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "up"), after), 0.1 * 50.0, 1e-12);
-  EXPECT_NEAR(problem->belief_reward(before, action_named(*problem, "wait"), after), 0.1 * 50.0, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action_named(*problem, "up"), after), 0.1 * 50.0, 1e-12);
+  EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action_named(*problem, "wait"), after), 0.1 * 50.0, 1e-12);
   const auto weighted = test::make_field_problem("rover", {"info_weight=0.25"});
   const FixedBelief before2(weighted, agent, 0.0, 1.0);
   const FixedBelief after2(weighted, agent, 0.0, 0.9);  // 100 - 90
-  EXPECT_NEAR(weighted->belief_reward(before2, action_named(*weighted, "SE"), after2), 0.25 * 10.0, 1e-9);
+  EXPECT_NEAR(belief_mdp(*weighted).belief_reward(before2, action_named(*weighted, "SE"), after2), 0.25 * 10.0, 1e-9);
 }
 
 TEST(RoverBelief, UpdateThroughTheFrameworkKeepsTheAgentPart) {
@@ -511,12 +512,12 @@ TEST(Rover, IndependentFieldKeepsTheMarginalsAndDropsTheCorrelation) {
   }
   for (std::size_t c = 0; c < cells.size(); ++c)
     for (int k = 0; k < 10; ++k) {
-      const double p = independent->value_prior(cells[c])[k];
-      EXPECT_EQ(p, generator->value_prior(cells[c])[k]);
+      const double p = discrete_field(*independent).value_prior(cells[c])[k];
+      EXPECT_EQ(p, discrete_field(*generator).value_prior(cells[c])[k]);
       expect_frequency(counts[c][k], fields, p, fmt::format("cell {}, type {}", cells[c], k));
     }
   double same = 0.0;  // P(equal) for independent cells with these marginals
-  for (int k = 0; k < 10; ++k) same += independent->value_prior(a)[k] * independent->value_prior(b)[k];
+  for (int k = 0; k < 10; ++k) same += discrete_field(*independent).value_prior(a)[k] * discrete_field(*independent).value_prior(b)[k];
   expect_frequency(equal_independent, fields, same, "cells (2,1) and (1,2) equal");
   const double se = std::sqrt(same * (1.0 - same) / fields);
   // Under the generator they share two of their three parents: equal in about 0.25 of the fields, against

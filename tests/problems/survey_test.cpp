@@ -22,6 +22,7 @@
 
 #include <unistd.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -136,7 +137,7 @@ double distance(const FieldProblem& problem, int a, int b) {
 TEST(SurveyProblem, DescriptorDeclaresParametersAndCapabilities) {
   const auto& d = test::plugins().require("survey", PluginKind::problem).descriptor;
   EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_reward);
+  EXPECT_TRUE(d.capabilities.belief_mdp);
   EXPECT_TRUE(d.capabilities.observation_likelihood);
   EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
@@ -181,21 +182,21 @@ TEST(SurveyProblem, FiveNodeInstance) {
   EXPECT_EQ(prior.kernel, "squared_exponential");
   EXPECT_DOUBLE_EQ(prior.length_scale, 1.5);
   EXPECT_DOUBLE_EQ(prior.prior_mean, 0.5);
-  const auto support = problem->value_support(2);
+  const auto support = discrete_field(*problem).value_support(2);
   ASSERT_EQ(support.size(), 11u);
   for (int k = 0; k < 11; ++k) EXPECT_EQ(support[k], k / 10.0);
-  EXPECT_EQ(survey({"graph=" + graph_file(five_nodes), "levels=3"})->value_support(0).size(), 3u);
+  EXPECT_EQ(discrete_field(*survey({"graph=" + graph_file(five_nodes), "levels=3"})).value_support(0).size(), 3u);
 
   const FieldState world = world_at(*problem, 0, std::vector<double>(5, 0.5));
-  const auto marks = problem->landmarks(world);
+  const auto marks = figure_hints(*problem).landmarks(world);
   ASSERT_EQ(marks.size(), 2u);
   EXPECT_EQ(marks[0], (std::pair<int, std::string>{0, "start"}));
   EXPECT_EQ(marks[1], (std::pair<int, std::string>{4, "goal"}));
-  EXPECT_EQ(problem->action_mark(action_named(*problem, "sense_point")), "point reading");
-  EXPECT_FALSE(problem->action_mark(action_named(*problem, "sense_wide")));
-  EXPECT_FALSE(problem->action_mark(0));
-  EXPECT_TRUE(problem->figure_shows_mean());
-  EXPECT_FALSE(problem->sweep_actions());
+  EXPECT_EQ(figure_hints(*problem).action_mark(action_named(*problem, "sense_point")), "point reading");
+  EXPECT_FALSE(figure_hints(*problem).action_mark(action_named(*problem, "sense_wide")));
+  EXPECT_FALSE(figure_hints(*problem).action_mark(0));
+  EXPECT_TRUE(figure_hints(*problem).figure_shows_mean());
+  EXPECT_EQ(problem_interface<GridSweep>(*problem), nullptr);
 }
 
 // ---- The graph file ----
@@ -346,7 +347,7 @@ TEST(SurveyRandomGraph, ConnectedNumberedAlongTheDiagonalAndDeterministic) {
 
 TEST(SurveyProblem, HiddenFieldIsOnTheLevelsAndDeterministicForASeed) {
   const auto problem = survey({"graph=" + shipped_graph()});
-  const auto support = problem->value_support(0);
+  const auto support = discrete_field(*problem).value_support(0);
   Rng first(9), second(9), other(10);
   const auto a = problem->initial_state(first), b = problem->initial_state(second), c = problem->initial_state(other);
   const auto& fa = as_field_state(*a).field;
@@ -390,11 +391,11 @@ TEST(SurveyProblem, WideFootprintIsTheNodesWithinTheRadiusWithEqualWeights) {
     EXPECT_EQ(m.noise, SensorNoise::exact());  // sigma_wide = 0: the average is exact
     EXPECT_DOUBLE_EQ(m.reading, 0.25);         // (0.1 + 0.2 + 0.3 + 0.4) / 4
     std::vector<int> observed;
-    problem->observed_locations(agent_at(1), action_named(*problem, "sense_wide"), observed);
+    belief_mdp(*problem).observed_locations(agent_at(1), action_named(*problem, "sense_wide"), observed);
     EXPECT_EQ(observed, (std::vector<int>{0, 1, 2, 3}));
     // Radius 0: the node alone.
     const auto narrow = five_node_survey({"footprint_radius=0"});
-    narrow->observed_locations(agent_at(1), action_named(*narrow, "sense_wide"), observed);
+    belief_mdp(*narrow).observed_locations(agent_at(1), action_named(*narrow, "sense_wide"), observed);
     EXPECT_EQ(observed, (std::vector<int>{1}));
   }
   // Every node of the shipped graph, against distances computed here.
@@ -424,7 +425,7 @@ TEST(SurveyProblem, WideFootprintIsTheNodesWithinTheRadiusWithEqualWeights) {
     EXPECT_EQ(got, expected) << "node " << v;
     EXPECT_NEAR(weights, 1.0, 1e-12);
     std::vector<int> observed;
-    problem->observed_locations(agent_at(v), wide, observed);
+    belief_mdp(*problem).observed_locations(agent_at(v), wide, observed);
     EXPECT_EQ(observed, expected);
   }
 }
@@ -451,7 +452,7 @@ TEST(SurveyProblem, WideNoiseHasTheGivenSpreadAndPointReadingsAreExact) {
   ASSERT_EQ(o.measurements.size(), 1u);
   EXPECT_EQ(o.measurements[0], Measurement::point(1, 0.2, SensorNoise::exact(), 1));
   std::vector<int> observed;
-  problem->observed_locations(agent_at(1), action_named(*problem, "sense_point"), observed);
+  belief_mdp(*problem).observed_locations(agent_at(1), action_named(*problem, "sense_point"), observed);
   EXPECT_EQ(observed, (std::vector<int>{1}));
 }
 
@@ -474,7 +475,7 @@ TEST(SurveyProblem, CostsMovesAndSpent) {
   EXPECT_EQ(as_field_observation(*obs).location, 2);
   EXPECT_TRUE(as_field_observation(*obs).measurements.empty());
   std::vector<int> observed{7};
-  problem->observed_locations(at0, action_named(*problem, "move_1"), observed);
+  belief_mdp(*problem).observed_locations(at0, action_named(*problem, "move_1"), observed);
   EXPECT_TRUE(observed.empty());
   problem->step(world, action_named(*problem, "sense_wide"), rng, *obs);
   problem->step(world, action_named(*problem, "sense_point"), rng, *obs);
@@ -631,7 +632,7 @@ TEST(SurveyProblem, TheGpBeliefFollowsTheWorldAndItsTraceMatchesTheReward) {
     auto next = belief->update(action, *obs, belief_rng);
     const auto& before = as_field_belief(*belief);
     const auto& after = as_field_belief(*next);
-    EXPECT_NEAR(problem->belief_reward(before, action, after), reward, 1e-9) << t;
+    EXPECT_NEAR(belief_mdp(*problem).belief_reward(before, action, after), reward, 1e-9) << t;
     EXPECT_EQ(after.agent().location, as_field_state(*world).agent.location);
     EXPECT_EQ(after.agent().spent, as_field_state(*world).agent.spent);
     belief = next;
@@ -661,8 +662,8 @@ TEST(SurveyProblem, BeliefRewardIsTheWeightedDropOfTheBeliefsTrace) {
   const auto problem = five_node_survey({"info_weight=0.25"});
   const TraceBelief before(problem, 4.0), after(problem, 2.5);
   for (Action a = 0; a < problem->action_count(); ++a)
-    EXPECT_DOUBLE_EQ(problem->belief_reward(before, a, after), 0.25 * 1.5);
-  EXPECT_FALSE(problem->expected_reward(before, action_named(*problem, "sense_point")));
+    EXPECT_DOUBLE_EQ(belief_mdp(*problem).belief_reward(before, a, after), 0.25 * 1.5);
+  EXPECT_FALSE(belief_mdp(*problem).expected_reward(before, action_named(*problem, "sense_point")));
 }
 
 TEST(SurveyProblem, ObservationLikelihoodIsConsistentWithStep) {

@@ -7,6 +7,9 @@
 #                              (capabilities, suggestions, where effective values come from) and runs it
 #                              with pomcp and pomcpow on the installed `particles` belief, with no flag
 #                              beyond --problem and --solver, checking every line of trials.jsonl;
+#   examples/hotspots          the smallest field problem (eight functions): describe shows the capabilities
+#                              field and observation_text only, it runs with gp + pomcp (3 trials that end at
+#                              the goal), and mcts_dpw and the discrete belief refuse it, naming the capability;
 #   examples/prior_belief      a belief model (`prior`, the belief that ignores observations) and
 #   examples/random_solver     a solver (`uniform`, a uniformly random feasible action): the installed CLI
 #                              lists both and runs tiger with them (3 finished trials of 10 steps, one
@@ -114,6 +117,28 @@ done
 grep -q '"steps":5,' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial did not stop after 5 steps"
 grep -q '"truncated":true' "$work/capped/trials.jsonl" || fail "--max-steps 5: the trial is not marked truncated"
 
+# ---- the smallest field problem ----
+cmake -S "$source_dir/examples/hotspots" -B "$work/hotspots" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake --build "$work/hotspots" >/dev/null
+path=(--plugin-path "$work/hotspots/plugins")
+description=$("$aippms" describe hotspots "${path[@]}")
+expect "$description" '^capabilities: field, observation_text$' "describe hotspots: capabilities"
+out=$work/run-hotspots
+"$aippms" run "${path[@]}" --problem hotspots --trials 3 --jobs 1 --out "$out" >/dev/null \
+  || fail "aippms run --problem hotspots exited with $?"
+file=$out/trials.jsonl
+[[ $(wc -l <"$file") -eq 3 ]] || fail "hotspots: $file has $(wc -l <"$file") lines, not 3"
+for key in '"status":"ok"' '"belief":"gp"' '"solver":"pomcp"' '"success":true' '"steps":12,'; do
+  [[ $(grep -c -- "$key" "$file") -eq 3 ]] || fail "hotspots: not every line of $file has $key"
+done
+for refused in "--solver mcts_dpw:capability belief_mdp" "--belief discrete:capability discrete_field"; do
+  status=0
+  refusal=$("$aippms" run "${path[@]}" --problem hotspots ${refused%%:*} --trials 1 --out "$work/refused-hotspots" 2>&1) \
+    || status=$?
+  [[ $status -eq 2 ]] || fail "hotspots ${refused%%:*} exited with $status, not 2: $refusal"
+  expect "$refusal" "${refused#*:}" "hotspots ${refused%%:*}: the refusal does not name the capability"
+done
+
 # ---- the belief and solver examples ----
 for example in prior_belief random_solver; do
   cmake -S "$source_dir/examples/$example" -B "$work/$example" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
@@ -158,13 +183,14 @@ expect "$refusal" "prior: problem 'rover' is a field problem" "the prior belief 
 # ---- what the example plugins link: the SDK, never the host ----
 command -v readelf >/dev/null || fail "readelf (binutils) is needed to check what the example plugins link"
 for plugin in "$work/baby/plugins/libaippms_baby.so" "$work/plugin/plugins/libaippms_cheapest.so" \
+              "$work/hotspots/plugins/libaippms_hotspots.so" \
               "$work/prior_belief/plugins/libaippms_prior.so" "$work/random_solver/plugins/libaippms_uniform.so"; do
   [[ -f $plugin ]] || fail "no $plugin"
   needed=$(readelf -d "$plugin" | grep '(NEEDED)' || true)
   expect "$needed" '\[libaippms\.so(\.[0-9]+)*\]' "$(basename "$plugin") does not list libaippms.so as NEEDED"
   if grep -q 'libaippms_host' <<<"$needed"; then fail "$(basename "$plugin") lists libaippms_host as NEEDED"; fi
 done
-echo "example plugins baby, cheapest, prior, uniform: each needs libaippms.so, none libaippms_host"
+echo "example plugins baby, cheapest, hotspots, prior, uniform: each needs libaippms.so, none libaippms_host"
 
 # ---- the session example ----
 cmake -S "$source_dir/examples/session_loop" -B "$work/session" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null

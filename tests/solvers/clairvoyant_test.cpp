@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -101,7 +102,7 @@ TEST(Clairvoyant, RoverPlanCollectsTheHandWorkedOptimum) {
     world.field[1] = 0.3;  // (2,1)
     world.field[4] = 0.3;  // (2,2)
     world.field[8] = 0.7;  // (3,3)
-    const auto plan = problem->perfect_information_plan(world);
+    const auto plan = perfect_information(*problem).perfect_information_plan(world);
     ASSERT_TRUE(plan) << "budget " << budget;
     EXPECT_DOUBLE_EQ(plan->value, expected) << "budget " << budget;
     EXPECT_TRUE(plan->exact()) << "budget " << budget;
@@ -114,7 +115,7 @@ TEST(Clairvoyant, RoverPlanEqualsExhaustiveSearchOnRandomSmallFields) {
     const auto problem = test::make_field_problem("rover", {"size=3", "sample_types=4", budget});
     for (std::uint64_t seed = 1; seed <= 6; ++seed) {
       const auto world = world_of(*problem, seed);
-      const auto plan = problem->perfect_information_plan(*world);
+      const auto plan = perfect_information(*problem).perfect_information_plan(*world);
       ASSERT_TRUE(plan);
       const double exhaustive = Exhaustive(*problem).best(*world);
       EXPECT_NEAR(plan->value, exhaustive, 1e-9) << budget << " seed " << seed;
@@ -139,7 +140,7 @@ TEST(Clairvoyant, IsrsPlanEqualsExhaustiveSearchOnSmallBoards) {
       const auto problem = test::make_field_problem("isrs", setting, instance);
       for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         const auto world = world_of(*problem, seed);
-        const auto plan = problem->perfect_information_plan(*world);
+        const auto plan = perfect_information(*problem).perfect_information_plan(*world);
         ASSERT_TRUE(plan);
         const double exhaustive = Exhaustive(*problem).best(*world);
         // The plan is feasible and collects what it says (the solver replays it); proved exact, it is the
@@ -175,7 +176,7 @@ TEST(Clairvoyant, ATrialCollectsThePlanAndRecordsItsBound) {
   const auto problem = std::dynamic_pointer_cast<const FieldProblem>(make_problem(config.problem, 0));
   Rng world_rng(derive_seed(3, 1, SeedStream::world));
   auto world = problem->initial_state(world_rng);
-  EXPECT_DOUBLE_EQ(problem->perfect_information_plan(*world)->value, result.total_reward);
+  EXPECT_DOUBLE_EQ(perfect_information(*problem).perfect_information_plan(*world)->value, result.total_reward);
 }
 
 // Without a perfect-information plan (tiger) it searches the fully observed problem: knowing the tiger,

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -44,8 +45,8 @@ TEST(Hindsight, RoverActionValuesEqualSteppingAndSolvingEachSuccessor) {
       for (int step = 0; step < 6 && !problem->is_terminal(world); ++step) {
         problem->actions(world, actions);
         std::vector<PerfectInformationValue> fast, slow;
-        ASSERT_TRUE(problem->perfect_information_action_values(world, actions, fast));
-        ASSERT_TRUE(problem->Problem::perfect_information_action_values(world, actions, slow));
+        ASSERT_TRUE(perfect_information(*problem).perfect_information_action_values(world, actions, fast));
+        ASSERT_TRUE(perfect_information(*problem).PerfectInformation::perfect_information_action_values(world, actions, slow));
         ASSERT_EQ(fast.size(), actions.size());
         for (std::size_t i = 0; i < actions.size(); ++i)
           EXPECT_DOUBLE_EQ(fast[i].value, slow[i].value)

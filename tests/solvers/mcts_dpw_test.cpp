@@ -204,7 +204,7 @@ TEST(MctsDpw, ParameterValidation) {
   ASSERT_NE(record, nullptr);
   EXPECT_EQ(record->descriptor.kind, PluginKind::solver);
   EXPECT_TRUE(record->descriptor.requirements.field_problem);
-  EXPECT_TRUE(record->descriptor.requirements.belief_reward);
+  EXPECT_TRUE(record->descriptor.requirements.belief_mdp);
   EXPECT_TRUE(record->descriptor.requirements.rollout);
   auto spec = [&](const std::string& name) -> const ParamSpec& {
     for (const auto& s : record->descriptor.parameters)

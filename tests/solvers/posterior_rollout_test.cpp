@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -58,7 +59,7 @@ struct DoorObservation final : Observation {
   }
 };
 
-class DoorProblem final : public Problem {
+class DoorProblem final : public Problem, public PerfectInformation {
  public:
   static const DoorState& as_door(const State& s) { return dynamic_cast<const DoorState&>(s); }
   std::unique_ptr<State> initial_state(Rng& rng) const override {
@@ -168,7 +169,10 @@ TEST(PosteriorRollout, LooksBeforeItWalksWhereTheInformationDecidesTheWay) {
 // Q(right) = 0 and `cash` (1) wins. With readings, that plan's reward at L2 is held with probability 1/2
 // (< reading_confidence), so the continuation reads at L1 first and enters only if L2 holds 1; when w'
 // holds 0 its plan has no reward and it stops. Q(right) = P(w' 1) P(w 1) 10 d^2 = 2.5 d^2 > 1.
-class GambleProblem final : public FieldProblem {
+class GambleProblem final : public FieldProblem,
+                            public BeliefMdpModel,
+                            public DiscreteField,
+                            public PerfectInformation {
  public:
   enum : Action { right = 0, read = 1, cash = 2 };
   GambleProblem() : FieldProblem(path(), 0, 2, 3.0, BudgetRule::inclusive) {}

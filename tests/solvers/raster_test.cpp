@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
@@ -280,15 +281,12 @@ TEST(RasterSolver, PlanningATerminalBeliefIsAnError) {
 // A minimal field problem with configurable action names and graph, to check raster's refusals. It
 // declares the sweep its names make (up, down, right, and drill as the sampling action; no_action for a
 // missing name), and none when it has none of them.
-class NamedActionsProblem final : public FieldProblem {
+class NamedActionsProblem final : public FieldProblem, public BeliefMdpModel, public GridSweep {
  public:
   NamedActionsProblem(LocationGraph graph, int goal, std::vector<std::string> names)
       : FieldProblem(std::move(graph), 0, goal, 100.0, BudgetRule::strict), names_(std::move(names)) {}
-  std::optional<SweepActions> sweep_actions() const override {
-    SweepActions sweep{named("up"), named("down"), named("right"), named("drill"), named("wait")};
-    if (sweep.up == no_action && sweep.down == no_action && sweep.right == no_action && sweep.sample == no_action)
-      return std::nullopt;
-    return sweep;
+  SweepActions sweep_actions() const override {
+    return {named("up"), named("down"), named("right"), named("drill"), named("wait")};
   }
   std::unique_ptr<State> initial_state(Rng&) const override { return std::make_unique<FieldState>(); }
   double step(State&, Action, Rng&, Observation&) const override { return 0.0; }
@@ -299,7 +297,6 @@ class NamedActionsProblem final : public FieldProblem {
   double action_cost(const AgentState&, Action) const override { return 1.0; }
   void advance(AgentState&, Action, const FieldObservation&) const override {}
   void observed_locations(const AgentState&, Action, std::vector<int>& out) const override { out.clear(); }
-  std::span<const double> value_support(int) const override { return {}; }
   GaussianProcessSuggestion suggested_gp_prior() const override { return {}; }
   double belief_reward(const FieldBelief&, Action, const FieldBelief&) const override { return 0.0; }
 

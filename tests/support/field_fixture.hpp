@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/location_graph.hpp"
@@ -43,7 +44,7 @@ struct FixtureOptions {
   double discount = 1.0;
 };
 
-class FixtureProblem final : public FieldProblem {
+class FixtureProblem final : public FieldProblem, public BeliefMdpModel, public DiscreteField {
  public:
   enum : Action { left = 0, right = 1, sense = 2 };
 

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/interfaces.hpp"
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/field.hpp"
 #include "aippms/core/pomdp.hpp"
@@ -62,7 +63,7 @@ inline void expect_perfect_information_optimum(const std::string& solver, const 
   auto episode = [&](const std::shared_ptr<const FieldProblem>& problem, std::uint64_t seed, const std::string& label) {
     Rng rng(seed);
     const FieldState world = as_field_state(*problem->initial_state(rng));
-    const auto plan = problem->perfect_information_plan(world);
+    const auto plan = perfect_information(*problem).perfect_information_plan(world);
     ASSERT_TRUE(plan && plan->exact()) << label;
     auto planner = make_solver(component(solver, texts))->planner({problem, nullptr, nullptr, 5});
     EXPECT_DOUBLE_EQ(known_field_episode(problem, *planner, world), plan->value) << label;

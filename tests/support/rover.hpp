@@ -2,7 +2,7 @@
 // The rover's drill record, seen from outside. The rover keeps the values drilled so far in
 // AgentState::problem_part, which only the rover reads; a test sees them the way the rover's rewards do:
 // drilling at a belief certain of a sample type is expected to earn -1 if that type was drilled before and
-// +1 otherwise (FieldProblem::expected_reward). So the drilled values are observable as a set, in
+// +1 otherwise (BeliefMdpModel::expected_reward). So the drilled values are observable as a set, in
 // sample-type order, and not their order or repeats (which no reward reads). Header-only.
 #include <gtest/gtest.h>
 
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "support/interfaces.hpp"
 #include "aippms/core/field.hpp"
 
 namespace aippms::test {
@@ -46,9 +47,9 @@ inline Action rover_action(const Problem& problem, const std::string& name) {
 inline std::vector<double> drilled_values(const std::shared_ptr<const FieldProblem>& rover, const AgentState& agent) {
   const Action drill = rover_action(*rover, "drill");
   std::vector<double> out;
-  for (double type : rover->value_support(agent.location)) {
+  for (double type : discrete_field(*rover).value_support(agent.location)) {
     const CertainBelief certain(rover, agent, type);
-    const auto reward = rover->expected_reward(certain, drill);
+    const auto reward = belief_mdp(*rover).expected_reward(certain, drill);
     EXPECT_TRUE(reward && (*reward == 1.0 || *reward == -1.0)) << "type " << type;
     if (reward && *reward == -1.0) out.push_back(type);
   }

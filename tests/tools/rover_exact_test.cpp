@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "support/interfaces.hpp"
 #include "aippms/core/field.hpp"
 #include "support/command.hpp"
 #include "support/plugins.hpp"
@@ -47,7 +48,7 @@ TEST(RoverExact, NoiseFreeReadingsNameTheValue) {
 TEST(RoverExact, OneNoisyReadingAgreesWithTheDirectFormula) {
   const double sigma_s = 0.1;
   const auto problem = make_field_problem("rover", {"size=2", "budget=8", "field=independent", "noise=discretized"});
-  const auto prior = problem->value_prior(3);
+  const auto prior = discrete_field(*problem).value_prior(3);
   std::vector<double> w;
   double total = 0.0;
   for (int k = -12; k <= 12; ++k) total += w.emplace_back(std::exp(-0.5 * k * k / (100.0 * sigma_s * sigma_s)));

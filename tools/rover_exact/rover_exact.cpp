@@ -32,6 +32,7 @@
 #include "aippms/host/configuration.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/random.hpp"
 #include "aippms/host/registry.hpp"
 
@@ -58,13 +59,16 @@ struct Node {
 class ExactRover {
  public:
   ExactRover(std::shared_ptr<const FieldProblem> problem, double sigma_s, double prune)
-      : problem_(std::move(problem)), prune_(prune) {
+      : problem_(std::move(problem)),
+        mdp_(aippms::require_problem_interface<aippms::BeliefMdpModel>(*problem_, "rover_exact")),
+        values_(aippms::require_problem_interface<aippms::DiscreteField>(*problem_, "rover_exact")),
+        prune_(prune) {
     cells_ = problem_->graph().size();
-    const auto support = problem_->value_support(0);
+    const auto support = values_.value_support(0);
     types_ = static_cast<int>(support.size());
     if (types_ > 31) throw aippms::UsageError("rover_exact: at most 31 value types");
     for (int c = 0; c < cells_; ++c) {
-      const auto p = problem_->value_prior(c);
+      const auto p = values_.value_prior(c);
       if (static_cast<int>(p.size()) != types_)
         throw aippms::UsageError("rover_exact: the problem states no per-cell prior for these settings");
       prior_.insert(prior_.end(), p.begin(), p.end());
@@ -79,10 +83,10 @@ class ExactRover {
     }
     for (double& w : half_) w /= total;
     noise_reach_ = static_cast<int>(half_.size()) - 1;
-    const auto sweep = problem_->sweep_actions();
-    if (!sweep || sweep->sample == aippms::no_action)
-      throw aippms::UsageError("rover_exact: the problem has no sample action");
-    drill_ = sweep->sample;
+    const aippms::SweepActions sweep =
+        aippms::require_problem_interface<aippms::GridSweep>(*problem_, "rover_exact").sweep_actions();
+    if (sweep.sample == aippms::no_action) throw aippms::UsageError("rover_exact: the problem has no sample action");
+    drill_ = sweep.sample;
     drill_cost_ = problem_->action_cost(problem_->initial_agent(), drill_);
   }
 
@@ -193,9 +197,9 @@ class ExactRover {
     Interval best{0.0, 0.0};
     bool any = false;
     std::vector<int> where;
-    const auto support = problem_->value_support(0);
+    const auto support = values_.value_support(0);
     for (Action a : actions) {
-      problem_->observed_locations(n.agent, a, where);
+      mdp_.observed_locations(n.agent, a, where);
       const int cell = where.front();
       Interval q;
       if (a == drill_) {
@@ -263,6 +267,8 @@ class ExactRover {
   }
 
   std::shared_ptr<const FieldProblem> problem_;
+  const aippms::BeliefMdpModel& mdp_;
+  const aippms::DiscreteField& values_;
   double prune_;
   int cells_ = 0, types_ = 0, noise_reach_ = 0;
   std::vector<double> prior_;  // cells x types

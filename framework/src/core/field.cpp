@@ -23,25 +23,6 @@ void require_feasible(const Problem& problem, Action action, const std::vector<A
   throw UsageError(fmt::format("action {} is not feasible here (feasible: {})", what, names.empty() ? "none" : names));
 }
 
-bool Problem::perfect_information_action_values(const State& state, std::span<const Action> actions,
-                                                std::vector<PerfectInformationValue>& out) const {
-  out.clear();
-  auto observation = make_observation();
-  for (Action a : actions) {
-    std::unique_ptr<State> next = state.clone();
-    Rng rng(0);  // observations are random; the rewards of a problem with a perfect-information plan are not
-    const double reward = step(*next, a, rng, *observation);
-    double rest = 0.0;
-    if (!is_terminal(*next)) {
-      const auto plan = perfect_information_plan(*next);
-      if (!plan) return false;
-      rest = plan->value;
-    }
-    out.push_back({reward + rest, 0.0});
-  }
-  return true;
-}
-
 // ---- LatentFieldModel ----
 
 // Defined here so that its type information lives in the framework library and a dynamic_cast in one

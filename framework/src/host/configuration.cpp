@@ -58,8 +58,10 @@ std::string default_belief(const PluginRecord& problem) {
 std::string default_problem() { return AIPPMS_DEFAULT_PROBLEM; }
 
 std::string default_solver(const PluginRecord& problem) {
-  // The main job's solver plans on the belief MDP of a field problem; any other POMDP gets POMCP.
-  return problem.descriptor.capabilities.field ? AIPPMS_DEFAULT_SOLVER : "pomcp";
+  // The main job's solver plans on the belief MDP of a field problem that defines one; any other POMDP gets
+  // POMCP.
+  const ProblemCapabilities& has = problem.descriptor.capabilities;
+  return has.field && has.belief_mdp ? AIPPMS_DEFAULT_SOLVER : "pomcp";
 }
 
 namespace {
@@ -185,19 +187,34 @@ void check_requirements(const Component& component, const char* role, const Comp
   if (needs.field_problem && !has.field) refuse("it needs a field problem (location graph + hidden field)");
   if (needs.field_belief && !belief.plugin->descriptor.field_belief)
     refuse(fmt::format("it needs a field belief (gp or discrete), and '{}' is not one", belief.name()));
-  if (needs.belief_reward && !has.belief_reward) refuse("the problem defines no belief-dependent reward");
-  if (needs.observation_likelihood && !has.observation_likelihood) refuse("the problem defines no observation likelihood");
   if (needs.observation_model && !has.observation_likelihood && !has.observation_equality)
     refuse("the problem defines neither an observation likelihood nor observation equality (capabilities "
            "observation_likelihood, observation_equality)");
-  if (needs.perfect_information && !has.perfect_information)
-    refuse("it solves sampled worlds with the problem's perfect-information plan, and this problem provides none "
-           "(capability perfect_information)");
-  if (needs.latent_field && !has.latent_field)
-    refuse("it holds the posterior over the problem's latent field generator, and this problem states none "
-           "(capability latent_field)");
-  if (needs.sweep && !has.sweep)
-    refuse("it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions");
+  // One capability each: what the component does with it, and the capability named.
+  struct Need {
+    bool Requirements::*needs;
+    bool ProblemCapabilities::*has;
+    const char* why;
+  };
+  static constexpr Need one_capability[] = {
+      {&Requirements::belief_mdp, &ProblemCapabilities::belief_mdp,
+       "it plans on the belief MDP, and the problem defines no belief reward (capability belief_mdp: a BeliefMdpModel)"},
+      {&Requirements::discrete_field, &ProblemCapabilities::discrete_field,
+       "it reads the values each location can hold, and the problem states none (capability discrete_field: a "
+       "DiscreteField)"},
+      {&Requirements::observation_likelihood, &ProblemCapabilities::observation_likelihood,
+       "the problem defines no observation likelihood"},
+      {&Requirements::perfect_information, &ProblemCapabilities::perfect_information,
+       "it solves sampled worlds with the problem's perfect-information plan, and this problem provides none "
+       "(capability perfect_information)"},
+      {&Requirements::latent_field, &ProblemCapabilities::latent_field,
+       "it holds the posterior over the problem's latent field generator, and this problem states none "
+       "(capability latent_field)"},
+      {&Requirements::sweep, &ProblemCapabilities::sweep,
+       "it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions"},
+  };
+  for (const Need& n : one_capability)
+    if (needs.*n.needs && !(has.*n.has)) refuse(n.why);
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/run/simulator.hpp"
 
 #include <algorithm>
@@ -68,6 +69,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
   const FieldProblem* field_problem = world.field_problem();
   result.field = field_problem != nullptr;
   const EvaluationGp* evaluation = world.evaluation();
+  const FigureHints* hints = problem_interface<FigureHints>(problem);
   if (field_problem) {
     if (config.run.record_world) result.world = world.initial_field();
     result.evaluation_every = config.run.evaluation_every;
@@ -80,10 +82,12 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     if (options.record_final_field && evaluation) {
       result.final_field.emplace();
       describe_grid(*field_problem, *evaluation, *result.final_field);
-      result.final_field->landmarks = call_plugin(config.problem.name(), "landmarks", [&] {
-        return field_problem->landmarks(as_field_state(world.state()));
-      });
-      result.final_field->shows_mean = field_problem->figure_shows_mean();
+      if (hints) {
+        result.final_field->landmarks = call_plugin(config.problem.name(), "landmarks", [&] {
+          return hints->landmarks(as_field_state(world.state()));
+        });
+        result.final_field->shows_mean = hints->figure_shows_mean();
+      }
     }
   }
 
@@ -133,8 +137,8 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     result.discounted_reward += weight * step.reward;
     weight *= result.discount;
     if (field_problem) {
-      if (result.final_field) {
-        if (auto mark = field_problem->action_mark(decision.action)) {
+      if (result.final_field && hints) {
+        if (auto mark = hints->action_mark(decision.action)) {
           const std::pair<int, std::string> entry{outcome.location, *mark};
           auto& marks = result.final_field->action_marks;
           if (std::find(marks.begin(), marks.end(), entry) == marks.end()) marks.push_back(entry);

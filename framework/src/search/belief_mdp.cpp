@@ -4,13 +4,14 @@
 
 namespace aippms {
 
-BeliefMDP::BeliefMDP(std::shared_ptr<const FieldProblem> problem) : problem_(std::move(problem)) {
+BeliefMDP::BeliefMDP(std::shared_ptr<const FieldProblem> problem)
+    : problem_(std::move(problem)), model_(&require_problem_interface<BeliefMdpModel>(*problem_, "the belief MDP")) {
   scratch_state_.field.assign(problem_->graph().size(), std::numeric_limits<double>::quiet_NaN());
 }
 
 BeliefMDP::Transition BeliefMDP::step(const FieldBelief& belief, Action action, Rng& rng, const FieldState* world) {
   const AgentState& agent = belief.agent();
-  problem_->observed_locations(agent, action, locations_);
+  model_->observed_locations(agent, action, locations_);
   // Only the values this action reads are drawn: a joint draw over the whole field would cost a
   // factorisation of the full posterior covariance per transition.
   auto& field = scratch_state_.field;
@@ -26,7 +27,7 @@ BeliefMDP::Transition BeliefMDP::step(const FieldBelief& belief, Action action, 
   problem_->step(scratch_state_, action, rng, scratch_observation_);
   for (int v : locations_) field[v] = std::numeric_limits<double>::quiet_NaN();
   auto next = belief.conditioned(scratch_state_.agent, scratch_observation_.measurements);
-  const double reward = problem_->belief_reward(belief, action, *next);
+  const double reward = model_->belief_reward(belief, action, *next);
   return {std::move(next), reward};
 }
 

@@ -3,12 +3,13 @@
 // search/solver_support.hpp). A problem's capabilities are not a list its author keeps: they follow
 // from the type its factory makes, here and nowhere else:
 //   field                   it is a FieldProblem (location graph + hidden field);
-//   belief_reward           every FieldProblem defines its belief-dependent reward;
+//   belief_mdp              it also derives from BeliefMdpModel (core/problem_interfaces.hpp);
+//   discrete_field          it also derives from DiscreteField;
+//   perfect_information     it also derives from PerfectInformation;
+//   sweep                   it also derives from GridSweep;
+//   latent_field            it also derives from LatentFieldModel;
 //   observation_likelihood  it overrides Problem::observation_likelihood;
 //   preferred_actions       it overrides Problem::preferred_actions;
-//   perfect_information     it overrides Problem::perfect_information_plan;
-//   sweep                   it overrides FieldProblem::sweep_actions;
-//   latent_field            it also derives from LatentFieldModel;
 //   observation_text        its observations cross as JSON: a field problem, or it derives from ObservationText.
 // Only observation_equality is a property of the observations rather than an interface: the author says
 // it (ProblemTraits).
@@ -25,6 +26,7 @@
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 
 namespace aippms {
 
@@ -34,10 +36,6 @@ template <class C>
 C* declared_in(double (C::*)(const State&, Action, const State&, const Observation&) const);
 template <class C>
 C* declared_in(void (C::*)(const State&, std::vector<Action>&) const);
-template <class C>
-C* declared_in(std::optional<PerfectInformationPlan> (C::*)(const State&, PlanEffort) const);
-template <class C>
-C* declared_in(std::optional<SweepActions> (C::*)() const);
 // The class named by a `declared_in(&T::member)` call's type.
 template <class Pointer>
 using declaring_class = std::remove_pointer_t<Pointer>;
@@ -55,16 +53,15 @@ template <std::derived_from<Problem> T>
 constexpr ProblemCapabilities capabilities_of(ProblemTraits traits = {}) {
   ProblemCapabilities c;
   c.field = std::derived_from<T, FieldProblem>;
-  c.belief_reward = c.field;
+  c.belief_mdp = std::derived_from<T, BeliefMdpModel>;
+  c.discrete_field = std::derived_from<T, DiscreteField>;
   using detail::declared_in;
   c.observation_likelihood =
       !std::is_same_v<detail::declaring_class<decltype(declared_in(&T::observation_likelihood))>, Problem>;
   c.observation_equality = traits.observation_equality;
   c.preferred_actions = !std::is_same_v<detail::declaring_class<decltype(declared_in(&T::preferred_actions))>, Problem>;
-  c.perfect_information =
-      !std::is_same_v<detail::declaring_class<decltype(declared_in(&T::perfect_information_plan))>, Problem>;
-  if constexpr (std::derived_from<T, FieldProblem>)
-    c.sweep = !std::is_same_v<detail::declaring_class<decltype(declared_in(&T::sweep_actions))>, FieldProblem>;
+  c.perfect_information = std::derived_from<T, PerfectInformation>;
+  c.sweep = std::derived_from<T, GridSweep>;
   c.latent_field = std::derived_from<T, LatentFieldModel>;
   c.observation_text = c.field || std::derived_from<T, ObservationText>;
   return c;

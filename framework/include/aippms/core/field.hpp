@@ -35,7 +35,7 @@ class AIPPMS_API FieldState final : public State {
  public:
   AgentState agent;
   // One value per location. A belief-MDP transition fills only the locations the action reads (see
-  // FieldProblem::observed_locations); the rest hold NaN.
+  // BeliefMdpModel::observed_locations); the rest hold NaN.
   std::vector<double> field;
   std::unique_ptr<State> clone() const override { return std::make_unique<FieldState>(*this); }
 };
@@ -177,20 +177,14 @@ struct GaussianProcessSuggestion {
 
 class FieldBelief;
 
-// Raster's capability: the problem's grid can be swept from the bottom-left (1,1) to the goal at the
-// top-right (n,n) with these actions (FieldProblem::sweep_actions).
-struct SweepActions {
-  Action up = no_action, down = no_action, right = no_action;
-  Action sample = no_action;  // the sampling action a sweep takes at regular spent cost (the rover's drill)
-  Action wait = no_action;    // optional: an action that stays put (no_action if there is none)
-};
-
 // A multimodal informative path planning problem on a location graph.
 //
-// What a problem must write: Problem's initial_state, step, action_count, action_name and name, plus
-// feasible_actions, action_cost, advance, observed_locations, value_support and belief_reward. The
-// agent's transition is advance() alone: step() calls it for the true world and FieldBelief::update for
-// beliefs, so the two can never disagree.
+// What every field problem writes (eight functions): Problem's initial_state, step, action_count,
+// action_name and name, plus feasible_actions, action_cost and advance. The agent's transition is
+// advance() alone: step() calls it for the true world and FieldBelief::update for beliefs, so the two can
+// never disagree. Everything else is opt-in (core/problem_interfaces.hpp): BeliefMdpModel to be planned on
+// the belief MDP, DiscreteField for discrete beliefs, PerfectInformation, GridSweep, FigureHints, and
+// LatentFieldModel (core/latent_field.hpp).
 class AIPPMS_API FieldProblem : public Problem {
  public:
   FieldProblem(LocationGraph graph, int start, int goal, double budget, BudgetRule rule);
@@ -214,44 +208,16 @@ class AIPPMS_API FieldProblem : public Problem {
   // The agent's transition, in place: `agent` after `action` produced `observation` (the rover's drill
   // records the drilled value from it). The only place a problem moves its agent.
   virtual void advance(AgentState& agent, Action action, const FieldObservation& observation) const = 0;
-  // The locations whose hidden value step() reads for this action (every term of every measurement it
-  // takes, and any value its reward reads); the belief MDP samples only those.
-  virtual void observed_locations(const AgentState& agent, Action action, std::vector<int>& out) const = 0;
   // Maps values sampled from a belief at `locations` onto this problem's field values (ISRS thresholds
   // goodness). Default: the identity.
   virtual void field_from_sample(std::span<const int> /*locations*/, std::span<double> /*values*/) const {}
-  // The values a location can hold, for discrete beliefs.
-  virtual std::span<const double> value_support(int location) const = 0;
-  // The prior probability of each value of value_support(location) (same length, summing to 1), for a
-  // discrete belief that starts from the problem's own prior. Default: empty (the problem states none).
-  virtual std::span<const double> value_prior(int /*location*/) const { return {}; }
   // Default: squared exponential, length scale 1, prior mean 0.
   virtual GaussianProcessSuggestion suggested_gp_prior() const { return {}; }
-  // The belief-dependent reward that MCTS-DPW maximises on the belief MDP.
-  virtual double belief_reward(const FieldBelief& before, Action action, const FieldBelief& after) const = 0;
-  // The expected true reward of `action` under the belief, for actions that collect reward (drilling,
-  // entering a rock cell); nullopt for the others (moves, sensing), whose value is information. GCB
-  // rollouts weigh actions by it.
-  virtual std::optional<double> expected_reward(const FieldBelief& /*belief*/, Action /*action*/) const {
-    return std::nullopt;
-  }
   // p(reading | value) for this problem's own sensors (measurements with NoiseKind::problem), where
   // `value` is the measurement's functional of the field. Default: throws Error (the problem has none).
   virtual double sensor_likelihood(const Measurement& measurement, double value) const;
   // The field a trial is scored against (its true value per location) for the evaluation GP's RMSE.
   virtual double evaluation_value(const FieldState& world, int location) const { return world.field[location]; }
-  // Locations worth marking on a figure of `world`, each with a label ("good rock", "beacon"); the same
-  // label for every landmark of one kind. Default: none.
-  virtual std::vector<std::pair<int, std::string>> landmarks(const FieldState& /*world*/) const { return {}; }
-  // A label for the place where `action` was taken, if figures should mark it ("drill site"); the
-  // same label for every mark of one kind. Default: none.
-  virtual std::optional<std::string> action_mark(Action /*action*/) const { return std::nullopt; }
-  // Whether figures should show the posterior mean beside its variance (false for a field of labels,
-  // such as ISRS's rock goodness, whose mean says little). Default: true.
-  virtual bool figure_shows_mean() const { return true; }
-  // Raster's sweep (see SweepActions); a problem that declares the `sweep` capability returns it.
-  // Default: nullopt.
-  virtual std::optional<SweepActions> sweep_actions() const { return std::nullopt; }
 
   // p(reading | value) for any measurement: exact (1 within 1e-9 of the value, else 0), Gaussian (the
   // density), or the problem's own sensor_likelihood.
@@ -297,7 +263,8 @@ class AIPPMS_API FieldBelief : public Belief {
   // A new belief with the agent part replaced and the measurements conditioned on; this one is unchanged.
   virtual std::shared_ptr<const FieldBelief> conditioned(AgentState next_agent,
                                                          std::span<const Measurement> measurements) const = 0;
-  // For beliefs with a per-location distribution over problem().value_support(location); empty otherwise.
+  // For beliefs with a per-location distribution over the problem's DiscreteField::value_support(location);
+  // empty otherwise.
   virtual std::span<const double> probabilities(int /*location*/) const { return {}; }
 
   // Belief, implemented once for every field belief: update() advances the agent part with the

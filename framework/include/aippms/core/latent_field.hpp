@@ -4,7 +4,8 @@
 // The rover's field is such a model: every cell's initial rock type is a latent, and a cell's value is the
 // rounded mean of its four neighbours' latents (or 0.0), so neighbouring cells are correlated.
 //
-// A problem opts in by also deriving from LatentFieldModel and declaring the `latent_field` capability.
+// A problem opts in by also deriving from LatentFieldModel; the `latent_field` capability follows from that
+// (core/descriptors.hpp). See core/problem_interfaces.hpp for the other interfaces a problem may offer.
 #include <span>
 
 #include "aippms/core/export.hpp"

@@ -22,9 +22,13 @@
 #define AIPPMS_STRINGIFY_INNER(x) #x
 #define AIPPMS_STRINGIFY(x) AIPPMS_STRINGIFY_INNER(x)
 // Host and plugins must agree on the framework version, the compiler, the C++ standard and Eigen's
-// alignment, or objects crossing the boundary would not mean the same thing.
+// alignment, or objects crossing the boundary would not mean the same thing. The revision counts changes
+// of the plugin-facing headers within one minor version: 0.6.0 was 0.6 (FieldProblem with every optional
+// function in it); 0.6.1's opt-in problem interfaces are r2.
+#define AIPPMS_ABI_REVISION 2
 #define AIPPMS_ABI_TAG                                                                                 \
-  "aippms-" AIPPMS_STRINGIFY(AIPPMS_VERSION_MAJOR) "." AIPPMS_STRINGIFY(AIPPMS_VERSION_MINOR) "|" \
+  "aippms-" AIPPMS_STRINGIFY(AIPPMS_VERSION_MAJOR) "." AIPPMS_STRINGIFY(AIPPMS_VERSION_MINOR) "r"  \
+  AIPPMS_STRINGIFY(AIPPMS_ABI_REVISION) "|" \
   BOOST_COMPILER "|cxx" AIPPMS_STRINGIFY(__cplusplus) "|eigen" AIPPMS_STRINGIFY(EIGEN_WORLD_VERSION) "." \
   AIPPMS_STRINGIFY(EIGEN_MAJOR_VERSION) "|align" AIPPMS_STRINGIFY(EIGEN_MAX_ALIGN_BYTES)
 
@@ -38,12 +42,13 @@ AIPPMS_API const char* to_string(PluginKind kind);
 struct Requirements {
   bool field_problem = false;           // an AIPPMS FieldProblem
   bool field_belief = false;            // a belief model that makes FieldBeliefs (gp, discrete)
-  bool belief_reward = false;           // the problem's belief-dependent reward (belief MDP)
+  bool belief_mdp = false;              // the problem's BeliefMdpModel (belief reward, locations a step reads)
+  bool discrete_field = false;          // the problem's DiscreteField (the values each location can hold)
   bool observation_likelihood = false;  // the problem's observation_likelihood (POMCPOW)
   bool observation_model = false;       // an observation likelihood or observation equality (particle filters)
-  bool sweep = false;                   // the problem's sweep actions (raster)
+  bool sweep = false;                   // the problem's GridSweep (raster)
   bool rollout = false;                 // solvers: takes a rollout policy (named by its `rollout` parameter)
-  bool perfect_information = false;     // the problem's perfect_information_plan (hindsight)
+  bool perfect_information = false;     // the problem's PerfectInformation (clairvoyant, hindsight)
   bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
   bool latent_field = false;            // the problem's LatentFieldModel (the `latent` belief)
 };

@@ -39,41 +39,22 @@ class AIPPMS_API Observation {
 // problem_descriptor), not kept by hand.
 struct ProblemCapabilities {
   bool field = false;                   // an AIPPMS FieldProblem (location graph + hidden field)
-  bool belief_reward = false;           // defines the belief-dependent reward (MCTS-DPW on the belief MDP)
+  bool belief_mdp = false;              // a BeliefMdpModel: the belief-dependent reward and the locations a step
+                                        // reads (MCTS-DPW on the belief MDP, GCB rollouts, the lookahead planners)
+  bool discrete_field = false;          // a DiscreteField: the values each location can hold (the discrete belief,
+                                        // GCB's max-probability, the lookahead planners)
   bool observation_likelihood = false;  // defines observation_likelihood (POMCPOW's and the particle filter's weights)
   bool observation_equality = false;    // observations are discrete: a simulated observation can equal the real one
                                         // (a particle filter without a likelihood keeps the particles that match)
   bool preferred_actions = false;       // defines preferred_actions (domain knowledge for POMCP and POMCPOW)
-  bool perfect_information = false;     // perfect_information_plan: the best plan when the state is known (clairvoyant,
-                                        // hindsight)
-  bool sweep = false;                   // FieldProblem::sweep_actions: a grid sweep from the bottom-left to the
-                                        // top-right with up/down/right moves and a sampling action (raster)
+  bool perfect_information = false;     // a PerfectInformation: the best plan when the state is known (clairvoyant,
+                                        // hindsight, posterior_rollout)
+  bool sweep = false;                   // a GridSweep: a grid sweep from the bottom-left to the top-right with
+                                        // up/down/right moves and a sampling action (raster)
   bool latent_field = false;            // a LatentFieldModel: the field's generator as discrete latents (the
                                         // `latent` belief)
   bool observation_text = false;        // observations cross as JSON (a field problem, or an ObservationText):
                                         // a session driven from outside (`aippms serve`)
-};
-
-// What the agent can collect from a state when it knows that state (perfect information), for the
-// `clairvoyant` solver: an open-loop action sequence (every problem that provides one has deterministic
-// transitions and rewards given the state; only observations are random), the total reward it collects,
-// and the most any policy could collect from that state. value == upper_bound means the plan is optimal.
-struct PerfectInformationPlan {
-  std::vector<Action> actions;  // from the state to the end of the episode
-  double value = 0.0;           // the sum of the rewards of `actions`, executed from the state
-  double upper_bound = 0.0;     // no action sequence from the state collects more
-  bool exact() const { return value >= upper_bound - 1e-9; }
-};
-
-// How much work Problem::perfect_information_plan may do. `best`: the best plan the problem can find and
-// its tightest bound (the clairvoyant asks once per step). `fast`: a good plan quickly, for planners
-// that ask in many sampled states per step (posterior_rollout); its upper_bound may be loose.
-enum class PlanEffort { best, fast };
-
-// One action's worth under perfect information (Problem::perfect_information_action_values).
-struct PerfectInformationValue {
-  double value = 0.0;  // the action's reward plus the perfect-information value of the state it leads to
-  double slack = 0.0;  // the budget (or other resource) the best continuation leaves unused; a tie-breaker
 };
 
 // A generative POMDP.
@@ -100,22 +81,6 @@ class AIPPMS_API Problem {
   virtual void preferred_actions(const State& /*state*/, std::vector<Action>& out) const { out.clear(); }
   // A short name used in messages (the plugin's name).
   virtual std::string name() const = 0;
-  // The perfect-information plan from `state` (see PerfectInformationPlan), for problems that can solve
-  // their fully observed problem well, with the work `effort` allows. Default: nullopt (the clairvoyant
-  // solver then searches instead).
-  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& /*state*/,
-                                                                         PlanEffort /*effort*/) const {
-    return std::nullopt;
-  }
-  std::optional<PerfectInformationPlan> perfect_information_plan(const State& state) const {
-    return perfect_information_plan(state, PlanEffort::best);
-  }
-  // For each of `actions` (feasible in `state`): its reward plus the perfect-information value of the
-  // state it leads to, in `out` (one per action); false if the problem has no perfect-information plan.
-  // Hindsight planners call it on many sampled states, so a problem may override it with something
-  // faster. Default: step a copy of `state` with each action and ask perfect_information_plan (slack 0).
-  virtual bool perfect_information_action_values(const State& state, std::span<const Action> actions,
-                                                 std::vector<PerfectInformationValue>& out) const;
 };
 
 // Throws UsageError "action 'name' is not feasible here (feasible: ...)" unless `action` is among

@@ -31,8 +31,8 @@ AIPPMS_API const std::vector<ParamSpec>& run_parameters();
 AIPPMS_API std::string default_belief(const PluginRecord& problem);
 // The problem of `aippms run` without --problem (the build's AIPPMS_DEFAULT_PROBLEM, rover).
 AIPPMS_API std::string default_problem();
-// The solver when none is named: the build's AIPPMS_DEFAULT_SOLVER (mcts_dpw) for a field problem, pomcp
-// for any other.
+// The solver when none is named: the build's AIPPMS_DEFAULT_SOLVER (mcts_dpw) for a field problem with a
+// belief MDP (capability belief_mdp), pomcp for any other.
 AIPPMS_API std::string default_solver(const PluginRecord& problem);
 
 // Selects the plugins and applies the settings, then the problem's suggestions for keys nobody set.

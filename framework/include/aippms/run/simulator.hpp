@@ -37,12 +37,12 @@ struct FinalField {
   std::vector<double> means, variances;
   std::vector<Point2> coordinates;  // of every location (vertex), for drawing the path
   int start = 0;                    // the start location
-  // FieldProblem::landmarks of the world before the first step (ISRS: the rocks as they were, beacons).
+  // FigureHints::landmarks of the world before the first step (ISRS: the rocks as they were, beacons).
   std::vector<std::pair<int, std::string>> landmarks;
-  // The places where actions the problem marks were taken (FieldProblem::action_mark), in path order, once
+  // The places where actions the problem marks were taken (FigureHints::action_mark), in path order, once
   // per (location, label).
   std::vector<std::pair<int, std::string>> action_marks;
-  bool shows_mean = true;  // FieldProblem::figure_shows_mean
+  bool shows_mean = true;  // FigureHints::figure_shows_mean
 };
 
 struct AIPPMS_API TrialResult {

@@ -6,12 +6,13 @@
 #include <memory>
 #include <vector>
 
-#include "aippms/core/field.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 
 namespace aippms {
 
 class AIPPMS_API BeliefMDP {
  public:
+  // UsageError unless the problem is a BeliefMdpModel.
   explicit BeliefMDP(std::shared_ptr<const FieldProblem> problem);
 
   struct Transition {
@@ -22,10 +23,12 @@ class AIPPMS_API BeliefMDP {
   // Not thread-safe (scratch buffers); make one BeliefMDP per planner.
   Transition step(const FieldBelief& belief, Action action, Rng& rng, const FieldState* world = nullptr);
   const FieldProblem& problem() const { return *problem_; }
+  const BeliefMdpModel& model() const { return *model_; }
   double discount() const { return problem_->discount(); }
 
  private:
   std::shared_ptr<const FieldProblem> problem_;
+  const BeliefMdpModel* model_;
   FieldState scratch_state_;
   FieldObservation scratch_observation_;
   std::vector<int> locations_;

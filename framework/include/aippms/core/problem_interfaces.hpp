@@ -1,0 +1,150 @@
+#pragma once
+// What a problem may offer beyond the minimum, one small interface each. A problem opts in by also
+// deriving from the interface; its capabilities follow from that (core/descriptors.hpp), and a component
+// that needs one asks for it here (problem_interface, require_problem_interface) instead of reading a
+// flag. Every interface has its type information in the framework library (an out-of-line destructor),
+// so a dynamic_cast in one plugin recognises the interface of a problem from another.
+//
+//   PerfectInformation  the best plan when the state is known (clairvoyant, hindsight, posterior_rollout)
+//   BeliefMdpModel      a field problem's belief reward and the locations a step reads (the belief MDP)
+//   DiscreteField       the values each location can hold (discrete beliefs, max-probability rollouts)
+//   GridSweep           raster's sweep of a grid
+//   FigureHints         what a figure of the problem marks (landmarks, action marks, whether to show the mean)
+// and LatentFieldModel (core/latent_field.hpp), the discrete generator of a field.
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "aippms/core/error.hpp"
+#include "aippms/core/field.hpp"
+
+namespace aippms {
+
+// ---- PerfectInformation ----
+
+// What the agent can collect from a state when it knows that state: an open-loop action sequence (every
+// problem that provides one has deterministic transitions and rewards given the state; only observations
+// are random), the total reward it collects, and the most any policy could collect from that state.
+// value == upper_bound means the plan is optimal.
+struct PerfectInformationPlan {
+  std::vector<Action> actions;  // from the state to the end of the episode
+  double value = 0.0;           // the sum of the rewards of `actions`, executed from the state
+  double upper_bound = 0.0;     // no action sequence from the state collects more
+  bool exact() const { return value >= upper_bound - 1e-9; }
+};
+
+// How much work perfect_information_plan may do. `best`: the best plan the problem can find and its
+// tightest bound (the clairvoyant asks once per step). `fast`: a good plan quickly, for planners that ask
+// in many sampled states per step (posterior_rollout); its upper_bound may be loose.
+enum class PlanEffort { best, fast };
+
+// One action's worth under perfect information (PerfectInformation::action_values).
+struct PerfectInformationValue {
+  double value = 0.0;  // the action's reward plus the perfect-information value of the state it leads to
+  double slack = 0.0;  // the budget (or other resource) the best continuation leaves unused; a tie-breaker
+};
+
+// A problem that can solve its fully observed problem well.
+class AIPPMS_API PerfectInformation {
+ public:
+  static constexpr const char* capability = "perfect_information";
+  virtual ~PerfectInformation();
+  // The perfect-information plan from `state`, with the work `effort` allows; nullopt if there is none
+  // from this state.
+  virtual std::optional<PerfectInformationPlan> perfect_information_plan(const State& state,
+                                                                         PlanEffort effort) const = 0;
+  std::optional<PerfectInformationPlan> perfect_information_plan(const State& state) const {
+    return perfect_information_plan(state, PlanEffort::best);
+  }
+  // For each of `actions` (feasible in `state`): its reward plus the perfect-information value of the
+  // state it leads to, in `out` (one per action); false if a plan is missing. Hindsight planners call it
+  // on many sampled states, so a problem may override it with something faster. Default: step a copy of
+  // `state` with each action (the problem must also be a Problem) and ask perfect_information_plan.
+  virtual bool perfect_information_action_values(const State& state, std::span<const Action> actions,
+                                                 std::vector<PerfectInformationValue>& out) const;
+};
+
+// ---- Field problems ----
+
+// What a field problem writes to be planned on its belief MDP (MCTS-DPW, GCB rollouts, the lookahead
+// planners), where a transition samples the field from the belief and a reward may depend on the belief.
+class AIPPMS_API BeliefMdpModel {
+ public:
+  static constexpr const char* capability = "belief_mdp";
+  virtual ~BeliefMdpModel();
+  // The locations whose hidden value step() reads for this action (every term of every measurement it
+  // takes, and any value its reward reads); the belief MDP samples only those.
+  virtual void observed_locations(const AgentState& agent, Action action, std::vector<int>& out) const = 0;
+  // The belief-dependent reward that MCTS-DPW maximises on the belief MDP.
+  virtual double belief_reward(const FieldBelief& before, Action action, const FieldBelief& after) const = 0;
+  // The expected true reward of `action` under the belief, for actions that collect reward (drilling,
+  // entering a rock cell); nullopt for the others (moves, sensing), whose value is information. GCB
+  // rollouts weigh actions by it. Default: nullopt for every action.
+  virtual std::optional<double> expected_reward(const FieldBelief& /*belief*/, Action /*action*/) const {
+    return std::nullopt;
+  }
+};
+
+// A field whose locations hold one of finitely many values.
+class AIPPMS_API DiscreteField {
+ public:
+  static constexpr const char* capability = "discrete_field";
+  virtual ~DiscreteField();
+  // The values a location can hold.
+  virtual std::span<const double> value_support(int location) const = 0;
+  // The prior probability of each value of value_support(location) (same length, summing to 1), for a
+  // discrete belief that starts from the problem's own prior. Default: empty (the problem states none).
+  virtual std::span<const double> value_prior(int /*location*/) const { return {}; }
+};
+
+// Raster's sweep: the problem's grid can be swept from the bottom-left (1,1) to the goal at the top-right
+// (n,n) with these actions.
+struct SweepActions {
+  Action up = no_action, down = no_action, right = no_action;
+  Action sample = no_action;  // the sampling action a sweep takes at regular spent cost (the rover's drill)
+  Action wait = no_action;    // optional: an action that stays put (no_action if there is none)
+};
+
+class AIPPMS_API GridSweep {
+ public:
+  static constexpr const char* capability = "sweep";
+  virtual ~GridSweep();
+  virtual SweepActions sweep_actions() const = 0;
+};
+
+// What figures of the problem mark. The labels are the problem's words; a figure gives each distinct label
+// its own marker style.
+class AIPPMS_API FigureHints {
+ public:
+  virtual ~FigureHints();
+  // Locations worth marking on a figure of `world`, each with a label ("good rock", "beacon"); the same
+  // label for every landmark of one kind. Default: none.
+  virtual std::vector<std::pair<int, std::string>> landmarks(const FieldState& /*world*/) const { return {}; }
+  // A label for the place where `action` was taken, if figures should mark it ("drill site"); the same
+  // label for every mark of one kind. Default: none.
+  virtual std::optional<std::string> action_mark(Action /*action*/) const { return std::nullopt; }
+  // Whether figures should show the posterior mean beside its variance (false for a field of labels,
+  // such as ISRS's rock goodness, whose mean says little). Default: true.
+  virtual bool figure_shows_mean() const { return true; }
+};
+
+// ---- Asking a problem for an interface ----
+
+// The problem's `Interface`, or null when it does not implement it.
+template <class Interface>
+const Interface* problem_interface(const Problem& problem) {
+  return dynamic_cast<const Interface*>(&problem);
+}
+
+// The problem's `Interface`, or a UsageError saying that `component` needs its capability. For
+// components made without a checked configuration (a run's configuration refuses such a combination first).
+template <class Interface>
+const Interface& require_problem_interface(const Problem& problem, const std::string& component) {
+  if (const Interface* found = problem_interface<Interface>(problem)) return *found;
+  throw UsageError("'" + component + "' needs the problem's capability " + Interface::capability + ", and problem '" +
+                   problem.name() + "' does not provide it");
+}
+
+}  // namespace aippms
