@@ -8,6 +8,7 @@
 
 #include "aippms/host/configuration.hpp"
 #include "aippms/host/registry.hpp"
+#include "aippms/host/results_folder.hpp"
 #include "aippms/host/runner.hpp"
 #include "progress.hpp"
 
@@ -38,23 +39,6 @@ std::uint64_t integer_option(const po::variables_map& values, const std::string&
 std::string default_jobs();
 // Prints the registry's diagnostics on stderr, one line each.
 void print_diagnostics(const Registry& registry);
-
-// Holds DIR/.aippms.lock (flock) while a run or experiment writes DIR, so that a second process on
-// the same folder is refused with one line naming the holder's pid. The lock dies with its process; a
-// lock file left by a dead process is taken over with a note on stderr.
-// A shard (--shard I/N) holds its own lock file instead, so that the shards of one folder run at once:
-// `lock_name` is then .aippms.shard-I-of-N.lock and `what` the shard's results file.
-class ResultsLock {
- public:
-  explicit ResultsLock(const std::filesystem::path& dir, const std::string& lock_name = ".aippms.lock",
-                       const std::string& what = "");
-  ~ResultsLock();
-  ResultsLock(const ResultsLock&) = delete;
-  ResultsLock& operator=(const ResultsLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
 
 // The options of a run on `jobs` threads that writes each finished trial's line to `writer`, counts it in
 // `summary` and shows it on `progress` (all of which must outlive the run); installs the SIGINT and

@@ -75,9 +75,7 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   if (values.count("set"))
     for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
   if (values.count("max-steps")) {
-    const long steps = values["max-steps"].as<long>();
-    if (steps < 1) throw UsageError(fmt::format("--max-steps {} is not allowed: expected an integer >= 1", steps));
-    settings.push_back(parse_setting(fmt::format("run.max_steps={}", steps), "--max-steps"));
+    settings.push_back(max_steps_setting(values["max-steps"].as<long>()));
   }
   if (values.count("planner-model"))
     settings.push_back(parse_setting("run.planner_model=" + values["planner-model"].as<std::string>(), "--planner-model"));
@@ -94,47 +92,9 @@ RunConfiguration configuration_from(const po::variables_map& values, const Regis
   return resolve_configuration(registry, problem, belief, solver, settings);
 }
 
-ResultsLock::ResultsLock(const std::filesystem::path& dir, const std::string& lock_name, const std::string& what) {
-  const std::filesystem::path file = dir / lock_name;
-  const std::string held = what.empty() ? dir.string() : what;
-  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw UsageError(fmt::format("cannot lock '{}': {}", file.string(), std::strerror(errno)));
-  char text[32] = {0};
-  const ssize_t got = ::pread(fd_, text, sizeof text - 1, 0);
-  const long holder = got > 0 ? std::strtol(text, nullptr, 10) : 0;
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd_);
-    fd_ = -1;
-    throw UsageError(fmt::format("'{}' is in use by process {} (another aippms run or experiment); wait for it or "
-                                 "choose another --out", held, holder > 0 ? std::to_string(holder) : "?"));
-  }
-  // flock dies with its holder; a pid still in the file is a process that ended without cleaning up.
-  if (holder > 0 && holder != ::getpid())
-    fmt::print(stderr, "aippms: taking over the lock of process {} in '{}', which is no longer running\n", holder,
-               held);
-  const std::string pid = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size()))
-    throw UsageError(fmt::format("cannot write '{}': {}", file.string(), std::strerror(errno)));
-}
-
-ResultsLock::~ResultsLock() {
-  if (fd_ < 0) return;
-  // Empty the file before letting go, so that the next holder sees no stale pid.
-  [[maybe_unused]] const int truncated = ::ftruncate(fd_, 0);
-  ::flock(fd_, LOCK_UN);
-  ::close(fd_);
-}
-
 std::uint64_t integer_option(const po::variables_map& values, const std::string& name, std::uint64_t min,
                              std::uint64_t max) {
-  const std::string text = values[name].as<std::string>();
-  std::uint64_t value = 0;
-  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || error != std::errc() || end != text.data() + text.size() || value < min || value > max)
-    throw UsageError(fmt::format("--{} {} is not allowed: expected an integer in [{}, {}]", name, text, min,
-                                 max == std::numeric_limits<std::uint64_t>::max() ? std::string("2^64 - 1")
-                                                                                   : std::to_string(max)));
-  return value;
+  return integer_in_range(name, values[name].as<std::string>(), min, max);
 }
 
 RunOptions recording_run(int jobs, JsonLinesWriter& writer, SummaryBuilder& summary, ProgressDisplay& progress) {

@@ -126,9 +126,7 @@ int experiment_command(const std::vector<std::string>& args) {
 
   paths.out = values.count("out") ? std::filesystem::path(values["out"].as<std::string>()) : "results" / paths.file.stem();
   const auto& out = paths.out;
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
+  create_results_folder(out);
 
   if (values.count("slurm")) {
     SlurmOptions slurm;
@@ -231,6 +229,7 @@ int experiment_command(const std::vector<std::string>& args) {
   if (outcome.interrupted) {
     write_whole_file(out / "summary.json", summary_json(summary.summaries()) + "\n");
     // No table from part of the trials: it would read as the experiment's result.
+    std::error_code ec;
     std::filesystem::remove(out / "table.md", ec);
     fmt::print(stderr, "aippms: interrupted: {} of {} trials finished, in {}; summary.json is partial; continue "
                        "with --resume\n", already + outcome.finished, plan.jobs.size(), trials_file.string());

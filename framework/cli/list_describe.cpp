@@ -13,31 +13,12 @@ namespace aippms::cli {
 namespace {
 
 std::string requirement_text(const Requirements& r) {
-  std::vector<std::string> needs;
-  if (r.field_problem) needs.push_back("a field problem");
-  if (r.field_belief) needs.push_back("a field belief");
-  if (r.belief_reward) needs.push_back("the problem's belief reward");
-  if (r.observation_likelihood) needs.push_back("the problem's observation likelihood");
-  if (r.observation_model) needs.push_back("an observation likelihood or observation equality");
-  if (r.sweep) needs.push_back("the problem's sweep actions");
-  if (r.perfect_information) needs.push_back("the problem's perfect-information plan");
-  if (r.world) needs.push_back("the true world (planner_model = oracle)");
-  if (r.latent_field) needs.push_back("the problem's latent field model");
-  if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
+  const std::vector<std::string> needs = requirement_names(r);
   return needs.empty() ? std::string("nothing beyond a problem") : fmt::format("{}", fmt::join(needs, ", "));
 }
 
 std::string capability_text(const ProblemCapabilities& c) {
-  std::vector<std::string> has;
-  if (c.field) has.push_back("field");
-  if (c.belief_reward) has.push_back("belief_reward");
-  if (c.observation_likelihood) has.push_back("observation_likelihood");
-  if (c.observation_equality) has.push_back("observation_equality");
-  if (c.preferred_actions) has.push_back("preferred_actions");
-  if (c.sweep) has.push_back("sweep");
-  if (c.perfect_information) has.push_back("perfect_information");
-  if (c.latent_field) has.push_back("latent_field");
-  if (c.observation_text) has.push_back("observation_text");
+  const std::vector<std::string> has = capability_names(c);
   return has.empty() ? std::string("none") : fmt::format("{}", fmt::join(has, ", "));
 }
 
@@ -113,19 +94,14 @@ int describe_command(const std::vector<std::string>& args) {
   const bool configured = values.count("problem") || values.count("belief") || values.count("solver") ||
                           values.count("set");
   if (configured) {
-    std::string problem = values.count("problem") ? values["problem"].as<std::string>() : AIPPMS_DEFAULT_PROBLEM;
-    std::string belief = values.count("belief") ? values["belief"].as<std::string>() : "";
-    std::string solver = values.count("solver") ? values["solver"].as<std::string>() : "";
-    if (const PluginRecord* record = registry.find(name)) {
-      if (record->descriptor.kind == PluginKind::problem) problem = name;
-      if (record->descriptor.kind == PluginKind::belief) belief = name;
-      if (record->descriptor.kind == PluginKind::solver) solver = name;
-    }
-    if (solver.empty()) solver = default_solver(registry, problem);
-    std::vector<Setting> settings;
+    SessionRequest request;
+    if (values.count("problem")) request.problem = values["problem"].as<std::string>();
+    if (values.count("belief")) request.belief = values["belief"].as<std::string>();
+    if (values.count("solver")) request.solver = values["solver"].as<std::string>();
     if (values.count("set"))
-      for (const auto& text : values["set"].as<std::vector<std::string>>()) settings.push_back(parse_setting(text));
-    config = resolve_configuration(registry, problem, belief, solver, settings);
+      for (const auto& text : values["set"].as<std::vector<std::string>>())
+        request.settings.push_back(parse_setting(text));
+    config = describe_configuration(registry, name, request);
   }
 
   if (name == "run") {

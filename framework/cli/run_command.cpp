@@ -95,9 +95,7 @@ int run_command(const std::vector<std::string>& args) {
     std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
     out = std::filesystem::path("results") / fmt::format("run-{}", stamp);
   }
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
+  create_results_folder(out);
 
   // Parsed by hand: program_options would wrap "-1" around to 2^64 - 1 without a word.
   const std::uint64_t seed = integer_option(values, "seed", 0, std::numeric_limits<std::uint64_t>::max());
@@ -110,11 +108,7 @@ int run_command(const std::vector<std::string>& args) {
 
   const ResultsLock lock(out);  // one process per results folder
   const auto trials_file = out / "trials.jsonl";
-  if (std::filesystem::is_directory(trials_file))
-    throw UsageError(fmt::format("{} is a folder, not a results file: choose another --out", trials_file.string()));
-  if (std::filesystem::exists(trials_file) && !values.count("fresh"))
-    throw UsageError(fmt::format("{} holds the results of an earlier run: choose another --out, or add --fresh to "
-                                 "replace them", trials_file.string()));
+  check_new_trials_file(trials_file, values.count("fresh") != 0);
   JsonLinesWriter writer(trials_file, false);
   ProgressDisplay progress(config.label());
   SummaryBuilder summary;

@@ -1,6 +1,9 @@
 #include "aippms/host/configuration.hpp"
 
+#include <charconv>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <limits>
 
 #include "aippms/core/error.hpp"
 #include "aippms/run/simulator.hpp"
@@ -23,6 +26,51 @@ Setting parse_setting(const std::string& text, const std::string& origin) {
   }
   setting.key = key;
   return setting;
+}
+
+std::uint64_t integer_in_range(const std::string& name, const std::string& text, std::uint64_t min,
+                               std::uint64_t max) {
+  std::uint64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size() || value < min || value > max)
+    throw UsageError(fmt::format("--{} {} is not allowed: expected an integer in [{}, {}]", name, text, min,
+                                 max == std::numeric_limits<std::uint64_t>::max() ? std::string("2^64 - 1")
+                                                                                   : std::to_string(max)));
+  return value;
+}
+
+Setting max_steps_setting(long steps) {
+  if (steps < 1) throw UsageError(fmt::format("--max-steps {} is not allowed: expected an integer >= 1", steps));
+  return parse_setting(fmt::format("run.max_steps={}", steps), "--max-steps");
+}
+
+std::vector<std::string> capability_names(const ProblemCapabilities& c) {
+  std::vector<std::string> has;
+  if (c.field) has.push_back("field");
+  if (c.belief_reward) has.push_back("belief_reward");
+  if (c.observation_likelihood) has.push_back("observation_likelihood");
+  if (c.observation_equality) has.push_back("observation_equality");
+  if (c.preferred_actions) has.push_back("preferred_actions");
+  if (c.sweep) has.push_back("sweep");
+  if (c.perfect_information) has.push_back("perfect_information");
+  if (c.latent_field) has.push_back("latent_field");
+  if (c.observation_text) has.push_back("observation_text");
+  return has;
+}
+
+std::vector<std::string> requirement_names(const Requirements& r) {
+  std::vector<std::string> needs;
+  if (r.field_problem) needs.push_back("a field problem");
+  if (r.field_belief) needs.push_back("a field belief");
+  if (r.belief_reward) needs.push_back("the problem's belief reward");
+  if (r.observation_likelihood) needs.push_back("the problem's observation likelihood");
+  if (r.observation_model) needs.push_back("an observation likelihood or observation equality");
+  if (r.sweep) needs.push_back("the problem's sweep actions");
+  if (r.perfect_information) needs.push_back("the problem's perfect-information plan");
+  if (r.world) needs.push_back("the true world (planner_model = oracle)");
+  if (r.latent_field) needs.push_back("the problem's latent field model");
+  if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
+  return needs;
 }
 
 const std::vector<ParamSpec>& run_parameters() {
@@ -205,7 +253,12 @@ void check_requirements(const Component& component, const char* role, const Comp
 RunConfiguration resolve_configuration(const Registry& registry, const std::string& problem,
                                        const std::string& belief, const std::string& solver,
                                        const std::vector<Setting>& settings) {
-  const PluginRecord& problem_record = registry.require(problem, PluginKind::problem);
+  return resolve_configuration(registry, registry.require(problem, PluginKind::problem), belief, solver, settings);
+}
+
+RunConfiguration resolve_configuration(const Registry& registry, const PluginRecord& problem_record,
+                                       const std::string& belief, const std::string& solver,
+                                       const std::vector<Setting>& settings) {
   const std::string belief_name = belief.empty() ? default_belief(problem_record) : belief;
   RunConfiguration config{select(problem_record), select(registry, belief_name, PluginKind::belief),
                           select(registry, solver, PluginKind::solver), std::nullopt, {}};
@@ -264,13 +317,36 @@ RunConfiguration resolve_configuration(const Registry& registry, const std::stri
   return config;
 }
 
-RunConfiguration configure_run(const Registry& registry, const SessionRequest& request) {
-  const std::string problem = request.problem.empty() ? default_problem() : request.problem;
-  const std::string solver =
-      request.solver.empty() ? default_solver(registry.require(problem, PluginKind::problem)) : request.solver;
-  RunConfiguration config = resolve_configuration(registry, problem, request.belief, solver, request.settings);
-  check_before_trials(config, 1);
+namespace {
+
+// A request's configuration, its names' defaults filled in as `aippms run` fills them.
+RunConfiguration resolve_request(const Registry& registry, const SessionRequest& request) {
+  const PluginRecord& problem =
+      request.problem_record
+          ? *request.problem_record
+          : registry.require(request.problem.empty() ? default_problem() : request.problem, PluginKind::problem);
+  const std::string solver = request.solver.empty() ? default_solver(problem) : request.solver;
+  return resolve_configuration(registry, problem, request.belief, solver, request.settings);
+}
+
+}  // namespace
+
+RunConfiguration configure_run(const Registry& registry, const SessionRequest& request, int parallel_trials) {
+  RunConfiguration config = resolve_request(registry, request);
+  check_before_trials(config, parallel_trials);
   return config;
+}
+
+RunConfiguration describe_configuration(const Registry& registry, const std::string& name, SessionRequest request) {
+  if (const PluginRecord* record = registry.find(name)) {
+    if (record->descriptor.kind == PluginKind::problem) {
+      request.problem = name;
+      request.problem_record = nullptr;
+    }
+    if (record->descriptor.kind == PluginKind::belief) request.belief = name;
+    if (record->descriptor.kind == PluginKind::solver) request.solver = name;
+  }
+  return resolve_request(registry, request);
 }
 
 }  // namespace aippms
