@@ -57,6 +57,32 @@ endforeach()
 
 add_subdirectory(tools)
 
+# The Python package (python/, docs/python.md): on when Python 3's headers and pybind11 are found. Debian's
+# interpreter by default (its numpy, pandas, pytest), not whichever python3 comes first in PATH; choose
+# another with -DPython3_EXECUTABLE=/path/to/python3.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python package is built for")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  option(AIPPMS_PYTHON "Build the Python package (python/)" ON)
+else()
+  option(AIPPMS_PYTHON "Build the Python package (python/)" OFF)
+endif()
+if(AIPPMS_PYTHON)
+  if(NOT (Python3_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "AIPPMS_PYTHON needs Python 3 headers and pybind11 (Debian: python3-dev pybind11-dev)")
+  endif()
+  message(STATUS "aippms: Python package for ${Python3_EXECUTABLE} (${Python3_VERSION}), pybind11 ${pybind11_VERSION}")
+  add_subdirectory(python)
+else()
+  message(STATUS "aippms: Python package skipped (AIPPMS_PYTHON off, or no Python 3 headers / pybind11: "
+                 "Debian's python3-dev pybind11-dev)")
+endif()
+
 if(AIPPMS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
