@@ -44,6 +44,25 @@ foreach(_case IN ITEMS
   set_tests_properties(examples.external_loop.${_name} PROPERTIES TIMEOUT 300)
 endforeach()
 
+# The Python package (python/, docs/python.md): its pytest suite, a ctest entry per file, and the examples
+# of examples/python, all against the build tree's package.
+if(TARGET aippms_python)
+  set(_python_environment "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "AIPPMS_CLI=$<TARGET_FILE:aippms>" "MPLBACKEND=Agg")
+  file(GLOB _python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(_file IN LISTS _python_tests)
+    get_filename_component(_name "${_file}" NAME_WE)
+    add_test(NAME python.${_name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/run_pytest.py ${_file})
+    set_tests_properties(python.${_name} PROPERTIES ENVIRONMENT "${_python_environment}" SKIP_RETURN_CODE 77
+                         TIMEOUT 300)
+  endforeach()
+  foreach(_example IN ITEMS tiger rocksample walkthrough)
+    add_test(NAME examples.python.${_example}
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/${_example}.py
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(examples.python.${_example} PROPERTIES ENVIRONMENT "${_python_environment}" TIMEOUT 300)
+  endforeach()
+endif()
+
 # The modules' layering: core <- gp <- search <- run <- host, and plugins on the SDK only.
 add_test(NAME framework.layering
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/framework/layering_test.py ${PROJECT_SOURCE_DIR} ${AIPPMS_BUILD_PLUGIN_DIR})

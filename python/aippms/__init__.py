@@ -96,8 +96,7 @@ class Results:
 
     def __init__(self, record):
         self.trials = [_json.loads(line) for line in record["lines"]]
-        summaries = _json.loads(record["summary_json"])
-        self.summaries = summaries if isinstance(summaries, _list) else summaries.get("summaries", [summaries])
+        self.summaries = _json.loads(record["summary_json"])  # one per (label, cell), as summary.json
         self.summary = self.summaries[0] if len(self.summaries) == 1 else None
         self.table = record.get("table") or record["summary_table"]
         self.score = record.get("score")
