@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 
 # shellcheck source=lib/packages.sh
 source scripts/lib/packages.sh
-ensure_packages bootstrap build-essential "${aippms_library_packages[@]}" libbenchmark-dev gnuplot-nox
+ensure_packages bootstrap build-essential "${aippms_library_packages[@]}" "${aippms_python_packages[@]}" \
+  libbenchmark-dev gnuplot-nox
 
 # ccache (when installed) then hits across clones and worktrees of the tree, not only in this folder.
 export CCACHE_BASEDIR=$PWD

@@ -12,6 +12,8 @@
 aippms_library_packages=(cmake ninja-build pkg-config libeigen3-dev libboost-dev libboost-graph-dev
                          libboost-program-options-dev libboost-filesystem-dev libfmt-dev nlohmann-json3-dev
                          libtomlplusplus-dev libgtest-dev libgmock-dev ccache)
+# The Python package (python/, docs/python.md) and its tests, examples and plots, for Debian's python3.
+aippms_python_packages=(python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib)
 
 ensure_packages() {
   local label=$1 p missing=()

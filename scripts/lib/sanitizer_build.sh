@@ -29,7 +29,9 @@ ensure_sanitizer_packages() {
 # configure_sanitizer_build asan|tsan: configures build-asan/ or build-tsan/ (cheap when nothing changed).
 configure_sanitizer_build() {
   local args=(-S . -G Ninja -DCMAKE_CXX_COMPILER="$sanitizer_cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo
-              "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DAIPPMS_BUILD_BENCH=OFF)
+              "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DAIPPMS_BUILD_BENCH=OFF
+              # Python's own interpreter cannot load a sanitized extension: no Python package there.
+              -DAIPPMS_PYTHON=OFF)
   case $1 in
     asan)
       args+=(-B build-asan -DAIPPMS_SANITIZE=address,undefined -DAIPPMS_BUILD_FUZZ=ON
