@@ -6,9 +6,7 @@ pybind11_add_module(aippms_python NO_EXTRAS module.cpp python_problem.cpp)
 target_link_libraries(aippms_python PRIVATE aippms_host)
 set_target_properties(aippms_python PROPERTIES
   OUTPUT_NAME _aippms
-  LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/python/aippms"
-  # Installed next to the interpreter's packages, far from libaippms: its folder, absolute.
-  INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
+  LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/python/aippms")
 target_precompile_headers(aippms_python PRIVATE <pybind11/pybind11.h> <fmt/format.h> <nlohmann/json.hpp>)
 
 file(GLOB _aippms_python_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aippms/*.py)
@@ -25,5 +23,8 @@ execute_process(
 string(REGEX REPLACE "^\\./" "" _aippms_platlib "${_aippms_platlib}")
 set(AIPPMS_PYTHON_INSTALL_DIR "${_aippms_platlib}" CACHE STRING
     "where `cmake --install` puts the Python package, relative to CMAKE_INSTALL_PREFIX")
+# Installed under the interpreter's package folder: libaippms relative to it, so that any --prefix works.
+file(RELATIVE_PATH _aippms_to_libdir "/prefix/${AIPPMS_PYTHON_INSTALL_DIR}/aippms" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+set_target_properties(aippms_python PROPERTIES INSTALL_RPATH "$ORIGIN/${_aippms_to_libdir}")
 install(TARGETS aippms_python LIBRARY DESTINATION "${AIPPMS_PYTHON_INSTALL_DIR}/aippms")
 install(FILES ${_aippms_python_sources} DESTINATION "${AIPPMS_PYTHON_INSTALL_DIR}/aippms")
