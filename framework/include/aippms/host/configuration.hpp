@@ -68,11 +68,11 @@ AIPPMS_API RunConfiguration resolve_configuration(const Registry& registry, cons
 // `aippms run`) and settings.
 struct SessionRequest {
   std::string problem;  // empty: default_problem()
-  // An in-process problem instead of a plugin (`problem` is then ignored); it must outlive the configuration.
-  const PluginRecord* problem_record = nullptr;
   std::string belief;   // empty: default_belief(problem)
   std::string solver;   // empty: default_solver(problem)
   std::vector<Setting> settings;
+  // An in-process problem instead of a plugin (`problem` is then ignored); it must outlive the configuration.
+  const PluginRecord* problem_record = nullptr;
 };
 
 // Resolves a request exactly as `aippms run` does: defaults, the problem's suggestions, every refusal
