@@ -114,28 +114,18 @@ py::list diagnostics() {
 }
 
 py::list list_plugins(const std::optional<std::string>& kind) {
-  std::vector<PluginKind> kinds{PluginKind::problem, PluginKind::belief, PluginKind::solver, PluginKind::rollout};
-  if (kind) {
-    auto it = std::find_if(kinds.begin(), kinds.end(), [&](PluginKind k) { return *kind == to_string(k); });
-    if (it == kinds.end())
-      throw UsageError(fmt::format("unknown kind '{}': expected one of problem, belief, solver, rollout", *kind));
-    kinds = {*it};
-  }
   const auto reg = registry();
   py::list out;
-  for (PluginKind k : kinds) {
-    auto plugins = reg->of_kind(k);
-    std::sort(plugins.begin(), plugins.end(), [](auto* a, auto* b) { return a->descriptor.name < b->descriptor.name; });
-    for (const auto* p : plugins) {
-      py::dict item;
-      item["kind"] = to_string(k);
-      item["name"] = p->descriptor.name;
-      item["summary"] = p->descriptor.summary;
-      if (k == PluginKind::problem) item["capabilities"] = capability_names(p->descriptor.capabilities);
-      else item["needs"] = requirement_names(p->descriptor.requirements);
-      item["file"] = p->file.string();
-      out.append(item);
-    }
+  for (const PluginRecord* p : listed_plugins(*reg, kind)) {
+    const PluginKind k = p->descriptor.kind;
+    py::dict item;
+    item["kind"] = to_string(k);
+    item["name"] = p->descriptor.name;
+    item["summary"] = p->descriptor.summary;
+    if (k == PluginKind::problem) item["capabilities"] = capability_names(p->descriptor.capabilities);
+    else item["needs"] = requirement_names(p->descriptor.requirements);
+    item["file"] = p->file.string();
+    out.append(item);
   }
   return out;
 }
@@ -383,11 +373,7 @@ py::dict run(const py::object& problem, const std::string& belief, const std::st
       raising_python_failures(r.python.get(), [&] { return configure_run(*r.registry, r.request, threads); });
   ResultsFolder folder(out, fresh);
   const TrialJob first{&config, config.label(), "", seed, 1};
-  const JobSource source{static_cast<std::size_t>(trials), [&](std::size_t i) {
-                           TrialJob job = first;
-                           job.trial = static_cast<int>(i) + 1;
-                           return job;
-                         }};
+  const JobSource source = trial_series(first, trials);
   SummaryBuilder summary;
   summary.declare(first, trials);
   RunRecord record = run_in_background(source, threads, r.python.get(), folder.lines(), summary);

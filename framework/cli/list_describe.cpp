@@ -45,27 +45,17 @@ int list_command(const std::vector<std::string>& args) {
   add_common_options(options);
   po::variables_map values;
   if (!parse("aippms list [--kind K]", options, {}, args, values)) return 0;
-  std::vector<PluginKind> kinds{PluginKind::problem, PluginKind::belief, PluginKind::solver, PluginKind::rollout};
-  if (values.count("kind")) {
-    const std::string kind = values["kind"].as<std::string>();
-    auto it = std::find_if(kinds.begin(), kinds.end(), [&](PluginKind k) { return kind == to_string(k); });
-    if (it == kinds.end())
-      throw UsageError(fmt::format("unknown kind '{}': expected one of problem, belief, solver, rollout", kind));
-    kinds = {*it};
-  }
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
-  for (PluginKind kind : kinds) {
-    auto plugins = registry.of_kind(kind);
-    std::sort(plugins.begin(), plugins.end(),
-              [](auto* a, auto* b) { return a->descriptor.name < b->descriptor.name; });
-    for (const auto* p : plugins) {
-      // Beliefs say what they need, so that an impossible combination is visible before a run.
-      const std::string needs = kind == PluginKind::belief
-                                    ? fmt::format(" (needs: {})", requirement_text(p->descriptor.requirements))
-                                    : std::string();
-      fmt::print("{:<8} {:<12} {}{}\n", to_string(kind), p->descriptor.name, p->descriptor.summary, needs);
-    }
+  const std::optional<std::string> kind =
+      values.count("kind") ? std::optional<std::string>(values["kind"].as<std::string>()) : std::nullopt;
+  for (const PluginRecord* p : listed_plugins(registry, kind)) {
+    const PluginKind k = p->descriptor.kind;
+    // Beliefs say what they need, so that an impossible combination is visible before a run.
+    const std::string needs = k == PluginKind::belief
+                                  ? fmt::format(" (needs: {})", requirement_text(p->descriptor.requirements))
+                                  : std::string();
+    fmt::print("{:<8} {:<12} {}{}\n", to_string(k), p->descriptor.name, p->descriptor.summary, needs);
   }
   return 0;
 }

@@ -100,11 +100,7 @@ int run_command(const std::vector<std::string>& args) {
   // Parsed by hand: program_options would wrap "-1" around to 2^64 - 1 without a word.
   const std::uint64_t seed = integer_option(values, "seed", 0, std::numeric_limits<std::uint64_t>::max());
   const TrialJob first{&config, config.label(), "", seed, 1};
-  const JobSource trial_jobs{static_cast<std::size_t>(trials), [&](std::size_t i) {
-                               TrialJob job = first;
-                               job.trial = static_cast<int>(i) + 1;
-                               return job;
-                             }};
+  const JobSource trial_jobs = trial_series(first, trials);
 
   const ResultsLock lock(out);  // one process per results folder
   const auto trials_file = out / "trials.jsonl";

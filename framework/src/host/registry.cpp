@@ -272,4 +272,22 @@ std::vector<const PluginRecord*> Registry::of_kind(PluginKind kind) const {
   return out;
 }
 
+std::vector<const PluginRecord*> listed_plugins(const Registry& registry, const std::optional<std::string>& kind) {
+  std::vector<PluginKind> kinds{PluginKind::problem, PluginKind::belief, PluginKind::solver, PluginKind::rollout};
+  if (kind) {
+    auto it = std::find_if(kinds.begin(), kinds.end(), [&](PluginKind k) { return *kind == to_string(k); });
+    if (it == kinds.end())
+      throw UsageError(fmt::format("unknown kind '{}': expected one of problem, belief, solver, rollout", *kind));
+    kinds = {*it};
+  }
+  std::vector<const PluginRecord*> listed;
+  for (PluginKind k : kinds) {
+    auto plugins = registry.of_kind(k);
+    std::sort(plugins.begin(), plugins.end(),
+              [](auto* a, auto* b) { return a->descriptor.name < b->descriptor.name; });
+    listed.insert(listed.end(), plugins.begin(), plugins.end());
+  }
+  return listed;
+}
+
 }  // namespace aippms

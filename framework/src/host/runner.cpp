@@ -25,6 +25,14 @@ JobSource job_source(const std::vector<TrialJob>& jobs) {
   return {jobs.size(), [&jobs](std::size_t i) { return jobs[i]; }};
 }
 
+JobSource trial_series(const TrialJob& first, int trials) {
+  return {static_cast<std::size_t>(trials), [first](std::size_t i) {
+            TrialJob job = first;
+            job.trial = static_cast<int>(i) + 1;
+            return job;
+          }};
+}
+
 RunOutcome run_jobs(const JobSource& jobs, const RunOptions& options) {
   RunOutcome outcome;
   std::atomic<std::size_t> next{0};

@@ -41,6 +41,11 @@ class AIPPMS_API Registry {
   std::vector<PluginDiagnostic> diagnostics_;
 };
 
+// The plugins `aippms list [--kind K]` lists: of every kind (problem, belief, solver, rollout) or of `kind`,
+// by kind then name. UsageError for an unknown kind.
+AIPPMS_API std::vector<const PluginRecord*> listed_plugins(const Registry& registry,
+                                                           const std::optional<std::string>& kind);
+
 // Names in `candidates` closest to `name` (edit distance), for "did you mean" messages.
 AIPPMS_API std::vector<std::string> closest_names(const std::string& name, const std::vector<std::string>& candidates,
                                                   std::size_t how_many = 3);

@@ -40,6 +40,8 @@ struct JobSource {
 };
 // A view of `jobs`, which must outlive it.
 AIPPMS_API JobSource job_source(const std::vector<TrialJob>& jobs);
+// Trials 1 to `trials` of `first`'s configuration and seed (`aippms run`); first.config must outlive it.
+AIPPMS_API JobSource trial_series(const TrialJob& first, int trials);
 
 struct RunOptions {
   int jobs = 1;
