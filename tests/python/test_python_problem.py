@@ -109,3 +109,11 @@ def test_a_kept_random_is_refused_after_its_call():
 def test_problem_must_be_a_name_or_a_problem():
     with pytest.raises(TypeError, match="aippms.Problem"):
         aippms.run(problem=42)
+
+
+def test_an_exception_inside_step_during_act_is_raised_by_act():
+    session = aippms.Session(problem=Broken(3), seed=1)
+    with pytest.raises(ValueError, match="broken after 3 steps"):
+        session.act()
+    healthy = aippms.Session(problem=Blind(), seed=1)
+    assert healthy.act()["status"] == "ok"

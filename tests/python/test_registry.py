@@ -1,4 +1,6 @@
 """aippms.list and aippms.describe: the registry as `aippms list` and `aippms describe` show it."""
+import os
+
 import pytest
 
 import aippms
@@ -47,3 +49,23 @@ def test_describe_an_unknown_name_is_the_cli_message(cli):
     with pytest.raises(aippms.UsageError) as e:
         aippms.describe("pomcq")
     assert "aippms: " + str(e.value) == cli("describe", "pomcq", check=False).stderr.strip()
+
+
+def test_plugin_folders_are_the_clis(cli, monkeypatch):
+    """load_plugins is --plugin-path; AIPPMS_PLUGIN_PATH is read as the CLI reads it."""
+    fixtures = os.path.join(os.path.dirname(cli("--version").args[0]), "..", "tests", "fixtures", "good")
+    if not os.path.isdir(fixtures):
+        pytest.skip("no fixture plugins in this build")
+    try:
+        aippms.load_plugins([fixtures])
+        extra = {p["name"] for p in aippms.list()}
+        cli_names = {line.split()[1] for line in cli("list", "--plugin-path", fixtures).stdout.splitlines()}
+        assert extra == cli_names and len(extra) > 20
+        monkeypatch.setenv("AIPPMS_PLUGIN_PATH", fixtures)
+        aippms.load_plugins([])
+        assert {p["name"] for p in aippms.list()} == extra
+        aippms.load_plugins(["/no/such/folder"])
+        assert aippms.diagnostics() == ["/no/such/folder: not a folder; no plugins loaded from it"]
+    finally:
+        monkeypatch.delenv("AIPPMS_PLUGIN_PATH", raising=False)
+        aippms.load_plugins([])
