@@ -2,7 +2,8 @@
 # Installs this build into a temporary prefix and builds the out-of-tree examples against the installed
 # package (find_package(aippms CONFIG), aippms_add_plugin): a rollout, a problem, a belief and a solver
 # plugin, each linking only the SDK library (libaippms, never libaippms_host), and a program.
-#   examples/cheapest_rollout  a rollout policy: the installed CLI lists and describes it;
+#   examples/cheapest_rollout  a rollout policy: the installed CLI lists and describes it (and the installed
+#                              Python package, when the build has one, lists it);
 #   examples/baby_problem      a problem (the crying baby POMDP): the installed CLI lists and describes it
 #                              (capabilities, suggestions, where effective values come from) and runs it
 #                              with pomcp and pomcpow on the installed `particles` belief, with no flag
@@ -44,6 +45,21 @@ expect "$listing" '^rollout  cheapest ' "aippms list does not show the cheapest 
 expect "$listing" '^rollout  random ' "aippms list does not show the installed random rollout"
 expect "$("$aippms" describe cheapest --plugin-path "$work/plugin/plugins")" 'tolerance' \
   "aippms describe cheapest does not show its parameter"
+
+# ---- the Python package, when the build has one: imported from the prefix, it finds the installed
+# plugins next to the installed library, and an out-of-tree one through load_plugins (--plugin-path) ----
+package=$(find "$work/prefix" -path '*/aippms/_aippms*.so' | head -n 1)
+if [[ -n $package ]]; then
+  python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build_dir/CMakeCache.txt")
+  names=$(cd "$work" && PYTHONPATH=$(dirname "$(dirname "$package")") "$python" -c "
+import aippms, sys
+aippms.load_plugins(sys.argv[1:])
+print('\n'.join(p['kind'] + ' ' + p['name'] for p in aippms.list()))
+print(len(aippms.run(problem='tiger', trials=2)))" "$work/plugin/plugins") || fail "the installed Python package does not import"
+  expect "$names" '^rollout random$' "the installed Python package does not find the installed plugins"
+  expect "$names" '^rollout cheapest$' "the installed Python package does not load an out-of-tree plugin"
+  expect "$names" '^2$' "the installed Python package does not run"
+fi
 
 # ---- the problem example ----
 cmake -S "$source_dir/examples/baby_problem" -B "$work/baby" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
