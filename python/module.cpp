@@ -425,6 +425,35 @@ py::dict decision_dict(const Decision& decision) {
   return d;
 }
 
+// While a session plans on the main thread, SIGINT asks the planner to stop (stop.hpp) instead of
+// waiting for Python's handler, which would only run after the plan; act() then raises KeyboardInterrupt.
+// Python's handler is put back on the way out. Off the main thread, signals stay Python's business.
+class InterruptibleCall {
+ public:
+  InterruptibleCall() {
+    const py::module_ threading = py::module_::import("threading");
+    if (!threading.attr("current_thread")().is(threading.attr("main_thread")())) return;
+    struct sigaction stop {};
+    stop.sa_handler = [](int signal) { request_stop(signal); };
+    sigemptyset(&stop.sa_mask);
+    installed_ = ::sigaction(SIGINT, &stop, &previous_) == 0;
+  }
+  ~InterruptibleCall() {
+    if (installed_) ::sigaction(SIGINT, &previous_, nullptr);
+  }
+  // After the call: KeyboardInterrupt (and the stop request forgotten) if SIGINT came during it.
+  void raise_if_interrupted() {
+    if (!installed_ || stop_signal() != SIGINT) return;
+    clear_stop();
+    PyErr_SetNone(PyExc_KeyboardInterrupt);
+    throw py::error_already_set();
+  }
+
+ private:
+  struct sigaction previous_ {};
+  bool installed_ = false;
+};
+
 class PythonWorld;
 
 class PythonSession {
@@ -450,12 +479,20 @@ class PythonSession {
   const std::shared_ptr<PythonProblemRecord>& python_record() const { return request_.python; }
 
   py::dict act(const State* world) {
-    const Decision decision = raising_python_failures(python(), [&] {
-      if (python()) return session_->act(world);  // its calls into Python need the GIL anyway
-      py::gil_scoped_release release;
-      return session_->act(world);
-    });
-    return decision_dict(decision);
+    InterruptibleCall interruptible;
+    std::optional<Decision> decision;
+    try {
+      decision = raising_python_failures(python(), [&] {
+        if (python()) return session_->act(world);  // its calls into Python need the GIL anyway
+        py::gil_scoped_release release;
+        return session_->act(world);
+      });
+    } catch (const Interrupted&) {
+      interruptible.raise_if_interrupted();
+      throw;
+    }
+    interruptible.raise_if_interrupted();
+    return decision_dict(*decision);
   }
 
   void observe(const py::object& action, const py::object& observation) {

@@ -36,3 +36,16 @@ def test_sigint_stops_a_run_and_keeps_the_finished_trials(tmp_path, problem, que
     assert summary["partial"] and summary["trials"] == len(results.trials)
     # The stop request is over: the next run runs.
     assert len(aippms.run(problem="tiger", trials=2)) == 2
+
+
+@pytest.mark.parametrize("problem", ["tiger", Tiger()], ids=["cpp", "python"])
+def test_sigint_stops_a_long_act(problem):
+    session = aippms.Session(problem=problem, settings={"tree_queries": 2_000_000_000}, seed=1)
+    timer = interrupt_after(0.5)
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        session.act()
+    timer.join()
+    assert time.monotonic() - start < 10
+    assert session.steps() == 0  # the belief is as it was
+    assert len(aippms.run(problem="tiger", trials=2)) == 2
