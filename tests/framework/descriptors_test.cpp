@@ -7,6 +7,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/observation_text.hpp"
+#include "aippms/host/configuration.hpp"
 #include "support/plugins.hpp"
 #include "support/tiger.hpp"
 
@@ -105,6 +106,25 @@ TEST(Descriptors, ProblemDescriptorReadsTheCapabilitiesOfWhatItsFactoryMakes) {
   EXPECT_TRUE(d.capabilities.latent_field);
   const auto made = d.create_problem(ParamValues(std::vector<ParamSpec>{}), 1);
   EXPECT_NE(dynamic_cast<const RichField*>(made.get()), nullptr);
+}
+
+// What each in-tree problem offers, in one table (the capabilities themselves are read from the types;
+// this pins which interfaces each problem implements).
+TEST(Descriptors, EachInTreeProblemHasItsCapabilities) {
+  const std::vector<std::pair<std::string, std::string>> expected{
+      {"rover", "field, belief_mdp, discrete_field, observation_likelihood, sweep, perfect_information, latent_field, "
+                "observation_text"},
+      {"isrs", "field, belief_mdp, discrete_field, observation_likelihood, perfect_information, observation_text"},
+      {"survey", "field, belief_mdp, discrete_field, observation_likelihood, observation_text"},
+      {"tiger", "observation_likelihood, observation_equality, preferred_actions, observation_text"},
+      {"rocksample", "observation_likelihood, observation_equality, preferred_actions, observation_text"},
+  };
+  for (const auto& [name, capabilities] : expected) {
+    const auto names = capability_names(plugins().require(name, PluginKind::problem).descriptor.capabilities);
+    std::string joined;
+    for (const auto& n : names) joined += (joined.empty() ? "" : ", ") + n;
+    EXPECT_EQ(joined, capabilities) << name;
+  }
 }
 
 // Registry-driven: what each problem plugin declares, its objects have.

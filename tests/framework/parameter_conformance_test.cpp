@@ -51,6 +51,10 @@ void expect_refused(const Declared& d, const std::string& text) {
 // A number as text, exactly.
 std::string text_of(double v) { return fmt::format("{}", v); }
 
+TEST(ParameterConformance, EveryParameterSaysWhatItIs) {
+  for (const auto& d : every_parameter()) EXPECT_FALSE(d.spec.help.empty()) << owner(d) << "." << d.spec.name;
+}
+
 TEST(ParameterConformance, EveryDefaultIsAllowedAndReadsBackAsItself) {
   int parameters = 0;
   for (const auto& d : every_parameter()) {

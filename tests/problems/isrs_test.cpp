@@ -153,13 +153,9 @@ std::string usage_error_of_creation(const std::vector<std::string>& settings) {
   return "";
 }
 
-TEST(IsrsProblem, DescriptorDeclaresParametersAndCapabilities) {
+TEST(IsrsProblem, DescriptorDeclaresItsParameters) {
   const auto& d = test::plugins().require("isrs", PluginKind::problem).descriptor;
   EXPECT_EQ(d.kind, PluginKind::problem);
-  EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_mdp);
-  EXPECT_TRUE(d.capabilities.observation_likelihood);
-  EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_EQ(defaults.integer("size"), 10);
   EXPECT_EQ(defaults.integer("rocks"), 10);
@@ -171,7 +167,6 @@ TEST(IsrsProblem, DescriptorDeclaresParametersAndCapabilities) {
   EXPECT_DOUBLE_EQ(defaults.real("near_efficiency"), 2.5);
   EXPECT_DOUBLE_EQ(defaults.real("far_cost"), 2.0);
   EXPECT_DOUBLE_EQ(defaults.real("far_efficiency"), 10.0);
-  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
   // planner_model is no longer a problem's parameter: the run declares it once for every problem, with
   // the same default.
   EXPECT_FALSE(defaults.has("planner_model"));

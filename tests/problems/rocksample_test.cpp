@@ -124,21 +124,14 @@ std::string usage_error_of_creation(const std::vector<std::string>& settings) {
   return "";
 }
 
-TEST(RockSampleProblem, DescriptorDeclaresParametersAndCapabilities) {
+TEST(RockSampleProblem, DescriptorDeclaresItsParameters) {
   const auto& d = descriptor();
   EXPECT_EQ(d.kind, PluginKind::problem);
-  EXPECT_TRUE(d.capabilities.observation_likelihood);
-  EXPECT_TRUE(d.capabilities.observation_equality);
-  EXPECT_TRUE(d.capabilities.preferred_actions);
-  EXPECT_FALSE(d.capabilities.field);
-  EXPECT_FALSE(d.capabilities.belief_mdp);
-  EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_EQ(defaults.integer("size"), 4);
   EXPECT_EQ(defaults.integer("rocks"), 4);
   EXPECT_DOUBLE_EQ(defaults.real("half_efficiency_distance"), 20.0);
   EXPECT_EQ(defaults.text("layout"), "standard");
-  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
 TEST(RockSampleProblem, SuggestsDepthRolloutAndEpisodeCap) {

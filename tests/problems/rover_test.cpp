@@ -84,13 +84,9 @@ std::string usage_error_of_creation(const std::vector<std::string>& settings) {
   return "";
 }
 
-TEST(RoverProblem, DescriptorDeclaresParametersAndCapabilities) {
+TEST(RoverProblem, DescriptorDeclaresItsParameters) {
   const auto& record = test::plugins().require("rover", PluginKind::problem);
   const auto& d = record.descriptor;
-  EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_mdp);
-  EXPECT_TRUE(d.capabilities.observation_likelihood);
-  EXPECT_TRUE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_EQ(defaults.integer("size"), 10);
   EXPECT_EQ(defaults.integer("sample_types"), 10);
@@ -101,7 +97,6 @@ TEST(RoverProblem, DescriptorDeclaresParametersAndCapabilities) {
   // planner_model is the run's setting now (RunConfiguration::run), with the same default.
   EXPECT_FALSE(defaults.has("planner_model"));
   EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
-  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
 TEST(RoverProblem, InstanceShape) {

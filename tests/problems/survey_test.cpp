@@ -134,12 +134,8 @@ double distance(const FieldProblem& problem, int a, int b) {
 
 // ---- Descriptor, instance shape ----
 
-TEST(SurveyProblem, DescriptorDeclaresParametersAndCapabilities) {
+TEST(SurveyProblem, DescriptorDeclaresItsParameters) {
   const auto& d = test::plugins().require("survey", PluginKind::problem).descriptor;
-  EXPECT_TRUE(d.capabilities.field);
-  EXPECT_TRUE(d.capabilities.belief_mdp);
-  EXPECT_TRUE(d.capabilities.observation_likelihood);
-  EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_EQ(defaults.text("graph"), "");
   EXPECT_EQ(defaults.integer("nodes"), 50);
@@ -149,7 +145,6 @@ TEST(SurveyProblem, DescriptorDeclaresParametersAndCapabilities) {
   EXPECT_DOUBLE_EQ(defaults.real("sense_point_cost"), 2.0);
   EXPECT_EQ(defaults.integer("levels"), 11);
   EXPECT_FALSE(defaults.has("planner_model"));
-  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
 // The field's GP (its draw, the reference GP, the suggested prior) needs a length scale and a variance

@@ -55,20 +55,13 @@ ProblemSuggestions suggestions_for(const std::vector<std::pair<std::string, Para
   return descriptor().suggest(p);
 }
 
-TEST(TigerProblem, DescriptorDeclaresParametersAndCapabilities) {
+TEST(TigerProblem, DescriptorDeclaresItsParameters) {
   const auto& d = descriptor();
   EXPECT_EQ(d.kind, PluginKind::problem);
-  EXPECT_TRUE(d.capabilities.observation_likelihood);
-  EXPECT_TRUE(d.capabilities.observation_equality);
-  EXPECT_TRUE(d.capabilities.preferred_actions);
-  EXPECT_FALSE(d.capabilities.field);
-  EXPECT_FALSE(d.capabilities.belief_mdp);
-  EXPECT_FALSE(d.capabilities.sweep);
   const ParamValues defaults(d.parameters);
   EXPECT_DOUBLE_EQ(defaults.real("listen_accuracy"), 0.85);
   EXPECT_DOUBLE_EQ(defaults.real("discount"), 0.95);
   EXPECT_EQ(defaults.integer("horizon"), 10);
-  for (const auto& spec : d.parameters) EXPECT_FALSE(spec.help.empty()) << spec.name;
 }
 
 TEST(TigerProblem, SuggestsTheHorizonAsDepthAndEpisodeCap) {
