@@ -6,19 +6,23 @@
 //   0 north, 1 south, 2 east, 3 west: move one cell, reward 0; moving east from the east column leaves the
 //            grid: reward +10 and the state is terminal (the exit);
 //   4 sample: sample the rock in the rover's cell: +10 if it is good, and it is bad from then on; -10 if it
-//            is bad;
+//            is bad; either way the rock is retired (see Walls);
 //   5 + i check_{i+1} (i = 0..k-1): reward 0; observe rock i: the reading is right (good for a good rock,
 //            bad for a bad one) with probability 0.5 (1 + 2^(-d / d0)), d the Euclidean distance from the
 //            rover's cell to the rock, d0 the half-efficiency distance (20 by default, as in the POMCP and
 //            DESPOT code): 1 on the rock, 3/4 at distance d0, 1/2 far away.
 // Moves and sample observe `none`. Discount 0.95.
 //
-// Walls: moving north, south or west off the grid, and sampling where no rock lies, are not feasible:
+// Walls: moving north, south or west off the grid, sampling where no rock lies or where the rock is retired,
+// and checking a retired rock, are not feasible:
 // actions() leaves them out and step() refuses them. Smith and Simmons give every move but the exit no
 // reward; the POMCP and DESPOT code penalise these actions with -100 and leave the rover where it is.
 // Under every convention such an action leaves the state as it is, as a check does, while a check also
 // tells something, so they are never better than a check and the optimal value is the same (without rocks,
-// standing still only delays the exit); leaving them out saves the planner simulations.
+// standing still only delays the exit); leaving them out saves the planner simulations. A retired rock is
+// bad and known to be (its sample paid or cost once), so sampling it again only costs -10 and checking it
+// tells nothing: POMCP's own RockSample (Silver and Veness 2010) leaves both out of its legal actions too,
+// and random rollouts that may take them mostly check (8 of 13 actions) and collect -10 repeatedly.
 //
 // Observation likelihood, p(o | s, a, s'): for check_{i+1}, the accuracy above if o reports rock i's value
 // in s' (a check changes nothing), one minus it for the other reading, 0 for `none`; for every other
@@ -48,9 +52,12 @@
 // for the sample that created a node. Silver and Veness's own knowledge reads the history of check
 // readings instead, which a function of the state cannot do.
 //
-// Suggested settings: rollout `random`; max_depth = max(30, 2 (n + k)): leaving the grid takes up to n
-// moves and each rock adds about a detour and a check, and 30 steps (0.95^30 = 0.21) cover a run on the
-// classic instances; max_steps = 200, since rewards are at most 10 in size, the return after step 200 is
+// Suggested settings: rollout `random`; exploration = 20, the range of one step's reward (-10 .. 10), as
+// POMCP's own code sets it (with the default 1 the UCB term is small against return differences of several
+// units, so the first rollouts' luck decides a node for good and more queries change little: POMCP with
+// random rollouts at 16384 queries, RockSample(7,8), 50 trials: 12.3 with 1, 13.7 with 20); max_depth =
+// max(30, 2 (n + k)): leaving the grid takes up to n moves and each rock adds about a detour and a check,
+// and 30 steps (0.95^30 = 0.21) cover a run on the classic instances; max_steps = 200, since rewards are at most 10 in size, the return after step 200 is
 // at most 10 * 0.95^200 / 0.05 < 0.01 in size, so the cap changes a trial's discounted return by less.
 #include <algorithm>
 #include <array>
@@ -153,8 +160,9 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
     if (s.exited) return;
     for (Action move : {north, south, east, west})
       if (move_is_feasible(s, move)) out.push_back(move);
-    if (rock_here(s) >= 0) out.push_back(sample);
-    for (int i = 0; i < rock_count(); ++i) out.push_back(first_check + i);
+    if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here)) out.push_back(sample);
+    for (int i = 0; i < rock_count(); ++i)
+      if (!s.is_sampled(i)) out.push_back(first_check + i);
   }
 
   double step(aippms::State& state, Action action, aippms::Rng& rng, aippms::Observation& observation) const override {
@@ -164,6 +172,8 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
     o.reading = Reading::none;
     if (is_check(action)) {
       const int rock = action - first_check;
+      if (rock >= rock_count()) throw aippms::Error(fmt::format("rocksample: no action {}", action));
+      if (s.is_sampled(rock)) throw aippms::Error(fmt::format("rocksample: rock {} is sampled already", rock + 1));
       const bool right = rng.bernoulli(check_accuracy(s.x, s.y, rock));
       o.reading = right == s.is_good(rock) ? Reading::good : Reading::bad;
       return 0.0;
@@ -171,6 +181,8 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
     if (action == sample) {
       const int rock = rock_here(s);
       if (rock < 0) throw aippms::Error(fmt::format("rocksample: no rock to sample at ({}, {})", s.x, s.y));
+      if (s.is_sampled(rock)) throw aippms::Error(fmt::format("rocksample: rock {} is sampled already", rock + 1));
+      s.sampled |= std::uint64_t{1} << rock;
       if (!s.is_good(rock)) return bad_rock_reward;
       s.good &= ~(std::uint64_t{1} << rock);
       return good_rock_reward;
@@ -212,7 +224,7 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
   int action_count() const override { return first_check + rock_count(); }
 
   // As JSON: an observation is "good" or "bad" after a check and "none" after any other action; a state
-  // {"x", "y", "exited", "good": [one boolean per rock]}.
+  // {"x", "y", "exited", "good": [one boolean per rock], "sampled": [one boolean per rock]}.
   nlohmann::json observation_to_json(const aippms::Observation& observation) const override {
     switch (static_cast<const RockSampleObservation&>(observation).reading) {
       case Reading::good: return "good";
@@ -237,9 +249,12 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
   }
   nlohmann::json state_to_json(const aippms::State& state) const override {
     const auto& s = as_rocksample(state);
-    nlohmann::json good = nlohmann::json::array();
-    for (int i = 0; i < rock_count(); ++i) good.push_back(s.is_good(i));
-    return {{"x", s.x}, {"y", s.y}, {"exited", s.exited}, {"good", std::move(good)}};
+    nlohmann::json good = nlohmann::json::array(), sampled = nlohmann::json::array();
+    for (int i = 0; i < rock_count(); ++i) {
+      good.push_back(s.is_good(i));
+      sampled.push_back(s.is_sampled(i));
+    }
+    return {{"x", s.x}, {"y", s.y}, {"exited", s.exited}, {"good", std::move(good)}, {"sampled", std::move(sampled)}};
   }
 
   std::string action_name(Action action) const override {
@@ -369,6 +384,7 @@ aippms::PluginDescriptor describe() {
                                                       2 * (values.integer("size") + values.integer("rocks")));
     suggestions.settings.emplace_back("max_depth", depth);
     suggestions.settings.emplace_back("rollout", std::string("random"));
+    suggestions.settings.emplace_back("exploration", good_rock_reward - bad_rock_reward);
     suggestions.max_steps = suggested_max_steps;
     return suggestions;
   };

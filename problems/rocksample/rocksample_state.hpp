@@ -18,7 +18,9 @@ struct RockSampleState final : State {
   int y = 0;                // row, 0 at the south edge
   bool exited = false;      // left the grid by the east edge: terminal
   std::uint64_t good = 0;   // bit i: rock i (0-based; action check_{i+1}) is good
+  std::uint64_t sampled = 0;  // bit i: rock i has been sampled (it is bad from then on)
   bool is_good(int rock) const { return (good >> rock) & 1u; }
+  bool is_sampled(int rock) const { return (sampled >> rock) & 1u; }
   std::unique_ptr<State> clone() const override { return std::make_unique<RockSampleState>(*this); }
 };
 

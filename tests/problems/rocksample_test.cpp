@@ -134,7 +134,7 @@ TEST(RockSampleProblem, DescriptorDeclaresItsParameters) {
   EXPECT_EQ(defaults.text("layout"), "standard");
 }
 
-TEST(RockSampleProblem, SuggestsDepthRolloutAndEpisodeCap) {
+TEST(RockSampleProblem, SuggestsDepthRolloutExplorationAndEpisodeCap) {
   ASSERT_TRUE(descriptor().suggest);
   auto suggestions = [](std::int64_t size, std::int64_t rocks) {
     ParamValues values(descriptor().parameters);
@@ -143,9 +143,11 @@ TEST(RockSampleProblem, SuggestsDepthRolloutAndEpisodeCap) {
     return descriptor().suggest(values);
   };
   using Settings = std::vector<std::pair<std::string, ParamValue>>;
-  // max_depth = max(30, 2 (n + k)): 30 for (4,4) and (7,8), 44 for (11,11), 60 for (15,15).
-  EXPECT_EQ(suggestions(4, 4).settings,
-            (Settings{{"max_depth", std::int64_t{30}}, {"rollout", std::string("random")}}));
+  // max_depth = max(30, 2 (n + k)): 30 for (4,4) and (7,8), 44 for (11,11), 60 for (15,15); exploration =
+  // the reward range of one step, 10 - (-10).
+  EXPECT_EQ(suggestions(4, 4).settings, (Settings{{"max_depth", std::int64_t{30}},
+                                                  {"rollout", std::string("random")},
+                                                  {"exploration", 20.0}}));
   EXPECT_EQ(suggestions(4, 4).max_steps, 200);
   EXPECT_EQ(suggestions(7, 8).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{30}}));
   EXPECT_EQ(suggestions(11, 11).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{44}}));
@@ -282,7 +284,7 @@ TEST(RockSampleProblem, MovesAndTheExit) {
   EXPECT_THROW(problem->step(s, 13, rng, *observation), Error);
 }
 
-TEST(RockSampleProblem, SamplingPaysForAGoodRockOnce) {
+TEST(RockSampleProblem, SamplingPaysForAGoodRockOnceAndRetiresTheRock) {
   const auto problem = rocksample_7_8();
   Rng rng(3);
   auto observation = problem->make_observation();
@@ -290,15 +292,24 @@ TEST(RockSampleProblem, SamplingPaysForAGoodRockOnce) {
   RockSampleState s = rover_at(2, 0, 0b11);
   EXPECT_EQ(problem->step(s, sample, rng, *observation), 10.0);
   EXPECT_EQ(s.good, 0b10u);
+  EXPECT_EQ(s.sampled, 0b01u);
   EXPECT_EQ(static_cast<const RockSampleObservation&>(*observation).reading, Reading::none);
-  EXPECT_EQ(problem->step(s, sample, rng, *observation), -10.0);
-  EXPECT_EQ(s.good, 0b10u);
   EXPECT_EQ((Cell{s.x, s.y}), (Cell{2, 0}));
   EXPECT_FALSE(problem->is_terminal(s));
-  // A bad rock: -10, nothing changes.
+  // A sampled rock is retired: neither sampling it nor checking it is feasible any more (both only
+  // delay, as a wall does), and step() refuses them.
+  std::vector<Action> feasible;
+  problem->actions(s, feasible);
+  EXPECT_EQ(std::count(feasible.begin(), feasible.end(), sample), 0);
+  EXPECT_EQ(std::count(feasible.begin(), feasible.end(), check(1)), 0);
+  EXPECT_EQ(std::count(feasible.begin(), feasible.end(), check(2)), 1);
+  EXPECT_THROW(problem->step(s, sample, rng, *observation), Error);
+  EXPECT_THROW(problem->step(s, check(1), rng, *observation), Error);
+  // A bad rock: -10, and it is retired too.
   s = rover_at(3, 4, 0b11);  // rock 6 (bit 5)
   EXPECT_EQ(problem->step(s, sample, rng, *observation), -10.0);
   EXPECT_EQ(s.good, 0b11u);
+  EXPECT_EQ(s.sampled, 0b100000u);
 }
 
 TEST(RockSampleProblem, CheckAccuracyFollowsTheHalfEfficiencyDistance) {

@@ -52,4 +52,35 @@ TEST(Pomcp, RootVisitsAddUpAndUntriedActionsComeFirst) {
   EXPECT_EQ(sum, 400);
 }
 
+TEST(Pomcp, ThePreferredActionPriorWeighsOnNodesBelowTheRootOnly) {
+  // The root's preferred actions would come from one state of the belief and its phantom visits would
+  // weigh on the decision, so the root has none: its visits add up to the queries. Below it, a new node's
+  // preferred actions (Tiger's: listen) start with the prior's count and value.
+  struct ListeningTiger final : TigerProblem {
+    void preferred_actions(const State&, std::vector<Action>& out) const override { out.assign(1, listen); }
+  };
+  auto problem = std::make_shared<const ListeningTiger>();
+  pomcp::Settings settings;
+  settings.tree_queries = 400;
+  settings.max_depth = 3;
+  settings.preferred = {.enabled = true, .count = 10, .value = 100.0};
+  pomcp::PomcpPlanner planner(settings, problem, random_rollout(), 5);
+  planner.plan(TigerBelief(0.5), nullptr);
+  long sum = 0;
+  for (const auto& a : planner.root_actions()) sum += a.visits;
+  EXPECT_EQ(sum, 400);
+  SearchTree tree;
+  ASSERT_TRUE(planner.search_tree(tree, 1));
+  int primed = 0;
+  for (const auto& node : tree.nodes) {
+    if (node.depth != 1 || node.actions.empty()) continue;
+    for (const auto& a : node.actions)
+      if (a.name == "listen") {
+        EXPECT_GE(a.visits, 10) << "a depth-1 node's listen lacks the prior's visits";
+        ++primed;
+      }
+  }
+  EXPECT_GT(primed, 0);
+}
+
 }  // namespace

@@ -7,7 +7,7 @@ namespace aippms {
 std::vector<ParamSpec> preferred_action_parameters() {
   return {
       ParamSpec::boolean("preferred_actions", false,
-                         "domain knowledge: a new tree node's actions that the problem prefers (its "
+                         "domain knowledge: at a new tree node below the root, the actions the problem prefers (its "
                          "preferred_actions) start with preferred_count visits of mean preferred_value"),
       ParamSpec::integer("preferred_count", 10, "prior visit count of a preferred action").at_least(0),
       ParamSpec::real("preferred_value", 0.0,

@@ -128,8 +128,7 @@ class HistoryTree : public SearchTreeStore<Node, Entry> {
   }
 
   // One planning call of a particle tree search from `belief`: the root's actions from the belief (all in
-  // use, or widened later), the prior of the preferred actions from the first query's state, then
-  // run_root_queries with simulate(state) per query. The tree is kept after the call without beliefs.
+  // use, or widened later), then run_root_queries with simulate(state) per query. The tree is kept after the call without beliefs.
   template <class Simulate>
   Plan plan(std::string_view solver, const Problem& problem, const Belief& belief, const State* world, Rng& rng,
             const HistorySearchSettings& settings, bool widened, Simulate&& simulate) {
@@ -141,11 +140,12 @@ class HistoryTree : public SearchTreeStore<Node, Entry> {
     if (feasible_.empty())
       throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver, problem.name()));
     this->add_actions(0, feasible_, widened);
+    // No preferred-action prior at the root: its preferred actions would be those of the first query's
+    // state alone, one draw from the belief, and its phantom visits would weigh on the action chosen
+    // (RockSample(4,4), 1000 queries, 100 trials: random rollout with the prior 11.4 at the root, 12.8
+    // without; preferred rollout 16.1 and 17.4).
     const long done = run_root_queries(solver, problem, belief, world, rng, settings.budget(), clock,
-                                   [&](State& state, long query) {
-                                     if (query == 0) preferred_.apply(*this, 0, problem, state, settings.preferred, widened);
-                                     simulate(state);
-                                   });
+                                       [&](State& state, long /*query*/) { simulate(state); });
     return this->plan_result(problem, done, clock);
   }
   // On a query's first visit of `node` with `state`: its block of actions (from problem.actions) and their
