@@ -4,6 +4,8 @@ include(GoogleTest)
 # One test binary for the whole suite (links once); test files mirror the source tree.
 file(GLOB_RECURSE AIPPMS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(aippms_tests ${AIPPMS_TEST_SOURCES})
+# The .pomdp reader is tested on hand-written text directly, not only through its plugin.
+target_sources(aippms_tests PRIVATE ${PROJECT_SOURCE_DIR}/problems/pomdp_file/pomdp_model.cpp)
 target_link_libraries(aippms_tests PRIVATE aippms_host GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_include_directories(aippms_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(aippms_tests PRIVATE

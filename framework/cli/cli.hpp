@@ -52,6 +52,7 @@ int experiment_command(const std::vector<std::string>& args);
 int plot_command(const std::vector<std::string>& args);
 int serve_command(const std::vector<std::string>& args);
 int world_command(const std::vector<std::string>& args);
+int check_command(const std::vector<std::string>& args);
 
 // The figures of a results folder (plot_command.cpp): data files and gnuplot scripts in dir/figures,
 // rendered to PNG and SVG unless `render` is false. Throws UsageError for a folder or choice that does not

@@ -32,6 +32,9 @@ commands:
                                                 planners for a loop outside (a robot, a simulator): JSON
                                                 lines on stdin/stdout or a local socket
   world [--listen ...]                          the framework's simulated world, same protocol
+  check PROBLEM [--set key=value ...] [--samples N] [--copies N] [--seed S]
+                                                sampled checks that the problem's step, likelihood,
+                                                clone, hash and actions agree (exit 1 on a disagreement)
 
 options for every command:
   --plugin-path DIR   also load plugins from DIR (repeatable; after AIPPMS_PLUGIN_PATH)
@@ -61,8 +64,9 @@ int main(int argc, char** argv) {
     if (command == "plot") return aippms::cli::plot_command(args);
     if (command == "serve") return aippms::cli::serve_command(args);
     if (command == "world") return aippms::cli::world_command(args);
+    if (command == "check") return aippms::cli::check_command(args);
     throw aippms::UsageError(
-        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot, serve, world; see aippms --help)", command));
+        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot, serve, world, check; see aippms --help)", command));
   } catch (const aippms::UsageError& e) {
     fmt::print(stderr, "aippms: {}\n", e.what());
     return 2;

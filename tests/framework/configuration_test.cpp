@@ -171,3 +171,38 @@ TEST(Configuration, OutOfRangeSettingsOnTheCommandLineAreOneLineAndExitCode2) {
 
 }  // namespace
 }  // namespace aippms
+
+namespace aippms {
+namespace {
+
+// A problem's suggested key must be declared by some plugin of the registry or by the run: a misspelt one is
+// refused naming the key and the problem, a key of a plugin that is not selected stays legal (and applies
+// nowhere), and one of a selected component applies as before.
+TEST(Configuration, AnUnknownSuggestedKeyIsAnErrorNamingTheKeyAndTheProblem) {
+  const Registry registry({std::filesystem::path(AIPPMS_TEST_FIXTURE_DIR) / "good",
+                           std::filesystem::path(AIPPMS_TEST_FIXTURE_DIR) / "suggesting"});
+  auto resolve_with = [&](const char* key) {
+    return resolve_configuration(registry, "fixture_suggesting_problem", "fixture_belief", "fixture_solver",
+                                 {parse_setting(std::string("suggested_key=") + key)});
+  };
+  try {
+    resolve_with("max_dpeth");
+    FAIL() << "a misspelt suggested key was accepted";
+  } catch (const PluginError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("problem 'fixture_suggesting_problem' suggests 'max_dpeth', which no plugin and no run "
+                        "parameter declares"),
+              std::string::npos)
+        << what;
+  }
+  const auto selected = resolve_with("iterations");  // fixture_solver's
+  EXPECT_EQ(selected.solver.values.integer("iterations"), 5);
+  EXPECT_EQ(selected.solver.origin("iterations"), "suggested by fixture_suggesting_problem");
+  const auto unselected = resolve_with("horizon");  // fixture_problem's, which is not selected
+  EXPECT_EQ(unselected.solver.values.integer("iterations"), 10);
+  const auto run_key = resolve_with("max_steps");  // the run's own
+  EXPECT_EQ(run_key.run.max_steps, 5);
+}
+
+}  // namespace
+}  // namespace aippms

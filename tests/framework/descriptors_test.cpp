@@ -8,6 +8,7 @@
 #include "aippms/core/latent_field.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "support/plugins.hpp"
+#include "support/required_settings.hpp"
 #include "support/tiger.hpp"
 
 namespace aippms::test {
@@ -113,7 +114,7 @@ TEST(Descriptors, EveryProblemInTheRegistryHasTheCapabilitiesItShows) {
   for (const PluginRecord* record : plugins().of_kind(PluginKind::problem)) {
     SCOPED_TRACE(record->descriptor.name);
     const ProblemCapabilities& c = record->descriptor.capabilities;
-    const auto problem = make_problem(record->descriptor.name);
+    const auto problem = make_problem(record->descriptor.name, required_settings(record->descriptor.name));
     EXPECT_EQ(c.field, dynamic_cast<const FieldProblem*>(problem.get()) != nullptr);
     EXPECT_EQ(c.latent_field, problem_interface<LatentFieldModel>(*problem) != nullptr);
     EXPECT_EQ(c.belief_mdp, problem_interface<BeliefMdpModel>(*problem) != nullptr);

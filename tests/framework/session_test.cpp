@@ -12,13 +12,15 @@
 #include "aippms/run/simulator.hpp"
 #include "aippms/run/world.hpp"
 #include "support/plugins.hpp"
+#include "support/required_settings.hpp"
 
 namespace aippms::test {
 namespace {
 
 std::shared_ptr<const RunConfiguration> configured(const std::string& problem, const std::string& belief,
                                                    const std::string& solver, const std::vector<std::string>& texts) {
-  return std::make_shared<const RunConfiguration>(configure_run(plugins(), {problem, belief, solver, settings(texts)}));
+  return std::make_shared<const RunConfiguration>(
+      configure_run(plugins(), {problem, belief, solver, settings(with_required_settings(problem, texts))}));
 }
 
 struct Episode {

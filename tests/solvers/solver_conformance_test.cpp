@@ -18,6 +18,7 @@
 
 #include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
+#include "support/required_settings.hpp"
 
 namespace aippms {
 namespace {
@@ -54,7 +55,9 @@ bool declares(const PluginRecord& record, const std::string& key) {
 
 std::vector<std::string> settings_for(const Combination& c) {
   std::vector<std::string> out;
-  if (auto it = known_problems().find(c.problem); it != known_problems().end()) out = it->second.settings;
+  out = test::with_required_settings(c.problem, {});
+  if (auto it = known_problems().find(c.problem); it != known_problems().end())
+    out.insert(out.end(), it->second.settings.begin(), it->second.settings.end());
   const PluginRecord& solver = test::plugins().require(c.solver, PluginKind::solver);
   for (const char* budget : {"iterations", "tree_queries"})
     if (declares(solver, budget)) out.push_back(std::string("solver.") + budget + "=30");

@@ -1,5 +1,6 @@
 #include "aippms/host/configuration.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -208,6 +209,26 @@ ProblemSuggestions suggestions_of(const Component& problem) {
   return call_plugin(problem.name(), "suggest", [&] { return suggest(problem.values); });
 }
 
+// Refuses a suggested key that no plugin of the registry, the problem itself and no run parameter
+// declares: it can only be misspelt (`max_dpeth`), and applying it nowhere would hide that. A key of a
+// plugin that is not selected in this run (`max_depth` with a solver that has none) is fine.
+void check_suggested_keys(const Registry& registry, const PluginRecord& problem, const ProblemSuggestions& suggestions) {
+  std::vector<std::string> known;
+  auto add = [&known](const std::vector<ParamSpec>& specs) {
+    for (const auto& spec : specs) known.push_back(spec.name);
+  };
+  add(run_parameters());
+  add(problem.descriptor.parameters);
+  for (const auto& record : registry.plugins()) add(record.descriptor.parameters);
+  std::sort(known.begin(), known.end());
+  known.erase(std::unique(known.begin(), known.end()), known.end());
+  for (const auto& [key, value] : suggestions.settings)
+    if (std::find(known.begin(), known.end(), key) == known.end())
+      throw PluginError(fmt::format("problem '{}' suggests '{}', which no plugin and no run parameter declares "
+                                    "(closest: {})",
+                                    problem.descriptor.name, key, fmt::join(closest_names(key, known), ", ")));
+}
+
 // Applies a suggestion to every other target that declares the key and still holds its default.
 void apply_suggestion(const std::vector<Target>& targets, const Component& problem, const std::string& key,
                       const ParamValue& value) {
@@ -300,6 +321,7 @@ RunConfiguration resolve_configuration(const Registry& registry, const PluginRec
     }
   }
   const ProblemSuggestions suggestions = suggestions_of(config.problem);
+  check_suggested_keys(registry, problem_record, suggestions);
   if (find_spec(config.solver, "rollout")) {
     for (const auto& [key, value] : suggestions.settings)
       if (key == "rollout") apply_suggestion(base, config.problem, key, value);
