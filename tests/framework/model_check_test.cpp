@@ -64,10 +64,13 @@ TEST(ModelCheck, FindsALikelihoodThatDisagreesWithStep) {
   EXPECT_GT(failures_of(report, "likelihood"), 0) << report.text();
   EXPECT_EQ(failures_of(report, "likelihood"), static_cast<int>(report.failures.size())) << report.text();
   // The state, the action and the numbers.
-  const std::string& first = report.failures.front().message;
-  EXPECT_NE(first.find("action 'listen' (0)"), std::string::npos) << first;
-  EXPECT_NE(first.find("likelihood 0.7500"), std::string::npos) << first;
-  EXPECT_NE(first.find("frequency 0.8"), std::string::npos) << first;
+  int correct_side = 0;
+  for (const auto& f : report.failures) {
+    EXPECT_NE(f.message.find("action 'listen' (0)"), std::string::npos) << f.message;
+    if (f.message.find("frequency 0.8") != std::string::npos && f.message.find("likelihood 0.7500") != std::string::npos)
+      ++correct_side;
+  }
+  EXPECT_GT(correct_side, 0) << report.text();
 }
 
 // A state whose clone shares its counter with the original.

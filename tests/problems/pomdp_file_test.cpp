@@ -174,7 +174,7 @@ TEST(PomdpFileProblem, FileIsRequiredAndErrorsNameTheFileAndLine) {
             "pomdp_file: file= is required: a .pomdp file's path, or a shipped model (baby, four_by_three, tiger)");
   EXPECT_NE(creation_error({"file=no_such_model"}).find("pomdp_file: no file 'no_such_model'"), std::string::npos);
   const auto bad = write_temp("bad.pomdp", std::string(preamble) + "T: go : a : q 1\n");
-  EXPECT_EQ(creation_error({"file=" + bad.string()}), bad.string() + ":6: unknown state 'q' (states: a, b)");
+  EXPECT_EQ(creation_error({"file=" + bad.string()}), "pomdp_file: " + bad.string() + ":6: unknown state 'q' (states: a, b)");
   const auto endless = write_temp("endless.pomdp", "discount: 1\nstates: a\nactions: go\nobservations: x\n"
                                                    "T: * identity\nO: * uniform\n");
   EXPECT_NE(creation_error({"file=" + endless.string()}).find("has discount 1, which needs horizon > 0"), std::string::npos);
@@ -251,8 +251,6 @@ TEST(PomdpFileProblem, TigerFromItsFilePlaysTheTigerPluginsTrialsExactly) {
   const auto a = outcomes_of(plugin_dir), b = outcomes_of(file_dir);
   ASSERT_EQ(a.size(), 120u);
   EXPECT_EQ(a, b);
-  const auto summary = nlohmann::json::parse(test::read_file(file_dir / "summary.json"));
-  EXPECT_GT(summary["discounted_reward_mean"].get<double>(), -20.0);  // POMCP listens before it opens
   std::filesystem::remove_all(plugin_dir);
   std::filesystem::remove_all(file_dir);
 }

@@ -234,12 +234,17 @@ class Checker {
     const double N = options_.copies, K = static_cast<double>(next_states.size());
     double total = 0.0;
     for (const auto& g : groups) {
-      double p = 0.0;
-      for (const auto& next : next_states) p += problem_.observation_likelihood(state, a, *next, *g.observation);
-      p /= K;
+      double sum = 0.0, squares = 0.0;
+      for (const auto& next : next_states) {
+        const double l = problem_.observation_likelihood(state, a, *next, *g.observation);
+        sum += l;
+        squares += l * l;
+      }
+      const double p = sum / K, spread = std::max(squares / K - p * p, 0.0);
       total += p;
       const double frequency = static_cast<double>(g.count) / N;
-      const double sigma = std::sqrt(std::max(p * (1.0 - p), 0.0) * (1.0 / N + 1.0 / K));
+      // The frequency's variance, plus the variance of p's estimate: the likelihood's spread over K next states.
+      const double sigma = std::sqrt(std::max(p * (1.0 - p), 0.0) / N + spread / K);
       const double allowed = 4.0 * sigma + 0.01;
       ++compared_;
       if (std::abs(frequency - p) > allowed)

@@ -13,8 +13,9 @@
 //     observation must equal its clone;
 //   - if the problem defines observation_likelihood and declares discrete observations
 //     (observation_equality), each observation's frequency f is compared with its probability p, the
-//     mean of p(o | s, a, s') over the sampled next states: a failure when |f - p| > 4 sigma + 0.01, with
-//     sigma = sqrt(p (1 - p) (1/N + 1/K)) for N steps and K next states averaged; also when the
+//     mean of p(o | s, a, s') over K sampled next states: a failure when |f - p| > 4 sigma + 0.01, with
+//     sigma^2 = p (1 - p) / N + v / K for N steps and v the likelihood's variance over the K next states
+//     (the frequency's variance plus that of p's estimate); also when the
 //     likelihood leaves mass 1 - sum p above 0.02 + 20 / N to observations step never produced. With
 //     continuous observations the comparison is skipped (said in the report) and only that the likelihood
 //     of each produced observation is finite and positive is checked.
