@@ -251,12 +251,14 @@ class Parser {
   std::vector<double> values(std::size_t count, const std::string& entry, const char* shape, bool probability) {
     std::vector<double> out;
     out.reserve(count);
+    value_lines_.clear();
     while (out.size() < count) {
       if (at_end() || starts_item(position_) || !number_of(tokens_[position_].text)) {
         if (!at_end() && !starts_item(position_) && tokens_[position_].text != ":")
           fail(tokens_[position_].line, fmt::format("{}: '{}' is not a number", entry, tokens_[position_].text));
         fail(line_here(), fmt::format("{}: expected {} values ({}), found {}", entry, count, shape, out.size()));
       }
+      value_lines_.push_back(tokens_[position_].line);
       out.push_back(value("a number", probability));
     }
     if (!at_end() && number_of(tokens_[position_].text))
@@ -270,90 +272,79 @@ class Parser {
     return true;
   }
 
-  void transition_entry(int line) {
-    const int S = model_.state_count();
-    expect_colon("'T'");
-    const auto as = indices(model_.actions, "action");
-    auto set = [&](int a, int s, int next, double p) {
-      model_.transition[(std::size_t(a) * S + s) * S + next] = p;
-      transition_lines_[std::size_t(a) * S + s] = line;
-    };
-    if (!is_colon(position_)) {  // T: a, then a matrix
-      if (keyword_next("identity") || keyword_next("uniform")) {
-        const bool identity = tokens_[position_ - 1].text == "identity";
-        for (int a : as)
-          for (int s = 0; s < S; ++s)
-            for (int next = 0; next < S; ++next) set(a, s, next, identity ? double(s == next) : 1.0 / S);
-        return;
-      }
-      const auto m = values(std::size_t(S) * S, "T: matrix", "|S| x |S|, one row per state", true);
-      for (int a : as)
-        for (int s = 0; s < S; ++s)
-          for (int next = 0; next < S; ++next) set(a, s, next, m[std::size_t(s) * S + next]);
-      return;
-    }
-    ++position_;
-    const auto ss = indices(model_.states, "state");
-    if (!is_colon(position_)) {  // T: a : s, then a row
-      const bool uniform = keyword_next("uniform");
-      const auto row = uniform ? std::vector<double>(S, 1.0 / S) : values(S, "T: row", "one per state", true);
-      for (int a : as)
-        for (int s : ss)
-          for (int next = 0; next < S; ++next) set(a, s, next, row[next]);
-      return;
-    }
-    ++position_;
-    const auto nexts = indices(model_.states, "state");
-    const double p = value("a probability", true);
-    for (int a : as)
-      for (int s : ss)
-        for (int next : nexts) set(a, s, next, p);
-  }
+  // T and O are both tables p(column | a, row) whose rows must sum to 1: T's rows are states and its
+  // columns next states, O's rows next states and its columns observations. One reader serves both.
+  struct ProbabilityTable {
+    const char* letter;                         // "T" or "O"
+    const std::vector<std::string>* columns;    // the names of the columns
+    const char* column_kind;                    // "state" or "observation"
+    const char* shape;                          // a matrix's shape, for messages
+    const char* row_shape;                      // a row's, for messages
+    std::vector<double>* values;                // at (a * S + row) * columns + column
+    std::vector<int>* lines;                    // per (a, row): the line the row is blamed on
+  };
 
-  void observation_entry(int line) {
-    const int S = model_.state_count(), O = model_.observation_count();
-    expect_colon("'O'");
+  void probability_entry(const ProbabilityTable& table, int line) {
+    const int S = model_.state_count(), C = static_cast<int>(table.columns->size());
+    expect_colon(fmt::format("'{}'", table.letter));
     const auto as = indices(model_.actions, "action");
-    auto set = [&](int a, int next, int o, double p) {
-      model_.observation[(std::size_t(a) * S + next) * O + o] = p;
-      observation_lines_[std::size_t(a) * S + next] = line;
+    // The line a row is blamed on: the line of its first value when it has its own, else the entry's.
+    auto set = [&](int a, int row, int column, double p, int row_line) {
+      (*table.values)[(std::size_t(a) * S + row) * C + column] = p;
+      (*table.lines)[std::size_t(a) * S + row] = row_line;
     };
-    if (!is_colon(position_)) {  // O: a, then a matrix
+    if (!is_colon(position_)) {  // X: a, then a matrix, identity or uniform
       if (keyword_next("uniform")) {
         for (int a : as)
-          for (int next = 0; next < S; ++next)
-            for (int o = 0; o < O; ++o) set(a, next, o, 1.0 / O);
+          for (int row = 0; row < S; ++row)
+            for (int column = 0; column < C; ++column) set(a, row, column, 1.0 / C, line);
         return;
       }
       if (keyword_next("identity")) {
-        if (S != O) fail(line, fmt::format("O: identity needs as many observations as states ({} and {})", O, S));
+        if (S != C)
+          fail(line, fmt::format("{}: identity needs as many {}s as states ({} and {})", table.letter, table.column_kind,
+                                 C, S));
         for (int a : as)
-          for (int next = 0; next < S; ++next)
-            for (int o = 0; o < O; ++o) set(a, next, o, double(next == o));
+          for (int row = 0; row < S; ++row)
+            for (int column = 0; column < C; ++column) set(a, row, column, double(row == column), line);
         return;
       }
-      const auto m = values(std::size_t(S) * O, "O: matrix", "|S| x |O|, one row per end state", true);
+      const auto m = values(std::size_t(S) * C, fmt::format("{}: matrix", table.letter), table.shape, true);
       for (int a : as)
-        for (int next = 0; next < S; ++next)
-          for (int o = 0; o < O; ++o) set(a, next, o, m[std::size_t(next) * O + o]);
+        for (int row = 0; row < S; ++row)
+          for (int column = 0; column < C; ++column)
+            set(a, row, column, m[std::size_t(row) * C + column], value_lines_[std::size_t(row) * C]);
       return;
     }
     ++position_;
-    const auto nexts = indices(model_.states, "state");
-    if (!is_colon(position_)) {  // O: a : s', then a row
+    const auto rows = indices(model_.states, "state");
+    if (!is_colon(position_)) {  // X: a : row, then a row of values or uniform
       const bool uniform = keyword_next("uniform");
-      const auto row = uniform ? std::vector<double>(O, 1.0 / O) : values(O, "O: row", "one per observation", true);
+      const auto values_of_row =
+          uniform ? std::vector<double>(C, 1.0 / C) : values(C, fmt::format("{}: row", table.letter), table.row_shape, true);
+      const int row_line = uniform ? line : value_lines_.front();
       for (int a : as)
-        for (int next : nexts)
-          for (int o = 0; o < O; ++o) set(a, next, o, row[o]);
+        for (int row : rows)
+          for (int column = 0; column < C; ++column) set(a, row, column, values_of_row[column], row_line);
       return;
     }
     ++position_;
-    const auto os = indices(model_.observations, "observation");
+    const auto columns = indices(*table.columns, table.column_kind);
     const double p = value("a probability", true);
     for (int a : as)
-      for (int next : nexts)
-        for (int o : os) set(a, next, o, p);
+      for (int row : rows)
+        for (int column : columns) set(a, row, column, p, line);
+  }
+
+  void transition_entry(int line) {
+    probability_entry({"T", &model_.states, "state", "|S| x |S|, one row per state", "one per state", &model_.transition,
+                       &transition_lines_},
+                      line);
+  }
+  void observation_entry(int line) {
+    probability_entry({"O", &model_.observations, "observation", "|S| x |O|, one row per end state",
+                       "one per observation", &model_.observation, &observation_lines_},
+                      line);
   }
 
   // Sets R(a, s, next, o) for next in `nexts` and o in `os` (both everything: the pair's single value).
@@ -481,6 +472,7 @@ class Parser {
   std::map<std::string, int> seen_;  // preamble items and their lines
   PomdpModel model_;
   std::vector<int> transition_lines_, observation_lines_;  // per (a, s): the line that last set the row (0: none)
+  std::vector<int> value_lines_;                           // the lines of the last values() read
   int start_line_ = 0;
 };
 

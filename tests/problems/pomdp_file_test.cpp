@@ -130,7 +130,9 @@ TEST(PomdpFileReader, EveryMalformedLineIsOneErrorWithTheFileAndLine) {
   EXPECT_EQ(error_of("T: go : c : a 1\n"), "m.pomdp:8: unknown state 'c' (states: a, b)");
   EXPECT_EQ(error_of("T: jump : a : a 1\n"), "m.pomdp:8: unknown action 'jump' (actions: go, stay)");
   EXPECT_EQ(error_of("T: go : a\n0.5 0.4\n"),
-            "m.pomdp:8: T: the row of action 'go' from state 'a' sums to 0.9, not 1 (within 1e-06)");
+            "m.pomdp:9: T: the row of action 'go' from state 'a' sums to 0.9, not 1 (within 1e-06)");
+  EXPECT_EQ(error_of("O: stay\n0.2 0.4 0.4\n0.5 0.5 0.5\n"),  // a matrix's row is blamed on its own line
+            "m.pomdp:10: O: the row of action 'stay' into state 'b' sums to 1.5, not 1 (within 1e-06)");
   EXPECT_EQ(error_of("O: go : a\n0.5 0.x 0.5\n"), "m.pomdp:9: O: row: '0.x' is not a number");
   EXPECT_EQ(error_of("T: go : a : b 1.5\n"), "m.pomdp:8: probability 1.5 is not in [0, 1]");
   EXPECT_EQ(error_of("T: go : a\n0.5\nO: * uniform\n"), "m.pomdp:10: T: row: expected 2 values (one per state), found 1");
