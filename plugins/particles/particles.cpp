@@ -27,9 +27,13 @@
 //   (always, for a threshold of 1), `particles` particles are drawn by low-variance (systematic)
 //   resampling and equally weighted. A particle drawn once is moved, not copied; only its further
 //   copies are clones (each particle is owned once, so a propagation costs one allocation, the clone).
-//   No surviving particle (every likelihood 0, or no simulated observation equal to o) is a
-//   UsageError: the belief cannot represent what was observed, and an empty or made-up belief would
-//   hide it.
+//   No surviving particle (every likelihood 0, or no simulated observation equal to o): the `depletion`
+//   parameter says what then. auto (the default) and problem: a problem that is a ParticleReinvigoration
+//   makes `particles` states consistent with o from propagated particles drawn by weight (equally
+//   weighted); ignore: the propagated particles are kept without o, and a line on stderr says so; fail,
+//   or auto without the interface: a UsageError, which fails the trial naming the step and the
+//   observation. An empty or silently made-up belief would hide that the belief cannot represent what was
+//   observed.
 // sample() clones a particle drawn by weight. actions() are those of the first particle: the filter
 // assumes what decides feasibility (the fully observed part of the state, such as a field problem's
 // agent) is the same in every particle, which holds when that part follows from the actions and
@@ -38,6 +42,7 @@
 // Beliefs are immutable: update() returns a new belief. Randomness comes only from the Rng it is given.
 #include <algorithm>
 #include <atomic>
+#include <iostream>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -51,6 +56,7 @@
 #include "aippms/core/descriptors.hpp"
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "particle_belief.hpp"
 
@@ -67,11 +73,15 @@ constexpr const char* plugin_name = "particles";
 
 enum class Mode { automatic, likelihood, rejection };
 
+// What an update does when every particle contradicts the observation (see the top of this file).
+enum class Depletion { automatic, problem, ignore, fail };
+
 struct Settings {
   std::size_t particles = 1000;
   double resample_threshold = 0.5;
   std::int64_t rejection_attempts = 100;  // per particle wanted
   Mode mode = Mode::automatic;
+  Depletion depletion = Depletion::automatic;
 };
 
 // What every belief derived from one initial belief shares.
@@ -210,11 +220,49 @@ class ParticleBelief final : public aippms::Belief, public aippms::particles::Pa
     next.resize(kept);
     weights.resize(kept);
     if (next.empty())
-      throw aippms::UsageError(fmt::format(
-          "{}: every particle was inconsistent with the observation after action {} on problem '{}' (the "
-          "observation likelihood was 0 for all {} particles); use more particles",
-          plugin_name, action_text(action), problem.name(), n));
+      return recover(action, observation, rng,
+                     fmt::format("{}: every particle was inconsistent with the observation after action {} on problem "
+                                 "'{}' (the observation likelihood was 0 for all {} particles)",
+                                 plugin_name, action_text(action), problem.name(), n));
     return finish(std::move(next), std::move(weights), rng);
+  }
+
+  // Every particle contradicted the observation (`why` says how). depletion = auto or problem, with a
+  // ParticleReinvigoration problem: `particles` states made consistent with the observation from
+  // propagated particles drawn by weight, equally weighted. ignore: the propagated particles, equally
+  // weighted, without the observation, said on stderr. Otherwise, or if the problem makes no state: a
+  // UsageError.
+  std::shared_ptr<const Belief> recover(Action action, const Observation& observation, Rng& rng,
+                                        const std::string& why) const {
+    const Problem& problem = *filter_->problem;
+    const Settings& settings = filter_->settings;
+    const auto* hook = aippms::problem_interface<aippms::ParticleReinvigoration>(problem);
+    const auto scratch = problem.make_observation();
+    const bool use_hook = hook && (settings.depletion == Depletion::automatic || settings.depletion == Depletion::problem);
+    if (use_hook || settings.depletion == Depletion::ignore) {
+      Particles made;
+      made.reserve(settings.particles);
+      for (std::size_t i = 0; i < settings.particles; ++i) {
+        std::unique_ptr<State> moved = particles_[draw(rng)]->clone();
+        problem.step(*moved, action, rng, *scratch);
+        if (!use_hook) {
+          made.push_back(std::move(moved));
+          continue;
+        }
+        if (auto consistent = hook->consistent_state(*moved, action, observation, rng)) made.push_back(std::move(consistent));
+      }
+      if (!made.empty()) {
+        if (!use_hook)
+          std::cerr << fmt::format("{}; kept {} propagated particles without the observation (depletion = ignore)\n",
+                                   why, made.size());
+        return std::make_shared<ParticleBelief>(filter_, std::move(made), std::vector<double>{}, weighting_, false);
+      }
+    }
+    if (use_hook) throw aippms::UsageError(why + "; the problem's reinvigoration made no consistent state either");
+    if (settings.depletion == Depletion::problem)
+      throw aippms::UsageError(why + "; depletion = problem, and the problem offers no reinvigoration "
+                                     "(capability reinvigoration)");
+    throw aippms::UsageError(why + "; use more particles, a problem with reinvigoration, or depletion = ignore");
   }
 
   // Rejection: keeps propagated particles whose simulated observation equals the real one.
@@ -239,11 +287,10 @@ class ParticleBelief final : public aippms::Belief, public aippms::particles::Pa
       }
     }
     if (kept.empty())
-      throw aippms::UsageError(fmt::format(
-          "{}: every particle was inconsistent with the observation after action {} on problem '{}' (none of "
-          "{} propagations reproduced it); use more particles or rejection_attempts, or a problem with an "
-          "observation likelihood",
-          plugin_name, action_text(action), problem.name(), attempts));
+      return recover(action, observation, rng,
+                     fmt::format("{}: every particle was inconsistent with the observation after action {} on problem "
+                                 "'{}' (none of {} propagations reproduced it)",
+                                 plugin_name, action_text(action), problem.name(), attempts));
     return std::make_shared<ParticleBelief>(filter_, std::move(kept), std::vector<double>{}, Weighting::rejection,
                                             false);
   }
@@ -340,6 +387,18 @@ const aippms::SettingsSchema<Settings>& schema() {
             settings.mode = weighting == "likelihood" ? Mode::likelihood
                             : weighting == "rejection" ? Mode::rejection
                                                        : Mode::automatic;
+          });
+    s.add(ParamSpec::choice("depletion", "auto", {"auto", "problem", "ignore", "fail"},
+                            "when every particle contradicts an observation: problem = the problem's states "
+                            "consistent with it (capability reinvigoration); ignore = keep the propagated particles "
+                            "without it, said on stderr; fail = the trial fails naming the step; auto = problem if "
+                            "the problem has reinvigoration, else fail"),
+          [](const aippms::ParamValues& values, Settings& settings) {
+            const std::string& depletion = values.text("depletion");
+            settings.depletion = depletion == "problem" ? Depletion::problem
+                                 : depletion == "ignore" ? Depletion::ignore
+                                 : depletion == "fail"   ? Depletion::fail
+                                                         : Depletion::automatic;
           });
     return s;
   }();

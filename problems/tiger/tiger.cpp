@@ -16,6 +16,9 @@
 // tiger in s' (listening does not move it, so s' and s agree), 1 - listen_accuracy otherwise; after
 // opening a door, 1/2 for either observation.
 //
+// Reinvigoration (ParticleReinvigoration, for a particle filter whose every particle contradicts an
+// observation, which only an exact listen can do): the particle with the tiger behind the door heard.
+//
 // Random draws, in order: initial_state one Bernoulli(1/2) (tiger left); listen one
 // Bernoulli(listen_accuracy) (heard correctly); open one Bernoulli(1/2) (new tiger left), then one
 // Bernoulli(1/2) (heard left).
@@ -47,6 +50,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "tiger_state.hpp"
 
@@ -73,7 +77,9 @@ struct TigerSettings {
   int horizon = 10;  // 0: never terminal
 };
 
-class TigerProblem final : public aippms::Problem, public aippms::ObservationText {
+class TigerProblem final : public aippms::Problem,
+                          public aippms::ObservationText,
+                          public aippms::ParticleReinvigoration {
  public:
   explicit TigerProblem(const TigerSettings& settings) : settings_(settings) {}
 
@@ -150,6 +156,17 @@ class TigerProblem final : public aippms::Problem, public aippms::ObservationTex
       case open_right: return "open_right";
     }
     throw aippms::Error(fmt::format("tiger: no action {}", action));
+  }
+
+  // Reinvigoration: the tiger behind the door heard (only a listen can contradict a particle, and only
+  // with listen_accuracy 1; an opened door's observation is a coin flip).
+  std::unique_ptr<aippms::State> consistent_state(const aippms::State& particle, Action action,
+                                                  const aippms::Observation& observation,
+                                                  aippms::Rng& /*rng*/) const override {
+    if (action != listen) return nullptr;
+    auto state = std::make_unique<TigerState>(as_tiger(particle));
+    state->tiger_left = as_tiger(observation).heard_left;
+    return state;
   }
 
   // See the top of this file for why listening.

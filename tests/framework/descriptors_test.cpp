@@ -117,7 +117,7 @@ TEST(Descriptors, EachInTreeProblemHasItsCapabilities) {
                 "observation_text"},
       {"isrs", "field, belief_mdp, discrete_field, observation_likelihood, perfect_information, observation_text"},
       {"survey", "field, belief_mdp, discrete_field, observation_likelihood, observation_text"},
-      {"tiger", "observation_likelihood, observation_equality, preferred_actions, observation_text"},
+      {"tiger", "observation_likelihood, observation_equality, preferred_actions, observation_text, reinvigoration"},
       {"rocksample", "observation_likelihood, observation_equality, preferred_actions, observation_text"},
   };
   for (const auto& [name, capabilities] : expected) {
@@ -141,6 +141,7 @@ TEST(Descriptors, EveryProblemInTheRegistryHasTheCapabilitiesItShows) {
     EXPECT_EQ(c.discrete_field, problem_interface<DiscreteField>(*problem) != nullptr);
     EXPECT_EQ(c.perfect_information, problem_interface<PerfectInformation>(*problem) != nullptr);
     EXPECT_EQ(c.sweep, problem_interface<GridSweep>(*problem) != nullptr);
+    EXPECT_EQ(c.reinvigoration, problem_interface<ParticleReinvigoration>(*problem) != nullptr);
     EXPECT_EQ(c.observation_text, has_observation_text(*problem));
     if (c.perfect_information) {
       Rng rng(1);

@@ -2,6 +2,8 @@
 // that ends a run with its finished trials, jobs made on demand, atomic file replacement.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <atomic>
 #include <cmath>
 
@@ -136,6 +138,32 @@ TEST(RunJobs, AStopRequestEndsTheRunWithTheFinishedTrialsOnly) {
   EXPECT_EQ(outcome.threads, 2);
   // Jobs are made as workers take them, not all up front.
   EXPECT_LE(made.load(), seen + 2);
+}
+
+TEST(RunTrial, ABeliefThatCannotTakeAnObservationFailsTheTrialNamingTheStepAndKeepsTheSteps) {
+  // One particle and an exact listen: the particle's tiger is behind the wrong door in some trials, and
+  // the first listen then kills it. The trial fails there, its steps up to and with that listen recorded.
+  const RunConfiguration config = configure(
+      "tiger", "particles", "pomcp", {"listen_accuracy=1", "particles=1", "tree_queries=20", "depletion=fail"});
+  int failed = 0;
+  for (int trial = 1; trial <= 10; ++trial) {
+    const TrialResult result = run_trial(config, 1, trial);
+    if (result.status != "error") continue;
+    ++failed;
+    ASSERT_FALSE(result.steps.empty());
+    EXPECT_EQ(result.steps.back().action_name, "listen");
+    EXPECT_NE(result.error.find(fmt::format("step {}: the belief could not take observation \"", result.steps.size())),
+              std::string::npos)
+        << result.error;
+    EXPECT_NE(result.error.find("after action 'listen'"), std::string::npos) << result.error;
+    EXPECT_NE(result.error.find("every particle was inconsistent"), std::string::npos) << result.error;
+  }
+  EXPECT_GT(failed, 0);
+  // With Tiger's reinvigoration (depletion = auto, the default) the same trials recover: the tiger is put
+  // behind the door heard, and every trial finishes.
+  const RunConfiguration recovering =
+      configure("tiger", "particles", "pomcp", {"listen_accuracy=1", "particles=1", "tree_queries=20"});
+  for (int trial = 1; trial <= 10; ++trial) EXPECT_EQ(run_trial(recovering, 1, trial).status, "ok") << trial;
 }
 
 TEST(RunJobs, AStopRequestEndsATrialInFlightAsInterrupted) {

@@ -57,6 +57,7 @@ std::vector<std::string> capability_names(const ProblemCapabilities& c) {
   if (c.perfect_information) has.push_back("perfect_information");
   if (c.latent_field) has.push_back("latent_field");
   if (c.observation_text) has.push_back("observation_text");
+  if (c.reinvigoration) has.push_back("reinvigoration");
   return has;
 }
 

@@ -1,4 +1,3 @@
-#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/run/simulator.hpp"
 
 #include <algorithm>
@@ -13,12 +12,15 @@
 #include <unistd.h>
 
 #include "aippms/core/error.hpp"
+#include "aippms/core/observation_text.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/random.hpp"
 #include "aippms/run/evaluation.hpp"
 #include "aippms/gp/gaussian_process.hpp"
 #include "aippms/run/session.hpp"
 #include "aippms/core/stop.hpp"
 #include "aippms/run/world.hpp"
+#include "aippms/search/search_tree.hpp"
 
 namespace aippms {
 
@@ -131,7 +133,6 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     step.planning_ms = decision.planning_ms;
     step.statistics = decision.statistics;
     WorldStep outcome = world.step(decision.action, *observation);
-    session.observe(decision.action, *observation);
     step.reward = outcome.reward;
     result.total_reward += step.reward;
     result.discounted_reward += weight * step.reward;
@@ -151,6 +152,18 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       step.readings = std::move(outcome.readings);
     }
     result.steps.push_back(std::move(step));
+    // The step happened in the world whatever the belief makes of it, so it is recorded first; a belief
+    // that cannot take the observation (every particle dead) fails the trial naming where.
+    try {
+      session.observe(decision.action, *observation);
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const std::exception& e) {
+      const std::string seen = has_observation_text(problem) ? observation_to_json(problem, *observation).dump()
+                                                             : observation_label(*observation);
+      throw Error(fmt::format("step {}: the belief could not take observation {} after action '{}': {}",
+                              result.steps.size(), seen, decision.name, e.what()));
+    }
   }
   finish(false);
 }

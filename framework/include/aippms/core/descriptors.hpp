@@ -10,7 +10,8 @@
 //   latent_field            it also derives from LatentFieldModel;
 //   observation_likelihood  it overrides Problem::observation_likelihood;
 //   preferred_actions       it overrides Problem::preferred_actions;
-//   observation_text        its observations cross as JSON: a field problem, or it derives from ObservationText.
+//   observation_text        its observations cross as JSON: a field problem, or it derives from ObservationText;
+//   reinvigoration          it also derives from ParticleReinvigoration.
 // Only observation_equality is a property of the observations rather than an interface: the author says
 // it (ProblemTraits).
 #include <concepts>
@@ -64,6 +65,7 @@ constexpr ProblemCapabilities capabilities_of(ProblemTraits traits = {}) {
   c.sweep = std::derived_from<T, GridSweep>;
   c.latent_field = std::derived_from<T, LatentFieldModel>;
   c.observation_text = c.field || std::derived_from<T, ObservationText>;
+  c.reinvigoration = std::derived_from<T, ParticleReinvigoration>;
   return c;
 }
 

@@ -55,6 +55,8 @@ struct ProblemCapabilities {
                                         // `latent` belief)
   bool observation_text = false;        // observations cross as JSON (a field problem, or an ObservationText):
                                         // a session driven from outside (`aippms serve`)
+  bool reinvigoration = false;          // a ParticleReinvigoration: states consistent with an observation that
+                                        // every particle contradicted (the `particles` belief recovers)
 };
 
 // A generative POMDP.

@@ -10,7 +10,9 @@
 //   DiscreteField       the values each location can hold (discrete beliefs, max-probability rollouts)
 //   GridSweep           raster's sweep of a grid
 //   FigureHints         what a figure of the problem marks (landmarks, action marks, whether to show the mean)
+//   ParticleReinvigoration  states consistent with an observation that every particle contradicted
 // and LatentFieldModel (core/latent_field.hpp), the discrete generator of a field.
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -128,6 +130,21 @@ class AIPPMS_API FigureHints {
   // Whether figures should show the posterior mean beside its variance (false for a field of labels,
   // such as ISRS's rock goodness, whose mean says little). Default: true.
   virtual bool figure_shows_mean() const { return true; }
+};
+
+// ---- Particle filters ----
+
+// A problem that can propose a state consistent with an observation, for a particle filter whose every
+// particle contradicted it (the `particles` belief, depletion = auto or problem): Tag moves the
+// opponent to where it was seen, Tiger puts the tiger behind the door heard.
+class AIPPMS_API ParticleReinvigoration {
+ public:
+  static constexpr const char* capability = "reinvigoration";
+  virtual ~ParticleReinvigoration();
+  // A state that could have produced `observation` after `action`, made from `particle`, a belief state
+  // after the action was stepped on it (its fully observed part is right); null if there is none.
+  virtual std::unique_ptr<State> consistent_state(const State& particle, Action action,
+                                                  const Observation& observation, Rng& rng) const = 0;
 };
 
 // ---- Asking a problem for an interface ----
