@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <sstream>
 
 #include "aippms/core/error.hpp"
 #include "aippms/host/configuration.hpp"
@@ -53,6 +54,34 @@ std::string text_of(double v) { return fmt::format("{}", v); }
 
 TEST(ParameterConformance, EveryParameterSaysWhatItIs) {
   for (const auto& d : every_parameter()) EXPECT_FALSE(d.spec.help.empty()) << owner(d) << "." << d.spec.name;
+}
+
+// The defaults that carry a meaning (the paper's settings, the classic problems' definitions), for the
+// in-tree plugins, in one table: a changed default fails here.
+TEST(ParameterConformance, InTreeDefaultsAreThePublishedOnes) {
+  const std::vector<std::pair<std::string, std::string>> expected{
+      {"mcts_dpw", "iterations=100 depth=5 exploration=1 k_action=10000 alpha_action=0.5 k_state=0.5 "
+                   "alpha_state=0.5 rollout=random rollout_depth=remaining max_time_ms=0"},
+      {"rover", "size=10 sample_types=10 budget=100 sigma_s=0.1 drill_cost=3 info_weight=0.1"},
+      {"isrs", "size=10 rocks=10 beacons=10 good_probability=0.5 budget=100 info_weight=0.6 near_cost=0.5 "
+               "near_efficiency=2.5 far_cost=2 far_efficiency=10"},
+      {"survey", "graph= nodes=50 start=first goal=last sense_wide_cost=0.5 sense_point_cost=2 levels=11"},
+      {"tiger", "listen_accuracy=0.85 discount=0.95 horizon=10"},
+      {"rocksample", "size=4 rocks=4 half_efficiency_distance=20 layout=standard"},
+  };
+  for (const auto& [plugin, pairs] : expected) {
+    const ParamValues defaults(plugins().require(plugin).descriptor.parameters);
+    std::istringstream words(pairs);
+    for (std::string pair; words >> pair;) {
+      const std::string key = pair.substr(0, pair.find('=')), value = pair.substr(pair.find('=') + 1);
+      ASSERT_TRUE(defaults.has(key)) << plugin << "." << key;
+      EXPECT_EQ(format_value(defaults.get(key)), value) << plugin << "." << key;
+    }
+  }
+  // planner_model is the run's, declared once for every problem.
+  for (const PluginRecord* record : plugins().of_kind(PluginKind::problem))
+    EXPECT_FALSE(ParamValues(record->descriptor.parameters).has("planner_model")) << record->descriptor.name;
+  EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
 }
 
 TEST(ParameterConformance, EveryDefaultIsAllowedAndReadsBackAsItself) {

@@ -144,34 +144,7 @@ class FixedBelief final : public FieldBelief {
   std::vector<double> probabilities_;
 };
 
-std::string usage_error_of_creation(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("isrs", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-TEST(IsrsProblem, DescriptorDeclaresItsParameters) {
-  const auto& d = test::plugins().require("isrs", PluginKind::problem).descriptor;
-  EXPECT_EQ(d.kind, PluginKind::problem);
-  const ParamValues defaults(d.parameters);
-  EXPECT_EQ(defaults.integer("size"), 10);
-  EXPECT_EQ(defaults.integer("rocks"), 10);
-  EXPECT_EQ(defaults.integer("beacons"), 10);
-  EXPECT_DOUBLE_EQ(defaults.real("good_probability"), 0.5);
-  EXPECT_DOUBLE_EQ(defaults.real("budget"), 100.0);
-  EXPECT_DOUBLE_EQ(defaults.real("info_weight"), 0.6);
-  EXPECT_DOUBLE_EQ(defaults.real("near_cost"), 0.5);
-  EXPECT_DOUBLE_EQ(defaults.real("near_efficiency"), 2.5);
-  EXPECT_DOUBLE_EQ(defaults.real("far_cost"), 2.0);
-  EXPECT_DOUBLE_EQ(defaults.real("far_efficiency"), 10.0);
-  // planner_model is no longer a problem's parameter: the run declares it once for every problem, with
-  // the same default.
-  EXPECT_FALSE(defaults.has("planner_model"));
-  EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
-}
+std::string usage_error_of_creation(const std::vector<std::string>& settings) { return test::problem_creation_error("isrs", settings); }
 
 TEST(IsrsProblem, InstanceShape) {
   const auto problem = make_isrs({});

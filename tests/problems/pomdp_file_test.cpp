@@ -162,14 +162,7 @@ std::filesystem::path write_temp(const std::string& name, const std::string& tex
   return path;
 }
 
-std::string creation_error(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("pomdp_file", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string creation_error(const std::vector<std::string>& settings) { return test::problem_creation_error("pomdp_file", settings); }
 
 TEST(PomdpFileProblem, FileIsRequiredAndErrorsNameTheFileAndLine) {
   EXPECT_EQ(creation_error({"file="}),

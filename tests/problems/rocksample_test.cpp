@@ -115,24 +115,7 @@ std::vector<Cell> documented_random_layout(int size, int rocks, std::uint64_t se
 
 const PluginDescriptor& descriptor() { return test::plugins().require("rocksample", PluginKind::problem).descriptor; }
 
-std::string usage_error_of_creation(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("rocksample", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-TEST(RockSampleProblem, DescriptorDeclaresItsParameters) {
-  const auto& d = descriptor();
-  EXPECT_EQ(d.kind, PluginKind::problem);
-  const ParamValues defaults(d.parameters);
-  EXPECT_EQ(defaults.integer("size"), 4);
-  EXPECT_EQ(defaults.integer("rocks"), 4);
-  EXPECT_DOUBLE_EQ(defaults.real("half_efficiency_distance"), 20.0);
-  EXPECT_EQ(defaults.text("layout"), "standard");
-}
+std::string usage_error_of_creation(const std::vector<std::string>& settings) { return test::problem_creation_error("rocksample", settings); }
 
 TEST(RockSampleProblem, SuggestsDepthRolloutExplorationAndEpisodeCap) {
   ASSERT_TRUE(descriptor().suggest);

@@ -75,29 +75,7 @@ const ParamSpec& run_spec(const std::string& name) {
   throw std::runtime_error("no run parameter " + name);
 }
 
-std::string usage_error_of_creation(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("rover", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-TEST(RoverProblem, DescriptorDeclaresItsParameters) {
-  const auto& record = test::plugins().require("rover", PluginKind::problem);
-  const auto& d = record.descriptor;
-  const ParamValues defaults(d.parameters);
-  EXPECT_EQ(defaults.integer("size"), 10);
-  EXPECT_EQ(defaults.integer("sample_types"), 10);
-  EXPECT_DOUBLE_EQ(defaults.real("budget"), 100.0);
-  EXPECT_DOUBLE_EQ(defaults.real("sigma_s"), 0.1);
-  EXPECT_DOUBLE_EQ(defaults.real("drill_cost"), 3.0);
-  EXPECT_DOUBLE_EQ(defaults.real("info_weight"), 0.1);
-  // planner_model is the run's setting now (RunConfiguration::run), with the same default.
-  EXPECT_FALSE(defaults.has("planner_model"));
-  EXPECT_EQ(ParamValues(run_parameters()).text("planner_model"), "belief");
-}
+std::string usage_error_of_creation(const std::vector<std::string>& settings) { return test::problem_creation_error("rover", settings); }
 
 TEST(RoverProblem, InstanceShape) {
   const auto problem = test::make_field_problem("rover");

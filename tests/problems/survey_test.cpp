@@ -88,15 +88,7 @@ std::shared_ptr<const FieldProblem> five_node_survey(std::vector<std::string> se
 
 std::string shipped_graph() { return std::string(AIPPMS_SOURCE_DIR) + "/experiments/graphs/survey_area.csv"; }
 
-// The UsageError message of creating the problem, or "" if creation succeeded.
-std::string creation_error(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("survey", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string creation_error(const std::vector<std::string>& settings) { return test::problem_creation_error("survey", settings); }
 
 std::string file_error(const std::string& text, std::vector<std::string> settings = {}) {
   const std::string path = graph_file(text);
@@ -133,19 +125,6 @@ double distance(const FieldProblem& problem, int a, int b) {
 }
 
 // ---- Descriptor, instance shape ----
-
-TEST(SurveyProblem, DescriptorDeclaresItsParameters) {
-  const auto& d = test::plugins().require("survey", PluginKind::problem).descriptor;
-  const ParamValues defaults(d.parameters);
-  EXPECT_EQ(defaults.text("graph"), "");
-  EXPECT_EQ(defaults.integer("nodes"), 50);
-  EXPECT_EQ(defaults.text("start"), "first");
-  EXPECT_EQ(defaults.text("goal"), "last");
-  EXPECT_DOUBLE_EQ(defaults.real("sense_wide_cost"), 0.5);
-  EXPECT_DOUBLE_EQ(defaults.real("sense_point_cost"), 2.0);
-  EXPECT_EQ(defaults.integer("levels"), 11);
-  EXPECT_FALSE(defaults.has("planner_model"));
-}
 
 // The field's GP (its draw, the reference GP, the suggested prior) needs a length scale and a variance
 // field_sigma^2 whose squares are normal doubles; past them it is refused by the parameter, not as NaN.

@@ -38,14 +38,7 @@ TigerObservation heard(bool left) {
   return o;
 }
 
-std::string usage_error_of_creation(const std::vector<std::string>& settings) {
-  try {
-    test::make_problem("tiger", settings);
-  } catch (const UsageError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string usage_error_of_creation(const std::vector<std::string>& settings) { return test::problem_creation_error("tiger", settings); }
 
 const PluginDescriptor& descriptor() { return test::plugins().require("tiger", PluginKind::problem).descriptor; }
 
@@ -53,15 +46,6 @@ ProblemSuggestions suggestions_for(const std::vector<std::pair<std::string, Para
   ParamValues p(descriptor().parameters);
   for (const auto& [key, value] : values) p.set(key, value);
   return descriptor().suggest(p);
-}
-
-TEST(TigerProblem, DescriptorDeclaresItsParameters) {
-  const auto& d = descriptor();
-  EXPECT_EQ(d.kind, PluginKind::problem);
-  const ParamValues defaults(d.parameters);
-  EXPECT_DOUBLE_EQ(defaults.real("listen_accuracy"), 0.85);
-  EXPECT_DOUBLE_EQ(defaults.real("discount"), 0.95);
-  EXPECT_EQ(defaults.integer("horizon"), 10);
 }
 
 TEST(TigerProblem, SuggestsTheHorizonAsDepthAndEpisodeCap) {

@@ -215,15 +215,7 @@ TEST(MctsDpw, ParameterValidation) {
                            "alpha_state", "rollout", "rollout_depth", "max_time_ms"})
     EXPECT_NO_THROW(spec(name)) << name;
 
-  EXPECT_THROW(spec("iterations").parse("mcts_dpw", "0"), UsageError);
-  EXPECT_NO_THROW(spec("iterations").parse("mcts_dpw", "1"));
-  EXPECT_THROW(spec("depth").parse("mcts_dpw", "0"), UsageError);
-  EXPECT_THROW(spec("exploration").parse("mcts_dpw", "-0.1"), UsageError);
-  EXPECT_THROW(spec("k_action").parse("mcts_dpw", "0"), UsageError);
-  EXPECT_THROW(spec("alpha_action").parse("mcts_dpw", "1.5"), UsageError);
-  EXPECT_THROW(spec("k_state").parse("mcts_dpw", "0"), UsageError);
-  EXPECT_THROW(spec("alpha_state").parse("mcts_dpw", "-1"), UsageError);
-  EXPECT_THROW(spec("max_time_ms").parse("mcts_dpw", "-1"), UsageError);
+  // Ranges are checked for every plugin by the parameter conformance suite; rollout_depth parses itself.
   EXPECT_EQ(std::get<std::string>(spec("rollout_depth").parse("mcts_dpw", "remaining")), "remaining");
   EXPECT_EQ(std::get<std::string>(spec("rollout_depth").parse("mcts_dpw", "3")), "3");
   EXPECT_NO_THROW(spec("rollout_depth").parse("mcts_dpw", "0"));
@@ -231,18 +223,6 @@ TEST(MctsDpw, ParameterValidation) {
   EXPECT_THROW(spec("rollout_depth").parse("mcts_dpw", "abc"), UsageError);
   EXPECT_THROW(test::component("mcts_dpw", {"iterations=0"}), UsageError);
 
-  // Defaults: the paper's settings.
-  const ParamValues defaults(record->descriptor.parameters);
-  EXPECT_EQ(defaults.integer("iterations"), 100);
-  EXPECT_EQ(defaults.integer("depth"), 5);
-  EXPECT_EQ(defaults.real("exploration"), 1.0);
-  EXPECT_EQ(defaults.real("k_action"), 10000.0);
-  EXPECT_EQ(defaults.real("alpha_action"), 0.5);
-  EXPECT_EQ(defaults.real("k_state"), 0.5);
-  EXPECT_EQ(defaults.real("alpha_state"), 0.5);
-  EXPECT_EQ(defaults.text("rollout"), "random");
-  EXPECT_EQ(defaults.text("rollout_depth"), "remaining");
-  EXPECT_EQ(defaults.real("max_time_ms"), 0.0);
 }
 
 TEST(MctsDpw, NeedsARolloutPolicy) { test::expect_needs_a_rollout_policy("mcts_dpw", test::make_fixture_problem()); }

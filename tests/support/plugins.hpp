@@ -60,6 +60,16 @@ inline std::shared_ptr<Problem> make_problem(const std::string& name, const std:
   return aippms::make_problem(component, instance_seed);
 }
 
+// The UsageError message of making problem `name` with `texts`, or "" if it was made.
+inline std::string problem_creation_error(const std::string& name, const std::vector<std::string>& texts) {
+  try {
+    make_problem(name, texts);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 inline std::shared_ptr<const FieldProblem> make_field_problem(const std::string& name,
                                                               const std::vector<std::string>& texts = {},
                                                               std::uint64_t instance_seed = 1) {
