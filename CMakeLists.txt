@@ -57,6 +57,12 @@ endforeach()
 
 add_subdirectory(tools)
 
+# What the main job needs and nothing else (scripts/bootstrap.sh builds it): the CLI and every plugin, not
+# the test binary, the benchmarks, the tools or the fuzzers.
+add_custom_target(aippms_runtime)
+get_property(_runtime_plugins GLOBAL PROPERTY AIPPMS_PLUGIN_TARGETS)
+add_dependencies(aippms_runtime aippms ${_runtime_plugins})
+
 # The Python package (python/, docs/python.md): on when Python 3's headers and pybind11 are found. Debian's
 # interpreter by default (its numpy, pandas, pytest), not whichever python3 comes first in PATH; choose
 # another with -DPython3_EXECUTABLE=/path/to/python3.

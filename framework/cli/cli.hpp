@@ -50,6 +50,7 @@ int describe_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);
 int experiment_command(const std::vector<std::string>& args);
 int plot_command(const std::vector<std::string>& args);
+int view_command(const std::vector<std::string>& args);
 int serve_command(const std::vector<std::string>& args);
 int world_command(const std::vector<std::string>& args);
 

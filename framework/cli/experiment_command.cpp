@@ -56,8 +56,11 @@ void finish_experiment(const Experiment& experiment, const ExperimentPaths& path
                        const SummaryBuilder& summary, const std::string& title_note, const std::string& after_table) {
   write_whole_file(paths.out / "summary.json", summary_json(summary.summaries()) + "\n");
   const std::string table = experiment_table(experiment, paths.out / "trials.jsonl") + after_table;
-  write_whole_file(paths.out / "table.md", "# " + experiment.name + title_note + "\n\n" + table);
-  fmt::print("{}{}\n\n{}", experiment.name, title_note, table);
+  // The title says which part of the file's sweep this is, so that a filtered table never reads as the whole.
+  const std::string title =
+      experiment.name + (paths.filters.empty() ? "" : " (filtered: " + paths.filters.text() + ")") + title_note;
+  write_whole_file(paths.out / "table.md", "# " + title + "\n\n" + table);
+  fmt::print("{}\n\n{}", title, table);
   fmt::print("results: {}\n", paths.out.string());
   if (experiment.figures) draw_figures(experiment, paths.out, registry);
 }
@@ -84,12 +87,21 @@ int experiment_command(const std::vector<std::string>& args) {
       ("cpus", po::value<std::string>()->default_value("1"), "with --slurm: CPUs per shard (its --jobs)")
       ("partition", po::value<std::string>(), "with --slurm: the Slurm partition")
       ("time", po::value<std::string>(), "with --slurm: the time limit of each shard (Slurm's --time, e.g. 2:00:00)")
-      ("submit", "with --slurm: submit the scripts with sbatch and print the job ids");
+      ("submit", "with --slurm: submit the scripts with sbatch and print the job ids")
+      ("only", po::value<std::vector<std::string>>()->composing(),
+       "NAME[,NAME...]: run only these configurations (the file's [[configuration]] names; repeatable)")
+      ("cells", po::value<std::vector<std::string>>()->composing(),
+       "key=value[,key=value...]: run only the grid cells with these axis values (several values of one axis: "
+       "each is kept; repeatable)")
+      ("set", po::value<std::vector<std::string>>()->composing(),
+       "key=value: override a setting for every run, after everything the file sets (repeatable; recorded in "
+       "the trials' params and origins)");
   add_common_options(options);
   po::positional_options_description positional;
   positional.add("file", 1);
   po::variables_map values;
-  if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh] [--shard I/N | --collect [--partial] "
+  if (!parse("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh] [--only NAMES] [--cells key=value,...] "
+             "[--set key=value] [--shard I/N | --collect [--partial] "
              "| --slurm [--shards N] [--cpus C] [--partition P] [--time T] [--submit]]",
              options, positional, args, values))
     return 0;
@@ -119,7 +131,14 @@ int experiment_command(const std::vector<std::string>& args) {
   ExperimentPaths paths;
   paths.file = values["file"].as<std::string>();
   if (values.count("plugin-path")) paths.plugin_paths = values["plugin-path"].as<std::vector<std::string>>();
-  const Experiment experiment = load_experiment(paths.file);
+  if (values.count("only"))
+    for (const auto& text : values["only"].as<std::vector<std::string>>())
+      for (auto& name : comma_list(text, "only")) paths.filters.only.push_back(std::move(name));
+  if (values.count("cells"))
+    for (const auto& text : values["cells"].as<std::vector<std::string>>())
+      for (auto& pair : comma_list(text, "cells")) paths.filters.cells.push_back(std::move(pair));
+  if (values.count("set")) paths.filters.settings = values["set"].as<std::vector<std::string>>();
+  const Experiment experiment = filter_experiment(load_experiment(paths.file), paths.filters);
   const Registry registry = load_registry(values);
   print_diagnostics(registry);
   const ExperimentPlan plan = plan_experiment(experiment, registry, jobs);
@@ -161,6 +180,8 @@ int experiment_command(const std::vector<std::string>& args) {
     for (std::size_t i = 0; i < selected.size(); ++i) selected[i] = i;
   }
   const std::string hash = shard ? experiment_hash(paths.file) : std::string();
+  if (previous && values.count("resume")) check_folder_filters(paths, "--resume");
+  write_folder_filters(paths);
 
   SummaryBuilder summary;
   for (const std::size_t i : selected) summary.declare(plan.jobs[i]);

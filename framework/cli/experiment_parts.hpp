@@ -16,7 +16,16 @@ struct ExperimentPaths {
   std::filesystem::path file;  // the experiment file as given
   std::filesystem::path out;   // the results folder
   std::vector<std::string> plugin_paths;
+  ExperimentFilters filters;  // --only, --cells, --set: repeated in every command written for the sweep
 };
+
+// The filters a results folder was made with: OUT/filters.json, written by every run and shard of a
+// filtered sweep (absent without filters). `--resume` and `--collect` refuse a folder made with other
+// filters (UsageError, one line), so that one folder never mixes two selections of the sweep.
+void check_folder_filters(const ExperimentPaths& paths, const char* mode);
+void write_folder_filters(const ExperimentPaths& paths);
+// The filters as command-line words (" --only A --cells budget=30"), each a shell word.
+std::string filter_arguments(const ExperimentFilters& filters);
 
 // The end of a sweep whose trials are all in OUT/trials.jsonl: summary.json, table.md (headed by the
 // experiment's name and `title_note`, ending with `after_table`), the table on stdout, then the figures

@@ -33,7 +33,67 @@ std::string shard_command(const ExperimentPaths& paths, const ShardSpec& shard) 
   std::string command = fmt::format("aippms experiment {} --shard {} --resume --out {}", shell_word(paths.file.string()),
                                     shard.text(), shell_word(paths.out.string()));
   for (const auto& p : paths.plugin_paths) command += " --plugin-path " + shell_word(p);
-  return command;
+  return command + filter_arguments(paths.filters);
+}
+
+std::string filter_arguments(const ExperimentFilters& filters) {
+  std::string out;
+  auto add = [&out](const char* option, const std::vector<std::string>& words) {
+    if (words.empty()) return;
+    std::string joined;
+    for (const auto& w : words) joined += (joined.empty() ? "" : ",") + w;
+    out += fmt::format(" --{} {}", option, shell_word(joined));
+  };
+  add("only", filters.only);
+  add("cells", filters.cells);
+  for (const auto& s : filters.settings) out += " --set " + shell_word(s);
+  return out;
+}
+
+namespace {
+constexpr const char* filters_file_name = "filters.json";
+
+// The record of `filters`: {"only": [...], "cells": [...], "set": [...]}; null without filters.
+nlohmann::json filters_record(const ExperimentFilters& filters) {
+  if (filters.empty()) return nullptr;
+  return {{"only", filters.only}, {"cells", filters.cells}, {"set", filters.settings}};
+}
+}  // namespace
+
+void check_folder_filters(const ExperimentPaths& paths, const char* mode) {
+  const auto file = paths.out / filters_file_name;
+  nlohmann::json made_with = nullptr;
+  if (std::filesystem::exists(file)) {
+    std::ifstream in(file);
+    try {
+      made_with = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      throw UsageError(fmt::format("{}: not the record of a sweep's filters; move the folder away", file.string()));
+    }
+  }
+  if (made_with == filters_record(paths.filters)) return;
+  ExperimentFilters before;
+  if (made_with.is_object()) {
+    before.only = made_with.value("only", std::vector<std::string>());
+    before.cells = made_with.value("cells", std::vector<std::string>());
+    before.settings = made_with.value("set", std::vector<std::string>());
+  }
+  throw UsageError(fmt::format("{} {}: the folder was made with {}, not {}: give the same filters, or another --out",
+                               mode, paths.out.string(), before.empty() ? "no filters" : before.text(),
+                               paths.filters.empty() ? "no filters" : paths.filters.text()));
+}
+
+void write_folder_filters(const ExperimentPaths& paths) {
+  const auto file = paths.out / filters_file_name;
+  if (paths.filters.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(file, ec);
+    return;
+  }
+  // The shards of a folder may start at once: each writes its own file and renames it into place.
+  const auto own = paths.out / fmt::format(".{}.{}", filters_file_name, ::getpid());
+  write_whole_file(own, filters_record(paths.filters).dump() + "\n");
+  std::filesystem::rename(own, file);
 }
 
 namespace {
@@ -59,6 +119,7 @@ int collect_shards(const Experiment& experiment, const ExperimentPlan& plan, con
                    const ExperimentPaths& paths, bool partial) {
   const auto& out = paths.out;
   const ResultsLock lock(out);
+  check_folder_filters(paths, "--collect");
   const std::string hash = experiment_hash(paths.file);
 
   // The shard files and their headers: one split of one experiment file by one build.
@@ -236,10 +297,11 @@ int write_slurm_scripts(const Experiment& experiment, const ExperimentPlan& plan
     throw UsageError(fmt::format("--partition '{}' is not allowed: expected a partition name (letters, digits, _ . , -)",
                                  *options.partition));
   // Absolute paths: the jobs run in whatever folder Slurm starts them in.
-  ExperimentPaths absolute{std::filesystem::absolute(paths.file), std::filesystem::absolute(paths.out), {}};
+  ExperimentPaths absolute{std::filesystem::absolute(paths.file), std::filesystem::absolute(paths.out), {}, paths.filters};
   for (const auto& p : paths.plugin_paths) absolute.plugin_paths.push_back(std::filesystem::absolute(p).string());
   std::string plugins;
   for (const auto& p : absolute.plugin_paths) plugins += " --plugin-path " + shell_word(p);
+  plugins += filter_arguments(paths.filters);
   const auto dir = absolute.out / "slurm";
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

@@ -21,6 +21,7 @@ commands:
       [--trials N] [--seed S] [--jobs J] [--out DIR]
                                                 run trials and print a summary
   experiment FILE [--jobs J] [--out DIR] [--resume | --fresh]
+      [--only NAME,...] [--cells key=value,...] [--set key=value ...]
                                                 a sweep from an experiment file, ending with its table
                                                 and its figures
   experiment FILE --shard I/N|auto | --collect [--partial] | --slurm [--shards N] [--submit]
@@ -28,6 +29,8 @@ commands:
                                                 merge of the shards, or the Slurm scripts for both
   plot DIR [--cell "key=value ..."] [--label NAME] [--trial N] [--no-render]
                                                 figures of a results folder (gnuplot; PNG and SVG)
+  view DIR [--out FILE]                         DIR/report.html: the folder's table, trials and an episode
+                                                player, one page that opens from the file system
   serve [--listen 127.0.0.1:PORT | --listen PATH]
                                                 planners for a loop outside (a robot, a simulator): JSON
                                                 lines on stdin/stdout or a local socket
@@ -59,10 +62,11 @@ int main(int argc, char** argv) {
     if (command == "run") return aippms::cli::run_command(args);
     if (command == "experiment") return aippms::cli::experiment_command(args);
     if (command == "plot") return aippms::cli::plot_command(args);
+    if (command == "view") return aippms::cli::view_command(args);
     if (command == "serve") return aippms::cli::serve_command(args);
     if (command == "world") return aippms::cli::world_command(args);
     throw aippms::UsageError(
-        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot, serve, world; see aippms --help)", command));
+        fmt::format("unknown command '{}' (commands: list, describe, run, experiment, plot, view, serve, world; see aippms --help)", command));
   } catch (const aippms::UsageError& e) {
     fmt::print(stderr, "aippms: {}\n", e.what());
     return 2;

@@ -65,7 +65,7 @@ int run_command(const std::vector<std::string>& args) {
        "root seed, an integer in [0, 2^64); trial t uses a seed derived from (seed, t)")
       ("jobs", po::value<std::string>()->default_value(default_jobs()),
        "parallel trials (results do not depend on it)")
-      ("out", po::value<std::string>(), "results folder (default: results/run-<time>)")
+      ("out", po::value<std::string>(), "results folder (default: results/run-<time>, with -2, -3, ... when a run took that name)")
       ("fresh", "replace the results of an earlier run in --out (without it, an existing trials.jsonl is refused)")
       ("tree-out", po::value<std::string>(),
        "write the solver's search tree after each step to DIR/step-0001.json (and .dot for Graphviz); needs "
@@ -93,7 +93,7 @@ int run_command(const std::vector<std::string>& args) {
     const std::time_t now = std::time(nullptr);
     char stamp[32];
     std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-    out = std::filesystem::path("results") / fmt::format("run-{}", stamp);
+    out = take_new_results_folder("results", fmt::format("run-{}", stamp));
   }
   create_results_folder(out);
 

@@ -14,6 +14,9 @@ aippms_library_packages=(cmake ninja-build pkg-config libeigen3-dev libboost-dev
                          libtomlplusplus-dev libgtest-dev libgmock-dev ccache)
 # The Python package (python/, docs/python.md) and its tests, examples and plots, for Debian's python3.
 aippms_python_packages=(python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib)
+# What only the test suite (scripts/test.sh) needs beyond the build: the figures (gnuplot) and the browser
+# that loads `aippms view` reports (tests/cli/view_browser_test.sh).
+aippms_test_packages=(gnuplot-nox chromium)
 
 ensure_packages() {
   local label=$1 p missing=()

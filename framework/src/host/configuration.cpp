@@ -96,7 +96,12 @@ const std::vector<ParamSpec>& run_parameters() {
       ParamSpec::boolean("record_world", false,
                          "field problems: also write the true world before the first step (`world`, the value at "
                          "every location) and every step's readings (`readings`) to trials.jsonl, for analysis; "
-                         "the planner never sees them"),
+                         "the planner never sees them; other problems: every step's observation (`observations`)"),
+      ParamSpec::boolean("record_belief", false,
+                         "field problems: also write the belief's mean and variance at every location before the "
+                         "first step and after each step (`belief_record` in trials.jsonl, for `aippms view`), up to "
+                         "100,000 values of each per trial (the later steps are left out and `belief_record.complete` is "
+                         "false)"),
   };
   return specs;
 }
@@ -324,6 +329,7 @@ RunConfiguration resolve_configuration(const Registry& registry, const PluginRec
   config.run.evaluation_grid = run.values.text("evaluation_grid");
   config.run.evaluation_every = static_cast<int>(run.values.integer("evaluation_every"));
   config.run.record_world = run.values.boolean("record_world");
+  config.run.record_belief = run.values.boolean("record_belief");
 
   check_requirements(config.solver, "solver", config.problem, config.belief);
   if (config.solver.plugin->descriptor.requirements.world && !config.run.oracle)

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <functional>
 #include <fstream>
 #include <limits>
@@ -14,6 +15,7 @@
 #include <toml++/toml.h>
 
 #include "aippms/core/error.hpp"
+#include "aippms/host/registry.hpp"
 #include "aippms/run/simulator.hpp"
 
 namespace aippms {
@@ -330,6 +332,105 @@ Experiment load_experiment(const std::filesystem::path& path) {
   return x;
 }
 
+std::string ExperimentFilters::text() const {
+  std::string out;
+  auto add = [&out](const char* option, const std::vector<std::string>& words) {
+    if (words.empty()) return;
+    std::string joined;
+    for (const auto& w : words) joined += (joined.empty() ? "" : ",") + w;
+    out += fmt::format("{}--{} {}", out.empty() ? "" : " ", option, joined);
+  };
+  add("only", only);
+  add("cells", cells);
+  for (const auto& s : settings) out += fmt::format("{}--set {}", out.empty() ? "" : " ", s);
+  return out;
+}
+
+std::vector<std::string> comma_list(const std::string& text, const std::string& option) {
+  std::vector<std::string> words;
+  std::size_t from = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', from);
+    const std::string word = text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+    if (word.empty())
+      throw UsageError(fmt::format("--{} '{}': an empty name; separate names with single commas", option, text));
+    words.push_back(word);
+    if (comma == std::string::npos) return words;
+    from = comma + 1;
+  }
+}
+
+Experiment filter_experiment(Experiment x, const ExperimentFilters& filters) {
+  const std::string file = x.file.string();
+  auto closest = [](const std::string& name, const std::vector<std::string>& candidates) {
+    const auto near = closest_names(name, candidates);
+    return near.empty() ? std::string() : fmt::format("; closest: {}", fmt::join(near, ", "));
+  };
+  if (!filters.only.empty()) {
+    std::vector<std::string> names;
+    for (const auto& c : x.configurations) names.push_back(c.name);
+    for (const auto& wanted : filters.only)
+      if (std::find(names.begin(), names.end(), wanted) == names.end())
+        throw UsageError(fmt::format("--only '{}': {} has no configuration of that name{} (it has: {})", wanted, file,
+                                     closest(wanted, names), fmt::join(names, ", ")));
+    std::erase_if(x.configurations, [&](const ExperimentConfiguration& c) {
+      return std::find(filters.only.begin(), filters.only.end(), c.name) == filters.only.end();
+    });
+  }
+  if (!filters.cells.empty()) {
+    std::vector<std::string> keys;
+    for (const auto& axis : x.grid) keys.push_back(axis.key);
+    std::vector<std::set<std::size_t>> kept(x.grid.size());  // empty: the whole axis
+    for (const auto& pair : filters.cells) {
+      const auto equals = pair.find('=');
+      if (equals == std::string::npos || equals == 0)
+        throw UsageError(fmt::format("--cells '{}': expected key=value, a grid axis and one of its values", pair));
+      const std::string key = pair.substr(0, equals), value = pair.substr(equals + 1);
+      const auto axis = std::find(keys.begin(), keys.end(), key);
+      if (axis == keys.end())
+        throw UsageError(fmt::format("--cells '{}': '{}' is no grid axis of {}{} (axes: {})", pair, key, file,
+                                     closest(key, keys), keys.empty() ? "none" : fmt::format("{}", fmt::join(keys, ", "))));
+      const GridAxis& a = x.grid[static_cast<std::size_t>(axis - keys.begin())];
+      std::vector<std::string> values;
+      for (const auto& v : a.values) values.push_back(format_value(v));
+      const auto at = std::find(values.begin(), values.end(), value);
+      if (at == values.end())
+        throw UsageError(fmt::format("--cells '{}': axis '{}' has no value {}{} (values: {})", pair, key, value,
+                                     closest(value, values), fmt::join(values, ", ")));
+      kept[static_cast<std::size_t>(axis - keys.begin())].insert(static_cast<std::size_t>(at - values.begin()));
+    }
+    // The paper values follow their cells: keep those whose every axis value is kept.
+    const auto cells = x.cells();
+    std::vector<bool> cell_kept(cells.size(), true);
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      for (std::size_t a = 0; a < x.grid.size(); ++a)
+        if (!kept[a].empty() && !kept[a].count(cells[c][a])) cell_kept[c] = false;
+    for (auto& configuration : x.configurations) {
+      if (configuration.paper.empty()) continue;
+      std::vector<PaperValue> paper;
+      for (std::size_t c = 0; c < cells.size(); ++c)
+        if (cell_kept[c]) paper.push_back(configuration.paper[c]);
+      configuration.paper = std::move(paper);
+    }
+    for (std::size_t a = 0; a < x.grid.size(); ++a) {
+      if (kept[a].empty()) continue;
+      std::vector<ParamValue> values;
+      for (const std::size_t i : kept[a]) values.push_back(x.grid[a].values[i]);
+      x.grid[a].values = std::move(values);
+    }
+  }
+  for (const auto& text : filters.settings) {
+    Setting s = parse_setting(text, "--set");
+    const std::string qualified = s.component.empty() ? s.key : s.component + "." + s.key;
+    for (const auto& axis : x.grid)
+      if (axis.key == qualified || axis.key == s.key)
+        throw UsageError(fmt::format("--set {}: '{}' is a grid axis of {}: choose its values with --cells {}=VALUE",
+                                     text, axis.key, file, axis.key));
+    x.overrides.push_back(std::move(s));
+  }
+  return x;
+}
+
 ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, int parallel_trials) {
   ExperimentPlan plan;
   for (const auto& cell : x.cells()) {
@@ -349,6 +450,7 @@ ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, in
         settings.push_back(std::move(s));
       }
       settings.insert(settings.end(), c.settings.begin(), c.settings.end());
+      settings.insert(settings.end(), x.overrides.begin(), x.overrides.end());
       try {
         auto config = std::make_unique<RunConfiguration>(
             resolve_configuration(registry, x.problem, c.belief, c.solver, settings));

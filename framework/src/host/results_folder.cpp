@@ -19,6 +19,19 @@ void create_results_folder(const std::filesystem::path& out) {
   if (ec) throw UsageError(fmt::format("--out '{}': cannot create the folder ({})", out.string(), ec.message()));
 }
 
+std::filesystem::path take_new_results_folder(const std::filesystem::path& parent, const std::string& stem) {
+  create_results_folder(parent);
+  for (int attempt = 1;; ++attempt) {
+    const std::filesystem::path folder = parent / (attempt == 1 ? stem : fmt::format("{}-{}", stem, attempt));
+    std::error_code ec;
+    // create_directory is mkdir(2): exactly one process gets `true` for a name.
+    if (std::filesystem::create_directory(folder, ec)) return folder;
+    if (ec) throw UsageError(fmt::format("cannot create the results folder '{}' ({})", folder.string(), ec.message()));
+    if (attempt == 100000)
+      throw UsageError(fmt::format("'{}' holds {} folders named {}-N: choose --out", parent.string(), attempt, stem));
+  }
+}
+
 void check_new_trials_file(const std::filesystem::path& trials_file, bool fresh) {
   if (std::filesystem::is_directory(trials_file))
     throw UsageError(fmt::format("{} is a folder, not a results file: choose another --out", trials_file.string()));

@@ -194,6 +194,12 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
     }
     line["planner_values"] = values;
   }
+  if (!result.field && config.run.record_world) {
+    nlohmann::json observations = nlohmann::json::array();
+    for (const auto& s : result.steps)
+      observations.push_back(s.observation.empty() ? nlohmann::json(nullptr) : nlohmann::json::parse(s.observation));
+    line["observations"] = observations;
+  }
   if (result.field) {
     // Field problems only: where the agent went, what it spent, and the evaluation GP along the way.
     // A step the evaluation skipped (evaluation_every) is null, as a non-finite value is.
@@ -219,6 +225,17 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
       }
       line["world"] = world;
       line["readings"] = readings;
+    }
+    if (config.run.record_belief) {
+      nlohmann::json means = nlohmann::json::array(), variances = nlohmann::json::array();
+      auto numbers = [](const std::vector<double>& values) {
+        nlohmann::json out = nlohmann::json::array();
+        for (double v : values) out.push_back(number(v));
+        return out;
+      };
+      for (const auto& m : result.belief.means) means.push_back(numbers(m));
+      for (const auto& v : result.belief.variances) variances.push_back(numbers(v));
+      line["belief_record"] = {{"mean", means}, {"variance", variances}, {"complete", result.belief.complete}};
     }
     // Which evaluation made them, unless it is the paper's (the fine grid after every step), which every
     // earlier record assumed: without an evaluation (grid none) there are no trace_sigma and rmse.

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "aippms/core/error.hpp"
+#include "aippms/core/observation_text.hpp"
 #include "aippms/core/random.hpp"
 #include "aippms/run/evaluation.hpp"
 #include "aippms/gp/gaussian_process.hpp"
@@ -108,6 +109,28 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     }
   };
 
+  // RunSettings::record_belief: the belief at every location now, while the bound allows.
+  std::size_t belief_values = 0;
+  auto record_belief = [&] {
+    if (!config.run.record_belief || !field_problem || !result.belief.complete) return;
+    const FieldBelief* belief = session.field_belief();
+    if (!belief) return;  // a belief model that is no field belief
+    const auto locations = static_cast<std::size_t>(field_problem->graph().size());
+    if (belief_values + locations > max_recorded_belief_values) {
+      result.belief.complete = false;
+      return;
+    }
+    belief_values += locations;
+    auto& means = result.belief.means.emplace_back(locations);
+    auto& variances = result.belief.variances.emplace_back(locations);
+    for (std::size_t v = 0; v < locations; ++v) {
+      means[v] = belief->mean(static_cast<int>(v));
+      variances[v] = belief->variance(static_cast<int>(v));
+    }
+  };
+  record_belief();
+  const bool record_observations = config.run.record_world && !field_problem && has_observation_text(problem);
+
   std::unique_ptr<Observation> observation = problem.make_observation();
   std::vector<Action> feasible;
   double weight = 1.0;  // discount^t
@@ -150,7 +173,9 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       step.rmse = outcome.rmse;
       step.readings = std::move(outcome.readings);
     }
+    if (record_observations) step.observation = observation_to_json(problem, *observation).dump();
     result.steps.push_back(std::move(step));
+    record_belief();
   }
   finish(false);
 }

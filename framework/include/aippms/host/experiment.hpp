@@ -42,6 +42,7 @@ struct AIPPMS_API Experiment {
   bool figures = true;            // `aippms experiment` ends by drawing the figures (`aippms plot`)
   std::optional<Score> score;     // what the table shows; default: default_score(the problem's discount)
   std::vector<Setting> settings;  // [set]: for every run
+  std::vector<Setting> overrides; // --set of `aippms experiment` (ExperimentFilters): after everything the file sets
   std::vector<GridAxis> grid;     // the first axis is the outermost of the rows
   std::vector<ExperimentConfiguration> configurations;  // the bound's, if any, last
   // The grid cells in row order, each the list of (axis, value index).
@@ -51,6 +52,25 @@ struct AIPPMS_API Experiment {
 
 // Reads and checks an experiment file. Every mistake is a UsageError "FILE:LINE: what; what is allowed".
 AIPPMS_API Experiment load_experiment(const std::filesystem::path& file);
+
+// What `aippms experiment FILE --only ... --cells ... --set ...` keeps of the file: configurations by name,
+// a slice of the grid (every key=value names an axis and one of its values; several values of one axis
+// are kept together), and settings that override the file's for every run.
+struct AIPPMS_API ExperimentFilters {
+  std::vector<std::string> only;      // configuration names
+  std::vector<std::string> cells;     // "key=value"
+  std::vector<std::string> settings;  // "key=value", "component.key=value", as --set takes them
+  bool empty() const { return only.empty() && cells.empty() && settings.empty(); }
+  // "--only A,B --cells budget=30 --set iterations=10", in that order; "" without filters.
+  std::string text() const;
+};
+// Splits "a,b,c" (an --only or --cells value) into its words; an empty word is a UsageError naming `option`.
+AIPPMS_API std::vector<std::string> comma_list(const std::string& text, const std::string& option);
+// The experiment with the filters applied: the configurations named (in the file's order), the grid's axes
+// cut to the values named (the paper values with them), the settings in Experiment::overrides. A name that
+// is no configuration, a key that is no grid axis, a value the axis does not hold, or a --set of a grid
+// axis is a UsageError of one line with the closest names.
+AIPPMS_API Experiment filter_experiment(Experiment experiment, const ExperimentFilters& filters);
 
 // Every (cell, configuration) resolved against the registry, and one job per trial. `parallel_trials`
 // (the run's --jobs): a configuration whose trials that many at once would not fit in memory is refused

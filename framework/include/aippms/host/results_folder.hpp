@@ -10,6 +10,10 @@ namespace aippms {
 
 // Creates `out` (and its parents) if missing; UsageError "--out 'DIR': cannot create the folder (why)".
 AIPPMS_API void create_results_folder(const std::filesystem::path& out);
+// Takes a folder no run has taken: creates `parent`/`stem` atomically (mkdir, which fails when the folder
+// exists), else `stem`-2, `stem`-3, ...; returns the one it created. Two runs started in the same second
+// (or at once) get different folders, and neither finds the other's trials in its own.
+AIPPMS_API std::filesystem::path take_new_results_folder(const std::filesystem::path& parent, const std::string& stem);
 // Refuses (UsageError) a trials file that is a folder, or that holds an earlier run's trials unless
 // `fresh` (the caller then replaces it).
 AIPPMS_API void check_new_trials_file(const std::filesystem::path& trials_file, bool fresh);

@@ -26,6 +26,20 @@ struct StepRecord {
   std::optional<double> rmse;
   PlanStatistics statistics;
   std::vector<double> readings;  // the step's measurements' readings, in order (with RunSettings::record_world)
+  // Problems that are not field problems, with RunSettings::record_world: the observation as JSON text
+  // (observation_to_json), empty if the problem has no observation text.
+  std::string observation;
+};
+
+// RunSettings::record_belief keeps at most this many means (and as many variances) per trial: a trial line
+// stays a few megabytes however long the episode or large the map.
+inline constexpr std::size_t max_recorded_belief_values = 100000;
+
+// The belief's mean and variance at every location (RunSettings::record_belief): entry 0 before the first
+// step, entry k after step k.
+struct BeliefRecord {
+  std::vector<std::vector<double>> means, variances;
+  bool complete = true;  // false: the steps after means.size() - 1 were left out (max_recorded_belief_values)
 };
 
 // The evaluation GP at the end of an episode, for figures (TrialOptions::record_final_field).
@@ -67,6 +81,7 @@ struct AIPPMS_API TrialResult {
   int evaluation_every = 1;
   std::vector<StepRecord> steps;
   std::vector<double> world;  // the true field before the first step (field problems, RunSettings::record_world)
+  BeliefRecord belief;        // field problems, with RunSettings::record_belief
   std::optional<FinalField> final_field;  // field problems, with TrialOptions::record_final_field
   double planning_ms_mean() const;
 };
