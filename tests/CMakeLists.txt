@@ -63,6 +63,11 @@ if(TARGET aippms_python)
   endforeach()
 endif()
 
+# `aippms view` reports in headless Chromium (skipped, exit 77, where chromium is not installed).
+add_test(NAME cli.view_in_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/view/browser_test.sh $<TARGET_FILE:aippms> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(cli.view_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
 # The modules' layering: core <- gp <- search <- run <- host, and plugins on the SDK only.
 add_test(NAME framework.layering
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/framework/layering_test.py ${PROJECT_SOURCE_DIR} ${AIPPMS_BUILD_PLUGIN_DIR})

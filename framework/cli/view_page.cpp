@@ -146,6 +146,8 @@ function showTrialList() {
     if (!groups.has(key)) groups.set(key, []);
     groups.get(key).push(i);
   });
+  // Trials finish in any order on --jobs threads: listed by number.
+  for (const indices of groups.values()) indices.sort((a, b) => data.trials[a].trial - data.trials[b].trial);
   const box = byId("trial-list");
   for (const [name, indices] of groups) {
     const details = box.appendChild(element("details", groups.size <= 4 ? { open: "" } : {}));
@@ -388,7 +390,7 @@ document.addEventListener("keydown", (e) => {
 function selfTest() {
   const shown = [];
   const value = (id) => { const node = byId(id); return node && node.dataset.value ? JSON.parse(node.dataset.value) : null; };
-  select(0);
+  select(Number(document.querySelector("tr.trial").dataset.trial));
   for (let k = 0; k <= current.steps; ++k) {
     document.dispatchEvent(new KeyboardEvent("keydown", { key: k === 0 ? "Home" : "ArrowRight" }));
     shown.push({ step: value("v-step"), action: value("v-action"), reward: value("v-reward"),
@@ -397,7 +399,8 @@ function selfTest() {
                  path_points: byId("path") ? byId("path").getAttribute("points").split(" ").length : null });
   }
   const out = byId("aippms-selftest");
-  out.textContent = JSON.stringify({ trials_listed: document.querySelectorAll("tr.trial").length,
+  out.textContent = JSON.stringify({ label: current.label, cell: current.cell || "", trial: current.trial,
+                                     trials_listed: document.querySelectorAll("tr.trial").length,
                                      player_steps: Number(byId("slider").max), locations_drawn: document.querySelectorAll("circle.location").length,
                                      step_rows: document.querySelectorAll("#steps-table tr[data-step]").length,
                                      shown, errors: pageErrors });
@@ -408,7 +411,7 @@ try {
   showResults();
   showTrialList();
   if (location.hash === "#selftest") selfTest();
-  else select(0);
+  else select(Number(document.querySelector("tr.trial").dataset.trial));
 } catch (e) {
   pageErrors.push(String(e && e.stack || e));
   const out = byId("aippms-selftest");
