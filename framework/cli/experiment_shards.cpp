@@ -38,15 +38,7 @@ std::string shard_command(const ExperimentPaths& paths, const ShardSpec& shard) 
 
 std::string filter_arguments(const ExperimentFilters& filters) {
   std::string out;
-  auto add = [&out](const char* option, const std::vector<std::string>& words) {
-    if (words.empty()) return;
-    std::string joined;
-    for (const auto& w : words) joined += (joined.empty() ? "" : ",") + w;
-    out += fmt::format(" --{} {}", option, shell_word(joined));
-  };
-  add("only", filters.only);
-  add("cells", filters.cells);
-  for (const auto& s : filters.settings) out += " --set " + shell_word(s);
+  for (const auto& word : filters.words()) out += " " + shell_word(word);
   return out;
 }
 

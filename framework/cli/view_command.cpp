@@ -44,17 +44,38 @@ std::string whole_file(const fs::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// The trees of --tree-out's `folder`, by step ("1": step-0001.json, ...), for steps 1..steps.
+json trees_of(const fs::path& folder, int steps) {
+  if (!fs::is_directory(folder))
+    throw UsageError(fmt::format("--trees '{}': no such folder (the DIR of aippms run --tree-out DIR)", folder.string()));
+  json trees = json::object();
+  for (int step = 1; step <= steps; ++step) {
+    const fs::path file = folder / fmt::format("step-{:04d}.json", step);
+    if (!fs::is_regular_file(file)) continue;  // a step whose plan kept no tree (a forced move, say)
+    try {
+      trees[std::to_string(step)] = json::parse(whole_file(file));
+    } catch (const json::exception& e) {
+      throw UsageError(fmt::format("--trees: {} is not a search tree's JSON ({})", file.string(), e.what()));
+    }
+  }
+  if (trees.empty())
+    throw UsageError(fmt::format("--trees '{}': no step-NNNN.json of the trial's {} steps", folder.string(), steps));
+  return trees;
+}
+
 }  // namespace
 
 int view_command(const std::vector<std::string>& args) {
   po::options_description options("view options");
   options.add_options()("dir", po::value<std::string>(), "a results folder (of aippms run or aippms experiment)")
-      ("out", po::value<std::string>(), "the page to write (default: DIR/report.html)");
+      ("out", po::value<std::string>(), "the page to write (default: DIR/report.html)")
+      ("trees", po::value<std::string>(),
+       "the folder of `aippms run --trials 1 --tree-out`: the player also shows each step's search tree");
   add_common_options(options);
   po::positional_options_description positional;
   positional.add("dir", 1);
   po::variables_map values;
-  if (!parse("aippms view DIR [--out FILE]", options, positional, args, values)) return 0;
+  if (!parse("aippms view DIR [--out FILE] [--trees TREE_DIR]", options, positional, args, values)) return 0;
   if (!values.count("dir")) throw UsageError("view needs a results folder (aippms view DIR)");
   const fs::path dir = values["dir"].as<std::string>();
   const fs::path trials_file = dir / "trials.jsonl";
@@ -113,6 +134,14 @@ int view_command(const std::vector<std::string>& args) {
     trials.push_back(std::move(j));
   }
   if (trials.empty()) throw UsageError(fmt::format("{}: no trials to show", trials_file.string()));
+  if (values.count("trees")) {
+    const fs::path folder = values["trees"].as<std::string>();
+    // --tree-out writes the trees of one trial only (it needs --trials 1): they belong to the folder's trial.
+    if (trials.size() != 1)
+      throw UsageError(fmt::format("--trees: {} holds {} trials; search trees come from a run of one trial "
+                                   "(aippms run --trials 1 --tree-out DIR)", trials_file.string(), trials.size()));
+    data["trees"] = trees_of(folder, trials.front().value("steps", 0));
+  }
   data["trials"] = std::move(trials);
   data["maps"] = std::move(maps);
   data["cut_lines"] = cut;

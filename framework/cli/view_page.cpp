@@ -28,6 +28,9 @@ svg { background: #fafafa; border: 1px solid #ddd; }
 .note { color: #666; }
 .legend { font-size: 12px; }
 details { margin: .3em 0; }
+#tree ul { list-style: none; padding-left: 1.4em; margin: 0; }
+#tree details { margin: 0; }
+.visits { display: inline-block; height: 8px; background: #2a6fb0; vertical-align: middle; }
 </style>
 </head>
 <body>
@@ -50,6 +53,7 @@ details { margin: .3em 0; }
   </div>
   <div class="row" id="curves"></div>
   <div id="step-list"></div>
+  <div id="tree"></div>
 </section>
 <pre id="aippms-selftest" hidden></pre>
 <script type="application/json" id="aippms-data">)AIPPMS_PAGE";
@@ -278,9 +282,11 @@ function render() {
     }
     drawMap();
     drawCurves();
+    drawTree();
   } else {
     byId("map").parentElement.hidden = true;
     byId("curves").replaceChildren();
+    drawTree();
     document.querySelectorAll("#steps-table tr[data-step]").forEach((r) => r.classList.toggle("current", Number(r.dataset.step) === k));
   }
 }
@@ -361,6 +367,41 @@ function drawCurves() {
   }
 }
 
+// The search tree the planner held when it chose step `step + 1` (aippms view --trees): each node with
+// its visits (the bar's length, against the root's), each action with its visits and value; collapsible.
+function drawTree() {
+  const box = byId("tree");
+  box.replaceChildren();
+  if (!data.trees) return;
+  const planned = step + 1;
+  const tree = data.trees[String(planned)];
+  if (!tree) {
+    box.append(element("p", { class: "note" }, planned > current.steps ? "the episode is over: no plan after the last step"
+                                                                    : `no search tree was written for step ${planned}`));
+    return;
+  }
+  box.append(element("h3", {}, `search tree of step ${planned}: ${tree.solver}, ${tree.iterations} iterations, ` +
+                               `${tree.tree_nodes} nodes (${tree.nodes.length} shown, to depth ${tree.depth_limit})`));
+  const byNode = new Map(tree.nodes.map((n) => [n.id, n]));
+  const root = tree.nodes.find((n) => n.parent === -1) || tree.nodes[0];
+  const rootVisits = Math.max(1, root.N);
+  const taken = current.actions[step];
+  const nodeView = (node, depth) => {
+    const details = element("details", depth < 1 ? { open: "" } : {});
+    const bar = element("span", { class: "visits", style: `width:${Math.max(2, Math.round(160 * node.N / rootVisits))}px` });
+    details.append(element("summary", { class: "tree-node", "data-visits": node.N }, bar, ` ${node.label}: N ${node.N}`));
+    const list = details.appendChild(element("ul"));
+    for (const a of node.actions || []) {
+      const item = list.appendChild(element("li"));
+      const text = `${a.action}: N ${a.N}, Q ${shortText(a.Q)}`;
+      item.append(depth === 0 && a.action === taken ? element("b", {}, `${text} (taken)`) : text);
+      for (const id of a.children || []) if (byNode.has(id)) item.append(nodeView(byNode.get(id), depth + 1));
+    }
+    return details;
+  };
+  box.append(nodeView(root, 0));
+}
+
 function setStep(k) {
   if (!current) return;
   step = Math.max(0, Math.min(current.steps, k));
@@ -389,6 +430,7 @@ document.addEventListener("keydown", (e) => {
 // ---- the self-test: report.html#selftest steps through the first trial and writes what it showed ----
 function selfTest() {
   const shown = [];
+  let tree = null;
   const value = (id) => { const node = byId(id); return node && node.dataset.value ? JSON.parse(node.dataset.value) : null; };
   select(Number(document.querySelector("tr.trial").dataset.trial));
   for (let k = 0; k <= current.steps; ++k) {
@@ -397,21 +439,30 @@ function selfTest() {
                  observation: value("v-observation"), location: value("v-location"), trace_sigma: value("v-trace-sigma"),
                  rmse: value("v-rmse"), mean_here: value("v-mean-here"), variance_here: value("v-variance-here"),
                  path_points: byId("path") ? byId("path").getAttribute("points").split(" ").length : null });
+    if (k === 0 && data.trees) {
+      const nodes = document.querySelectorAll("#tree .tree-node");
+      tree = { nodes: nodes.length, root_visits: nodes.length ? Number(nodes[0].dataset.visits) : null };
+    }
   }
   const out = byId("aippms-selftest");
   out.textContent = JSON.stringify({ label: current.label, cell: current.cell || "", trial: current.trial,
                                      trials_listed: document.querySelectorAll("tr.trial").length,
                                      player_steps: Number(byId("slider").max), locations_drawn: document.querySelectorAll("circle.location").length,
                                      step_rows: document.querySelectorAll("#steps-table tr[data-step]").length,
-                                     shown, errors: pageErrors });
+                                     shown, tree, errors: pageErrors });
   out.hidden = false;
 }
 
 try {
   showResults();
   showTrialList();
+  // report.html#trial=I&step=K opens trial I (its place in trials.jsonl, from 0) at step K.
+  const link = new URLSearchParams(location.hash.slice(1));
   if (location.hash === "#selftest") selfTest();
-  else select(Number(document.querySelector("tr.trial").dataset.trial));
+  else if (link.has("trial") && data.trials[Number(link.get("trial"))]) {
+    select(Number(link.get("trial")));
+    setStep(Number(link.get("step") || 0));
+  } else select(Number(document.querySelector("tr.trial").dataset.trial));
 } catch (e) {
   pageErrors.push(String(e && e.stack || e));
   const out = byId("aippms-selftest");

@@ -332,19 +332,16 @@ Experiment load_experiment(const std::filesystem::path& path) {
   return x;
 }
 
-std::string ExperimentFilters::text() const {
-  std::string out;
-  auto add = [&out](const char* option, const std::vector<std::string>& words) {
-    if (words.empty()) return;
-    std::string joined;
-    for (const auto& w : words) joined += (joined.empty() ? "" : ",") + w;
-    out += fmt::format("{}--{} {}", out.empty() ? "" : " ", option, joined);
-  };
-  add("only", only);
-  add("cells", cells);
-  for (const auto& s : settings) out += fmt::format("{}--set {}", out.empty() ? "" : " ", s);
+std::vector<std::string> ExperimentFilters::words() const {
+  std::vector<std::string> out;
+  auto joined = [](const std::vector<std::string>& names) { return fmt::format("{}", fmt::join(names, ",")); };
+  if (!only.empty()) out.insert(out.end(), {"--only", joined(only)});
+  if (!cells.empty()) out.insert(out.end(), {"--cells", joined(cells)});
+  for (const auto& s : settings) out.insert(out.end(), {"--set", s});
   return out;
 }
+
+std::string ExperimentFilters::text() const { return fmt::format("{}", fmt::join(words(), " ")); }
 
 std::vector<std::string> comma_list(const std::string& text, const std::string& option) {
   std::vector<std::string> words;

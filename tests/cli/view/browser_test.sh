@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `aippms view` in a real browser: the reports of small rover, ISRS, survey and Tiger runs load in headless
+# `aippms view` in a real browser: the reports of small rover, ISRS, survey, Tiger and tree runs load in headless
 # Chromium with no console error, and what the episode player shows at every step (the page's self-test,
 # report.html#selftest, writes it into the DOM) equals the trial's line in trials.jsonl. Screenshots are
 # kept in BUILD/view-screenshots/. Exit 77 (ctest: skipped) when chromium is not installed.
@@ -17,10 +17,11 @@ shots=$build_dir/view-screenshots
 mkdir -p "$shots"
 
 run_case() {
-  local name=$1
+  local name=$1 trees=()
   shift
   "$cli" run "$@" --jobs 2 --out "$work/$name" >"$work/$name.out" 2>&1 || { cat "$work/$name.out"; exit 1; }
-  "$cli" view "$work/$name" >/dev/null
+  [[ -d $work/$name/trees ]] && trees=("$work/$name/trees")
+  "$cli" view "$work/$name" ${trees[@]:+--trees "${trees[0]}"} >/dev/null
   # --no-sandbox: Chromium refuses to start as root with its sandbox; the page is our own file.
   local flags=(--headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 --virtual-time-budget=10000)
   timeout 120 "$browser" "${flags[@]}" --dump-dom "file://$work/$name/report.html#selftest" \
@@ -28,7 +29,7 @@ run_case() {
   timeout 120 "$browser" "${flags[@]}" --window-size=1200,1100 --screenshot="$shots/$name.png" \
     "file://$work/$name/report.html" >/dev/null 2>&1 || echo "note: no screenshot of $name"
   python3 "$source_dir/tests/cli/view/check_report.py" "$name" "$work/$name.dom" "$work/$name.log" \
-    "$work/$name/trials.jsonl"
+    "$work/$name/trials.jsonl" "${trees[@]}"
 }
 
 run_case rover --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 2 \
@@ -36,4 +37,7 @@ run_case rover --problem rover --set size=5 --set budget=14 --set iterations=20 
 run_case isrs --problem isrs --solver pomcp --set tree_queries=200 --trials 1 --set run.record_belief=true
 run_case survey --problem survey --trials 1 --set run.record_belief=true
 run_case tiger --problem tiger --trials 2 --set run.record_world=true
+# A trial's search trees (--tree-out, written into the results folder here): the player shows each step's.
+run_case tree --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 1 \
+  --set run.record_belief=true --tree-out "$work/tree/trees" --tree-depth 2
 echo "screenshots: $shots"

@@ -2,7 +2,7 @@
 """Checks what an `aippms view` page showed in headless Chromium (its self-test, written into the DOM by
 report.html#selftest) against the trial's line in trials.jsonl; exit 1 with the differences.
 
-    check_report.py NAME DUMPED_DOM CHROMIUM_LOG TRIALS_JSONL
+    check_report.py NAME DUMPED_DOM CHROMIUM_LOG TRIALS_JSONL [TREE_DIR]
 """
 import html
 import json
@@ -59,6 +59,13 @@ if field and line.get("belief_record"):
     expect("locations drawn", report["locations_drawn"], len(line["belief_record"]["mean"][0]))
 if not field:
     expect("rows of the step list", report["step_rows"], steps)
+if len(sys.argv) > 5:
+    # The tree of the first step (step-0001.json), every node rendered, the root's visits on its bar.
+    tree = json.load(open(f"{sys.argv[5]}/step-0001.json", encoding="utf-8"))
+    shown_tree = report.get("tree") or {}
+    expect("tree nodes rendered", shown_tree.get("nodes"), len(tree["nodes"]))
+    root = next(n for n in tree["nodes"] if n["parent"] == -1)
+    expect("tree root visits", shown_tree.get("root_visits"), root["N"])
 if problems:
     print(f"{name}: {len(problems)} problems", *problems[:20], sep="\n  ")
     sys.exit(1)

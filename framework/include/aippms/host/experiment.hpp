@@ -61,7 +61,9 @@ struct AIPPMS_API ExperimentFilters {
   std::vector<std::string> cells;     // "key=value"
   std::vector<std::string> settings;  // "key=value", "component.key=value", as --set takes them
   bool empty() const { return only.empty() && cells.empty() && settings.empty(); }
-  // "--only A,B --cells budget=30 --set iterations=10", in that order; "" without filters.
+  // The command-line words: {"--only", "A,B", "--cells", "budget=30", "--set", "iterations=10"}, in that order.
+  std::vector<std::string> words() const;
+  // The words joined by spaces ("--only A,B --cells budget=30 --set iterations=10"); "" without filters.
   std::string text() const;
 };
 // Splits "a,b,c" (an --only or --cells value) into its words; an empty word is a UsageError naming `option`.
