@@ -29,8 +29,9 @@ commands:
                                                 merge of the shards, or the Slurm scripts for both
   plot DIR [--cell "key=value ..."] [--label NAME] [--trial N] [--no-render]
                                                 figures of a results folder (gnuplot; PNG and SVG)
-  view DIR [--out FILE]                         DIR/report.html: the folder's table, trials and an episode
-                                                player, one page that opens from the file system
+  view DIR [--out FILE] [--trees TREE_DIR]      DIR/report.html: the folder's table, trials and an episode
+                                                player (and search trees), one page that opens from the
+                                                file system
   serve [--listen 127.0.0.1:PORT | --listen PATH]
                                                 planners for a loop outside (a robot, a simulator): JSON
                                                 lines on stdin/stdout or a local socket
