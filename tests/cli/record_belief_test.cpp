@@ -1,0 +1,78 @@
+// run.record_belief writes the belief's mean and variance at every location before the first step and after
+// each step, and changes nothing else; run.record_world writes a non-field problem's observations.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "support/command.hpp"
+#include "support/trials.hpp"
+
+namespace aippms::test {
+namespace {
+
+std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("record_belief_test", name); }
+
+TEST(CliRecordBelief, TheBeliefOfEveryStepAndNothingElseChanges) {
+  const auto dir = fresh_dir("recorded"), plain_dir = fresh_dir("plain");
+  const std::string run = "run --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 2 --seed 3 "
+                          "--jobs 2";
+  ASSERT_EQ(run_cli(run + " --set run.record_belief=true --out " + dir.string()).exit_code, 0);
+  ASSERT_EQ(run_cli(run + " --out " + plain_dir.string()).exit_code, 0);
+  auto recorded = outcomes(dir / "trials.jsonl"), plain = outcomes(plain_dir / "trials.jsonl");
+  ASSERT_EQ(recorded.size(), 2u);
+  for (auto& [key, text] : recorded) {
+    auto line = nlohmann::json::parse(text);
+    const auto& record = line.at("belief_record");
+    const std::size_t steps = line["steps"];
+    EXPECT_TRUE(record["complete"].get<bool>());
+    ASSERT_EQ(record["mean"].size(), steps + 1);
+    ASSERT_EQ(record["variance"].size(), steps + 1);
+    for (std::size_t k = 0; k <= steps; ++k) {
+      ASSERT_EQ(record["mean"][k].size(), 25u);
+      for (const auto& v : record["variance"][k]) EXPECT_GE(v.get<double>(), 0.0);
+    }
+    // The prior before the first step; after a drill the drilled cell is known (variance near 0).
+    for (std::size_t k = 1; k <= steps; ++k)
+      if (line["actions"][k - 1] == "drill")
+        EXPECT_LT(record["variance"][k][line["locations"][k - 1].get<std::size_t>()].get<double>(), 1e-6);
+    line.erase("belief_record");
+    auto without = nlohmann::json::parse(plain.at(key));
+    // Everything the trial did is the same (origins may name the setting).
+    line.erase("origins");
+    without.erase("origins");
+    EXPECT_EQ(line.dump(), without.dump()) << key;
+  }
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(plain_dir);
+}
+
+TEST(CliRecordBelief, TheBoundLeavesOutLaterStepsAndSaysSo) {
+  // 100,000 values / 10,000 locations: the belief before the first step and after steps 1..9.
+  const auto dir = fresh_dir("bound");
+  const auto r = run_cli("run --problem rover --belief discrete --set prior=problem --solver rollout_lookahead "
+                         "--set samples=0 --set size=100 --set budget=145 --evaluation-grid none --trials 1 "
+                         "--set run.record_belief=true --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto line = nlohmann::json::parse(lines_of(dir / "trials.jsonl").at(0));
+  const auto& record = line.at("belief_record");
+  ASSERT_GT(line["steps"].get<std::size_t>(), 9u);
+  EXPECT_FALSE(record["complete"].get<bool>());
+  EXPECT_EQ(record["mean"].size(), 10u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRecordWorld, ANonFieldProblemRecordsEveryObservation) {
+  const auto dir = fresh_dir("tiger");
+  ASSERT_EQ(run_cli("run --problem tiger --trials 2 --jobs 1 --set run.record_world=true --out " + dir.string()).exit_code, 0);
+  for (const auto& text : lines_of(dir / "trials.jsonl")) {
+    const auto line = nlohmann::json::parse(text);
+    ASSERT_EQ(line.at("observations").size(), line["steps"].get<std::size_t>());
+    for (std::size_t k = 0; k < line["steps"].get<std::size_t>(); ++k)
+      EXPECT_FALSE(line["observations"][k].is_null()) << line["actions"][k];
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace aippms::test
