@@ -14,7 +14,7 @@ TEST(CliRunDefaultFolder, RunsStartedAtOnceEachTakeTheirOwnFolder) {
   std::filesystem::create_directories(dir);
   constexpr int runs = 3;
   // Started together by one shell: all three pick their default name within the same second.
-  std::string script = "cd " + dir.string() + " && ";
+  std::string script = "cd " + dir.string() + " || exit 1; ";
   for (int i = 0; i < runs; ++i)
     script += std::string(AIPPMS_CLI_PATH) + " run --problem tiger --trials 1 --jobs 1 >out" + std::to_string(i) +
               " 2>err" + std::to_string(i) + " & ";

@@ -53,7 +53,7 @@ TEST(CliExperimentFilters, SetOverridesEveryRunAndTheTrialsRecordIt) {
   EXPECT_NE(r.out.find("(filtered: --cells budget=12 --set iterations=2)"), std::string::npos) << r.out;
   for (const auto& line : lines_of(dir / "trials.jsonl")) {
     const auto j = nlohmann::json::parse(line);
-    EXPECT_EQ(j["params"]["mcts_dpw.iterations"], 2) << line;
+    EXPECT_EQ(j["params"]["solver"]["iterations"], 2) << line;
     EXPECT_EQ(j["origins"]["mcts_dpw.iterations"], "--set") << line;
   }
   // --resume with other filters (or none) is refused in one line; with the same ones it runs nothing.

@@ -33,9 +33,11 @@ TEST(CliRecordBelief, TheBeliefOfEveryStepAndNothingElseChanges) {
       for (const auto& v : record["variance"][k]) EXPECT_GE(v.get<double>(), 0.0);
     }
     // The prior before the first step; after a drill the drilled cell is known (variance near 0).
-    for (std::size_t k = 1; k <= steps; ++k)
-      if (line["actions"][k - 1] == "drill")
+    for (std::size_t k = 1; k <= steps; ++k) {
+      if (line["actions"][k - 1] == "drill") {
         EXPECT_LT(record["variance"][k][line["locations"][k - 1].get<std::size_t>()].get<double>(), 1e-6);
+      }
+    }
     line.erase("belief_record");
     auto without = nlohmann::json::parse(plain.at(key));
     // Everything the trial did is the same (origins may name the setting).
