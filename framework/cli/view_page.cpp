@@ -155,7 +155,7 @@ function showTrialList() {
   const box = byId("trial-list");
   for (const [name, indices] of groups) {
     const details = box.appendChild(element("details", groups.size <= 4 ? { open: "" } : {}));
-    details.append(element("summary", {}, `${name}: ${indices.length} trials`));
+    details.append(element("summary", {}, `${name}: ${indices.length} trial${indices.length === 1 ? "" : "s"}`));
     const table = details.appendChild(element("table"));
     table.append(element("tr", {}, element("th", {}, "trial"), element("th", {}, "return"),
                          element("th", {}, "sum of rewards"), element("th", {}, "steps"), element("th", {}, "status")));
@@ -341,7 +341,7 @@ function drawCurves() {
   const t = current;
   for (const [name, series] of [["TrSigma", t.trace_sigma], ["RMSE", t.rmse]]) {
     if (!series) continue;
-    const width = 360, height = 180, pad = 34;
+    const width = 360, height = 180, pad = 46;
     const svgNode = shape("svg", { width, height, id: `curve-${name}` });
     const known = series.map((v, i) => [i, v]).filter((p) => p[1] !== null);
     if (!known.length) continue;
