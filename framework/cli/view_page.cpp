@@ -128,7 +128,7 @@ function summaryBlock(summaries) {
     table.append(element("tr", {}, element("td", {}, s.label), element("td", {}, s.cell || ""),
                          element("td", {}, shortText(s.trials)),
                          element("td", {}, `${shortText(mean)} ± ${shortText(se)}${discounted ? " (discounted)" : ""}`),
-                         element("td", {}, s.success_rate === undefined ? "–" : shortText(s.success_rate))));
+                         element("td", {}, s.success_rate === undefined ? "–" : `${Math.round(100 * s.success_rate)}%`)));
   }
   return table;
 }
