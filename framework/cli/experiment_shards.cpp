@@ -38,7 +38,10 @@ std::string shard_command(const ExperimentPaths& paths, const ShardSpec& shard) 
 
 std::string filter_arguments(const ExperimentFilters& filters) {
   std::string out;
-  for (const auto& word : filters.words()) out += " " + shell_word(word);
+  for (const auto& word : filters.words()) {
+    out += ' ';  // appended apart: GCC 12 warns (-Wrestrict, a false positive) on " " + std::string&&
+    out += shell_word(word);
+  }
   return out;
 }
 

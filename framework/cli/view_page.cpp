@@ -179,7 +179,7 @@ let timer = null;
 
 function layersOf(t) {
   const out = [];
-  if (t.belief_record && t.belief_record.mean.length) out.push("mean", "variance");
+  if (t.belief_record && t.belief_record.mean && t.belief_record.mean.length) out.push("mean", "variance");
   if (Array.isArray(t.world)) out.push("world");
   return out;
 }
@@ -251,8 +251,9 @@ function buildStepList() {
   }
 }
 
-function infoRow(table, name, id, value) {
-  const cell = element("td", { id, "data-value": value === undefined ? "" : JSON.stringify(value) }, shortText(value));
+function infoRow(table, name, id, value, text) {
+  const cell = element("td", { id, "data-value": value === undefined ? "" : JSON.stringify(value) },
+                       text === undefined ? shortText(value) : text);
   table.append(element("tr", {}, element("th", {}, name), cell));
 }
 
@@ -266,6 +267,15 @@ function render() {
   infoRow(info, "action", "v-action", k ? t.actions[k - 1] : undefined);
   infoRow(info, "reward", "v-reward", k ? t.rewards[k - 1] : undefined);
   if (t.observations) infoRow(info, "observation", "v-observation", k ? t.observations[k - 1] : undefined);
+  if (t.belief_record && t.belief_record.states) {
+    // A non-field belief's summary: the most frequent of the states drawn from it, with their shares.
+    const frequent = t.belief_record.states[k];
+    const stateText = (state) => (state && typeof state === "object" && !Array.isArray(state)
+        ? Object.entries(state).map(([key, v]) => `${key} ${typeof v === "string" ? v : JSON.stringify(v)}`).join(", ")
+        : JSON.stringify(state));
+    infoRow(info, `belief (of ${t.belief_record.samples} sampled states)`, "v-belief", frequent,
+            frequent ? frequent.map((s) => `${stateText(s.state)}: ${Math.round(100 * s.share)}%`).join("; ") : "not recorded");
+  }
   if (isField(t)) {
     infoRow(info, "location", "v-location", data.maps[t.map] && data.maps[t.map].coordinates ? locationAfter(t, k) :
                                                                                              (k ? t.locations[k - 1] : undefined));
@@ -437,7 +447,7 @@ function selfTest() {
     document.dispatchEvent(new KeyboardEvent("keydown", { key: k === 0 ? "Home" : "ArrowRight" }));
     shown.push({ step: value("v-step"), action: value("v-action"), reward: value("v-reward"),
                  observation: value("v-observation"), location: value("v-location"), trace_sigma: value("v-trace-sigma"),
-                 rmse: value("v-rmse"), mean_here: value("v-mean-here"), variance_here: value("v-variance-here"),
+                 rmse: value("v-rmse"), belief: value("v-belief"), mean_here: value("v-mean-here"), variance_here: value("v-variance-here"),
                  path_points: byId("path") ? byId("path").getAttribute("points").split(" ").length : null });
     if (k === 0 && data.trees) {
       const nodes = document.querySelectorAll("#tree .tree-node");

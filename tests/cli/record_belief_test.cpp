@@ -64,6 +64,39 @@ TEST(CliRecordBelief, TheBoundLeavesOutLaterStepsAndSaysSo) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliRecordBelief, ANonFieldBeliefIsSummarisedByItsMostFrequentStates) {
+  const auto dir = fresh_dir("tiger_belief"), plain_dir = fresh_dir("tiger_plain");
+  const std::string run = "run --problem tiger --trials 3 --jobs 2";
+  ASSERT_EQ(run_cli(run + " --set run.record_belief=true --out " + dir.string()).exit_code, 0);
+  ASSERT_EQ(run_cli(run + " --out " + plain_dir.string()).exit_code, 0);
+  auto recorded = outcomes(dir / "trials.jsonl"), plain = outcomes(plain_dir / "trials.jsonl");
+  for (auto& [key, text] : recorded) {
+    auto line = nlohmann::json::parse(text);
+    const auto& record = line.at("belief_record");
+    EXPECT_EQ(record["samples"], 100);
+    ASSERT_EQ(record["states"].size(), line["steps"].get<std::size_t>() + 1);
+    for (const auto& step : record["states"]) {
+      double shares = 0.0;
+      ASSERT_FALSE(step.empty());
+      for (const auto& s : step) {
+        EXPECT_TRUE(s["state"].contains("tiger")) << s;
+        shares += s["share"].get<double>();
+      }
+      EXPECT_NEAR(shares, 1.0, 1e-9);  // tiger has two states a step: both among the five kept
+    }
+    // Before the first observation the tiger is behind either door about as often.
+    EXPECT_GE(record["states"][0][0]["share"].get<double>(), 0.3);
+    // The summary draws from its own stream: the trial is the same trial.
+    line.erase("belief_record");
+    auto without = nlohmann::json::parse(plain.at(key));
+    line.erase("origins");
+    without.erase("origins");
+    EXPECT_EQ(line.dump(), without.dump()) << key;
+  }
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(plain_dir);
+}
+
 TEST(CliRecordWorld, ANonFieldProblemRecordsEveryObservation) {
   const auto dir = fresh_dir("tiger");
   ASSERT_EQ(run_cli("run --problem tiger --trials 2 --jobs 1 --set run.record_world=true --out " + dir.string()).exit_code, 0);

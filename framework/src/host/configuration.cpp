@@ -101,7 +101,8 @@ const std::vector<ParamSpec>& run_parameters() {
                          "field problems: also write the belief's mean and variance at every location before the "
                          "first step and after each step (`belief_record` in trials.jsonl, for `aippms view`), up to "
                          "100,000 values of each per trial (the later steps are left out and `belief_record.complete` is "
-                         "false)"),
+                         "false); other problems: the 5 most frequent of 100 states drawn from the belief, with "
+                         "their shares (`belief_record.states`)"),
   };
   return specs;
 }

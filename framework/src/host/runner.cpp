@@ -194,6 +194,16 @@ std::string trial_json_line(const TrialJob& job, const TrialResult& result) {
     }
     line["planner_values"] = values;
   }
+  if (!result.field && config.run.record_belief) {
+    nlohmann::json states = nlohmann::json::array();
+    for (const auto& step : result.belief.states) {
+      nlohmann::json frequent = nlohmann::json::array();
+      for (const auto& [text, share] : step) frequent.push_back({{"state", nlohmann::json::parse(text)}, {"share", share}});
+      states.push_back(std::move(frequent));
+    }
+    line["belief_record"] = {{"samples", belief_summary_samples}, {"states", states},
+                             {"complete", result.belief.complete}};
+  }
   if (!result.field && config.run.record_world) {
     nlohmann::json observations = nlohmann::json::array();
     for (const auto& s : result.steps)

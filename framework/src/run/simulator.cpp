@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -109,10 +110,35 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     }
   };
 
+  // RunSettings::record_belief for other problems: the states drawn from the belief, counted by their
+  // text. Its own stream (the session's and the world's are untouched, so the trial is the same trial).
+  constexpr std::uint64_t belief_summary_stream = 6;
+  Rng summary_rng(derive_seed(root_seed, static_cast<std::uint64_t>(trial), belief_summary_stream));
+  auto summarise_belief = [&] {
+    std::map<std::string, int> counts;
+    for (const auto& state : session.sample_states(belief_summary_samples, summary_rng)) {
+      const nlohmann::json text = state_to_json(problem, *state);
+      if (text.is_null()) {  // the problem writes no state text: nothing to summarise
+        result.belief.complete = false;
+        return;
+      }
+      ++counts[text.dump()];
+    }
+    std::vector<std::pair<std::string, double>> frequent;
+    for (const auto& [text, count] : counts) frequent.emplace_back(text, static_cast<double>(count) / belief_summary_samples);
+    std::stable_sort(frequent.begin(), frequent.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    if (frequent.size() > belief_summary_states) frequent.resize(belief_summary_states);
+    result.belief.states.push_back(std::move(frequent));
+  };
   // RunSettings::record_belief: the belief at every location now, while the bound allows.
   std::size_t belief_values = 0;
   auto record_belief = [&] {
-    if (!config.run.record_belief || !field_problem || !result.belief.complete) return;
+    if (!config.run.record_belief || !result.belief.complete) return;
+    if (!field_problem) {
+      if (result.belief.states.size() * belief_summary_states >= max_recorded_belief_values) result.belief.complete = false;
+      else summarise_belief();
+      return;
+    }
     const FieldBelief* belief = session.field_belief();
     if (!belief) return;  // a belief model that is no field belief
     const auto locations = static_cast<std::size_t>(field_problem->graph().size());

@@ -39,7 +39,7 @@ run_case rover --problem rover --set size=5 --set budget=14 --set iterations=20 
   --set run.record_belief=true --set run.record_world=true
 run_case isrs --problem isrs --solver pomcp --set tree_queries=200 --trials 1 --max-steps 30 --set run.record_belief=true
 run_case survey --problem survey --trials 1 --max-steps 30 --set run.record_belief=true
-run_case tiger --problem tiger --trials 2 --set run.record_world=true
+run_case tiger --problem tiger --trials 2 --set run.record_world=true --set run.record_belief=true
 # A trial's search trees (--tree-out, written into the results folder here): the player shows each step's.
 run_case tree --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 1 \
   --set run.record_belief=true --tree-out "$work/tree/trees" --tree-depth 2

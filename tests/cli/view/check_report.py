@@ -53,8 +53,12 @@ for k, shown in enumerate(report["shown"]):
         if record and k < len(record["mean"]):
             expect(f"step {k} belief mean", shown["mean_here"], record["mean"][k][shown["location"]])
             expect(f"step {k} belief variance", shown["variance_here"], record["variance"][k][shown["location"]])
-    elif "observations" in line:
-        expect(f"step {k} observation", shown["observation"], line["observations"][k - 1] if k else None)
+    else:
+        if "observations" in line:
+            expect(f"step {k} observation", shown["observation"], line["observations"][k - 1] if k else None)
+        if "belief_record" in line:
+            states = line["belief_record"]["states"]
+            expect(f"step {k} belief", shown["belief"], states[k] if k < len(states) else None)
 if field and line.get("belief_record"):
     expect("locations drawn", report["locations_drawn"], len(line["belief_record"]["mean"][0]))
 if not field:

@@ -32,7 +32,8 @@ struct RunSettings {
   // Field problems: the record also holds the true world and every step's readings (for analysis only).
   bool record_world = false;
   // Field problems: the record also holds the belief's mean and variance at every location before the first
-  // step and after each step (at most max_recorded_belief_values of each per trial; for `aippms view`).
+  // step and after each step (at most max_recorded_belief_values of each per trial; for `aippms view`);
+  // other problems: the most frequent of the states sampled from the belief (simulator.hpp).
   bool record_belief = false;
   std::string planner_model_origin = "default", max_steps_origin = "default";
 };

@@ -35,10 +35,18 @@ struct StepRecord {
 // stays a few megabytes however long the episode or large the map.
 inline constexpr std::size_t max_recorded_belief_values = 100000;
 
-// The belief's mean and variance at every location (RunSettings::record_belief): entry 0 before the first
-// step, entry k after step k.
+// RunSettings::record_belief for a problem that is not a field problem: the belief's summary at a step is
+// the most frequent states (at most this many) among belief_summary_samples states drawn from it.
+inline constexpr int belief_summary_samples = 100;
+inline constexpr std::size_t belief_summary_states = 5;
+
+// What RunSettings::record_belief keeps: entry 0 before the first step, entry k after step k.
 struct BeliefRecord {
+  // Field problems: the belief's mean and variance at every location.
   std::vector<std::vector<double>> means, variances;
+  // Other problems with a state text (state_to_json): per step the most frequent sampled states, as JSON
+  // text, with their share of the samples.
+  std::vector<std::vector<std::pair<std::string, double>>> states;
   bool complete = true;  // false: the steps after means.size() - 1 were left out (max_recorded_belief_values)
 };
 
