@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "support/command.hpp"
@@ -13,40 +14,48 @@ namespace {
 
 std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("record_belief_test", name); }
 
-TEST(CliRecordBelief, TheBeliefOfEveryStepAndNothingElseChanges) {
-  const auto dir = fresh_dir("recorded"), plain_dir = fresh_dir("plain");
-  const std::string run = "run --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 2 --seed 3 "
-                          "--jobs 2";
+// Runs `run` with run.record_belief and without it; `check` sees each recorded line, and the rest of the line
+// must equal the trial's line without the setting (its origins may name the setting).
+void expect_only_the_record_differs(const std::string& run, const std::string& name,
+                                    const std::function<void(const nlohmann::json& line)>& check) {
+  const auto dir = fresh_dir(name + "_recorded"), plain_dir = fresh_dir(name + "_plain");
   ASSERT_EQ(run_cli(run + " --set run.record_belief=true --out " + dir.string()).exit_code, 0);
   ASSERT_EQ(run_cli(run + " --out " + plain_dir.string()).exit_code, 0);
-  auto recorded = outcomes(dir / "trials.jsonl"), plain = outcomes(plain_dir / "trials.jsonl");
-  ASSERT_EQ(recorded.size(), 2u);
-  for (auto& [key, text] : recorded) {
+  const auto recorded = outcomes(dir / "trials.jsonl"), plain = outcomes(plain_dir / "trials.jsonl");
+  ASSERT_FALSE(recorded.empty());
+  ASSERT_EQ(recorded.size(), plain.size());
+  for (const auto& [key, text] : recorded) {
     auto line = nlohmann::json::parse(text);
-    const auto& record = line.at("belief_record");
-    const std::size_t steps = line["steps"];
-    EXPECT_TRUE(record["complete"].get<bool>());
-    ASSERT_EQ(record["mean"].size(), steps + 1);
-    ASSERT_EQ(record["variance"].size(), steps + 1);
-    for (std::size_t k = 0; k <= steps; ++k) {
-      ASSERT_EQ(record["mean"][k].size(), 25u);
-      for (const auto& v : record["variance"][k]) EXPECT_GE(v.get<double>(), 0.0);
-    }
-    // The prior before the first step; after a drill the drilled cell is known (variance near 0).
-    for (std::size_t k = 1; k <= steps; ++k) {
-      if (line["actions"][k - 1] == "drill") {
-        EXPECT_LT(record["variance"][k][line["locations"][k - 1].get<std::size_t>()].get<double>(), 1e-6);
-      }
-    }
-    line.erase("belief_record");
+    check(line);
     auto without = nlohmann::json::parse(plain.at(key));
-    // Everything the trial did is the same (origins may name the setting).
-    line.erase("origins");
+    for (const char* part : {"belief_record", "origins"}) line.erase(part);
     without.erase("origins");
     EXPECT_EQ(line.dump(), without.dump()) << key;
   }
   std::filesystem::remove_all(dir);
   std::filesystem::remove_all(plain_dir);
+}
+
+TEST(CliRecordBelief, TheBeliefOfEveryStepAndNothingElseChanges) {
+  expect_only_the_record_differs(
+      "run --problem rover --set size=5 --set budget=14 --set iterations=20 --trials 2 --seed 3 --jobs 2", "rover",
+      [](const nlohmann::json& line) {
+        const auto& record = line.at("belief_record");
+        const std::size_t steps = line["steps"];
+        EXPECT_TRUE(record["complete"].get<bool>());
+        ASSERT_EQ(record["mean"].size(), steps + 1);
+        ASSERT_EQ(record["variance"].size(), steps + 1);
+        for (std::size_t k = 0; k <= steps; ++k) {
+          ASSERT_EQ(record["mean"][k].size(), 25u);
+          for (const auto& v : record["variance"][k]) EXPECT_GE(v.get<double>(), 0.0);
+        }
+        // After a drill the drilled cell is known (variance near 0).
+        for (std::size_t k = 1; k <= steps; ++k) {
+          if (line["actions"][k - 1] == "drill") {
+            EXPECT_LT(record["variance"][k][line["locations"][k - 1].get<std::size_t>()].get<double>(), 1e-6);
+          }
+        }
+      });
 }
 
 TEST(CliRecordBelief, TheBoundLeavesOutLaterStepsAndSaysSo) {
@@ -65,13 +74,8 @@ TEST(CliRecordBelief, TheBoundLeavesOutLaterStepsAndSaysSo) {
 }
 
 TEST(CliRecordBelief, ANonFieldBeliefIsSummarisedByItsMostFrequentStates) {
-  const auto dir = fresh_dir("tiger_belief"), plain_dir = fresh_dir("tiger_plain");
-  const std::string run = "run --problem tiger --trials 3 --jobs 2";
-  ASSERT_EQ(run_cli(run + " --set run.record_belief=true --out " + dir.string()).exit_code, 0);
-  ASSERT_EQ(run_cli(run + " --out " + plain_dir.string()).exit_code, 0);
-  auto recorded = outcomes(dir / "trials.jsonl"), plain = outcomes(plain_dir / "trials.jsonl");
-  for (auto& [key, text] : recorded) {
-    auto line = nlohmann::json::parse(text);
+  // The summary draws from its own random stream: the trial is the same trial.
+  expect_only_the_record_differs("run --problem tiger --trials 3 --jobs 2", "tiger", [](const nlohmann::json& line) {
     const auto& record = line.at("belief_record");
     EXPECT_EQ(record["samples"], 100);
     ASSERT_EQ(record["states"].size(), line["steps"].get<std::size_t>() + 1);
@@ -86,15 +90,7 @@ TEST(CliRecordBelief, ANonFieldBeliefIsSummarisedByItsMostFrequentStates) {
     }
     // Before the first observation the tiger is behind either door about as often.
     EXPECT_GE(record["states"][0][0]["share"].get<double>(), 0.3);
-    // The summary draws from its own stream: the trial is the same trial.
-    line.erase("belief_record");
-    auto without = nlohmann::json::parse(plain.at(key));
-    line.erase("origins");
-    without.erase("origins");
-    EXPECT_EQ(line.dump(), without.dump()) << key;
-  }
-  std::filesystem::remove_all(dir);
-  std::filesystem::remove_all(plain_dir);
+  });
 }
 
 TEST(CliRecordWorld, ANonFieldProblemRecordsEveryObservation) {
