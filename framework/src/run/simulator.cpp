@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -110,6 +111,53 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
     }
   };
 
+  // RunSettings::record_belief for other problems: the states drawn from the belief, counted by their
+  // text. Its own stream (the session's and the world's are untouched, so the trial is the same trial).
+  constexpr std::uint64_t belief_summary_stream = 6;
+  Rng summary_rng(derive_seed(root_seed, static_cast<std::uint64_t>(trial), belief_summary_stream));
+  auto summarise_belief = [&] {
+    std::map<std::string, int> counts;
+    for (const auto& state : session.sample_states(belief_summary_samples, summary_rng)) {
+      const nlohmann::json text = state_to_json(problem, *state);
+      if (text.is_null()) {  // the problem writes no state text: nothing to summarise
+        result.belief.complete = false;
+        return;
+      }
+      ++counts[text.dump()];
+    }
+    std::vector<std::pair<std::string, double>> frequent;
+    for (const auto& [text, count] : counts) frequent.emplace_back(text, static_cast<double>(count) / belief_summary_samples);
+    std::stable_sort(frequent.begin(), frequent.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    if (frequent.size() > belief_summary_states) frequent.resize(belief_summary_states);
+    result.belief.states.push_back(std::move(frequent));
+  };
+  // RunSettings::record_belief: the belief at every location now, while the bound allows.
+  std::size_t belief_values = 0;
+  auto record_belief = [&] {
+    if (!config.run.record_belief || !result.belief.complete) return;
+    if (!field_problem) {
+      if (result.belief.states.size() * belief_summary_states >= max_recorded_belief_values) result.belief.complete = false;
+      else summarise_belief();
+      return;
+    }
+    const FieldBelief* belief = session.field_belief();
+    if (!belief) return;  // a belief model that is no field belief
+    const auto locations = static_cast<std::size_t>(field_problem->graph().size());
+    if (belief_values + locations > max_recorded_belief_values) {
+      result.belief.complete = false;
+      return;
+    }
+    belief_values += locations;
+    auto& means = result.belief.means.emplace_back(locations);
+    auto& variances = result.belief.variances.emplace_back(locations);
+    for (std::size_t v = 0; v < locations; ++v) {
+      means[v] = belief->mean(static_cast<int>(v));
+      variances[v] = belief->variance(static_cast<int>(v));
+    }
+  };
+  record_belief();
+  const bool record_observations = config.run.record_world && !field_problem && has_observation_text(problem);
+
   std::unique_ptr<Observation> observation = problem.make_observation();
   std::vector<Action> feasible;
   double weight = 1.0;  // discount^t
@@ -151,6 +199,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       step.rmse = outcome.rmse;
       step.readings = std::move(outcome.readings);
     }
+    if (record_observations) step.observation = observation_to_json(problem, *observation).dump();
     result.steps.push_back(std::move(step));
     // The step happened in the world whatever the belief makes of it, so it is recorded first; a belief
     // that cannot take the observation (every particle dead) fails the trial naming where.
@@ -164,6 +213,7 @@ void play(const RunConfiguration& config, std::uint64_t root_seed, int trial, co
       throw Error(fmt::format("step {}: the belief could not take observation {} after action '{}': {}",
                               result.steps.size(), seen, decision.name, e.what()));
     }
+    record_belief();
   }
   finish(false);
 }

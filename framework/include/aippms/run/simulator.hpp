@@ -26,6 +26,28 @@ struct StepRecord {
   std::optional<double> rmse;
   PlanStatistics statistics;
   std::vector<double> readings;  // the step's measurements' readings, in order (with RunSettings::record_world)
+  // Problems that are not field problems, with RunSettings::record_world: the observation as JSON text
+  // (observation_to_json), empty if the problem has no observation text.
+  std::string observation;
+};
+
+// RunSettings::record_belief keeps at most this many means (and as many variances) per trial: a trial line
+// stays a few megabytes however long the episode or large the map.
+inline constexpr std::size_t max_recorded_belief_values = 100000;
+
+// RunSettings::record_belief for a problem that is not a field problem: the belief's summary at a step is
+// the most frequent states (at most this many) among belief_summary_samples states drawn from it.
+inline constexpr int belief_summary_samples = 100;
+inline constexpr std::size_t belief_summary_states = 5;
+
+// What RunSettings::record_belief keeps: entry 0 before the first step, entry k after step k.
+struct BeliefRecord {
+  // Field problems: the belief's mean and variance at every location.
+  std::vector<std::vector<double>> means, variances;
+  // Other problems with a state text (state_to_json): per step the most frequent sampled states, as JSON
+  // text, with their share of the samples.
+  std::vector<std::vector<std::pair<std::string, double>>> states;
+  bool complete = true;  // false: the steps after means.size() - 1 were left out (max_recorded_belief_values)
 };
 
 // The evaluation GP at the end of an episode, for figures (TrialOptions::record_final_field).
@@ -67,6 +89,7 @@ struct AIPPMS_API TrialResult {
   int evaluation_every = 1;
   std::vector<StepRecord> steps;
   std::vector<double> world;  // the true field before the first step (field problems, RunSettings::record_world)
+  BeliefRecord belief;        // field problems, with RunSettings::record_belief
   std::optional<FinalField> final_field;  // field problems, with TrialOptions::record_final_field
   double planning_ms_mean() const;
 };
