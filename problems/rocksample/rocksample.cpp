@@ -48,6 +48,19 @@
 // for the sample that created a node. Silver and Veness's own knowledge reads the history of check
 // readings instead, which a function of the state cannot do.
 //
+// Upper bound (ValueBound, DESPOT's): the perfect-information value of the state, exact. Moves are
+// deterministic and only good rocks pay, so the best a rover that knew the rocks could do from cell c with
+// the good rocks G is W(c, G) = max(exit(c), max over i in G of gamma^d(c, i) (10 + gamma W(rock i, G - i))),
+// d the Manhattan distance (the moves to the rock; the sample is the step after them) and exit(c) =
+// 10 gamma^(n - 1 - x) (east moves to the last column, then the exit). W is tabulated once per instance for
+// every rock and subset (k 2^k values) when k <= 14; with more rocks the bound is exit(c) + the sum over i in
+// G of 10 gamma^d(c, i) (every reward counted at the earliest step it could come), looser but still an
+// upper bound.
+//
+// Default policy (DefaultPolicy, the `problem` rollout): move east until the exit. It reads only the
+// rover's position, so its return, 10 gamma^(n - 1 - x), is a value the agent can collect: DESPOT's lower
+// bound on RockSample in the DESPOT code and paper is of this kind.
+//
 // Suggested settings: rollout `random`; max_depth = max(30, 2 (n + k)): leaving the grid takes up to n
 // moves and each rock adds about a detour and a check, and 30 steps (0.95^30 = 0.21) cover a run on the
 // classic instances; max_steps = 200, since rewards are at most 10 in size, the return after step 200 is
@@ -69,6 +82,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "rocksample_state.hpp"
 
@@ -127,7 +141,13 @@ const RockSampleState& as_rocksample(const aippms::State& state) {
   return static_cast<const RockSampleState&>(state);
 }
 
-class RockSampleProblem final : public aippms::Problem, public aippms::ObservationText {
+// The most rocks for which the perfect-information value is tabulated (k 2^k doubles: 1.8 MB at 14).
+constexpr int max_tabulated_rocks = 14;
+
+class RockSampleProblem final : public aippms::Problem,
+                                public aippms::ObservationText,
+                                public aippms::ValueBound,
+                                public aippms::DefaultPolicy {
  public:
   RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance)
       : size_(size),
@@ -136,7 +156,24 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
         rock_at_(static_cast<std::size_t>(size) * size, -1) {
     for (std::size_t i = 0; i < rocks_.size(); ++i)
       rock_at_[cell_number(rocks_[i].x, rocks_[i].y)] = static_cast<int>(i);
+    if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
   }
+
+  // See the top of this file.
+  double upper_bound(const aippms::State& state) const override {
+    const auto& s = as_rocksample(state);
+    if (s.exited) return 0.0;
+    if (rock_count() > max_tabulated_rocks) {
+      double bound = exit_value(s.x);
+      for (int i = 0; i < rock_count(); ++i)
+        if (s.is_good(i))
+          bound += good_rock_reward * std::pow(rocksample_discount, distance(s.x, s.y, rocks_[i]));
+      return bound;
+    }
+    return perfect_information_value(s.x, s.y, s.good);
+  }
+
+  aippms::Action default_action(const aippms::State& /*state*/, aippms::Rng& /*rng*/) const override { return east; }
 
   std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
     auto state = std::make_unique<RockSampleState>();
@@ -300,6 +337,39 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
   static int manhattan_distance(const RockSampleState& s, const Cell& c) {
     return std::abs(c.x - s.x) + std::abs(c.y - s.y);
   }
+  static int distance(int x, int y, const Cell& c) { return std::abs(c.x - x) + std::abs(c.y - y); }
+
+  double exit_value(int x) const {
+    return rock_discount_.empty() ? exit_reward * std::pow(rocksample_discount, size_ - 1 - x)
+                                  : exit_reward * rock_discount_[static_cast<std::size_t>(size_ - 1 - x)];
+  }
+
+  // W(c, G) of the top of this file, from the table of W(rock i, G') for G' without i.
+  double perfect_information_value(int x, int y, std::uint64_t good) const {
+    double best = exit_value(x);
+    const std::size_t subsets = std::size_t{1} << rock_count();
+    for (int i = 0; i < rock_count(); ++i) {
+      if (!((good >> i) & 1u)) continue;
+      const std::uint64_t rest = good & ~(std::uint64_t{1} << i);
+      const double after = perfect_information_[static_cast<std::size_t>(i) * subsets + rest];
+      best = std::max(best, rock_discount_[static_cast<std::size_t>(distance(x, y, rocks_[i]))] *
+                                (good_rock_reward + rocksample_discount * after));
+    }
+    return best;
+  }
+
+  // W(rock i, G) for every rock i and subset G, in increasing G (a subset's proper subsets come first).
+  void tabulate_perfect_information() {
+    rock_discount_.resize(static_cast<std::size_t>(2 * size_));
+    for (std::size_t d = 0; d < rock_discount_.size(); ++d)
+      rock_discount_[d] = std::pow(rocksample_discount, static_cast<double>(d));
+    const std::size_t subsets = std::size_t{1} << rock_count();
+    perfect_information_.assign(static_cast<std::size_t>(rock_count()) * subsets, 0.0);
+    for (std::uint64_t good = 0; good < subsets; ++good)
+      for (int i = 0; i < rock_count(); ++i)
+        perfect_information_[static_cast<std::size_t>(i) * subsets + good] =
+            perfect_information_value(rocks_[i].x, rocks_[i].y, good);
+  }
 
   double check_accuracy(int x, int y, int rock) const {
     const double distance = std::hypot(rocks_[rock].x - x, rocks_[rock].y - y);
@@ -310,6 +380,8 @@ class RockSampleProblem final : public aippms::Problem, public aippms::Observati
   std::vector<Cell> rocks_;
   double half_efficiency_distance_;
   std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
+  std::vector<double> rock_discount_;         // gamma^d for the distances d on the grid
+  std::vector<double> perfect_information_;  // W(rock i, G) at i 2^k + G (empty with more than 14 rocks)
 };
 
 struct RockSampleSettings {

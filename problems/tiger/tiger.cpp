@@ -26,6 +26,13 @@
 // may well hide the tiger; listening costs 1 and never risks -100. It is a hint only: the search still
 // tries both doors.
 //
+// Upper bound (ValueBound, DESPOT's): the perfect-information value, exact: knowing the tiger's side, the
+// agent opens the other door every step, 10 (1 - gamma^h) / (1 - gamma) with h the steps left (10 h at
+// gamma = 1; without a horizon 10 / (1 - gamma)).
+//
+// Default policy (DefaultPolicy, the `problem` rollout): listen. It reads nothing of the state (as the
+// preferred actions, and for the same reason), so its return is a value the agent can collect.
+//
 // Suggested settings: with a horizon H > 0, max_depth = H (no simulation needs to look further than the
 // episode lasts) and an episode cap max_steps = H (the episode is over then anyway); the `preferred`
 // rollout (listen: a random rollout opens a door two times in three, and its -100s swamp the value
@@ -36,6 +43,7 @@
 // Exact values for the default parameters (value iteration over the belief P(tiger left), computed in
 // tests/problems/tiger_test.cpp): with H = 1 at P = 1/2, listen -1 and open -45; with H = 10, V(1/2) = 6.69
 // (listen first), and at P = 0.97 open right 12.80 and listen 11.71; without a horizon, V(1/2) = 19.37.
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -47,6 +55,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/observation_text.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "tiger_state.hpp"
 
@@ -73,9 +82,23 @@ struct TigerSettings {
   int horizon = 10;  // 0: never terminal
 };
 
-class TigerProblem final : public aippms::Problem, public aippms::ObservationText {
+class TigerProblem final : public aippms::Problem,
+                           public aippms::ObservationText,
+                           public aippms::ValueBound,
+                           public aippms::DefaultPolicy {
  public:
   explicit TigerProblem(const TigerSettings& settings) : settings_(settings) {}
+
+  // See the top of this file.
+  double upper_bound(const aippms::State& state) const override {
+    if (is_terminal(state)) return 0.0;
+    const double gamma = settings_.discount;
+    if (settings_.horizon == 0) return treasure_reward / (1.0 - gamma);
+    const int steps_left = settings_.horizon - as_tiger(state).steps;
+    if (gamma == 1.0) return treasure_reward * steps_left;
+    return treasure_reward * (1.0 - std::pow(gamma, steps_left)) / (1.0 - gamma);
+  }
+  aippms::Action default_action(const aippms::State& /*state*/, aippms::Rng& /*rng*/) const override { return listen; }
 
   std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
     auto state = std::make_unique<TigerState>();

@@ -6,8 +6,8 @@
 // resolve_configuration throws before any trial: "solver 'x' cannot run on problem 'y' with belief
 // 'z': ...", or the same for the belief or the rollout) is skipped with that refusal. Small instances of
 // the problems whose parameters the suite knows keep it fast; every solver that declares an iteration
-// budget (iterations, tree_queries) gets a small one, and every belief that declares Gibbs sweeps
-// (sweeps, burn_in) few of them.
+// budget (iterations, tree_queries) gets a small one, one that samples scenarios (despot's scenarios) few
+// of them, and every belief that declares Gibbs sweeps (sweeps, burn_in) few of them.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -58,6 +58,7 @@ std::vector<std::string> settings_for(const Combination& c) {
   const PluginRecord& solver = test::plugins().require(c.solver, PluginKind::solver);
   for (const char* budget : {"iterations", "tree_queries"})
     if (declares(solver, budget)) out.push_back(std::string("solver.") + budget + "=30");
+  if (declares(solver, "scenarios")) out.push_back("solver.scenarios=50");
   // A Monte Carlo belief (latent's Gibbs sweeps) gets a small budget too: tree solvers condition one per node.
   const PluginRecord& belief = test::plugins().require(c.belief, PluginKind::belief);
   for (const char* budget : {"sweeps", "burn_in"})

@@ -8,6 +8,8 @@ BeliefMdpModel::~BeliefMdpModel() = default;
 DiscreteField::~DiscreteField() = default;
 GridSweep::~GridSweep() = default;
 FigureHints::~FigureHints() = default;
+ValueBound::~ValueBound() = default;
+DefaultPolicy::~DefaultPolicy() = default;
 
 bool PerfectInformation::perfect_information_action_values(const State& state, std::span<const Action> actions,
                                                            std::vector<PerfectInformationValue>& out) const {

@@ -55,6 +55,8 @@ std::vector<std::string> capability_names(const ProblemCapabilities& c) {
   if (c.sweep) has.push_back("sweep");
   if (c.perfect_information) has.push_back("perfect_information");
   if (c.latent_field) has.push_back("latent_field");
+  if (c.value_bound) has.push_back("value_bound");
+  if (c.default_policy) has.push_back("default_policy");
   if (c.observation_text) has.push_back("observation_text");
   return has;
 }
@@ -71,6 +73,7 @@ std::vector<std::string> requirement_names(const Requirements& r) {
   if (r.perfect_information) needs.push_back("the problem's perfect-information plan");
   if (r.world) needs.push_back("the true world (planner_model = oracle)");
   if (r.latent_field) needs.push_back("the problem's latent field model");
+  if (r.default_policy) needs.push_back("the problem's default policy (default_policy)");
   if (r.rollout) needs.push_back("a rollout policy (parameter rollout)");
   return needs;
 }
@@ -260,6 +263,9 @@ void check_requirements(const Component& component, const char* role, const Comp
       {&Requirements::latent_field, &ProblemCapabilities::latent_field,
        "it holds the posterior over the problem's latent field generator, and this problem states none "
        "(capability latent_field)"},
+      {&Requirements::default_policy, &ProblemCapabilities::default_policy,
+       "it follows the problem's own default policy, and this problem defines none (capability default_policy: a "
+       "DefaultPolicy)"},
       {&Requirements::sweep, &ProblemCapabilities::sweep,
        "it sweeps a grid from the bottom-left to a goal at the top-right, and this problem declares no sweep actions"},
   };

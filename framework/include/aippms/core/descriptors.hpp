@@ -8,6 +8,8 @@
 //   perfect_information     it also derives from PerfectInformation;
 //   sweep                   it also derives from GridSweep;
 //   latent_field            it also derives from LatentFieldModel;
+//   value_bound             it also derives from ValueBound;
+//   default_policy          it also derives from DefaultPolicy;
 //   observation_likelihood  it overrides Problem::observation_likelihood;
 //   preferred_actions       it overrides Problem::preferred_actions;
 //   observation_text        its observations cross as JSON: a field problem, or it derives from ObservationText.
@@ -63,6 +65,8 @@ constexpr ProblemCapabilities capabilities_of(ProblemTraits traits = {}) {
   c.perfect_information = std::derived_from<T, PerfectInformation>;
   c.sweep = std::derived_from<T, GridSweep>;
   c.latent_field = std::derived_from<T, LatentFieldModel>;
+  c.value_bound = std::derived_from<T, ValueBound>;
+  c.default_policy = std::derived_from<T, DefaultPolicy>;
   c.observation_text = c.field || std::derived_from<T, ObservationText>;
   return c;
 }

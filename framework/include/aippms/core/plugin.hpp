@@ -25,7 +25,7 @@
 // alignment, or objects crossing the boundary would not mean the same thing. The revision counts changes
 // of the plugin-facing headers within one minor version: 0.6.0 was 0.6 (FieldProblem with every optional
 // function in it); 0.6.1's opt-in problem interfaces are r2.
-#define AIPPMS_ABI_REVISION 2
+#define AIPPMS_ABI_REVISION 3
 #define AIPPMS_ABI_TAG                                                                                 \
   "aippms-" AIPPMS_STRINGIFY(AIPPMS_VERSION_MAJOR) "." AIPPMS_STRINGIFY(AIPPMS_VERSION_MINOR) "r"  \
   AIPPMS_STRINGIFY(AIPPMS_ABI_REVISION) "|" \
@@ -51,6 +51,7 @@ struct Requirements {
   bool perfect_information = false;     // the problem's PerfectInformation (clairvoyant, hindsight)
   bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
   bool latent_field = false;            // the problem's LatentFieldModel (the `latent` belief)
+  bool default_policy = false;          // the problem's DefaultPolicy (the `problem` rollout)
 };
 using SolverRequirements = Requirements;
 

@@ -53,6 +53,8 @@ struct ProblemCapabilities {
                                         // up/down/right moves and a sampling action (raster)
   bool latent_field = false;            // a LatentFieldModel: the field's generator as discrete latents (the
                                         // `latent` belief)
+  bool value_bound = false;             // a ValueBound: an upper bound on a state's value (DESPOT's upper bound)
+  bool default_policy = false;          // a DefaultPolicy: the problem's own rollout policy (the `problem` rollout)
   bool observation_text = false;        // observations cross as JSON (a field problem, or an ObservationText):
                                         // a session driven from outside (`aippms serve`)
 };

@@ -10,6 +10,8 @@
 //   DiscreteField       the values each location can hold (discrete beliefs, max-probability rollouts)
 //   GridSweep           raster's sweep of a grid
 //   FigureHints         what a figure of the problem marks (landmarks, action marks, whether to show the mean)
+//   ValueBound          an upper bound on the value of a state (DESPOT's upper bound)
+//   DefaultPolicy       the problem's own rollout policy (the `problem` rollout: POMCP, POMCPOW, DESPOT)
 // and LatentFieldModel (core/latent_field.hpp), the discrete generator of a field.
 #include <optional>
 #include <span>
@@ -128,6 +130,32 @@ class AIPPMS_API FigureHints {
   // Whether figures should show the posterior mean beside its variance (false for a field of labels,
   // such as ISRS's rock goodness, whose mean says little). Default: true.
   virtual bool figure_shows_mean() const { return true; }
+};
+
+// ---- Classic POMDPs: bounds and a default policy ----
+
+// An upper bound on what any policy collects from a state: upper_bound(s) >= the expected discounted return
+// of every policy started in s with s known (the perfect-information value bounds it, so a bound on that
+// will do). DESPOT averages it over a node's scenarios for the node's upper bound; a bound that is too
+// small (inadmissible) makes DESPOT stop exploring actions that are in fact better.
+class AIPPMS_API ValueBound {
+ public:
+  static constexpr const char* capability = "value_bound";
+  virtual ~ValueBound();
+  // At a terminal state, 0.
+  virtual double upper_bound(const State& state) const = 0;
+};
+
+// The problem's own rollout policy, for the `problem` rollout plugin. It may read only what the agent
+// observes of `state` (its position, the steps taken), never the hidden part: then its return is the value
+// of a policy the agent could run, which DESPOT counts on for its lower bound, and a rollout with it does
+// not value a node as if the hidden state were known (which the `preferred` rollout does).
+class AIPPMS_API DefaultPolicy {
+ public:
+  static constexpr const char* capability = "default_policy";
+  virtual ~DefaultPolicy();
+  // A feasible action in `state` (non-terminal); `rng` for a policy that draws.
+  virtual Action default_action(const State& state, Rng& rng) const = 0;
 };
 
 // ---- Asking a problem for an interface ----

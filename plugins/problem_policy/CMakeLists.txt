@@ -1,0 +1,1 @@
+aippms_add_plugin(problem SOURCES problem_rollout.cpp)
