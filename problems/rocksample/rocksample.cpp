@@ -143,6 +143,8 @@ const RockSampleState& as_rocksample(const aippms::State& state) {
 
 // The most rocks for which the perfect-information value is tabulated (k 2^k doubles: 1.8 MB at 14).
 constexpr int max_tabulated_rocks = 14;
+// The most values of W(c, G) tabulated for every cell (8 MB).
+constexpr std::size_t max_cell_values = std::size_t{1} << 20;
 
 class RockSampleProblem final : public aippms::Problem,
                                 public aippms::ObservationText,
@@ -156,6 +158,11 @@ class RockSampleProblem final : public aippms::Problem,
         rock_at_(static_cast<std::size_t>(size) * size, -1) {
     for (std::size_t i = 0; i < rocks_.size(); ++i)
       rock_at_[cell_number(rocks_[i].x, rocks_[i].y)] = static_cast<int>(i);
+    accuracy_.resize(static_cast<std::size_t>(size) * size * rocks_.size());
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x)
+        for (int i = 0; i < rock_count(); ++i)
+          accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(i)] = computed_check_accuracy(x, y, i);
     if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
   }
 
@@ -170,6 +177,7 @@ class RockSampleProblem final : public aippms::Problem,
           bound += good_rock_reward * std::pow(rocksample_discount, distance(s.x, s.y, rocks_[i]));
       return bound;
     }
+    if (!cell_values_.empty()) return cell_values_[cell_number(s.x, s.y) * (std::size_t{1} << rock_count()) + s.good];
     return perfect_information_value(s.x, s.y, s.good);
   }
 
@@ -369,9 +377,21 @@ class RockSampleProblem final : public aippms::Problem,
       for (int i = 0; i < rock_count(); ++i)
         perfect_information_[static_cast<std::size_t>(i) * subsets + good] =
             perfect_information_value(rocks_[i].x, rocks_[i].y, good);
+    // And W(c, G) for every cell when that table is small (8 MB at most), for DESPOT's many lookups.
+    const std::size_t cells = static_cast<std::size_t>(size_) * size_;
+    if (cells * subsets > max_cell_values) return;
+    cell_values_.resize(cells * subsets);
+    for (int y = 0; y < size_; ++y)
+      for (int x = 0; x < size_; ++x)
+        for (std::uint64_t good = 0; good < subsets; ++good)
+          cell_values_[cell_number(x, y) * subsets + good] = perfect_information_value(x, y, good);
   }
 
+  // Tabulated per (cell, rock): every check asks, and planners check millions of times.
   double check_accuracy(int x, int y, int rock) const {
+    return accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(rock)];
+  }
+  double computed_check_accuracy(int x, int y, int rock) const {
     const double distance = std::hypot(rocks_[rock].x - x, rocks_[rock].y - y);
     return 0.5 * (1.0 + std::exp2(-distance / half_efficiency_distance_));
   }
@@ -382,6 +402,8 @@ class RockSampleProblem final : public aippms::Problem,
   std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
   std::vector<double> rock_discount_;         // gamma^d for the distances d on the grid
   std::vector<double> perfect_information_;  // W(rock i, G) at i 2^k + G (empty with more than 14 rocks)
+  std::vector<double> cell_values_;          // W(c, G) at (y n + x) 2^k + G, when small enough (else empty)
+  std::vector<double> accuracy_;             // check accuracy at (y n + x) k + rock
 };
 
 struct RockSampleSettings {

@@ -342,9 +342,11 @@ class DespotPlanner final : public Planner {
     n.value_upper = std::max(n.default_value, n.lower + settings_.lambda);
   }
 
-  // Steps every live scenario of `node` with every action and makes one child per observation.
+  // Expanding `node`: its actions (the root's are the belief's; elsewhere problem.actions of the first live
+  // scenario), each with its reward and first upper bound from one step of every live scenario (see
+  // estimate). An action's children are made when a trial first takes it (materialise); at the root at once,
+  // since the answer compares every root action's lower bound.
   void expand(int node) {
-    const int depth = tree_.nodes[static_cast<std::size_t>(node)].depth;
     const int first = tree_.nodes[static_cast<std::size_t>(node)].first_particle;
     const int count = tree_.nodes[static_cast<std::size_t>(node)].particle_count;
     if (node == 0) {
@@ -359,54 +361,108 @@ class DespotPlanner final : public Planner {
         }
       }
     }
-    const double w = weight(depth);
-    tree_.add_actions(node, feasible_, /*widened=*/false);  // `entries` does not grow again in this expansion
-    const int first_action = tree_.nodes[static_cast<std::size_t>(node)].first_action;
-    for (int k = 0; k < static_cast<int>(feasible_.size()); ++k) {
-      const int entry_index = first_action + k;
-      Entry& entry = tree_.entries[static_cast<std::size_t>(entry_index)];
-      const Action a = entry.action;
-      group_of_.assign(static_cast<std::size_t>(count), -1);
-      next_states_.resize(static_cast<std::size_t>(count));
-      groups_.clear();
-      group_by_hash_.clear();
-      for (int i = 0; i < count; ++i) {
-        const Particle& p = particles_[static_cast<std::size_t>(first + i)];
-        if (problem_->is_terminal(*p.state)) continue;
-        std::unique_ptr<State> next = p.state->clone();
-        Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], depth));
-        entry.reward += w * problem_->step(*next, a, stream, *observation_);
-        next_states_[static_cast<std::size_t>(i)] = std::move(next);
-        group_of_[static_cast<std::size_t>(i)] = group_for(*observation_);
-      }
-      entry.first_child = static_cast<int>(tree_.nodes.size());
-      entry.child_count = static_cast<int>(groups_.size());
-      for (int g = 0; g < entry.child_count; ++g) {
-        const int created = tree_.add_child(node, entry_index);  // may reallocate the nodes
-        BeliefNode& child = tree_.nodes[static_cast<std::size_t>(created)];
-        child.observation = std::move(groups_[static_cast<std::size_t>(g)]);
-        child.first_particle = static_cast<int>(particles_.size());
-        for (int i = 0; i < count; ++i)
-          if (group_of_[static_cast<std::size_t>(i)] == g)
-            particles_.push_back({particles_[static_cast<std::size_t>(first + i)].scenario,
-                                  std::move(next_states_[static_cast<std::size_t>(i)])});
-        child.particle_count = static_cast<int>(particles_.size()) - child.first_particle;
-        initialise_bounds(created);
-      }
-      update_entry(entry_index);
-    }
+    // In use (TreeNode::children) are the materialised entries, a prefix of the block.
+    tree_.add_actions(node, feasible_, /*widened=*/true);
+    const BeliefNode& n = tree_.nodes[static_cast<std::size_t>(node)];
+    for (int k = 0; k < n.action_count; ++k) estimate(node, n.first_action + k);
+    if (node == 0)
+      while (tree_.nodes[0].children < tree_.nodes[0].action_count)
+        materialise(0, tree_.nodes[0].first_action + tree_.nodes[0].children);
   }
 
-  // The child group of an observation among this expansion's (a new one if it is new).
+  // An action's weighted reward and its upper bound before its children exist: each live scenario stepped
+  // once (a scratch copy), grouped by observation to count the children, the upper bound of each next
+  // state. The same numbers its children give when made, the regularisation and a rollout above the
+  // upper bound aside.
+  void estimate(int node, int entry_index) {
+    const BeliefNode& n = tree_.nodes[static_cast<std::size_t>(node)];
+    Entry& entry = tree_.entries[static_cast<std::size_t>(entry_index)];
+    const double w = weight(n.depth), w_next = weight(n.depth + 1);
+    clear_groups();
+    double reward = 0.0, upper = 0.0;
+    for (int i = 0; i < n.particle_count; ++i) {
+      const Particle& p = particles_[static_cast<std::size_t>(n.first_particle + i)];
+      if (problem_->is_terminal(*p.state)) continue;
+      std::unique_ptr<State> next = p.state->clone();
+      Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], n.depth));
+      reward += w * problem_->step(*next, entry.action, stream, *observation_);
+      group_for(*observation_);
+      if (!problem_->is_terminal(*next)) upper += w_next * state_upper_bound(*next, n.depth + 1);
+    }
+    entry.reward = reward;
+    entry.value_upper = reward + upper;
+    entry.upper = reward - settings_.lambda * (1.0 + static_cast<double>(groups_.size())) + upper;
+    entry.value = -std::numeric_limits<double>::infinity();  // no policy below it is known yet
+  }
+
+  // Makes the children of the node's entry `entry_index` (not yet in use): it moves to the end of the
+  // entries in use, every live scenario is stepped with its action and kept in the child of its
+  // observation, each child gets its bounds. Returns the entry's new index.
+  int materialise(int node, int entry_index) {
+    const int depth = tree_.nodes[static_cast<std::size_t>(node)].depth;
+    const int first = tree_.nodes[static_cast<std::size_t>(node)].first_particle;
+    const int count = tree_.nodes[static_cast<std::size_t>(node)].particle_count;
+    const int slot = tree_.nodes[static_cast<std::size_t>(node)].first_action + tree_.nodes[static_cast<std::size_t>(node)].children;
+    // Only entries without children move, so no child's parent_action changes.
+    std::swap(tree_.entries[static_cast<std::size_t>(slot)], tree_.entries[static_cast<std::size_t>(entry_index)]);
+    ++tree_.nodes[static_cast<std::size_t>(node)].children;
+    Entry& entry = tree_.entries[static_cast<std::size_t>(slot)];  // `entries` does not grow below
+    group_of_.assign(static_cast<std::size_t>(count), -1);
+    next_states_.resize(static_cast<std::size_t>(count));
+    clear_groups();
+    for (int i = 0; i < count; ++i) {
+      const Particle& p = particles_[static_cast<std::size_t>(first + i)];
+      if (problem_->is_terminal(*p.state)) continue;
+      std::unique_ptr<State> next = p.state->clone();
+      Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], depth));
+      problem_->step(*next, entry.action, stream, *observation_);  // the reward is the estimate's
+      next_states_[static_cast<std::size_t>(i)] = std::move(next);
+      group_of_[static_cast<std::size_t>(i)] = group_for(*observation_);
+    }
+    entry.first_child = static_cast<int>(tree_.nodes.size());
+    entry.child_count = static_cast<int>(groups_.size());
+    for (int g = 0; g < entry.child_count; ++g) {
+      const int created = tree_.add_child(node, slot);  // may reallocate the nodes
+      BeliefNode& child = tree_.nodes[static_cast<std::size_t>(created)];
+      child.observation = std::move(groups_[static_cast<std::size_t>(g)]);
+      child.first_particle = static_cast<int>(particles_.size());
+      for (int i = 0; i < count; ++i)
+        if (group_of_[static_cast<std::size_t>(i)] == g)
+          particles_.push_back({particles_[static_cast<std::size_t>(first + i)].scenario,
+                                std::move(next_states_[static_cast<std::size_t>(i)])});
+      child.particle_count = static_cast<int>(particles_.size()) - child.first_particle;
+      initialise_bounds(created);
+    }
+    update_entry(slot);
+    return slot;
+  }
+
+  // The child group of an observation among this expansion's (a new one if it is new): a scan of the
+  // groups' hashes while they are few (most problems' observations), a hash index once they are many.
   int group_for(const Observation& observation) {
     const std::size_t hash = observation.hash();
-    const auto [from, to] = group_by_hash_.equal_range(hash);
-    for (auto it = from; it != to; ++it)
-      if (groups_[static_cast<std::size_t>(it->second)]->equals(observation)) return it->second;
+    if (groups_.size() <= scanned_groups) {
+      for (std::size_t g = 0; g < groups_.size(); ++g)
+        if (group_hashes_[g] == hash && groups_[g]->equals(observation)) return static_cast<int>(g);
+    } else {
+      const auto [from, to] = group_by_hash_.equal_range(hash);
+      for (auto it = from; it != to; ++it)
+        if (groups_[static_cast<std::size_t>(it->second)]->equals(observation)) return it->second;
+    }
     const int g = static_cast<int>(groups_.size());
     groups_.push_back(observation.clone());
-    group_by_hash_.emplace(hash, g);
+    group_hashes_.push_back(hash);
+    if (groups_.size() == scanned_groups + 1) {
+      for (std::size_t k = 0; k < groups_.size(); ++k) group_by_hash_.emplace(group_hashes_[k], static_cast<int>(k));
+    } else if (groups_.size() > scanned_groups + 1) {
+      group_by_hash_.emplace(hash, g);
+    }
     return g;
+  }
+  void clear_groups() {
+    groups_.clear();
+    group_hashes_.clear();
+    if (!group_by_hash_.empty()) group_by_hash_.clear();
   }
 
   void update_entry(int index) {
@@ -423,19 +479,21 @@ class DespotPlanner final : public Planner {
     e.value_upper = e.reward + value_upper;
   }
 
+  // Backs up a node's bounds: the lower bound over the entries in use (materialised), the upper bounds over
+  // every entry (an estimate stands for the children not made yet).
   void update_node(int node) {
     BeliefNode& n = tree_.nodes[static_cast<std::size_t>(node)];
     if (n.action_count == 0) return;
     double lower = n.default_value - settings_.lambda, upper = lower, value_upper = n.default_value;
     for (int k = 0; k < n.action_count; ++k) {
-      update_entry(n.first_action + k);
+      if (k < n.children) update_entry(n.first_action + k);
       const Entry& e = tree_.entries[static_cast<std::size_t>(n.first_action + k)];
       lower = std::max(lower, e.value);
       upper = std::max(upper, e.upper);
       value_upper = std::max(value_upper, e.value_upper);
     }
     n.lower = lower;
-    n.upper = n.closed ? lower : upper;
+    n.upper = n.closed ? lower : std::max(upper, lower);
     n.value_upper = value_upper;
   }
 
@@ -478,6 +536,7 @@ class DespotPlanner final : public Planner {
         if (tree_.entries[static_cast<std::size_t>(expanded.first_action + k)].upper >
             tree_.entries[static_cast<std::size_t>(best_entry)].upper)
           best_entry = expanded.first_action + k;
+      if (best_entry >= expanded.first_action + expanded.children) best_entry = materialise(node, best_entry);
       Entry& chosen = tree_.entries[static_cast<std::size_t>(best_entry)];
       ++chosen.visits;
       int best_child = -1;
@@ -535,8 +594,10 @@ class DespotPlanner final : public Planner {
   // Scratch of one expansion.
   std::vector<int> group_of_;
   std::vector<std::unique_ptr<State>> next_states_;
+  static constexpr std::size_t scanned_groups = 16;
   std::vector<std::unique_ptr<Observation>> groups_;
-  std::unordered_multimap<std::size_t, int> group_by_hash_;
+  std::vector<std::size_t> group_hashes_;
+  std::unordered_multimap<std::size_t, int> group_by_hash_;  // once there are more than scanned_groups
 };
 
 }  // namespace aippms::despot
