@@ -239,6 +239,19 @@ class DespotPlanner final : public Planner {
   static std::uint64_t stream_seed(std::uint64_t scenario_seed, int depth) {
     return splitmix64(scenario_seed ^ (static_cast<std::uint64_t>(depth) + 1) * 0xD1B54A32D192ED03ULL);
   }
+  // A fresh copy of scenario k's generator at `depth`. The generators of a depth are seeded once per planning
+  // call, when that depth is first reached: a scenario is stepped at a depth once per action and again in
+  // rollouts, and copying a generator is cheaper than seeding one.
+  Rng stream_of(int scenario, int depth) {
+    if (streams_.size() <= static_cast<std::size_t>(depth)) streams_.resize(static_cast<std::size_t>(depth) + 1);
+    std::vector<Rng>& row = streams_[static_cast<std::size_t>(depth)];
+    if (row.empty()) {
+      row.reserve(scenario_seeds_.size());
+      for (std::uint64_t seed : scenario_seeds_) row.emplace_back(stream_seed(seed, depth));
+    }
+    return row[static_cast<std::size_t>(scenario)];
+  }
+
   // gamma^depth / K: a scenario's weight at `depth`.
   double weight(int depth) const {
     return discount_power_[static_cast<std::size_t>(depth)] / static_cast<double>(scenario_seeds_.size());
@@ -247,6 +260,7 @@ class DespotPlanner final : public Planner {
   void sample_scenarios(const Belief& belief, const State* world) {
     particles_.clear();
     scenario_seeds_.clear();
+    for (auto& row : streams_) row.clear();  // (capacity kept)
     tree_.restart();
     int terminal_in_a_row = 0;
     while (static_cast<long>(particles_.size()) < settings_.scenarios) {
@@ -274,7 +288,7 @@ class DespotPlanner final : public Planner {
     for (const Particle& p : particles_) {
       for (Action a : feasible) {
         std::unique_ptr<State> next = p.state->clone();
-        Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], 0));
+        Rng stream = stream_of(p.scenario, 0);
         largest = std::max(largest, problem_->step(*next, a, stream, *observation_));
       }
       std::unique_ptr<State> rolled = p.state->clone();
@@ -286,10 +300,9 @@ class DespotPlanner final : public Planner {
   // The discounted return of the default policy from `state` (stepped in place) at `depth`, for at most
   // D - depth steps, with the scenario's streams; `largest_reward`, if given, is raised to every reward seen.
   double rollout_value(State& state, int scenario, int depth, double* largest_reward = nullptr) {
-    const std::uint64_t seed = scenario_seeds_[static_cast<std::size_t>(scenario)];
     double value = 0.0, scale = 1.0;
     for (int t = depth; t < settings_.max_depth && !problem_->is_terminal(state); ++t) {
-      Rng stream(stream_seed(seed, t));
+      Rng stream = stream_of(scenario, t);
       const Action a = rollout_->action(RolloutInput{*problem_, &state, nullptr}, stream);
       if (a == no_action) break;
       const double r = problem_->step(state, a, stream, *rollout_observation_);
@@ -384,7 +397,7 @@ class DespotPlanner final : public Planner {
       const Particle& p = particles_[static_cast<std::size_t>(n.first_particle + i)];
       if (problem_->is_terminal(*p.state)) continue;
       std::unique_ptr<State> next = p.state->clone();
-      Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], n.depth));
+      Rng stream = stream_of(p.scenario, n.depth);
       reward += w * problem_->step(*next, entry.action, stream, *observation_);
       group_for(*observation_);
       if (!problem_->is_terminal(*next)) upper += w_next * state_upper_bound(*next, n.depth + 1);
@@ -414,7 +427,7 @@ class DespotPlanner final : public Planner {
       const Particle& p = particles_[static_cast<std::size_t>(first + i)];
       if (problem_->is_terminal(*p.state)) continue;
       std::unique_ptr<State> next = p.state->clone();
-      Rng stream(stream_seed(scenario_seeds_[static_cast<std::size_t>(p.scenario)], depth));
+      Rng stream = stream_of(p.scenario, depth);
       problem_->step(*next, entry.action, stream, *observation_);  // the reward is the estimate's
       next_states_[static_cast<std::size_t>(i)] = std::move(next);
       group_of_[static_cast<std::size_t>(i)] = group_for(*observation_);
@@ -588,6 +601,7 @@ class DespotPlanner final : public Planner {
 
   std::vector<Action> root_actions_, feasible_;
   std::vector<std::uint64_t> scenario_seeds_;
+  std::vector<std::vector<Rng>> streams_;  // [depth][scenario], seeded on first use in a planning call
   std::vector<Particle> particles_;
   SearchTreeStore<BeliefNode, Entry> tree_;
 
