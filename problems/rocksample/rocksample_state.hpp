@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <typeinfo>
 
 #include "aippms/core/pomdp.hpp"
 
@@ -29,9 +30,11 @@ struct RockSampleObservation final : Observation {
   Reading reading = Reading::none;
   std::unique_ptr<Observation> clone() const override { return std::make_unique<RockSampleObservation>(*this); }
   std::size_t hash() const override { return static_cast<std::size_t>(reading) + 1; }
+  // typeid rather than dynamic_cast: tree searches compare observations millions of times, and a
+  // dynamic_cast is a walk of the type hierarchy.
   bool equals(const Observation& other) const override {
-    const auto* o = dynamic_cast<const RockSampleObservation*>(&other);
-    return o && o->reading == reading;
+    return typeid(other) == typeid(RockSampleObservation) &&
+           static_cast<const RockSampleObservation&>(other).reading == reading;
   }
 };
 

@@ -172,7 +172,7 @@ using rocksample::RockSampleState;
 
 // The fully observed RockSample by value iteration through the plugin's own step(): every cell, and every
 // set of good rocks with at most `most_good` rocks in it (sampling only removes rocks, so these sets are
-// closed). Returns V at index (mask rank, y, x) in a map keyed by (x, y, mask).
+// closed).
 struct FullyObservedValues {
   int size = 0;
   std::vector<std::uint64_t> masks;
@@ -181,6 +181,22 @@ struct FullyObservedValues {
     return values[(mask_index * static_cast<std::size_t>(size) + static_cast<std::size_t>(y)) * size + x];
   }
 };
+
+RockSampleState rover_state(int x, int y, std::uint64_t good) {
+  RockSampleState s;
+  s.x = x;
+  s.y = y;
+  s.good = good;
+  return s;
+}
+
+// f(state, mask index) for every cell and every set of good rocks of `v`.
+template <class F>
+void for_each_state(const FullyObservedValues& v, F&& f) {
+  for (std::size_t mi = 0; mi < v.masks.size(); ++mi)
+    for (int y = 0; y < v.size; ++y)
+      for (int x = 0; x < v.size; ++x) f(rover_state(x, y, v.masks[mi]), mi);
+}
 
 FullyObservedValues value_iteration(const Problem& problem, int size, int rocks, int most_good) {
   FullyObservedValues v;
@@ -195,23 +211,17 @@ FullyObservedValues value_iteration(const Problem& problem, int size, int rocks,
   std::vector<Action> actions;
   Rng rng(1);
   for (int sweep = 0; sweep < 600; ++sweep) {
-    for (std::size_t mi = 0; mi < v.masks.size(); ++mi)
-      for (int y = 0; y < size; ++y)
-        for (int x = 0; x < size; ++x) {
-          RockSampleState s;
-          s.x = x;
-          s.y = y;
-          s.good = v.masks[mi];
-          problem.actions(s, actions);
-          double best = -1e300;
-          for (Action a : actions) {
-            RockSampleState next = s;
-            const double r = problem.step(next, a, rng, *observation);
-            const double rest = next.exited ? 0.0 : v.at(next.x, next.y, index_of(next.good));
-            best = std::max(best, r + problem.discount() * rest);
-          }
-          v.values[(mi * size + y) * size + x] = best;
-        }
+    for_each_state(v, [&](const RockSampleState& s, std::size_t mi) {
+      problem.actions(s, actions);
+      double best = -1e300;
+      for (Action a : actions) {
+        RockSampleState next = s;
+        const double r = problem.step(next, a, rng, *observation);
+        const double rest = next.exited ? 0.0 : v.at(next.x, next.y, index_of(next.good));
+        best = std::max(best, r + problem.discount() * rest);
+      }
+      v.values[(mi * size + s.y) * size + s.x] = best;
+    });
   }
   return v;
 }
@@ -221,19 +231,13 @@ void expect_admissible(const std::vector<std::string>& settings, int size, int r
   const auto* bound = problem_interface<ValueBound>(*problem);
   ASSERT_NE(bound, nullptr);
   const FullyObservedValues v = value_iteration(*problem, size, rocks, most_good);
-  for (std::size_t mi = 0; mi < v.masks.size(); ++mi)
-    for (int y = 0; y < size; ++y)
-      for (int x = 0; x < size; ++x) {
-        RockSampleState s;
-        s.x = x;
-        s.y = y;
-        s.good = v.masks[mi];
-        const double u = bound->upper_bound(s), truth = v.at(x, y, mi);
-        ASSERT_GE(u, truth - 1e-9) << "(" << x << ", " << y << ") good " << s.good;
-        if (exact) {
-          EXPECT_NEAR(u, truth, 1e-9) << "(" << x << ", " << y << ") good " << s.good;
-        }
-      }
+  for_each_state(v, [&](const RockSampleState& s, std::size_t mi) {
+    const double u = bound->upper_bound(s), truth = v.at(s.x, s.y, mi);
+    EXPECT_GE(u, truth - 1e-9) << "(" << s.x << ", " << s.y << ") good " << s.good;
+    if (exact) {
+      EXPECT_NEAR(u, truth, 1e-9) << "(" << s.x << ", " << s.y << ") good " << s.good;
+    }
+  });
   RockSampleState gone;
   gone.exited = true;
   EXPECT_EQ(bound->upper_bound(gone), 0.0);
