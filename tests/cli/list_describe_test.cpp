@@ -119,7 +119,7 @@ TEST(CliDescribe, ShowsRequirementsCapabilitiesSuggestionsAndOrigins) {
       << solver.out;
   const auto problem = run_cli("describe tiger");
   ASSERT_EQ(problem.exit_code, 0) << problem.err;
-  EXPECT_NE(problem.out.find("capabilities: observation_likelihood, observation_equality, preferred_actions, observation_text"),
+  EXPECT_NE(problem.out.find("capabilities: observation_likelihood, observation_equality, preferred_actions, value_bound, default_policy, observation_text"),
             std::string::npos)
       << problem.out;
   EXPECT_NE(problem.out.find("max_depth=10"), std::string::npos) << problem.out;
