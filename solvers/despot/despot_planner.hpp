@@ -11,10 +11,19 @@
 // tree over the K scenarios is a fixed, sparse tree (at most K branches per action at any depth).
 //
 // The tree. A belief node b holds the scenarios whose history it is (|Phi_b| of them, each with its state
-// at depth Delta(b)). Expanding b steps every non-terminal scenario of b with every action of b (the
-// root's actions are the belief's; elsewhere problem.actions of b's first non-terminal scenario state) and
-// groups the results by observation (Observation::hash and equals): one child per observation. A
-// terminal scenario contributes nothing further (its remaining value is 0).
+// at depth Delta(b)). Its actions are the root belief's at the root, elsewhere problem.actions of b's first
+// non-terminal scenario state. Taking action a steps every non-terminal scenario of b with a and groups the
+// results by observation (Observation::hash and equals): one child per observation. A terminal scenario
+// contributes nothing further (its remaining value is 0).
+//
+// Expanding b gives each action its reward and a first upper bound from one step of every live scenario
+// (a scratch copy; the children counted but not kept: rho(b, a) + sum over the next states of
+// gamma^(Delta+1) / K * U0(s') - lambda per child). An action's children are made, with their states and
+// bounds, when a trial first takes it (at the root, all at once: the answer compares every root action's
+// lower bound). Until then the action has no lower bound of its own; the node's lower bound counts only the
+// actions whose children exist, so it is still a lower bound, and the same numbers come out as if every
+// action had been made, except where a made action's lower bound would have raised it. This saves the
+// default-policy rollouts of the actions no trial ever takes, most of a node's actions.
 //
 // Values are weighted as the paper's: a node's numbers are sums over its scenarios of gamma^Delta / K
 // times a scenario's value, so that the children of an action add up. With lambda the regularisation:
@@ -44,7 +53,8 @@
 //     so no policy below x that reaches b can pay for its extra nodes (pruning). A closed node's upper
 //     bound is set to its lower bound;
 //   - b is expanded if it is a leaf;
-//   - a* = the action maximising rho(b, a) + sum upper(b') (ties: the first), then b* = the child of a*
+//   - a* = the action with the largest upper bound (ties: the first in the node's block; its children are
+//     made now if they do not exist yet), then b* = the child of a*
 //     with the largest excess uncertainty E(b') = (upper(b') - lower(b')) - |Phi_b'| / K * xi *
 //     (upper(root) - lower(root)); the trial goes on to b* if E(b*) > 0, and ends otherwise.
 // Then the bounds are backed up from the trial's last node to the root.
@@ -52,7 +62,7 @@
 // The action: the root action with the largest lower bound rho(root, a) + sum lower(b') (ties: the first),
 // the first action of the best policy the search has found (the default policy below its leaves).
 //
-// Statistics: `iterations` trials; `nodes` belief nodes (root included); `max_depth` the deepest belief
+// Statistics: `iterations` trials; `nodes` belief nodes made (root included); `max_depth` the deepest belief
 // node; `wall_ms`; keyed values `cpu_ms`, `lower_bound` and `upper_bound` (the root's), `scenarios` and, per
 // root action, `N:<name>` (the trials that took it) and `Q:<name>` (its lower bound) and `U:<name>` (its
 // upper bound).
