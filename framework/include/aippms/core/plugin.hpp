@@ -51,6 +51,7 @@ struct Requirements {
   bool perfect_information = false;     // the problem's PerfectInformation (clairvoyant, hindsight)
   bool world = false;                   // solvers: plans with the true world, so only planner_model = oracle
   bool latent_field = false;            // the problem's LatentFieldModel (the `latent` belief)
+  bool default_policy = false;          // the problem's DefaultPolicy (the `problem` rollout)
 };
 using SolverRequirements = Requirements;
 
