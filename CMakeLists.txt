@@ -84,6 +84,8 @@ if(AIPPMS_PYTHON)
   endif()
   message(STATUS "aippms: Python package for ${Python3_EXECUTABLE} (${Python3_VERSION}), pybind11 ${pybind11_VERSION}")
   add_subdirectory(python)
+  # `import aippms` works after the README's first command.
+  add_dependencies(aippms_runtime aippms_python)
 else()
   message(STATUS "aippms: Python package skipped (AIPPMS_PYTHON off, or no Python 3 headers / pybind11: "
                  "Debian's python3-dev pybind11-dev)")

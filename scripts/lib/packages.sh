@@ -12,8 +12,10 @@
 aippms_library_packages=(cmake ninja-build pkg-config libeigen3-dev libboost-dev libboost-graph-dev
                          libboost-program-options-dev libboost-filesystem-dev libfmt-dev nlohmann-json3-dev
                          libtomlplusplus-dev libgtest-dev libgmock-dev ccache)
-# The Python package (python/, docs/python.md) and its tests, examples and plots, for Debian's python3.
-aippms_python_packages=(python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib)
+# The Python package (python/, docs/python.md) for Debian's python3: what building and importing it needs
+# (bootstrap), then what its data frames, plots and tests use (scripts/test.sh).
+aippms_python_build_packages=(python3-dev pybind11-dev python3-numpy)
+aippms_python_packages=("${aippms_python_build_packages[@]}" python3-pandas python3-pytest python3-matplotlib)
 # What only the test suite (scripts/test.sh) needs beyond the build: the figures (gnuplot) and the browser
 # that loads `aippms view` reports (tests/cli/view_browser_test.sh).
 aippms_test_packages=(gnuplot-nox chromium)
