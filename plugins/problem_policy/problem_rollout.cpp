@@ -4,6 +4,7 @@
 // DESPOT's lower bound is then a true lower bound, which the `preferred` rollout (the fully observed greedy
 // move in a sampled state) does not give. Refused at configuration for a problem without one.
 #include <memory>
+#include <span>
 #include <typeinfo>
 
 #include "aippms/core/descriptors.hpp"
@@ -21,7 +22,15 @@ class ProblemRollout final : public aippms::RolloutPolicy {
           "problem: the rollout asks the problem's default policy in a sampled state, and the solver gave it none "
           "(only a belief); use it with a solver that simulates states (pomcp, pomcpow, despot)");
     if (input.problem.is_terminal(*input.state)) return aippms::no_action;
-    return policy_of(input.problem).default_action(*input.state, rng);
+    return policy_of(input.problem).default_action(*input.state, input.memory, rng);
+  }
+  std::unique_ptr<aippms::RolloutMemory> remember(const aippms::Problem& problem, const aippms::State& state,
+                                                  std::span<const aippms::HistoryStep> history) const override {
+    return policy_of(problem).remember(state, history);
+  }
+  void observe(const aippms::Problem& problem, aippms::RolloutMemory& memory, const aippms::State& state,
+               aippms::Action action, const aippms::Observation& observation) const override {
+    policy_of(problem).observe(memory, state, action, observation);
   }
 
  private:

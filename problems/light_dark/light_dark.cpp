@@ -232,7 +232,8 @@ class LightDarkProblem final : public aippms::Problem,
   }
 
   // ---- DefaultPolicy ----
-  Action default_action(const aippms::State& state, aippms::Rng& /*rng*/) const override {
+  Action default_action(const aippms::State& state, const aippms::RolloutMemory* /*memory*/,
+                        aippms::Rng& /*rng*/) const override {
     const LightDarkState& s = as_light_dark(state);
     if (s.low == s.high) {
       if (s.low == 0) return declare;

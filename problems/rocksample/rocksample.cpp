@@ -67,9 +67,21 @@
 // G of 10 gamma^d(c, i) (every reward counted at the earliest step it could come), looser but still an
 // upper bound.
 //
-// Default policy (DefaultPolicy, the `problem` rollout): move east until the exit. It reads only the
-// rover's position, so its return, 10 gamma^(n - 1 - x), is a value the agent can collect: DESPOT's lower
-// bound on RockSample in the DESPOT code and paper is of this kind.
+// Default policy (DefaultPolicy, the `problem` rollout; DESPOT's lower bound), `default_policy`:
+//   checks (default): the check readings of the history make each rock's odds of being good (a reading
+//            right with probability a multiplies them by a / (1 - a) or its inverse, a the check's accuracy
+//            from where it was made; a check on the rock decides). On an unsampled rock with odds above 1,
+//            sample; otherwise check the nearest unsampled rock whose odds lie between 1:4 and 4:1 (Manhattan
+//            distance, ties: the lower rock number); with none, move to the nearest unsampled rock with
+//            odds above 1 (along x first, then y); with none, east to the exit. Its memory of a history is
+//            the odds (the cells of the history's checks are found by undoing its moves from the state's
+//            cell). As DESPOT's lower bound it values what checking and collecting earn, which east alone
+//            never does (RockSample(7,8), DESPOT at 20 ms per step, 50 trials: 21.71 against 20.74 with
+//            east; an exploiting variant that never checks, 19.11).
+//   east:    move east until the exit, the lower bound of the DESPOT code and paper; its return is
+//            10 gamma^(n - 1 - x).
+// Both read only the rover's position, the sampled rocks and the history, so their return is a value the
+// agent can collect.
 //
 // Suggested settings: rollout `random`; exploration = 20, the range of one step's reward (-10 .. 10), as
 // POMCP's own code sets it (with the default 1 the UCB term is small against return differences of several
@@ -122,6 +134,8 @@ constexpr int minimum_suggested_depth = 30;
 // far from 0, has told enough.
 constexpr int history_most_checks = 5;
 constexpr int history_decided_net = 2;
+// The `checks` default policy checks a rock until its odds of being good are 4 to 1 or 1 to 4.
+const double checked_log_odds = std::log(4.0);
 // The prior's value when preferred_actions is on: above what the search finds (its discounted returns
 // stay below 30), so that it draws the search to the preferred actions rather than holding them back
 // (RockSample(7,8), 1000 queries, preferred rollout: 0.00 with the default value 0, 15.46 with 30).
@@ -130,6 +144,12 @@ constexpr double suggested_preferred_value = 30.0;
 struct Cell {
   int x = 0;
   int y = 0;
+};
+
+// The `checks` default policy's memory of a history: each rock's log odds of being good.
+struct ReadingOdds final : aippms::RolloutMemory {
+  std::array<double, max_rocks> log_odds{};
+  std::unique_ptr<aippms::RolloutMemory> clone() const override { return std::make_unique<ReadingOdds>(*this); }
 };
 
 // The standard layouts (see the top of this file), rock i at index i.
@@ -176,10 +196,11 @@ class RockSampleProblem final : public aippms::Problem,
                                 public aippms::DefaultPolicy,
                                 public aippms::HistoryKnowledge {
  public:
-  RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance)
+  RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance, bool policy_reads_history)
       : size_(size),
         rocks_(std::move(rocks)),
         half_efficiency_distance_(half_efficiency_distance),
+        policy_reads_history_(policy_reads_history),
         rock_at_(static_cast<std::size_t>(size) * size, -1) {
     for (std::size_t i = 0; i < rocks_.size(); ++i)
       rock_at_[cell_number(rocks_[i].x, rocks_[i].y)] = static_cast<int>(i);
@@ -188,6 +209,18 @@ class RockSampleProblem final : public aippms::Problem,
       for (int x = 0; x < size; ++x)
         for (int i = 0; i < rock_count(); ++i)
           accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(i)] = computed_check_accuracy(x, y, i);
+    rocks_by_distance_.resize(accuracy_.size());
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const auto order = rocks_by_distance_.begin() + static_cast<std::ptrdiff_t>(cell_number(x, y) * rocks_.size());
+        for (int i = 0; i < rock_count(); ++i) order[i] = i;
+        std::stable_sort(order, order + rock_count(),
+                         [&](int a, int b) { return distance(x, y, rocks_[a]) < distance(x, y, rocks_[b]); });
+      }
+    reading_weight_.resize(accuracy_.size());
+    for (std::size_t c = 0; c < accuracy_.size(); ++c)
+      reading_weight_[c] = accuracy_[c] >= 1.0 ? std::numeric_limits<double>::infinity()
+                                               : std::log(accuracy_[c] / (1.0 - accuracy_[c]));
     if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
   }
 
@@ -206,7 +239,56 @@ class RockSampleProblem final : public aippms::Problem,
     return perfect_information_value(s.x, s.y, s.good);
   }
 
-  aippms::Action default_action(const aippms::State& /*state*/, aippms::Rng& /*rng*/) const override { return east; }
+  // See the top of this file.
+  aippms::Action default_action(const aippms::State& state, const aippms::RolloutMemory* memory,
+                                aippms::Rng& /*rng*/) const override {
+    if (!memory) return east;
+    const auto& s = as_rocksample(state);
+    const auto& odds = static_cast<const ReadingOdds&>(*memory).log_odds;
+    if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here) && odds[static_cast<std::size_t>(here)] > 0.0)
+      return sample;
+    // The rocks from the nearest, so that the first one that qualifies is the nearest one.
+    const std::span<const int> by_distance(rocks_by_distance_.data() + cell_number(s.x, s.y) * rocks_.size(),
+                                           rocks_.size());
+    for (int i : by_distance)
+      if (!s.is_sampled(i) && std::abs(odds[static_cast<std::size_t>(i)]) < checked_log_odds) return first_check + i;
+    int target = -1;
+    for (int i : by_distance)
+      if (!s.is_sampled(i) && odds[static_cast<std::size_t>(i)] > 0.0) {
+        target = i;
+        break;
+      }
+    if (target < 0) return east;
+    const Cell& rock = rocks_[static_cast<std::size_t>(target)];
+    if (rock.x != s.x) return rock.x > s.x ? east : west;
+    return rock.y > s.y ? north : south;
+  }
+  // The cells of the history's checks, by undoing its moves from `state`'s cell backwards.
+  std::unique_ptr<aippms::RolloutMemory> remember(const aippms::State& state,
+                                                  std::span<const aippms::HistoryStep> history) const override {
+    if (!policy_reads_history_) return nullptr;
+    auto memory = std::make_unique<ReadingOdds>();
+    const auto& s = as_rocksample(state);
+    int x = s.x, y = s.y;
+    for (std::size_t k = history.size(); k-- > 0;) {
+      const aippms::HistoryStep& step = history[k];
+      if (is_check(step.action)) {
+        if (step.observation) add_reading(*memory, x, y, step.action, *step.observation);
+        continue;
+      }
+      const bool exit = s.exited && k + 1 == history.size();  // the step that left the grid moved nothing
+      if (exit) continue;
+      x -= step.action == east ? 1 : step.action == west ? -1 : 0;
+      y -= step.action == north ? 1 : step.action == south ? -1 : 0;
+    }
+    return memory;
+  }
+  void observe(aippms::RolloutMemory& memory, const aippms::State& state, Action action,
+               const aippms::Observation& observation) const override {
+    if (!is_check(action)) return;
+    const auto& s = as_rocksample(state);  // a check does not move the rover
+    add_reading(static_cast<ReadingOdds&>(memory), s.x, s.y, action, observation);
+  }
 
   std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
     auto state = std::make_unique<RockSampleState>();
@@ -462,6 +544,17 @@ class RockSampleProblem final : public aippms::Problem,
           cell_values_[cell_number(x, y) * subsets + good] = perfect_information_value(x, y, good);
   }
 
+  // A check's reading from (x, y) in the default policy's odds: log(a / (1 - a)) up or down, a the
+  // accuracy; on the rock (a = 1) it decides, as an infinite log odds.
+  void add_reading(ReadingOdds& memory, int x, int y, Action check, const aippms::Observation& observation) const {
+    const Reading reading = static_cast<const RockSampleObservation&>(observation).reading;
+    if (reading == Reading::none) return;
+    const int rock = check - first_check;
+    const double weight = reading_weight_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(rock)];
+    double& odds = memory.log_odds[static_cast<std::size_t>(rock)];
+    if (!std::isinf(odds)) odds += reading == Reading::good ? weight : -weight;
+  }
+
   // Tabulated per (cell, rock): every check asks, and planners check millions of times.
   double check_accuracy(int x, int y, int rock) const {
     return accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(rock)];
@@ -474,11 +567,14 @@ class RockSampleProblem final : public aippms::Problem,
   int size_;
   std::vector<Cell> rocks_;
   double half_efficiency_distance_;
+  bool policy_reads_history_;  // default_policy = checks
   std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
   std::vector<double> rock_discount_;         // gamma^d for the distances d on the grid
   std::vector<double> perfect_information_;  // W(rock i, G) at i 2^k + G (empty with more than 14 rocks)
   std::vector<double> cell_values_;          // W(c, G) at (y n + x) 2^k + G, when small enough (else empty)
   std::vector<double> accuracy_;             // check accuracy at (y n + x) k + rock
+  std::vector<double> reading_weight_;       // log(a / (1 - a)) of that accuracy a (infinite on the rock)
+  std::vector<int> rocks_by_distance_;       // at (y n + x) k: the rocks by Manhattan distance, ties by number
 };
 
 struct RockSampleSettings {
@@ -486,6 +582,7 @@ struct RockSampleSettings {
   int rocks = 4;
   double half_efficiency_distance = 20.0;
   std::string layout = "standard";
+  std::string default_policy = "checks";
 };
 
 // The parameters, each bound to its field of RockSampleSettings (core/settings_schema.hpp).
@@ -504,6 +601,11 @@ void bind_parameters(aippms::SettingsSchema<RockSampleSettings>& s) {
                           "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
                           "from the instance seed; random = always drawn from the instance seed"),
         &RockSampleSettings::layout);
+  s.add(ParamSpec::choice("default_policy", "checks", {"checks", "east"},
+                          "the default policy (the problem rollout, DESPOT's lower bound): checks = check the "
+                          "rocks the history leaves uncertain, nearest first, then sample those its readings favour, "
+                          "nearest first, then east; east = east to the exit"),
+        &RockSampleSettings::default_policy);
 }
 
 aippms::PluginDescriptor describe() {
@@ -524,7 +626,8 @@ aippms::PluginDescriptor describe() {
           for (const auto& layout : standard_layouts())
             if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
         if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
-        return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance);
+        return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance,
+                                                   settings.default_policy == "checks");
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     aippms::ProblemSuggestions suggestions;

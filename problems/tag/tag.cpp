@@ -198,7 +198,8 @@ class TagProblem final : public aippms::Problem,
   }
 
   // See the top of this file: only the observed part of the state is read.
-  Action default_action(const aippms::State& state, aippms::Rng& rng) const override {
+  Action default_action(const aippms::State& state, const aippms::RolloutMemory* /*memory*/,
+                        aippms::Rng& rng) const override {
     const auto& s = as_tag(state);
     if (!s.observed) return static_cast<Action>(rng.uniform_int(4));
     if (s.robot == s.opponent) return tag_action;  // the last observation said "seen"

@@ -108,7 +108,10 @@ class TigerProblem final : public aippms::Problem,
     if (gamma == 1.0) return treasure_reward * steps_left;
     return treasure_reward * (1.0 - std::pow(gamma, steps_left)) / (1.0 - gamma);
   }
-  aippms::Action default_action(const aippms::State& /*state*/, aippms::Rng& /*rng*/) const override { return listen; }
+  aippms::Action default_action(const aippms::State& /*state*/, const aippms::RolloutMemory* /*memory*/,
+                                aippms::Rng& /*rng*/) const override {
+    return listen;
+  }
 
   // ---- EnumerableModel (see the top of this file) ----
   int state_count() const override { return 2; }

@@ -154,7 +154,7 @@ inline void bind_parameters(SettingsSchema<Settings>& s) {
                         "state (random, problem; preferred is a fully observed guess, not a lower bound)"));
 }
 
-class DespotPlanner final : public Planner {
+class DespotPlanner final : public Planner, public HistoryListener {
  public:
   // What the last planning call left at the root, for tests and diagnostics.
   struct RootAction {
@@ -195,6 +195,7 @@ class DespotPlanner final : public Planner {
     if (root_actions_.empty())
       throw Error(fmt::format("{}: no feasible action at the root belief of '{}'", solver_name, problem_->name()));
     sample_scenarios(belief, world);
+    tree_.nodes[0].memory = rollout_->remember(*problem_, *particles_[0].state, real_steps_);
     if (!value_bound_ && !mdp_) estimate_reward_bound();
     initialise_bounds(0);
     const PlanningBudget budget = settings_.budget();
@@ -205,6 +206,12 @@ class DespotPlanner final : public Planner {
     } while (trials < budget.iterations && tree_.nodes[0].upper - tree_.nodes[0].lower > gap_tolerance() &&
              !clock.must_stop(budget));
     return result(trials, clock);
+  }
+
+  // The session's real steps, for a rollout policy that reads the history (RolloutPolicy::remember).
+  void observed(Action action, const Observation& observation) override {
+    real_observations_.push_back(observation.clone());
+    real_steps_.push_back({action, real_observations_.back().get()});
   }
 
   bool search_tree(SearchTree& out, int depth_limit) const override {
@@ -250,6 +257,7 @@ class DespotPlanner final : public Planner {
     double upper = 0.0;          // upper(b)
     double value_upper = 0.0;    // U(b): the upper bound without the regularisation
     bool closed = false;         // made default: never explored further
+    std::unique_ptr<RolloutMemory> memory;  // the rollout policy's memory of the node's history, if it keeps one
   };
   // An action entry: ActionEntry's action, visits (trials that took it) and value, which is its lower bound
   // (what the export and the Q:<name> values show), and DESPOT's own.
@@ -318,20 +326,24 @@ class DespotPlanner final : public Planner {
         largest = std::max(largest, problem_->step(*next, a, stream, *observation_));
       }
       std::unique_ptr<State> rolled = p.state->clone();
-      rollout_value(*rolled, p.scenario, 0, &largest);
+      rollout_value(*rolled, p.scenario, 0, tree_.nodes[0].memory.get(), &largest);
     }
     reward_bound_ = largest;
   }
 
   // The discounted return of the default policy from `state` (stepped in place) at `depth`, for at most
-  // D - depth steps, with the scenario's streams; `largest_reward`, if given, is raised to every reward seen.
-  double rollout_value(State& state, int scenario, int depth, double* largest_reward = nullptr) {
+  // D - depth steps, with the scenario's streams; `memory` is the node's (null for a policy without one),
+  // copied and told each step; `largest_reward`, if given, is raised to every reward seen.
+  double rollout_value(State& state, int scenario, int depth, const RolloutMemory* memory,
+                       double* largest_reward = nullptr) {
     double value = 0.0, scale = 1.0;
+    std::unique_ptr<RolloutMemory> seen = memory ? memory->clone() : nullptr;
     for (int t = depth; t < settings_.max_depth && !problem_->is_terminal(state); ++t) {
       Rng stream = stream_of(scenario, t);
-      const Action a = rollout_->action(RolloutInput{*problem_, &state, nullptr}, stream);
+      const Action a = rollout_->action(RolloutInput{*problem_, &state, nullptr, seen.get()}, stream);
       if (a == no_action) break;
       const double r = problem_->step(state, a, stream, *rollout_observation_);
+      if (seen) rollout_->observe(*problem_, *seen, state, a, *rollout_observation_);
       if (largest_reward) *largest_reward = std::max(*largest_reward, r);
       value += scale * r;
       scale *= discount_;
@@ -370,6 +382,7 @@ class DespotPlanner final : public Planner {
   // The initial bounds of a new node (see the top of this file).
   void initialise_bounds(int node) {
     BeliefNode& b = tree_.nodes[static_cast<std::size_t>(node)];
+    if (node != 0) remember_step(b);
     const double w = weight(b.depth);
     double default_value = 0.0, upper = 0.0;
     int live = 0;
@@ -378,7 +391,7 @@ class DespotPlanner final : public Planner {
       if (problem_->is_terminal(*p.state)) continue;
       ++live;
       std::unique_ptr<State> rolled = p.state->clone();
-      default_value += w * rollout_value(*rolled, p.scenario, b.depth);
+      default_value += w * rollout_value(*rolled, p.scenario, b.depth, b.memory.get());
       upper += w * state_upper_bound(*p.state, b.depth);
     }
     BeliefNode& n = b;
@@ -393,6 +406,16 @@ class DespotPlanner final : public Planner {
     n.value_upper = std::max(default_value, upper);
     n.upper = n.value_upper - settings_.lambda;
     if (n.depth >= settings_.max_depth) close(node);
+  }
+
+  // A child's memory: its parent's, told the step that led to it (`state` one of its scenarios).
+  void remember_step(BeliefNode& child) {
+    const BeliefNode& parent = tree_.nodes[static_cast<std::size_t>(child.parent)];
+    if (!parent.memory || child.particle_count == 0) return;
+    child.memory = parent.memory->clone();
+    const State& state = *particles_[static_cast<std::size_t>(child.first_particle)].state;
+    rollout_->observe(*problem_, *child.memory, state,
+                      tree_.entries[static_cast<std::size_t>(child.parent_action)].action, *child.observation);
   }
 
   void close(int node) {
@@ -647,6 +670,8 @@ class DespotPlanner final : public Planner {
   std::vector<double> discount_power_;  // gamma^t for t = 0..D+1
   double reward_bound_ = 0.0;           // the generic upper bound's reward, per planning call
   std::unique_ptr<Observation> observation_, rollout_observation_;
+  std::vector<std::unique_ptr<Observation>> real_observations_;  // the episode's, for real_steps_
+  std::vector<HistoryStep> real_steps_;
 
   std::vector<Action> root_actions_, feasible_;
   std::vector<std::uint64_t> scenario_seeds_;

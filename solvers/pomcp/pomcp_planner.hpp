@@ -158,7 +158,7 @@ class PomcpPlanner final : public HistorySearchPlanner<PomcpPlanner, Settings, H
     if (child < 0) {
       child = tree_.add_child(node, chosen, observation.clone());  // may reallocate the nodes
       children_.insert(chosen, hash, child);
-      q = r + discount_ * rollout(state, needs_belief_ && d > 1 ? tree_.belief_of(child, rng_) : nullptr, d - 1);
+      q = r + discount_ * rollout(child, state, needs_belief_ && d > 1 ? tree_.belief_of(child, rng_) : nullptr, d - 1);
     } else {
       q = r + discount_ * simulate(child, state, d - 1);  // may reallocate the nodes and entries
     }

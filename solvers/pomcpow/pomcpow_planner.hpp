@@ -235,7 +235,7 @@ class PomcpowPlanner final : public HistorySearchPlanner<PomcpowPlanner, Setting
           const int child = new_child(node, chosen, observation.clone());
           if (d > 1) {
             add_particle(child, next->clone(), r, weight);
-            q = r + discount_ * rollout(*next, needs_belief_ ? tree_.belief_of(child, rng_) : nullptr, d - 1);
+            q = r + discount_ * rollout(child, *next, needs_belief_ ? tree_.belief_of(child, rng_) : nullptr, d - 1);
           } else {
             add_particle(child, std::move(next), r, weight);  // no rollout step left
             q = r;

@@ -447,6 +447,78 @@ TEST(RockSampleProblem, HistoryKnowledgeReadsTheCheckReadings) {
   EXPECT_EQ(preferred_after(done, {}), V{});
 }
 
+TEST(RockSampleProblem, ChecksDefaultPolicyFollowsTheHistorysOdds) {
+  const auto problem = rocksample_7_8();
+  const auto& policy = *problem_interface<DefaultPolicy>(*problem);
+  const RockSampleObservation good = reading(Reading::good), bad = reading(Reading::bad), none = reading(Reading::none);
+  Rng rng(1);
+  auto action_after = [&](const RockSampleState& state, const std::vector<HistoryStep>& history) {
+    const std::unique_ptr<RolloutMemory> memory = policy.remember(state, history);
+    EXPECT_NE(memory, nullptr);
+    return problem->action_name(policy.default_action(state, memory.get(), rng));
+  };
+  // Every rock read bad but those named, from the start (0,3): each reading decides its rock, since the
+  // farthest, rock 4 at (6,3), is read right with probability 0.5 (1 + 2^(-6/20)) = 0.906: log odds
+  // 2.27 > log 4.
+  auto all_bad_but = [&](std::vector<int> spared) {
+    std::vector<HistoryStep> history;
+    for (int i = 1; i <= 8; ++i)
+      if (std::find(spared.begin(), spared.end(), i) == spared.end()) history.push_back({check(i), &bad});
+    return history;
+  };
+  // Without a memory: east. Without a reading: check the nearest rock, rock 2 at (0,1) (distance 2;
+  // rock 5 at (2,4) is 3 away). The hidden values are never read.
+  EXPECT_EQ(problem->action_name(policy.default_action(rover_at(0, 3, 0xFF), nullptr, rng)), "east");
+  EXPECT_EQ(action_after(rover_at(0, 3, 0xFF), {}), "check_2");
+  EXPECT_EQ(action_after(rover_at(0, 3, 0x00), {}), "check_2");
+  // Rock 2 read good, the others bad: go to it (south twice), and sample on it.
+  std::vector<HistoryStep> only_2 = all_bad_but({2});
+  only_2.push_back({check(2), &good});
+  EXPECT_EQ(action_after(rover_at(0, 3), only_2), "south");
+  EXPECT_EQ(action_after(rover_at(0, 1), only_2), "sample");
+  // Once sampled (the state says so): nothing left, east.
+  RockSampleState sampled = rover_at(0, 1);
+  sampled.sampled = 0x02;
+  EXPECT_EQ(action_after(sampled, only_2), "east");
+  // Rock 1 at (2,0) read good from the start: along x first (east), then south.
+  std::vector<HistoryStep> only_1 = all_bad_but({1});
+  only_1.push_back({check(1), &good});
+  EXPECT_EQ(action_after(rover_at(0, 3), only_1), "east");
+  EXPECT_EQ(action_after(rover_at(2, 3), only_1), "south");
+  // The nearest of two good rocks: from (0,3) rock 2 (distance 2) before rock 5 (distance 3).
+  std::vector<HistoryStep> two = all_bad_but({2, 5});
+  two.push_back({check(5), &good});
+  two.push_back({check(2), &good});
+  EXPECT_EQ(action_after(rover_at(0, 3), two), "south");
+  // A reading is weighed by where it was made, found by undoing the moves: good on rock 2 itself is
+  // certain, so two bad readings from (0,3) (accuracy 0.5 (1 + 2^(-2/20)) = 0.967 each) do not outweigh
+  // it; from (0,3) alone the three readings leave it bad (odds 1:29).
+  std::vector<HistoryStep> on_then_away = all_bad_but({2});
+  for (const HistoryStep& step : std::vector<HistoryStep>{{south, &none}, {south, &none}, {check(2), &good}, {north, &none},
+                                                          {north, &none}, {check(2), &bad}, {check(2), &bad}})
+    on_then_away.push_back(step);
+  EXPECT_EQ(action_after(rover_at(0, 3), on_then_away), "south");
+  std::vector<HistoryStep> away = all_bad_but({2});
+  for (const HistoryStep& step : std::vector<HistoryStep>{{check(2), &good}, {check(2), &bad}, {check(2), &bad}})
+    away.push_back(step);
+  EXPECT_EQ(action_after(rover_at(0, 3), away), "east");
+  // One good and one bad reading from the same cell cancel: the rock is uncertain again, so check it.
+  std::vector<HistoryStep> cancel = all_bad_but({2});
+  cancel.push_back({check(2), &good});
+  cancel.push_back({check(2), &bad});
+  EXPECT_EQ(action_after(rover_at(0, 3), cancel), "check_2");
+  // observe() adds a step as remember() reads it.
+  std::unique_ptr<RolloutMemory> memory = policy.remember(rover_at(0, 3), all_bad_but({2}));
+  policy.observe(*memory, rover_at(0, 3), check(2), good);
+  EXPECT_EQ(problem->action_name(policy.default_action(rover_at(0, 3), memory.get(), rng)), "south");
+  // default_policy = east keeps no memory and goes east.
+  const auto east_only = rocksample_7_8({"default_policy=east"});
+  const auto& east_policy = *problem_interface<DefaultPolicy>(*east_only);
+  const std::vector<HistoryStep> one_reading{{check(2), &good}};
+  EXPECT_EQ(east_policy.remember(rover_at(0, 3), one_reading), nullptr);
+  EXPECT_EQ(problem->action_name(east_policy.default_action(rover_at(0, 3), nullptr, rng)), "east");
+}
+
 TEST(RockSampleProblem, WithoutRocksOnlyTheExitRemains) {
   const auto problem = test::make_problem("rocksample", {"size=3", "rocks=0"});
   EXPECT_EQ(problem->action_count(), 5);

@@ -42,16 +42,17 @@ void mark_preferred(const Problem& problem, const State& state, const std::vecto
 }
 
 double rollout_return(const Problem& problem, const RolloutPolicy& policy, State& state, const Belief* belief,
-                      int steps, Rng& rng, Observation& observation) {
+                      RolloutMemory* memory, int steps, Rng& rng, Observation& observation) {
   const double discount = problem.discount();
   double value = 0.0, weight = 1.0;
   std::shared_ptr<const Belief> current;
   for (int i = 0; i < steps; ++i) {
     if (problem.is_terminal(state)) break;
-    const Action action = policy.action(RolloutInput{problem, &state, belief}, rng);
+    const Action action = policy.action(RolloutInput{problem, &state, belief, memory}, rng);
     if (action == no_action) break;
     value += weight * problem.step(state, action, rng, observation);
     weight *= discount;
+    if (memory) policy.observe(problem, *memory, state, action, observation);
     if (belief && i + 1 < steps) {  // the last step's belief would never be read
       current = belief->update(action, observation, rng);
       belief = current.get();

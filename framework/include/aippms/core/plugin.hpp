@@ -25,8 +25,9 @@
 // alignment, or objects crossing the boundary would not mean the same thing. The revision counts changes
 // of the plugin-facing headers within one minor version: 0.6.0 was 0.6 (FieldProblem with every optional
 // function in it); 0.6.1's opt-in problem interfaces are r2; 0.6.2's are r3 (Capabilities and
-// Requirements gained enumerable and history_knowledge, the history searches' settings max_cpu_ms).
-#define AIPPMS_ABI_REVISION 3
+// Requirements gained enumerable and history_knowledge, the history searches' settings max_cpu_ms);
+// 0.6.3's are r4 (rollout policies and DefaultPolicy may keep a RolloutMemory of the history).
+#define AIPPMS_ABI_REVISION 4
 #define AIPPMS_ABI_TAG                                                                                 \
   "aippms-" AIPPMS_STRINGIFY(AIPPMS_VERSION_MAJOR) "." AIPPMS_STRINGIFY(AIPPMS_VERSION_MINOR) "r"  \
   AIPPMS_STRINGIFY(AIPPMS_ABI_REVISION) "|" \

@@ -117,12 +117,28 @@ class AIPPMS_API BeliefModel {
   virtual std::shared_ptr<const Belief> initial_belief(std::shared_ptr<const Problem> problem, Rng& rng) const = 0;
 };
 
+// One step of a history: an action and the observation that followed it.
+struct HistoryStep {
+  Action action = no_action;
+  const Observation* observation = nullptr;
+};
+
+// What a rollout policy that reads the history keeps of it (RolloutPolicy::remember): the policy's own
+// summary (RockSample's: each rock's reading odds), opaque to the solver, which copies it per rollout.
+class RolloutMemory {
+ public:
+  virtual ~RolloutMemory() = default;
+  virtual std::unique_ptr<RolloutMemory> clone() const = 0;
+};
+
 // Plugin kind `rollout`: estimates leaf values. A rollout is given the sampled state (POMCP) or the
-// belief (MCTS-DPW on the belief MDP), or both (POMCP-GCB carries a belief along the path).
+// belief (MCTS-DPW on the belief MDP), or both (POMCP-GCB carries a belief along the path), and the
+// memory of a policy that reads the history.
 struct RolloutInput {
   const Problem& problem;
   const State* state = nullptr;
   const Belief* belief = nullptr;
+  const RolloutMemory* memory = nullptr;  // null: as after an empty history
 };
 class AIPPMS_API RolloutPolicy {
  public:
@@ -131,6 +147,17 @@ class AIPPMS_API RolloutPolicy {
   virtual Action action(const RolloutInput& input, Rng& rng) const = 0;
   // True if the policy reads the belief (the solver must then carry one along the tree path).
   virtual bool needs_belief() const { return false; }
+  // A policy that reads the history of actions and observations returns its memory of `history` (the
+  // episode's real steps, then the tree path; `state` is one state it leads to, of which only the observed
+  // part may be read); others return null, and the solver then keeps no history for it. A solver that
+  // simulates states (DESPOT, POMCP, POMCPOW) makes the memory where a rollout starts, passes it in
+  // RolloutInput::memory and tells it each step of the rollout with observe (`state` after the step).
+  virtual std::unique_ptr<RolloutMemory> remember(const Problem& /*problem*/, const State& /*state*/,
+                                                  std::span<const HistoryStep> /*history*/) const {
+    return nullptr;
+  }
+  virtual void observe(const Problem& /*problem*/, RolloutMemory& /*memory*/, const State& /*state*/,
+                       Action /*action*/, const Observation& /*observation*/) const {}
 };
 
 // What one planning call did.

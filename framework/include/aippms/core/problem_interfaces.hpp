@@ -166,15 +166,27 @@ class AIPPMS_API ValueBound {
 };
 
 // The problem's own rollout policy, for the `problem` rollout plugin. It may read only what the agent
-// observes of `state` (its position, the steps taken), never the hidden part: then its return is the value
-// of a policy the agent could run, which DESPOT counts on for its lower bound, and a rollout with it does
-// not value a node as if the hidden state were known (which the `preferred` rollout does).
+// observes of `state` (its position, the steps taken) and of the history, never the hidden part: then its
+// return is the value of a policy the agent could run, which DESPOT counts on for its lower bound, and a
+// rollout with it does not value a node as if the hidden state were known (which the `preferred` rollout
+// does). A policy that reads the history keeps a memory of it (RolloutPolicy::remember says when the
+// solvers make it and tell it a step); RockSample's holds each rock's reading odds.
 class AIPPMS_API DefaultPolicy {
  public:
   static constexpr const char* capability = "default_policy";
   virtual ~DefaultPolicy();
-  // A feasible action in `state` (non-terminal); `rng` for a policy that draws.
-  virtual Action default_action(const State& state, Rng& rng) const = 0;
+  // A feasible action in `state` (non-terminal) after the history `memory` holds (null: an empty history,
+  // or a policy without memory); `rng` for a policy that draws.
+  virtual Action default_action(const State& state, const RolloutMemory* memory, Rng& rng) const = 0;
+  Action default_action(const State& state, Rng& rng) const { return default_action(state, nullptr, rng); }
+  // For a policy that reads the history: its memory of `history`, and a step added to it (`state` after
+  // the step). Default: none (null), for a policy that reads the state alone.
+  virtual std::unique_ptr<RolloutMemory> remember(const State& /*state*/,
+                                                  std::span<const HistoryStep> /*history*/) const {
+    return nullptr;
+  }
+  virtual void observe(RolloutMemory& /*memory*/, const State& /*state*/, Action /*action*/,
+                       const Observation& /*observation*/) const {}
 };
 
 // ---- Enumerable models ----
@@ -218,12 +230,6 @@ class AIPPMS_API EnumerableModel {
 };
 
 // ---- HistoryKnowledge: preferred actions from the history ----
-
-// One step of a history: an action and the observation that followed it.
-struct HistoryStep {
-  Action action = no_action;
-  const Observation* observation = nullptr;
-};
 
 // Domain knowledge that reads the history of actions and observations, as Silver and Veness's (2010)
 // does, rather than a sampled state (Problem::preferred_actions): a tree node is reached by many states,

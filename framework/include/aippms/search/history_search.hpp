@@ -186,16 +186,19 @@ class HistoryTree : public SearchTreeStore<Node, Entry> {
     return nodes[node].action_count > 0;
   }
 
- private:
-  // The history of `node`: the real steps before the root, then the tree path's (action, observation).
-  std::span<const HistoryStep> history_of(int node) {
-    history_.assign(real_.begin(), real_.end());
+  // The history of `node`: the real steps before the root (`real`), then the tree path's (action,
+  // observation); valid until the next call.
+  std::span<const HistoryStep> history_of(int node, std::span<const HistoryStep> real) {
+    history_.assign(real.begin(), real.end());
     const std::size_t before = history_.size();
     for (int n = node; nodes[n].parent >= 0; n = nodes[n].parent)
       history_.push_back({entries[nodes[n].parent_action].action, nodes[n].observation.get()});
     std::reverse(history_.begin() + static_cast<std::ptrdiff_t>(before), history_.end());
     return history_;
   }
+
+ private:
+  std::span<const HistoryStep> history_of(int node) { return history_of(node, real_); }
   void apply_history_prior(int node, const State& state, const PreferredActionPrior& prior, bool widened) {
     preferred_.apply_with(*this, node, prior, widened, [&](std::vector<Action>& out) {
       knowledge_->history_preferred_actions(state, history_of(node), out);
@@ -235,10 +238,8 @@ class HistorySearchPlanner : public Planner, public HistoryListener {
     return tree_.plan(Derived::name, *problem_, belief, world, rng_, settings_, Derived::widened, real_steps_,
                       [&](State& state) { self.simulate(0, state, settings_.max_depth); });
   }
-  // The session's real steps, kept for a HistoryKnowledge prior (only when it can apply).
+  // The session's real steps, for a HistoryKnowledge prior and a rollout policy that reads the history.
   void observed(Action action, const Observation& observation) override {
-    const PreferredActionPrior& prior = settings_.preferred;
-    if (!prior.enabled || prior.from_state || !problem_interface<HistoryKnowledge>(*problem_)) return;
     real_observations_.push_back(observation.clone());
     real_steps_.push_back({action, real_observations_.back().get()});
   }
@@ -248,10 +249,17 @@ class HistorySearchPlanner : public Planner, public HistoryListener {
   const Settings& settings() const { return settings_; }
 
  protected:
-  // The discounted return of the rollout policy from `state` (stepped in place) for at most `steps`
-  // steps; `belief` is null unless the policy reads it, and is then updated along the rollout.
-  double rollout(State& state, const Belief* belief, int steps) {
-    return rollout_return(*problem_, *rollout_, state, belief, steps, rng_, *observations_.back());
+  // The discounted return of the rollout policy from `state` (stepped in place, at tree node `node`) for
+  // at most `steps` steps; `belief` is null unless the policy reads it, and is then updated along the
+  // rollout. A policy that reads the history gets its memory of the node's (the first rollout asks, and
+  // a policy that keeps none is not asked again).
+  double rollout(int node, State& state, const Belief* belief, int steps) {
+    std::unique_ptr<RolloutMemory> memory;
+    if (steps > 0 && !rollout_keeps_no_memory_) {
+      memory = rollout_->remember(*problem_, state, tree_.history_of(node, real_steps_));
+      rollout_keeps_no_memory_ = memory == nullptr;
+    }
+    return rollout_return(*problem_, *rollout_, state, belief, memory.get(), steps, rng_, *observations_.back());
   }
 
   Settings settings_;
@@ -260,6 +268,7 @@ class HistorySearchPlanner : public Planner, public HistoryListener {
   Rng rng_;
   double discount_ = 1.0;
   bool needs_belief_ = false;
+  bool rollout_keeps_no_memory_ = false;  // the rollout policy's remember() said null
   std::vector<std::unique_ptr<Observation>> observations_;
   HistoryTree<Node, Entry> tree_;
   std::vector<std::unique_ptr<Observation>> real_observations_;  // what real_steps_ point to

@@ -34,8 +34,10 @@ AIPPMS_API void mark_preferred(const Problem& problem, const State& state, const
 
 // The discounted return of `policy` from `state` (stepped in place) for at most `steps` steps, ending
 // early at a terminal state or when the policy has no action. `belief` is null unless the policy reads
-// it (RolloutPolicy::needs_belief); it is then updated along the rollout. `observation` is scratch.
+// it (RolloutPolicy::needs_belief); it is then updated along the rollout. `memory` is null unless the
+// policy reads the history (RolloutPolicy::remember); it is then told each step. `observation` is scratch.
 AIPPMS_API double rollout_return(const Problem& problem, const RolloutPolicy& policy, State& state,
-                                 const Belief* belief, int steps, Rng& rng, Observation& observation);
+                                 const Belief* belief, RolloutMemory* memory, int steps, Rng& rng,
+                                 Observation& observation);
 
 }  // namespace aippms
