@@ -200,6 +200,17 @@ solver = "pomcp"
 
 // Integers are range-checked before any narrowing cast: 4294967297 trials would wrap to 1, 2147483648 to a
 // negative count that runs nothing.
+TEST(ExperimentFilters, CellValuesMayHoldCommas) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(cell_list("budget=12"), V{"budget=12"});
+  EXPECT_EQ(cell_list("budget=12,budget=16"), (V{"budget=12", "budget=16"}));
+  EXPECT_EQ(cell_list("instance=RockSample(7,8),instance=Tag"), (V{"instance=RockSample(7,8)", "instance=Tag"}));
+  EXPECT_EQ(cell_list("instance=RockSample(15,15)"), V{"instance=RockSample(15,15)"});
+  // A first word without '=' stays a word of its own, for filter_experiment to refuse.
+  EXPECT_EQ(cell_list("budget,budget=12"), (V{"budget", "budget=12"}));
+  EXPECT_THROW(cell_list("budget=12,,budget=16"), UsageError);
+}
+
 TEST(ExperimentFile, IntegersOutOfRangeAreRefusedWithTheKeyAndTheRange) {
   const std::string body = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n";
   for (const char* trials : {"4294967297", "2147483648", "1000001", "0", "-3", "-9223372036854775808"})

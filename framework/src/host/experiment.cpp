@@ -389,6 +389,17 @@ std::vector<std::string> comma_list(const std::string& text, const std::string& 
   }
 }
 
+std::vector<std::string> cell_list(const std::string& text) {
+  std::vector<std::string> cells;
+  for (std::string& word : comma_list(text, "cells")) {
+    if (word.find('=') == std::string::npos && !cells.empty())
+      cells.back() += "," + word;
+    else
+      cells.push_back(std::move(word));
+  }
+  return cells;
+}
+
 Experiment filter_experiment(Experiment x, const ExperimentFilters& filters) {
   const std::string file = x.file.string();
   auto closest = [](const std::string& name, const std::vector<std::string>& candidates) {
