@@ -138,7 +138,7 @@ struct RolloutInput {
   const Problem& problem;
   const State* state = nullptr;
   const Belief* belief = nullptr;
-  const RolloutMemory* memory = nullptr;  // null: as after an empty history
+  const RolloutMemory* memory = nullptr;  // null: the solver keeps none (the policy acts on the state alone)
 };
 class AIPPMS_API RolloutPolicy {
  public:

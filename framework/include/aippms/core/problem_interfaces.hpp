@@ -175,8 +175,9 @@ class AIPPMS_API DefaultPolicy {
  public:
   static constexpr const char* capability = "default_policy";
   virtual ~DefaultPolicy();
-  // A feasible action in `state` (non-terminal) after the history `memory` holds (null: an empty history,
-  // or a policy without memory); `rng` for a policy that draws.
+  // A feasible action in `state` (non-terminal) after the history `memory` holds; null where the policy
+  // keeps no memory (remember() returned null) or a caller has none, and the policy then acts on the
+  // state alone (RockSample's `checks`: east); `rng` for a policy that draws.
   virtual Action default_action(const State& state, const RolloutMemory* memory, Rng& rng) const = 0;
   Action default_action(const State& state, Rng& rng) const { return default_action(state, nullptr, rng); }
   // For a policy that reads the history: its memory of `history`, and a step added to it (`state` after
