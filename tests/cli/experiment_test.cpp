@@ -73,12 +73,6 @@ TEST(CliExperiment, ABrokenFileIsOneLineWithItsLineNumberAndExitCode2) {
   EXPECT_NE(missing.err.find("/no/such.toml: no such file"), std::string::npos) << missing.err;
 }
 
-}  // namespace
-}  // namespace aippms::test
-
-namespace aippms::test {
-namespace {
-
 // A full disk (a 16 kB tmpfs, smaller than the sweep's results) stops the sweep with one line and exit 1,
 // with no table printed or written from the partial data; with room again, --resume completes it and
 // the results equal an uninterrupted run's. Mounting needs root: elsewhere the test is skipped.

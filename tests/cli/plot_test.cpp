@@ -56,6 +56,19 @@ std::vector<nlohmann::json> trial_lines(const fs::path& dir) {
   return out;
 }
 
+// A copy of the results whose trials.jsonl has every line passed through edit(line) first.
+template <class Edit>
+fs::path copy_of_results_edited(const std::string& name, Edit edit) {
+  const auto dir = copy_of_results(name);
+  auto lines = trial_lines(dir);
+  std::ofstream out(dir / "trials.jsonl");
+  for (auto& j : lines) {
+    edit(j);
+    out << j.dump() << "\n";
+  }
+  return dir;
+}
+
 // The numeric rows of a .dat file, by gnuplot block (`index`): blocks are separated by two blank lines.
 std::vector<std::vector<std::vector<double>>> blocks_of(const fs::path& file) {
   std::vector<std::vector<std::vector<double>>> blocks(1);
@@ -200,16 +213,10 @@ TEST(CliPlot, TheFieldFigureReplaysTheTrialItDrawsWithItsPathAndDrillSites) {
 }
 
 TEST(CliPlot, ALineTheReplayDoesNotReproduceIsAnError) {
-  const auto dir = copy_of_results("tampered");
-  auto lines = trial_lines(dir);
-  {
-    std::ofstream out(dir / "trials.jsonl");
-    for (auto& j : lines) {
-      if (j["label"] == "MCTS-DPW" && j["cell"] == "budget=16" && j["trial"] == 1)
-        j["total_reward"] = j["total_reward"].get<double>() + 5.0;
-      out << j.dump() << "\n";
-    }
-  }
+  const auto dir = copy_of_results_edited("tampered", [](nlohmann::json& j) {
+    if (j["label"] == "MCTS-DPW" && j["cell"] == "budget=16" && j["trial"] == 1)
+      j["total_reward"] = j["total_reward"].get<double>() + 5.0;
+  });
   const auto r = run_cli("plot " + dir.string() + " --no-render");
   expect_one_line_error(r, 1, "made by another version");
   fs::remove_all(dir);
@@ -218,15 +225,9 @@ TEST(CliPlot, ALineTheReplayDoesNotReproduceIsAnError) {
 // plot reads results: a line whose parameters were edited to hours of work is refused after about the
 // time its record says the trial took, not run to the end.
 TEST(CliPlot, ALineWhoseParametersWereEditedToHoursOfWorkIsRefusedPromptly) {
-  const auto dir = copy_of_results("edited");
-  auto lines = trial_lines(dir);
-  {
-    std::ofstream out(dir / "trials.jsonl");
-    for (auto& j : lines) {
-      if (j["solver"] == "mcts_dpw") j["params"]["solver"]["iterations"] = 2000000000;
-      out << j.dump() << "\n";
-    }
-  }
+  const auto dir = copy_of_results_edited("edited", [](nlohmann::json& j) {
+    if (j["solver"] == "mcts_dpw") j["params"]["solver"]["iterations"] = 2000000000;
+  });
   const auto start = std::chrono::steady_clock::now();
   const auto r = run_cli("plot " + dir.string() + " --no-render");
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));

@@ -28,6 +28,19 @@ std::vector<nlohmann::json> read_lines(const std::filesystem::path& file) {
 
 std::filesystem::path fresh_dir(const std::string& name) { return aippms::test::fresh_dir("run_test", name); }
 
+// `<arguments> --out DIR`, run after `shell_prefix` (a memory limit, say), which must be refused before any
+// trial: one line that names `message`, exit 2, and no trials.jsonl. Its stderr, for the test's own checks.
+std::string refusal_before_any_trial(const std::string& name, const std::string& arguments, const std::string& message,
+                                     const std::string& shell_prefix = "") {
+  SCOPED_TRACE(arguments);
+  const auto dir = fresh_dir(name);
+  const auto r = run_cli(arguments + " --out " + dir.string(), shell_prefix);
+  expect_one_line_error(r, 2, message);
+  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  std::filesystem::remove_all(dir);
+  return r.err;
+}
+
 TEST(CliRun, ResultsAreIdenticalWithOneAndTwoJobs) {
   const auto one = fresh_dir("one"), two = fresh_dir("two");
   const auto a = run_cli(small_rover + " --jobs 1 --out " + one.string());
@@ -285,14 +298,7 @@ TEST(CliRun, ImpossibleCombinationsAreRefusedBeforeAnyTrial) {
       {"run --problem tiger --max-steps -3", "--max-steps -3"},
       {"run --problem tiger --set problem.horizon=-1", "horizon"},
   };
-  for (const auto& [args, says] : cases) {
-    const auto dir = fresh_dir("refused");
-    const auto r = run_cli(args + " --trials 2 --out " + dir.string());
-    SCOPED_TRACE(args);
-    expect_one_line_error(r, 2, says);
-    EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl")) << args;
-    std::filesystem::remove_all(dir);
-  }
+  for (const auto& [args, says] : cases) refusal_before_any_trial("refused", args + " --trials 2", says);
 }
 
 TEST(CliRun, RoleQualifiersWorkBesideThePluginName) {
@@ -372,11 +378,6 @@ TEST(CliRun, ASeedOutsideItsRangeIsRefused) {
   }
 }
 
-}  // namespace
-}  // namespace aippms::test
-
-namespace aippms::test {
-namespace {
 
 TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
   const auto dir = fresh_dir("folder");
@@ -391,30 +392,26 @@ TEST(CliRun, AResultsFileThatIsAFolderIsNamedAsSuch) {
   std::filesystem::remove_all(dir);
 }
 
-}  // namespace
-
 // A map whose trial cannot fit in the memory the process may have: one line with the estimate and what
 // lowers it, exit 2, and no trial started. The address-space limit stands in for a small machine: at
 // 1.5 GB a 600 x 600 rover evaluated on the fine grid (36 million points at 72 bytes, 2.6 GB, and a
 // window of 161 x 161 points per reading, 0.4 GB over 1801 readings) is refused, while on the cells
 // grid (the default at that size) it runs, and so does a 200 x 200 one.
 TEST(CliRun, ASizeTheMemoryCannotHoldIsRefusedBeforeAnyTrial) {
-  const auto dir = fresh_dir("memory");
-  const std::string limit = "ulimit -v 1500000;";
-  const auto r = run_cli("run --problem rover --set size=600 --set budget=1800 --evaluation-grid fine --trials 3 "
-                         "--jobs 1 --out " + dir.string(), limit);
-  expect_one_line_error(r, 2, "a trial needs about 3.2 GB");
-  EXPECT_NE(r.err.find("evaluation GP 3.0 GB"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("ulimit -v"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--set size="), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--evaluation-grid cells or none"), std::string::npos) << r.err;
+  const std::string err = refusal_before_any_trial(
+      "memory", "run --problem rover --set size=600 --set budget=1800 --evaluation-grid fine --trials 3 --jobs 1",
+      "a trial needs about 3.2 GB", "ulimit -v 1500000;");
+  EXPECT_NE(err.find("evaluation GP 3.0 GB"), std::string::npos) << err;
+  EXPECT_NE(err.find("ulimit -v"), std::string::npos) << err;
+  EXPECT_NE(err.find("--set size="), std::string::npos) << err;
+  EXPECT_NE(err.find("--evaluation-grid cells or none"), std::string::npos) << err;
   // The belief is local at 600 x 600 already (auto): nothing to suggest there.
-  EXPECT_EQ(r.err.find("conditioning=local"), std::string::npos) << r.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
+  EXPECT_EQ(err.find("conditioning=local"), std::string::npos) << err;
 
+  const auto dir = fresh_dir("memory_fits");
   for (const std::string map : {"--set size=600 --set budget=1800", "--set size=200 --set budget=400"}) {
     const auto fits = run_cli("run --problem rover " + map + " --set max_steps=2 --set iterations=20 --trials 1 "
-                              "--jobs 1 --fresh --out " + dir.string(), limit);
+                              "--jobs 1 --fresh --out " + dir.string(), "ulimit -v 1500000;");
     EXPECT_EQ(fits.exit_code, 0) << map << ": " << fits.err;
   }
   std::filesystem::remove_all(dir);
@@ -422,27 +419,22 @@ TEST(CliRun, ASizeTheMemoryCannotHoldIsRefusedBeforeAnyTrial) {
 
 // Trials run at once multiply the estimate, and the message says so.
 TEST(CliRun, TheMemoryEstimateCountsTrialsRunAtOnce) {
-  const auto dir = fresh_dir("memory_jobs");
   // 0.42 GB a trial on the fine grid: one fits in 1.5 GB, eight at once do not.
-  const auto r = run_cli("run --problem rover --set size=200 --set budget=400 --evaluation-grid fine --trials 8 "
-                         "--jobs 8 --out " + dir.string(), "ulimit -v 1500000;");
-  expect_one_line_error(r, 2, "8 trials at once (424 MB each)");
-  EXPECT_NE(r.err.find("fewer --jobs"), std::string::npos) << r.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
-  std::filesystem::remove_all(dir);
+  const std::string err = refusal_before_any_trial(
+      "memory_jobs", "run --problem rover --set size=200 --set budget=400 --evaluation-grid fine --trials 8 --jobs 8",
+      "8 trials at once (424 MB each)", "ulimit -v 1500000;");
+  EXPECT_NE(err.find("fewer --jobs"), std::string::npos) << err;
 }
 
 // An exact belief on a large map: its rows (10,000 values per reading) are the larger term, and the line
 // names local conditioning first.
 TEST(CliRun, TheRefusalNamesLocalConditioningWhenTheExactBeliefIsTheLargerTerm) {
-  const auto dir = fresh_dir("memory_belief");
-  const auto r = run_cli("run --problem rover --set size=100 --set budget=3000 --set conditioning=exact "
-                         "--evaluation-grid none --trials 1 --jobs 1 --out " + dir.string(), "ulimit -v 200000;");
-  expect_one_line_error(r, 2, "evaluation GP 0 MB");
-  EXPECT_NE(r.err.find("or --set belief.conditioning=local"), std::string::npos) << r.err;
-  EXPECT_EQ(r.err.find("--evaluation-grid"), std::string::npos) << r.err;  // none already
-  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
-  std::filesystem::remove_all(dir);
+  const std::string err = refusal_before_any_trial("memory_belief",
+                                                   "run --problem rover --set size=100 --set budget=3000 --set "
+                                                   "conditioning=exact --evaluation-grid none --trials 1 --jobs 1",
+                                                   "evaluation GP 0 MB", "ulimit -v 200000;");
+  EXPECT_NE(err.find("or --set belief.conditioning=local"), std::string::npos) << err;
+  EXPECT_EQ(err.find("--evaluation-grid"), std::string::npos) << err;  // none already
 }
 
 // The run's evaluation options in trials.jsonl: every third step measured, the others null, and the
@@ -479,11 +471,9 @@ TEST(CliRun, SkippedEvaluationStepsAreNullAndTheRecordNamesTheEvaluation) {
 // A belief model that cannot represent the problem (local conditioning needs a grid) is refused up front,
 // not once per trial in trials.jsonl.
 TEST(CliRun, LocalConditioningOnAProblemThatIsNotAGridIsRefusedBeforeAnyTrial) {
-  const auto dir = fresh_dir("local_survey");
-  const auto r = run_cli("run --problem survey --set gp.conditioning=local --trials 2 --jobs 1 --out " + dir.string());
-  expect_one_line_error(r, 2, "conditioning = local needs a grid problem");
-  EXPECT_FALSE(std::filesystem::exists(dir / "trials.jsonl"));
-  std::filesystem::remove_all(dir);
+  refusal_before_any_trial("local_survey", "run --problem survey --set gp.conditioning=local --trials 2 --jobs 1",
+                           "conditioning = local needs a grid problem");
 }
 
+}  // namespace
 }  // namespace aippms::test

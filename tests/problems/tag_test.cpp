@@ -34,10 +34,16 @@ using tag::TagState;
 constexpr Action north = 0, south = 1, east = 2, west = 3, tag_action = 4;
 constexpr double discount_factor = 0.95;
 
-TagState at(int robot_x, int robot_y, int opponent_x, int opponent_y, bool observed = true) {
+// The state with the robot and the opponent in the cells of those indices (nothing observed yet).
+TagState in_cells(int robot, int opponent) {
   TagState s;
-  s.robot = static_cast<std::int8_t>(cell_at(robot_x, robot_y));
-  s.opponent = static_cast<std::int8_t>(cell_at(opponent_x, opponent_y));
+  s.robot = static_cast<std::int8_t>(robot);
+  s.opponent = static_cast<std::int8_t>(opponent);
+  return s;
+}
+
+TagState at(int robot_x, int robot_y, int opponent_x, int opponent_y, bool observed = true) {
+  TagState s = in_cells(cell_at(robot_x, robot_y), cell_at(opponent_x, opponent_y));
   s.observed = observed;
   EXPECT_GE(s.robot, 0);
   EXPECT_GE(s.opponent, 0);
@@ -100,9 +106,7 @@ TEST(TagProblem, TheMapHas29CellsAnd43Passages) {
   int passages = 0;
   for (int c = 0; c < cell_count; ++c)
     for (Action move : {north, south, east, west}) {
-      TagState s;
-      s.robot = static_cast<std::int8_t>(c);
-      s.opponent = static_cast<std::int8_t>(c == 28 ? 0 : 28);
+      TagState s = in_cells(c, c == 28 ? 0 : 28);
       EXPECT_EQ(problem->step(s, move, rng, *observation), -1.0);
       if (s.robot != c) ++passages;
     }
@@ -129,10 +133,7 @@ TEST(TagProblem, InstanceShapeAndTheUniformStart) {
   const auto problem = test::make_problem("tag");
   EXPECT_EQ(problem->name(), "tag");
   EXPECT_DOUBLE_EQ(problem->discount(), 0.95);
-  ASSERT_EQ(problem->action_count(), 5);
-  EXPECT_EQ(test::action_names(*problem, {0, 1, 2, 3, 4}), (std::vector<std::string>{"north", "south", "east", "west", "tag"}));
-  EXPECT_THROW(problem->action_name(5), Error);
-  EXPECT_THROW(problem->action_name(-1), Error);
+  test::expect_action_names(*problem, {"north", "south", "east", "west", "tag"});
   // Every action everywhere (walls included: a blocked move stays), none once tagged.
   std::vector<Action> actions;
   problem->actions(at(0, 0, 9, 1), actions);
@@ -291,9 +292,7 @@ TEST(TagProblem, ShortestPathsAreManhattanDistances) {
   auto observation = problem->make_observation();
   for (int r = 0; r < cell_count; ++r)
     for (int p = 0; p < cell_count; ++p) {
-      TagState s;
-      s.robot = static_cast<std::int8_t>(r);
-      s.opponent = static_cast<std::int8_t>(p);
+      TagState s = in_cells(r, p);
       const tag::Coord a = coordinates(r), b = coordinates(p);
       const int manhattan = std::abs(a.x - b.x) + std::abs(a.y - b.y);
       // Following a preferred move with the opponent frozen (p = 0) reaches it in exactly `manhattan` moves.
@@ -335,9 +334,7 @@ TEST(TagProblem, TheBoundsAreExactAgainstAStandingOpponentAndOrdered) {
   auto observation = still->make_observation();
   for (int r = 0; r < cell_count; ++r)
     for (int p = 0; p < cell_count; ++p) {
-      TagState s;
-      s.robot = static_cast<std::int8_t>(r);
-      s.opponent = static_cast<std::int8_t>(p);
+      TagState s = in_cells(r, p);
       const double sp_value = require_problem_interface<ValueBound>(*still_sp, "test").upper_bound(s);
       const double mdp_value = require_problem_interface<ValueBound>(*still, "test").upper_bound(s);
       double ret = 0.0, discount = 1.0;
@@ -350,9 +347,7 @@ TEST(TagProblem, TheBoundsAreExactAgainstAStandingOpponentAndOrdered) {
       EXPECT_NEAR(ret, sp_value, 1e-9) << r << " -> " << p;
       EXPECT_NEAR(mdp_value, sp_value, 1e-8) << r << " -> " << p;
       // The published opponent runs: the MDP bound is at most the shortest-path one.
-      TagState t;
-      t.robot = static_cast<std::int8_t>(r);
-      t.opponent = static_cast<std::int8_t>(p);
+      const TagState t = in_cells(r, p);
       EXPECT_LE(mdp_bound.upper_bound(t), sp_bound.upper_bound(t) + 1e-9) << r << " -> " << p;
       EXPECT_NEAR(sp_bound.upper_bound(t), sp_value, 1e-12);
     }
