@@ -18,7 +18,6 @@ int check_command(const std::vector<std::string>& args) {
       ("samples", po::value<std::string>()->default_value("100"), "sampled states (one random walk each)")
       ("copies", po::value<std::string>()->default_value("2000"), "steps per sampled state and action")
       ("seed", po::value<std::string>()->default_value("1"), "root seed of the checks' random stream");
-  add_common_options(options);
   po::variables_map values;
   if (!parse_with_operand("aippms check PROBLEM [--set key=value ...] [--samples N] [--copies N] [--seed S]", options,
                           "problem", "aippms check: name the problem (aippms check PROBLEM)", args, values))

@@ -16,16 +16,15 @@ namespace aippms::cli {
 
 namespace po = boost::program_options;
 
-// Adds --plugin-path and --help to a subcommand's options.
-void add_common_options(po::options_description& options);
-// Parses `args` (the words after the subcommand) into `values`; unknown options are a UsageError.
+// Adds the options every subcommand has (--plugin-path, --help) to the subcommand's `options`, then
+// parses `args` (the words after the subcommand) into `values`; unknown options are a UsageError.
 // Returns false if --help was given (after printing usage).
-bool parse(const std::string& usage, const po::options_description& options,
+bool parse(const std::string& usage, po::options_description& options,
            const po::positional_options_description& positional, const std::vector<std::string>& args,
            po::variables_map& values);
 // The same for a subcommand with one operand, the positional option `operand` declared among `options`;
 // a UsageError `missing` if it was not given.
-bool parse_with_operand(const std::string& usage, const po::options_description& options, const std::string& operand,
+bool parse_with_operand(const std::string& usage, po::options_description& options, const std::string& operand,
                         const std::string& missing, const std::vector<std::string>& args, po::variables_map& values);
 Registry load_registry(const po::variables_map& values);
 // --problem, --belief, --solver, --set, --max-steps, --planner-model (run and describe).

@@ -15,14 +15,11 @@
 
 namespace aippms::cli {
 
-void add_common_options(po::options_description& options) {
-  options.add_options()("plugin-path", po::value<std::vector<std::string>>()->composing(),
-                        "also load plugins from this folder (repeatable)")("help,h", "show this help");
-}
-
-bool parse(const std::string& usage, const po::options_description& options,
+bool parse(const std::string& usage, po::options_description& options,
            const po::positional_options_description& positional, const std::vector<std::string>& args,
            po::variables_map& values) {
+  options.add_options()("plugin-path", po::value<std::vector<std::string>>()->composing(),
+                        "also load plugins from this folder (repeatable)")("help,h", "show this help");
   try {
     po::store(po::command_line_parser(args).options(options).positional(positional).run(), values);
     po::notify(values);
@@ -36,7 +33,7 @@ bool parse(const std::string& usage, const po::options_description& options,
   return true;
 }
 
-bool parse_with_operand(const std::string& usage, const po::options_description& options, const std::string& operand,
+bool parse_with_operand(const std::string& usage, po::options_description& options, const std::string& operand,
                         const std::string& missing, const std::vector<std::string>& args, po::variables_map& values) {
   po::positional_options_description positional;
   positional.add(operand.c_str(), 1);

@@ -96,7 +96,6 @@ int experiment_command(const std::vector<std::string>& args) {
       ("set", po::value<std::vector<std::string>>()->composing(),
        "key=value: override a setting for every run, after everything the file sets (repeatable; recorded in "
        "the trials' params and origins)");
-  add_common_options(options);
   po::variables_map values;
   if (!parse_with_operand("aippms experiment FILE [--jobs J] [--out DIR] [--resume | --fresh] [--only NAMES] "
                           "[--cells key=value,...] [--set key=value] [--shard I/N | --collect [--partial] "

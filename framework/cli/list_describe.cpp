@@ -42,7 +42,6 @@ void print_parameters(const std::vector<ParamSpec>& parameters, const Component*
 int list_command(const std::vector<std::string>& args) {
   po::options_description options("list options");
   options.add_options()("kind", po::value<std::string>(), "only this kind: problem, belief, solver or rollout");
-  add_common_options(options);
   po::variables_map values;
   if (!parse("aippms list [--kind K]", options, {}, args, values)) return 0;
   const Registry registry = load_registry(values);
@@ -67,7 +66,6 @@ int describe_command(const std::vector<std::string>& args) {
       ("belief", po::value<std::string>(), "... with this belief")
       ("solver", po::value<std::string>(), "... with this solver")
       ("set", po::value<std::vector<std::string>>()->composing(), "... with these settings");
-  add_common_options(options);
   po::variables_map values;
   if (!parse_with_operand("aippms describe NAME [--problem P] [--belief B] [--solver S] [--set key=value ...]", options,
                           "name", "describe needs a component name (see: aippms list)", args, values))

@@ -106,7 +106,6 @@ int plot_command(const std::vector<std::string>& args) {
       ("label", po::value<std::string>(), "the configuration whose episode the field figure shows (default: the first)")
       ("trial", po::value<int>(), "the trial the field figure shows (default: 1)")
       ("no-render", "write the data files and gnuplot scripts only");
-  add_common_options(options);
   po::variables_map values;
   if (!parse_with_operand("aippms plot DIR [--cell \"key=value ...\"] [--label NAME] [--trial N] [--no-render]", options,
                           "dir", "plot needs a results folder (one that holds trials.jsonl)", args, values))

@@ -72,7 +72,6 @@ int run_command(const std::vector<std::string>& args) {
        "--trials 1")
       ("tree-depth", po::value<std::string>(),
        "with --tree-out: the deepest tree level written (root = 0; default 3), so that large trees stay small");
-  add_common_options(options);
   po::variables_map values;
   if (!parse("aippms run [options]", options, {}, args, values)) return 0;
   const int trials = static_cast<int>(integer_option(values, "trials", 1, std::numeric_limits<int>::max()));

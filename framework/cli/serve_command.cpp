@@ -239,7 +239,6 @@ int serve(const std::vector<std::string>& args, const std::string& command, cons
        "the longest request line; a longer one is answered with a too_large error")
       ("max-sessions", po::value<std::string>()->default_value("1000"), "sessions open at once")
       ("max-connections", po::value<std::string>()->default_value("64"), "clients connected at once (--listen)");
-  add_common_options(options);
   po::variables_map values;
   if (!parse("aippms " + command + " [--listen ADDRESS] [options]", options, {}, args, values)) return 0;
   const auto limit = static_cast<std::size_t>(integer_option(values, "max-line-bytes", 1024, 1ULL << 34));

@@ -71,7 +71,6 @@ int view_command(const std::vector<std::string>& args) {
       ("out", po::value<std::string>(), "the page to write (default: DIR/report.html)")
       ("trees", po::value<std::string>(),
        "the folder of `aippms run --trials 1 --tree-out`: the player also shows each step's search tree");
-  add_common_options(options);
   po::variables_map values;
   if (!parse_with_operand("aippms view DIR [--out FILE] [--trees TREE_DIR]", options, "dir",
                           "view needs a results folder (aippms view DIR)", args, values))
