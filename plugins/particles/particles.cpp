@@ -361,7 +361,6 @@ class ParticleBeliefModel final : public aippms::BeliefModel {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<Settings>& s) {
-  using aippms::ParamSpec;
   s.bind("particles", &Settings::particles,
          "number of particles; also the count after resampling and the number a rejection update tries to keep")
       .at_least(1)
@@ -376,28 +375,18 @@ void bind_parameters(aippms::SettingsSchema<Settings>& s) {
          "(rejection_attempts x particles in all)")
       .at_least(1)
       .at_most(1000000);
-  s.add(ParamSpec::choice("weighting", "auto", {"auto", "likelihood", "rejection"},
-                          "likelihood: weigh by the problem's observation likelihood; rejection: keep particles "
-                          "whose simulated observation equals the real one; auto: the likelihood if the problem "
-                          "defines one, else rejection"),
-        [](const aippms::ParamValues& values, Settings& settings) {
-          const std::string& weighting = values.text("weighting");
-          settings.mode = weighting == "likelihood" ? Mode::likelihood
-                          : weighting == "rejection" ? Mode::rejection
-                                                     : Mode::automatic;
-        });
-  s.add(ParamSpec::choice("depletion", "auto", {"auto", "problem", "ignore", "fail"},
-                          "when every particle contradicts an observation: problem = the problem's states "
-                          "consistent with it (capability reinvigoration); ignore = keep the propagated particles "
-                          "without it, said on stderr; fail = the trial fails naming the step; auto = problem if "
-                          "the problem has reinvigoration, else fail"),
-        [](const aippms::ParamValues& values, Settings& settings) {
-          const std::string& depletion = values.text("depletion");
-          settings.depletion = depletion == "problem" ? Depletion::problem
-                               : depletion == "ignore" ? Depletion::ignore
-                               : depletion == "fail"   ? Depletion::fail
-                                                       : Depletion::automatic;
-        });
+  s.bind_choice("weighting", &Settings::mode,
+                {{"auto", Mode::automatic}, {"likelihood", Mode::likelihood}, {"rejection", Mode::rejection}},
+                "likelihood: weigh by the problem's observation likelihood; rejection: keep particles whose "
+                "simulated observation equals the real one; auto: the likelihood if the problem defines one, else "
+                "rejection");
+  s.bind_choice("depletion", &Settings::depletion,
+                {{"auto", Depletion::automatic}, {"problem", Depletion::problem}, {"ignore", Depletion::ignore},
+                 {"fail", Depletion::fail}},
+                "when every particle contradicts an observation: problem = the problem's states consistent with "
+                "it (capability reinvigoration); ignore = keep the propagated particles without it, said on "
+                "stderr; fail = the trial fails naming the step; auto = problem if the problem has "
+                "reinvigoration, else fail");
 }
 
 aippms::PluginDescriptor describe() {

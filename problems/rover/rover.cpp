@@ -556,8 +556,6 @@ class RoverProblem final : public aippms::FieldProblem,
 // The parameters, each bound to its field of RoverSettings (core/settings_schema.hpp); field and noise are
 // words read into bools.
 void bind_parameters(aippms::SettingsSchema<RoverSettings>& s) {
-  using aippms::ParamSpec;
-  using aippms::ParamValues;
   s.bind("size", &RoverSettings::size, "grid side n (start (1,1), goal (n,n))").at_least(2).at_most(1000);
   s.bind("sample_types", &RoverSettings::sample_types,
          "number of rock types beta: values 0, 1/beta, ..., 1 - 1/beta")
@@ -574,21 +572,15 @@ void bind_parameters(aippms::SettingsSchema<RoverSettings>& s) {
   s.bind("info_weight", &RoverSettings::info_weight,
          "lambda: weight of the variance reduction TrSigma(b) - TrSigma(b') in the belief reward")
       .at_least(0.0);
-  s.add(ParamSpec::choice("field", "generator", {"generator", "independent"},
-                          "how the hidden field is drawn: generator = the paper's (each cell the rounded mean of its "
-                          "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its "
-                          "own from the generator's marginal there (same per-cell laws, no spatial correlation; "
-                          "sample_types = 10)"),
-        [](const ParamValues& values, RoverSettings& settings) {
-          settings.independent_cells = values.text("field") == "independent";
-        });
-  s.add(ParamSpec::choice("noise", "rounded", {"rounded", "discretized"},
-                          "the spectrometer's noise in tenths: rounded = N(0, sigma_s) rounded to 0.1 (the paper's); "
-                          "discretized = k / 10 with P(k) proportional to the Gaussian density exp(-k^2 / (200 "
-                          "sigma_s^2)), whose per-cell posterior is exactly the beliefs' Gaussian update"),
-        [](const ParamValues& values, RoverSettings& settings) {
-          settings.discretized_noise = values.text("noise") == "discretized";
-        });
+  s.bind_choice("field", &RoverSettings::independent_cells, {{"generator", false}, {"independent", true}},
+                "how the hidden field is drawn: generator = the paper's (each cell the rounded mean of its "
+                "4-neighbours' initial types, or 0.0 with probability 0.05); independent = each cell on its own "
+                "from the generator's marginal there (same per-cell laws, no spatial correlation; sample_types = "
+                "10)");
+  s.bind_choice("noise", &RoverSettings::discretized_noise, {{"rounded", false}, {"discretized", true}},
+                "the spectrometer's noise in tenths: rounded = N(0, sigma_s) rounded to 0.1 (the paper's); "
+                "discretized = k / 10 with P(k) proportional to the Gaussian density exp(-k^2 / (200 sigma_s^2)), "
+                "whose per-cell posterior is exactly the beliefs' Gaussian update");
 }
 
 aippms::PluginDescriptor describe() {

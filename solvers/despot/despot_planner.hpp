@@ -138,17 +138,12 @@ inline void bind_parameters(SettingsSchema<Settings>& s) {
   s.bind("iterations", &Settings::iterations, "trials per planning step at most (the search also ends once the "
                                               "root's bounds meet)")
       .at_least(1);
-  s.add(ParamSpec::choice("upper_bound", "auto", {"auto", "value_bound", "mdp", "generic"},
-                          "the scenarios' upper bound: value_bound = the problem's ValueBound; mdp = the value of "
-                          "the fully observed MDP (capability enumerable); generic = the largest reward seen, "
-                          "every step (loose, a guess); auto = the first of these the problem has"),
-        [](const ParamValues& values, Settings& settings) {
-          const std::string& bound = values.text("upper_bound");
-          settings.upper_bound = bound == "value_bound" ? UpperBound::value_bound
-                                 : bound == "mdp"       ? UpperBound::mdp
-                                 : bound == "generic"   ? UpperBound::generic
-                                                        : UpperBound::automatic;
-        });
+  s.bind_choice("upper_bound", &Settings::upper_bound,
+                {{"auto", UpperBound::automatic}, {"value_bound", UpperBound::value_bound},
+                 {"mdp", UpperBound::mdp}, {"generic", UpperBound::generic}},
+                "the scenarios' upper bound: value_bound = the problem's ValueBound; mdp = the value of the fully "
+                "observed MDP (capability enumerable); generic = the largest reward seen, every step (loose, a "
+                "guess); auto = the first of these the problem has");
   s.add(ParamSpec::text("rollout", "random",
                         "the default policy whose rollouts give the lower bound; it must read only the sampled "
                         "state (random, problem; preferred is a fully observed guess, not a lower bound)"));

@@ -479,13 +479,9 @@ void bind_parameters(SettingsSchema<Settings>& s) {
                           "how the policy ranks the cells it heads for: walk = p / (distance + drill cost); detour = "
                           "p / (what going there adds to the way to the goal + drill cost)"),
         [](const ParamValues& values, Settings& t) { t.base.detour = values.text("route") == "detour"; });
-  s.add(ParamSpec::choice("lookahead", Settings{}.lookahead == Lookahead::actions ? "actions" : "policies",
-                          {"policies", "actions"},
-                          "policies: take the first action of the best of the policy family (the base policy and "
-                          "the alternatives); actions: the best first action followed by the base policy"),
-        [](const ParamValues& values, Settings& t) {
-          t.lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies;
-        });
+  s.bind_choice("lookahead", &Settings::lookahead, {{"policies", Lookahead::policies}, {"actions", Lookahead::actions}},
+                "policies: take the first action of the best of the policy family (the base policy and the "
+                "alternatives); actions: the best first action followed by the base policy");
   s.add(ParamSpec::text("alternatives", default_alternatives,
                         "the policy family's other members, drill/confirm/readings/target thresholds each, "
                         "optionally /walk or /detour (the route), separated by commas (lookahead = policies)"),

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "aippms/core/error.hpp"
+#include "aippms/core/settings_schema.hpp"
 #include "support/usage_error.hpp"
 
 namespace aippms {
@@ -134,6 +135,27 @@ TEST(Parameters, ValuesStartAtDefaults) {
   EXPECT_DOUBLE_EQ(values.real("n"), 7.0);
   EXPECT_EQ(values.text("s"), "x");
   EXPECT_THROW(values.get("missing"), Error);
+}
+
+enum class Shade { light, dark };
+struct ShadeSettings {
+  Shade shade = Shade::dark;
+};
+
+TEST(Parameters, ABoundChoiceDefaultsToTheFieldsWordAndReadsEachWordIntoItsValue) {
+  SettingsSchema<ShadeSettings> schema;
+  schema.bind_choice("shade", &ShadeSettings::shade, {{"light", Shade::light}, {"dark", Shade::dark}}, "help");
+  const ParamSpec spec = schema.parameters().front();
+  EXPECT_EQ(spec.type, ParamType::choice);
+  EXPECT_EQ(spec.choices, (std::vector<std::string>{"light", "dark"}));
+  EXPECT_EQ(std::get<std::string>(spec.default_value), "dark");
+  ParamValues values(schema.parameters());
+  EXPECT_EQ(schema.read(values).shade, Shade::dark);
+  values.set("shade", std::string("light"));
+  EXPECT_EQ(schema.read(values).shade, Shade::light);
+  // A default that no word stands for is a mistake in the plugin, found when its schema is made.
+  SettingsSchema<ShadeSettings> unlisted;
+  EXPECT_THROW(unlisted.bind_choice("shade", &ShadeSettings::shade, {{"light", Shade::light}}, "help"), std::logic_error);
 }
 
 }  // namespace

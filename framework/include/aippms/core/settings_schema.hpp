@@ -12,13 +12,15 @@
 // A plugin writes its bindings as one function (BindParameters) and hands it to its descriptor
 // (core/settings_descriptors.hpp, solver_descriptor), which makes the schema once and reads the settings.
 //
-// A parameter whose value the settings hold in another form (a word or a number, say) is added with its
-// own reader; one that the framework reads itself (a solver's `rollout`) with none.
+// A choice of words held as an enum or a bool is bound with bind_choice. A parameter whose value the
+// settings hold in another form (a word or a number, say) is added with its own reader; one that the
+// framework reads itself (a solver's `rollout`) with none.
 #include <concepts>
 #include <deque>
 #include <stdexcept>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -49,6 +51,30 @@ class SettingsSchema {
       static_assert(std::same_as<Field, std::string>, "a bound field is an integer, a real, a bool or a string");
       return add(ParamSpec::text(name, value, std::move(help)), field);
     }
+  }
+
+  // A choice parameter whose words stand for values of `field` (an enum or a bool, say): `words` pairs each
+  // allowed word, in the order help shows them, with its value; the default is the word of
+  // Settings{}.*field (one of the words, else an Error when the schema is made).
+  template <class Owner, class Field>
+    requires std::derived_from<Settings, Owner>
+  ParamSpec& bind_choice(std::string name, Field Owner::*field, std::vector<std::pair<std::string, Field>> words,
+                         std::string help) {
+    const Field value = Settings{}.*field;
+    std::vector<std::string> allowed;
+    std::optional<std::string> default_word;
+    for (const auto& [word, meaning] : words) {
+      allowed.push_back(word);
+      if (!default_word && meaning == value) default_word = word;
+    }
+    if (!default_word)
+      throw std::logic_error("parameter '" + name + "': its settings field's default is none of its words");
+    ParamSpec spec = ParamSpec::choice(name, *default_word, std::move(allowed), std::move(help));
+    return add(std::move(spec), [field, name, words = std::move(words)](const ParamValues& values, Settings& s) {
+      const std::string& given = values.text(name);
+      for (const auto& [word, meaning] : words)
+        if (word == given) s.*field = meaning;
+    });
   }
 
   // A parameter made elsewhere (a helper's, such as max_time_parameter) stored in `field`. Its default must
