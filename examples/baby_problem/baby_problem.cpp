@@ -221,13 +221,9 @@ aippms::PluginDescriptor describe() {
   // max_depth gets the horizon, a solver's rollout parameter gets `random` (pomcpow's default, gcb, needs a
   // field problem), and the run stops after `horizon` steps, when the episode is over anyway.
   d.suggest = [](const aippms::ParamValues& values) {
-    aippms::ProblemSuggestions suggestions;
     const std::int64_t horizon = values.integer("horizon");
-    suggestions.settings.emplace_back("max_depth", horizon);
-    suggestions.settings.emplace_back("rollout", std::string("random"));
-    suggestions.settings.emplace_back("exploration", return_spread(settings_from(values)));
-    suggestions.max_steps = static_cast<int>(horizon);
-    return suggestions;
+    return aippms::tree_search_suggestions(horizon, "random", return_spread(settings_from(values)),
+                                           static_cast<int>(horizon));
   };
   return d;
 }

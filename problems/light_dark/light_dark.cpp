@@ -374,12 +374,7 @@ aippms::PluginDescriptor describe() {
         return std::make_shared<LightDarkProblem>(s);
       });
   d.suggest = [](const aippms::ParamValues& /*values*/) {
-    aippms::ProblemSuggestions suggestions;
-    suggestions.settings.emplace_back("max_depth", std::int64_t{suggested_depth});
-    suggestions.settings.emplace_back("rollout", std::string("problem"));
-    suggestions.settings.emplace_back("exploration", suggested_exploration);
-    suggestions.max_steps = suggested_max_steps;
-    return suggestions;
+    return aippms::tree_search_suggestions(suggested_depth, "problem", suggested_exploration, suggested_max_steps);
   };
   return d;
 }

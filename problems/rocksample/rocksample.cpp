@@ -527,14 +527,11 @@ aippms::PluginDescriptor describe() {
         return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance);
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
-    aippms::ProblemSuggestions suggestions;
     const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,
                                                       2 * (values.integer("size") + values.integer("rocks")));
-    suggestions.settings.emplace_back("max_depth", depth);
-    suggestions.settings.emplace_back("rollout", std::string("random"));
-    suggestions.settings.emplace_back("exploration", good_rock_reward - bad_rock_reward);
+    auto suggestions = aippms::tree_search_suggestions(depth, "random", good_rock_reward - bad_rock_reward,
+                                                       suggested_max_steps);
     suggestions.settings.emplace_back("preferred_value", suggested_preferred_value);
-    suggestions.max_steps = suggested_max_steps;
     return suggestions;
   };
   return d;

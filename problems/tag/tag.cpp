@@ -490,12 +490,8 @@ aippms::PluginDescriptor describe() {
       [](const TagSettings& s, std::uint64_t /*instance_seed*/) { return std::make_shared<TagProblem>(s); },
       aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& /*values*/) {
-    aippms::ProblemSuggestions suggestions;
-    suggestions.settings.emplace_back("max_depth", suggested_depth);
-    suggestions.settings.emplace_back("rollout", std::string("problem"));
-    suggestions.settings.emplace_back("exploration", tag_reward - failed_tag_reward);
-    suggestions.max_steps = suggested_max_steps;
-    return suggestions;
+    return aippms::tree_search_suggestions(suggested_depth, "problem", tag_reward - failed_tag_reward,
+                                           suggested_max_steps);
   };
   return d;
 }

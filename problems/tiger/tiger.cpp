@@ -279,15 +279,10 @@ aippms::PluginDescriptor describe() {
         return std::make_shared<TigerProblem>(s);
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
-    aippms::ProblemSuggestions suggestions;
+    // The horizon is the search depth and the episode cap; horizon 0 (never terminal) suggests neither.
     const std::int64_t horizon = values.integer("horizon");
-    if (horizon > 0) {
-      suggestions.settings.emplace_back("max_depth", horizon);
-      suggestions.max_steps = static_cast<int>(horizon);
-    }
-    suggestions.settings.emplace_back("rollout", std::string("preferred"));
-    suggestions.settings.emplace_back("exploration", 50.0);
-    return suggestions;
+    if (horizon == 0) return aippms::tree_search_suggestions(std::nullopt, "preferred", 50.0, std::nullopt);
+    return aippms::tree_search_suggestions(horizon, "preferred", 50.0, static_cast<int>(horizon));
   };
   return d;
 }

@@ -64,6 +64,19 @@ struct ProblemSuggestions {
   std::optional<int> max_steps;                              // the episode cap the problem's horizon implies
 };
 
+// What a problem planned by tree search suggests (the classic POMDPs do): the search depth `max_depth`
+// (none: no suggestion), the `rollout` policy, the UCB `exploration` constant on the scale of its returns,
+// and the episode cap. A problem adds its own settings after these.
+inline ProblemSuggestions tree_search_suggestions(std::optional<std::int64_t> max_depth, std::string rollout,
+                                                  double exploration, std::optional<int> max_steps) {
+  ProblemSuggestions suggestions;
+  if (max_depth) suggestions.settings.emplace_back("max_depth", *max_depth);
+  suggestions.settings.emplace_back("rollout", std::move(rollout));
+  suggestions.settings.emplace_back("exploration", exploration);
+  suggestions.max_steps = max_steps;
+  return suggestions;
+}
+
 // What one planning step of a solver costs, for the estimates made before a run (the beliefs a search
 // tree holds at once, a shard's share of a sweep): its simulations and how many steps deep they go.
 struct SearchEffort {
