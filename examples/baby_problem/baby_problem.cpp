@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <aippms/core/descriptors.hpp>
@@ -183,6 +184,11 @@ double return_spread(const BabySettings& s) {
 // An episode cap is an int; a longer episode means little at a discount below 1.
 constexpr std::int64_t max_horizon = 1000000;
 
+// A real parameter in [0, 1].
+aippms::ParamSpec probability(std::string name, double value, std::string help) {
+  return aippms::ParamSpec::real(std::move(name), value, std::move(help)).at_least(0.0).at_most(1.0);
+}
+
 aippms::PluginDescriptor describe() {
   using aippms::ParamSpec;
   // The capabilities follow from what BabyProblem overrides (observation_likelihood); that its
@@ -200,18 +206,10 @@ aippms::PluginDescriptor describe() {
           ParamSpec::real("r_feed", -5.0, "reward of feeding, added to r_hungry if hungry"),
           ParamSpec::boolean("sing", false, "offer a third action, sing: a full baby that is sung to never cries"),
           ParamSpec::real("r_sing", -0.5, "reward of singing, added to r_hungry if hungry"),
-          ParamSpec::real("p_become_hungry", 0.1, "probability that a full baby that is not fed becomes hungry")
-              .at_least(0.0)
-              .at_most(1.0),
-          ParamSpec::real("p_cry_hungry", 0.8, "probability that a hungry baby cries (after feed or ignore)")
-              .at_least(0.0)
-              .at_most(1.0),
-          ParamSpec::real("p_cry_full", 0.1, "probability that a full baby cries (after feed or ignore)")
-              .at_least(0.0)
-              .at_most(1.0),
-          ParamSpec::real("p_cry_hungry_sing", 0.9, "probability that a hungry baby cries while sung to")
-              .at_least(0.0)
-              .at_most(1.0),
+          probability("p_become_hungry", 0.1, "probability that a full baby that is not fed becomes hungry"),
+          probability("p_cry_hungry", 0.8, "probability that a hungry baby cries (after feed or ignore)"),
+          probability("p_cry_full", 0.1, "probability that a full baby cries (after feed or ignore)"),
+          probability("p_cry_hungry_sing", 0.9, "probability that a hungry baby cries while sung to"),
       },
       [](const aippms::ParamValues& values, std::uint64_t /*instance_seed*/) {
         return std::make_shared<BabyProblem>(settings_from(values));
