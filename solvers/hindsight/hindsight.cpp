@@ -18,7 +18,6 @@
 // under that (at least one batch), so more time buys more worlds. Statistics: iterations = worlds
 // drawn; planner_values: cpu_ms (this thread's CPU time for the step), q_best (the chosen action's Q).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -55,15 +54,12 @@ class HindsightPlanner final : public Planner {
         rng_(seed) {}
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
+    const PlanningClock clock;
     const FieldBelief& b = as_field_belief(belief);
-    if (b.is_terminal()) throw Error("hindsight: called on a terminal belief (no feasible action remains)");
-    b.actions(actions_);
-    if (actions_.empty()) throw Error("hindsight: no feasible action at the belief");
+    require_feasible_actions("hindsight", b, actions_);
     sum_.assign(actions_.size(), 0.0);
     slack_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds(), clock, [&] {
       const std::unique_ptr<State> world = b.sample(rng_);
       if (!perfect_.perfect_information_action_values(*world, actions_, values_))
         throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
@@ -85,13 +81,7 @@ class HindsightPlanner final : public Planner {
       score[i] = q[i] + settings_.slack_weight * slack_[i] / static_cast<double>(std::max(worlds, 1L));
     for (std::size_t i = 1; i < actions_.size(); ++i)
       if (score[i] > score[best] + 1e-12) best = i;
-    Plan result;
-    result.action = actions_[best];
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started}, {"q_best", q[best]}};
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    return world_batches_plan(actions_[best], worlds, clock, {{"q_best", q[best]}});
   }
 
  private:

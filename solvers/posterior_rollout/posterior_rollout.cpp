@@ -27,7 +27,6 @@
 // `max_time_ms` > 0 more batches while the step's CPU time is below that. Statistics: iterations = worlds
 // drawn; planner_values: cpu_ms, q_best (the chosen action's Q).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -71,14 +70,10 @@ class PosteriorRolloutPlanner final : public Planner {
   }
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
-    if (belief.is_terminal())
-      throw Error("posterior_rollout: called on a terminal belief (no feasible action remains)");
-    belief.actions(actions_);
-    if (actions_.empty()) throw Error("posterior_rollout: no feasible action at the belief");
+    const PlanningClock clock;
+    require_feasible_actions("posterior_rollout", belief, actions_);
     sum_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds(), clock, [&] {
       const std::unique_ptr<State> world = belief.sample(rng_);
       const std::uint64_t stream = rng_.next();
       for (std::size_t i = 0; i < actions_.size(); ++i) {
@@ -90,13 +85,7 @@ class PosteriorRolloutPlanner final : public Planner {
     std::size_t best = 0;
     for (std::size_t i = 1; i < actions_.size(); ++i)
       if (sum_[i] > sum_[best] + 1e-9 * n) best = i;
-    Plan result;
-    result.action = actions_[best];
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started}, {"q_best", sum_[best] / n}};
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    return world_batches_plan(actions_[best], worlds, clock, {{"q_best", sum_[best] / n}});
   }
 
  private:

@@ -26,7 +26,6 @@
 // value support shared by every location. A drill's reward is learnt by stepping the problem on a probe
 // state, so the policy knows which values pay without reading the problem's books.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -184,8 +183,7 @@ class LookaheadPlanner final : public Planner {
   }
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
+    const PlanningClock clock;
     const FieldBelief& b = as_field_belief(belief);
     if (b.is_terminal()) throw Error("rollout_lookahead: called on a terminal belief (no feasible action remains)");
     const AgentState& agent = b.agent();
@@ -223,7 +221,7 @@ class LookaheadPlanner final : public Planner {
     if (settings_.samples > 0 && undecided) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
-      worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+      worlds = draw_world_batches(settings_.worlds(), clock, [&] {
         const std::unique_ptr<State> world = b.sample(rng_);
         const std::uint64_t noise_seed = rng_.next();
         for (std::size_t i = 0; i < n; ++i)
@@ -253,15 +251,9 @@ class LookaheadPlanner final : public Planner {
     if (chosen != sweep_.sample) mdp_.observed_locations(agent, chosen, observed_);
     last_location_ = observed_.empty() ? agent.location : observed_.front();
     last_steps_ = agent.steps + 1;
-    Plan result;
-    result.action = chosen;
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started},
-                                {"overridden", chosen == own ? 0.0 : 1.0}};
-    if (worlds > 0) result.statistics.values.emplace_back("q_best", q[best]);  // no rollout, no estimate
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    std::vector<std::pair<std::string, double>> values{{"overridden", chosen == own ? 0.0 : 1.0}};
+    if (worlds > 0) values.emplace_back("q_best", q[best]);  // no rollout, no estimate
+    return world_batches_plan(chosen, worlds, clock, std::move(values));
   }
 
  private:

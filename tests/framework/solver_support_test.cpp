@@ -103,18 +103,18 @@ TEST(SolverSupport, WorldBatchesComeFromSamplesAndMaxTime) {
 
 TEST(SolverSupport, WithoutATimeLimitOneBatchIsDrawn) {
   long draws = 0;
-  EXPECT_EQ(draw_world_batches(WorldBatches{.samples = 7, .max_time_ms = 0.0}, thread_cpu_ms(), [&] { ++draws; }), 7);
+  EXPECT_EQ(draw_world_batches(WorldBatches{.samples = 7, .max_time_ms = 0.0}, PlanningClock{}, [&] { ++draws; }), 7);
   EXPECT_EQ(draws, 7);
 }
 
 TEST(SolverSupport, ATimeLimitDrawsWholeBatchesUntilTheCpuTimeIsSpent) {
   // Each draw burns CPU, so that 3 ms take several batches of 4.
   volatile double sink = 0.0;
-  const double started = thread_cpu_ms();
-  const long worlds = draw_world_batches(WorldBatches{.samples = 4, .max_time_ms = 3.0}, started, [&] {
+  const PlanningClock clock;
+  const long worlds = draw_world_batches(WorldBatches{.samples = 4, .max_time_ms = 3.0}, clock, [&] {
     for (int i = 0; i < 20000; ++i) sink = sink + 1e-9 * i;
   });
-  EXPECT_GE(thread_cpu_ms() - started, 3.0);
+  EXPECT_GE(clock.cpu_ms(), 3.0);
   EXPECT_GT(worlds, 4);
   EXPECT_EQ(worlds % 4, 0) << worlds;
 }
@@ -122,7 +122,7 @@ TEST(SolverSupport, ATimeLimitDrawsWholeBatchesUntilTheCpuTimeIsSpent) {
 TEST(SolverSupport, AStopRequestEndsTheBatches) {
   request_stop();
   long draws = 0;
-  EXPECT_EQ(draw_world_batches(WorldBatches{.samples = 7, .max_time_ms = 1000.0}, thread_cpu_ms(), [&] { ++draws; }), 0);
+  EXPECT_EQ(draw_world_batches(WorldBatches{.samples = 7, .max_time_ms = 1000.0}, PlanningClock{}, [&] { ++draws; }), 0);
   clear_stop();
   EXPECT_EQ(draws, 0);
 }

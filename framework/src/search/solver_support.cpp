@@ -1,6 +1,8 @@
 #include "aippms/search/solver_support.hpp"
 
+#include <algorithm>
 #include <ctime>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -20,6 +22,13 @@ std::shared_ptr<const FieldProblem> require_field_problem(std::string_view solve
   return field;
 }
 
+void require_feasible_actions(std::string_view solver, const Belief& belief, std::vector<Action>& actions) {
+  if (belief.is_terminal())
+    throw Error(fmt::format("{}: called on a terminal belief (no feasible action remains)", solver));
+  belief.actions(actions);
+  if (actions.empty()) throw Error(fmt::format("{}: no feasible action at the belief", solver));
+}
+
 double thread_cpu_ms() {
   timespec t{};
   ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
@@ -34,6 +43,18 @@ ParamSpec batch_time_parameter() {
 
 WorldBatches world_batches_from(const ParamValues& values) {
   return WorldBatches{.samples = values.integer("samples"), .max_time_ms = values.real("max_time_ms")};
+}
+
+Plan world_batches_plan(Action action, long worlds, const PlanningClock& clock,
+                        std::vector<std::pair<std::string, double>> values) {
+  Plan result;
+  result.action = action;
+  result.statistics.iterations = std::max(worlds, 1L);
+  result.statistics.values.reserve(values.size() + 1);
+  result.statistics.values.emplace_back("cpu_ms", clock.cpu_ms());
+  for (auto& value : values) result.statistics.values.push_back(std::move(value));
+  result.statistics.wall_ms = clock.wall_ms();
+  return result;
 }
 
 }  // namespace aippms

@@ -15,6 +15,7 @@
 #include "aippms/core/pomdp.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "aippms/core/stop.hpp"
+#include "aippms/search/planning_budget.hpp"
 
 namespace aippms {
 
@@ -69,6 +70,10 @@ AIPPMS_API const std::shared_ptr<const Problem>& require_problem(std::string_vie
 AIPPMS_API std::shared_ptr<const FieldProblem> require_field_problem(std::string_view solver,
                                                                      const PlanningContext& context);
 
+// The feasible actions at the belief a planner is asked to plan from, into `actions`; an Error naming
+// `solver` if the belief is terminal or has none (the simulator never asks there).
+AIPPMS_API void require_feasible_actions(std::string_view solver, const Belief& belief, std::vector<Action>& actions);
+
 // This thread's CPU time in milliseconds (CLOCK_THREAD_CPUTIME_ID).
 AIPPMS_API double thread_cpu_ms();
 
@@ -93,20 +98,24 @@ void bind_world_batches(SettingsSchema<Settings>& schema, long Owner::*samples, 
 // WorldBatches from the resolved parameters `samples` and `max_time_ms`.
 AIPPMS_API WorldBatches world_batches_from(const ParamValues& values);
 
-// Runs draw() once per world within `batches`, the step's CPU clock started at `cpu_started_ms`
-// (thread_cpu_ms): one batch, then more while the time limit allows; a stop request ends it early.
-// Returns the worlds drawn.
+// Runs draw() once per world within `batches`, the step's time kept by `clock`: one batch, then more
+// while the time limit allows; a stop request ends it early. Returns the worlds drawn.
 template <class Draw>
-long draw_world_batches(const WorldBatches& batches, double cpu_started_ms, Draw&& draw) {
+long draw_world_batches(const WorldBatches& batches, const PlanningClock& clock, Draw&& draw) {
   long worlds = 0;
   do {
     for (long k = 0; k < batches.samples && !stop_requested(); ++k) {
       draw();
       ++worlds;
     }
-  } while (batches.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started_ms < batches.max_time_ms &&
-           !stop_requested());
+  } while (batches.max_time_ms > 0.0 && clock.cpu_ms() < batches.max_time_ms && !stop_requested());
   return worlds;
 }
+
+// The Plan of a planner that drew `worlds` worlds (draw_world_batches) to choose `action`: iterations =
+// the worlds (at least 1: a stop before the first still made a choice), planner_values cpu_ms (the step's,
+// from `clock`) followed by `values`, and the step's wall time.
+AIPPMS_API Plan world_batches_plan(Action action, long worlds, const PlanningClock& clock,
+                                   std::vector<std::pair<std::string, double>> values);
 
 }  // namespace aippms
