@@ -152,22 +152,12 @@ TEST(IsrsProblem, InstanceShape) {
   EXPECT_EQ(problem->name(), "isrs");
   EXPECT_EQ(problem->graph().size(), 100);
   EXPECT_EQ(problem->graph().grid_size(), 10);
-  EXPECT_EQ(problem->start(), cell(1, 1));
-  EXPECT_EQ(problem->goal(), cell(1, 1));
-  EXPECT_EQ(problem->budget_rule(), BudgetRule::inclusive);
-  EXPECT_DOUBLE_EQ(problem->budget(), 100.0);
+  test::expect_route_and_budget(*problem, cell(1, 1), cell(1, 1), BudgetRule::inclusive, 100.0);
   EXPECT_DOUBLE_EQ(problem->distance_to_goal(cell(10, 10)), 18.0);  // Manhattan distance back to (1,1)
   EXPECT_DOUBLE_EQ(problem->distance_to_goal(cell(4, 2)), 4.0);
   EXPECT_DOUBLE_EQ(problem->discount(), 1.0);
-  ASSERT_EQ(problem->action_count(), 6);
-  const std::vector<std::string> names{"up", "down", "left", "right", "sense_near", "sense_far"};
-  for (int a = 0; a < 6; ++a) EXPECT_EQ(problem->action_name(a), names[a]);
-  EXPECT_THROW(problem->action_name(6), Error);
-  EXPECT_THROW(problem->action_name(-1), Error);
-  const auto prior = problem->suggested_gp_prior();
-  EXPECT_EQ(prior.kernel, "squared_exponential");
-  EXPECT_DOUBLE_EQ(prior.length_scale, 0.5);
-  EXPECT_DOUBLE_EQ(prior.prior_mean, 0.0);
+  test::expect_action_names(*problem, {"up", "down", "left", "right", "sense_near", "sense_far"});
+  test::expect_suggested_gp_prior(*problem, "squared_exponential", 0.5, 0.0);
   const AgentState start = problem->initial_agent();
   EXPECT_EQ(start.location, cell(1, 1));
   EXPECT_EQ(start.spent, 0.0);

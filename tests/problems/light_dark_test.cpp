@@ -70,10 +70,7 @@ TEST(LightDarkProblem, InstanceShape) {
   ASSERT_TRUE(problem);
   EXPECT_EQ(problem->name(), "light_dark");
   EXPECT_DOUBLE_EQ(problem->discount(), 0.95);
-  ASSERT_EQ(problem->action_count(), 5);
-  const std::vector<std::string> names{"left10", "left1", "declare", "right1", "right10"};
-  for (Action a = 0; a < 5; ++a) EXPECT_EQ(problem->action_name(a), names[static_cast<std::size_t>(a)]);
-  EXPECT_THROW(problem->action_name(5), Error);
+  test::expect_action_names(*problem, {"left10", "left1", "declare", "right1", "right10"});
   std::vector<Action> actions;
   problem->actions(at(0), actions);
   EXPECT_EQ(actions, (std::vector<Action>{left10, left1, declare, right1, right10}));

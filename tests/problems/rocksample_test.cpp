@@ -139,11 +139,7 @@ TEST(RockSampleProblem, StandardLayoutOfRockSample78) {
   EXPECT_EQ(s.x, 0);
   EXPECT_EQ(s.y, 3);
   EXPECT_FALSE(s.exited);
-  ASSERT_EQ(problem->action_count(), 13);
-  EXPECT_EQ(test::action_names(*problem, {0, 1, 2, 3, 4, 5, 12}),
-            (std::vector<std::string>{"north", "south", "east", "west", "sample", "check_1", "check_8"}));
-  EXPECT_THROW(problem->action_name(13), Error);
-  EXPECT_THROW(problem->action_name(-1), Error);
+  test::expect_action_names(*problem, with_checks({"north", "south", "east", "west", "sample"}, 8));
 }
 
 TEST(RockSampleProblem, StandardLayoutOfRockSample1111) {

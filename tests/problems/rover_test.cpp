@@ -77,20 +77,11 @@ TEST(RoverProblem, InstanceShape) {
   EXPECT_EQ(problem->name(), "rover");
   EXPECT_EQ(problem->graph().size(), 100);
   EXPECT_EQ(problem->graph().grid_size(), 10);
-  EXPECT_EQ(problem->start(), cell(1, 1));
-  EXPECT_EQ(problem->goal(), cell(10, 10));
-  EXPECT_EQ(problem->budget_rule(), BudgetRule::strict);
-  EXPECT_DOUBLE_EQ(problem->budget(), 100.0);
+  test::expect_route_and_budget(*problem, cell(1, 1), cell(10, 10), BudgetRule::strict, 100.0);
   EXPECT_DOUBLE_EQ(problem->distance_to_goal(cell(1, 1)), 9 * sqrt2);  // octile distance
   EXPECT_DOUBLE_EQ(problem->discount(), 1.0);
-  ASSERT_EQ(problem->action_count(), 10);
-  const std::vector<std::string> names{"up", "down", "left", "right", "NE", "NW", "SE", "SW", "wait", "drill"};
-  for (int a = 0; a < 10; ++a) EXPECT_EQ(problem->action_name(a), names[a]);
-  EXPECT_THROW(problem->action_name(10), Error);
-  const auto prior = problem->suggested_gp_prior();
-  EXPECT_EQ(prior.kernel, "squared_exponential");
-  EXPECT_DOUBLE_EQ(prior.length_scale, 1.0);
-  EXPECT_DOUBLE_EQ(prior.prior_mean, 0.0);
+  test::expect_action_names(*problem, {"up", "down", "left", "right", "NE", "NW", "SE", "SW", "wait", "drill"});
+  test::expect_suggested_gp_prior(*problem, "squared_exponential", 1.0, 0.0);
   const auto support = discrete_field(*problem).value_support(cell(4, 7));
   ASSERT_EQ(support.size(), 10u);
   for (int k = 0; k < 10; ++k) EXPECT_EQ(support[k], k / 10.0);

@@ -70,11 +70,7 @@ TEST(TigerProblem, InstanceShape) {
   EXPECT_EQ(problem->name(), "tiger");
   EXPECT_DOUBLE_EQ(problem->discount(), 0.95);
   EXPECT_DOUBLE_EQ(test::make_problem("tiger", {"discount=0.5"})->discount(), 0.5);
-  ASSERT_EQ(problem->action_count(), 3);
-  EXPECT_EQ(problem->action_name(listen), "listen");
-  EXPECT_EQ(problem->action_name(open_left), "open_left");
-  EXPECT_EQ(problem->action_name(open_right), "open_right");
-  EXPECT_THROW(problem->action_name(3), Error);
+  test::expect_action_names(*problem, {"listen", "open_left", "open_right"});
   std::vector<Action> actions;
   problem->actions(tiger_at(true), actions);
   EXPECT_EQ(actions, (std::vector<Action>{listen, open_left, open_right}));

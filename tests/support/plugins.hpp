@@ -136,6 +136,33 @@ inline std::vector<std::string> action_names(const Problem& problem, const std::
   return names;
 }
 
+// The problem's actions are exactly `names`, in order: action_count() is their number, action_name(a) is
+// names[a], and the numbers just outside them (-1 and the count) name no action (an Error).
+inline void expect_action_names(const Problem& problem, const std::vector<std::string>& names) {
+  const int count = static_cast<int>(names.size());
+  ASSERT_EQ(problem.action_count(), count);
+  for (Action a = 0; a < count; ++a) EXPECT_EQ(problem.action_name(a), names[static_cast<std::size_t>(a)]);
+  EXPECT_THROW(problem.action_name(count), Error);
+  EXPECT_THROW(problem.action_name(-1), Error);
+}
+
+// The GP prior the field problem suggests to the beliefs: its kernel, length scale and prior mean.
+inline void expect_suggested_gp_prior(const FieldProblem& problem, const std::string& kernel, double length_scale,
+                                      double prior_mean) {
+  const GaussianProcessSuggestion prior = problem.suggested_gp_prior();
+  EXPECT_EQ(prior.kernel, kernel);
+  EXPECT_DOUBLE_EQ(prior.length_scale, length_scale);
+  EXPECT_DOUBLE_EQ(prior.prior_mean, prior_mean);
+}
+
+// Where the field problem's agent starts and must end, and its budget: the rule and the amount.
+inline void expect_route_and_budget(const FieldProblem& problem, int start, int goal, BudgetRule rule, double budget) {
+  EXPECT_EQ(problem.start(), start);
+  EXPECT_EQ(problem.goal(), goal);
+  EXPECT_EQ(problem.budget_rule(), rule);
+  EXPECT_DOUBLE_EQ(problem.budget(), budget);
+}
+
 // The names of the actions feasible for `agent`, in the problem's order.
 inline std::vector<std::string> feasible_names(const FieldProblem& problem, const AgentState& agent) {
   std::vector<Action> actions;
