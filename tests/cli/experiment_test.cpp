@@ -21,10 +21,7 @@ TEST(CliExperiment, RunsTheSweepAndPrintsThePaperShapedTable) {
   const auto dir = fresh_dir("table");
   const auto r = run_cli("experiment " + experiment + " --jobs 2 --out " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("| budget | MCTS-DPW | Random rollouts only |"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("| 12 | "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find(" [1.50] |"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("**"), std::string::npos) << r.out;
+  expect_contains(r.out, {"| budget | MCTS-DPW | Random rollouts only |", "| 12 | ", " [1.50] |", "**"});
   EXPECT_EQ(lines_of(dir / "trials.jsonl").size(), 12u);
   EXPECT_NE(read_file(dir / "table.md").find("| budget | MCTS-DPW |"), std::string::npos);
   // A second run into the same folder must say what to do rather than overwrite.

@@ -92,10 +92,9 @@ TEST(CliList, EnvironmentPathIsSearchedToo) {
 TEST(CliDescribe, ShowsParametersTypesDefaultsAndHelp) {
   const auto r = run_cli("describe fixture_rollout --plugin-path " + fixtures + "/good");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("fixture_rollout (rollout): a rollout that does nothing"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("count            integer  default 3"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("allowed: an integer in [1, 10]"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("allowed: one of fast|slow"), std::string::npos) << r.out;
+  expect_contains(r.out, {
+      "fixture_rollout (rollout): a rollout that does nothing", "count            integer  default 3",
+      "allowed: an integer in [1, 10]", "allowed: one of fast|slow"});
 }
 
 TEST(CliList, BeliefsSayWhatTheyNeed) {
@@ -126,11 +125,9 @@ TEST(CliDescribe, ShowsRequirementsCapabilitiesSuggestionsAndOrigins) {
   // In a configuration, each effective value says where it came from.
   const auto effective = run_cli("describe pomcp --problem tiger --set tree_queries=7");
   ASSERT_EQ(effective.exit_code, 0) << effective.err;
-  EXPECT_NE(effective.out.find("in tiger+particles+pomcp(preferred)"), std::string::npos) << effective.out;
-  EXPECT_NE(effective.out.find("effective: 7 (--set)"), std::string::npos) << effective.out;
-  EXPECT_NE(effective.out.find("effective: 10 (suggested by tiger)"), std::string::npos) << effective.out;
-  EXPECT_NE(effective.out.find("effective: 50 (suggested by tiger)"), std::string::npos) << effective.out;
-  EXPECT_NE(effective.out.find("effective: false (default)"), std::string::npos) << effective.out;
+  expect_contains(effective.out, {
+      "in tiger+particles+pomcp(preferred)", "effective: 7 (--set)", "effective: 10 (suggested by tiger)",
+      "effective: 50 (suggested by tiger)", "effective: false (default)"});
   const auto run = run_cli("describe run --problem tiger");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("max_steps 10 (suggested by tiger)"), std::string::npos) << run.out;

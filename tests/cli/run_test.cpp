@@ -401,10 +401,7 @@ TEST(CliRun, ASizeTheMemoryCannotHoldIsRefusedBeforeAnyTrial) {
   const std::string err = refusal_before_any_trial(
       "memory", "run --problem rover --set size=600 --set budget=1800 --evaluation-grid fine --trials 3 --jobs 1",
       "a trial needs about 3.2 GB", "ulimit -v 1500000;");
-  EXPECT_NE(err.find("evaluation GP 3.0 GB"), std::string::npos) << err;
-  EXPECT_NE(err.find("ulimit -v"), std::string::npos) << err;
-  EXPECT_NE(err.find("--set size="), std::string::npos) << err;
-  EXPECT_NE(err.find("--evaluation-grid cells or none"), std::string::npos) << err;
+  expect_contains(err, {"evaluation GP 3.0 GB", "ulimit -v", "--set size=", "--evaluation-grid cells or none"});
   // The belief is local at 600 x 600 already (auto): nothing to suggest there.
   EXPECT_EQ(err.find("conditioning=local"), std::string::npos) << err;
 

@@ -146,9 +146,9 @@ TEST(CliShards, MissingTrialsAreListedWithTheCommandsThatRunThemAndNoTableIsMade
   ASSERT_EQ(run_cli("experiment " + experiment + " --shard 1/3 --jobs 2 --out " + dir.string()).exit_code, 0);
   const auto r = run_cli("experiment " + experiment + " --collect --out " + dir.string());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("aippms: missing: 'MCTS-DPW'"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--shard 2/3 --resume --out " + dir.string()), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--shard 3/3 --resume --out " + dir.string()), std::string::npos) << r.err;
+  expect_contains(r.err, {
+      "aippms: missing: 'MCTS-DPW'", "--shard 2/3 --resume --out " + dir.string(),
+      "--shard 3/3 --resume --out " + dir.string()});
   EXPECT_EQ(r.err.find("--shard 1/3 --resume"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("trials are missing from " + dir.string()), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "");

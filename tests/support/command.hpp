@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -60,6 +61,11 @@ inline int line_count(const std::string& text) {
   int n = 0;
   for (char c : text) n += c == '\n';
   return n;
+}
+
+// Each of `pieces` occurs in `text` (a command's output); a failure names the piece and shows the text.
+inline void expect_contains(const std::string& text, std::initializer_list<std::string> pieces) {
+  for (const std::string& piece : pieces) EXPECT_NE(text.find(piece), std::string::npos) << piece << " in:\n" << text;
 }
 
 // The command failed with `exit_code` and said why in one line of stderr, which holds `message`: how
