@@ -37,11 +37,9 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  long samples = 16;
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 16};  // max_time_ms 0: one batch of `samples` worlds
   double information_weight = 0.0;
   double slack_weight = 0.01;
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class HindsightPlanner final : public Planner {
@@ -59,7 +57,7 @@ class HindsightPlanner final : public Planner {
     require_feasible_actions("hindsight", b, actions_);
     sum_.assign(actions_.size(), 0.0);
     slack_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), clock, [&] {
+    const long worlds = draw_world_batches(settings_.worlds, clock, [&] {
       const std::unique_ptr<State> world = b.sample(rng_);
       if (!perfect_.perfect_information_action_values(*world, actions_, values_))
         throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
@@ -109,7 +107,7 @@ class HindsightPlanner final : public Planner {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(SettingsSchema<Settings>& s) {
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
+  bind_world_batches(s, &Settings::worlds);
   s.bind("information_weight", &Settings::information_weight,
          "weight of the problem's belief reward (after one simulated reading) added to actions that "
          "collect no reward (moves, sensing); 0 = pure hindsight")

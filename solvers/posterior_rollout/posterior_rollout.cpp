@@ -46,13 +46,11 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  long samples = 64;
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 64};  // max_time_ms 0: one batch of `samples` worlds
   double time_discount = 0.995;
   int readings = 4;                 // readings the continuation may take (field problems, see below)
   double reading_confidence = 0.9;  // it reads before a reward whose value its belief holds below this
   double reading_ratio = 2.0;       // ... with the action whose likelihood ratio for that value is largest, if >= this
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class PosteriorRolloutPlanner final : public Planner {
@@ -73,7 +71,7 @@ class PosteriorRolloutPlanner final : public Planner {
     const PlanningClock clock;
     require_feasible_actions("posterior_rollout", belief, actions_);
     sum_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), clock, [&] {
+    const long worlds = draw_world_batches(settings_.worlds, clock, [&] {
       const std::unique_ptr<State> world = belief.sample(rng_);
       const std::uint64_t stream = rng_.next();
       for (std::size_t i = 0; i < actions_.size(); ++i) {
@@ -255,7 +253,7 @@ class PosteriorRolloutPlanner final : public Planner {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(SettingsSchema<Settings>& s) {
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
+  bind_world_batches(s, &Settings::worlds);
   s.bind("time_discount", &Settings::time_discount,
          "the rollouts' own discount per step, on top of the problem's: of two actions whose plans "
          "collect the same, the one that collects sooner wins (1 = none)")

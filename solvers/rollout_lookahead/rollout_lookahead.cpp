@@ -64,13 +64,11 @@ constexpr long readings_most = 100;
 enum class Lookahead { policies, actions };
 
 struct Settings {
-  long samples = 64;         // 0: act with the base policy alone
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 64};  // samples 0: act with the base policy alone; max_time_ms 0: one batch
   Thresholds base;
   std::vector<Thresholds> alternatives;  // the other members of the policy family
   Lookahead lookahead = Lookahead::policies;
   double override_margin = 3.0;  // lookahead = actions
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 // One rollout candidate: the first action, then the policy with these thresholds.
@@ -218,10 +216,10 @@ class LookaheadPlanner final : public Planner {
     long worlds = 0;
     const std::size_t n = candidates_.size();
     std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
-    if (settings_.samples > 0 && undecided) {
+    if (settings_.worlds.samples > 0 && undecided) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
-      worlds = draw_world_batches(settings_.worlds(), clock, [&] {
+      worlds = draw_world_batches(settings_.worlds, clock, [&] {
         const std::unique_ptr<State> world = b.sample(rng_);
         const std::uint64_t noise_seed = rng_.next();
         for (std::size_t i = 0; i < n; ++i)
@@ -442,7 +440,7 @@ constexpr const char* default_alternatives = "0.3/0.3/1/0.3, 0.7/0.2/3/0.3, 0.5/
 // thresholds, the route, the lookahead and the alternatives are read into their fields by readers.
 void bind_parameters(SettingsSchema<Settings>& s) {
   const Thresholds base{};
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms,
+  bind_world_batches(s, &Settings::worlds,
                      "worlds drawn from the belief per planning step, each rolled out with every candidate "
                      "(the primary budget); 0 = act with the base policy alone",
                      0);

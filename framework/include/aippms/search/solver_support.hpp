@@ -86,14 +86,23 @@ struct WorldBatches {
 };
 // The parameter `max_time_ms` of WorldBatches (the solver declares its own `samples`).
 AIPPMS_API ParamSpec batch_time_parameter();
-// The two parameters of WorldBatches, bound to a solver's settings fields: `samples` (at least `least`,
-// at most 10^6, with `samples_help`) and batch_time_parameter()'s `max_time_ms`.
+// The two parameters of WorldBatches, bound to a solver's settings field `worlds`, whose defaults are
+// theirs: `samples` (at least `least`, at most 10^6, with `samples_help`) and batch_time_parameter()'s
+// `max_time_ms`.
 template <class Settings, class Owner>
-void bind_world_batches(SettingsSchema<Settings>& schema, long Owner::*samples, double Owner::*max_time_ms,
+void bind_world_batches(SettingsSchema<Settings>& schema, WorldBatches Owner::*worlds,
                         std::string samples_help = "worlds drawn from the belief per planning step (the primary budget)",
                         double least = 1) {
-  schema.bind("samples", samples, std::move(samples_help)).at_least(least).at_most(1000000);
-  schema.add(batch_time_parameter(), max_time_ms);
+  const WorldBatches defaults = Settings{}.*worlds;
+  schema
+      .add(ParamSpec::integer("samples", defaults.samples, std::move(samples_help)),
+           [worlds](const ParamValues& values, Settings& s) { (s.*worlds).samples = values.integer("samples"); })
+      .at_least(least)
+      .at_most(1000000);
+  ParamSpec time = batch_time_parameter();
+  time.default_value = defaults.max_time_ms;
+  schema.add(std::move(time),
+             [worlds](const ParamValues& values, Settings& s) { (s.*worlds).max_time_ms = values.real("max_time_ms"); });
 }
 // WorldBatches from the resolved parameters `samples` and `max_time_ms`.
 AIPPMS_API WorldBatches world_batches_from(const ParamValues& values);
