@@ -265,16 +265,13 @@ void bind_parameters(SettingsSchema<Settings>& s) {
       .at_most(100000);
 }
 
-std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
-  return std::make_unique<ClairvoyantPlanner>(settings, require_problem("clairvoyant", context), context.seed);
-}
-
 PluginDescriptor describe() {
-  return solver_descriptor("clairvoyant",
-                           "oracle: plans with the true world (only with planner_model = oracle); the problem's "
-                           "exact perfect-information plan where it has one (rover, isrs), else a search on the "
-                           "fully observed problem (a lower bound)",
-                           bind_parameters, Requirements{.world = true}, make_planner);
+  return planner_descriptor<ClairvoyantPlanner>(
+      "clairvoyant",
+      "oracle: plans with the true world (only with planner_model = oracle); the problem's "
+      "exact perfect-information plan where it has one (rover, isrs), else a search on the "
+      "fully observed problem (a lower bound)",
+      bind_parameters, Requirements{.world = true});
 }
 
 }  // namespace

@@ -117,18 +117,14 @@ void bind_parameters(SettingsSchema<Settings>& s) {
       .at_least(0.0);
 }
 
-std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
-  return std::make_unique<HindsightPlanner>(settings, require_field_problem("hindsight", context), context.seed);
-}
-
 PluginDescriptor describe() {
-  return solver_descriptor("hindsight",
-                           "hindsight optimisation: the action best on average over worlds sampled from the belief, "
-                           "each solved to the end of the budget with the problem's perfect-information plan "
-                           "(honest: never reads the true world)",
-                           bind_parameters,
-                           Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .perfect_information = true},
-                           make_planner);
+  return planner_descriptor<HindsightPlanner>(
+      "hindsight",
+      "hindsight optimisation: the action best on average over worlds sampled from the belief, "
+      "each solved to the end of the budget with the problem's perfect-information plan "
+      "(honest: never reads the true world)",
+      bind_parameters,
+      Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .perfect_information = true});
 }
 
 }  // namespace

@@ -273,18 +273,14 @@ void bind_parameters(SettingsSchema<Settings>& s) {
       .at_least(1.0);
 }
 
-std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
-  return std::make_unique<PosteriorRolloutPlanner>(settings, require_problem("posterior_rollout", context),
-                                                   context.seed);
-}
-
 PluginDescriptor describe() {
-  return solver_descriptor("posterior_rollout",
-                           "one-step lookahead over rollouts of posterior sampling: each action, then the "
-                           "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
-                           "from the belief, with readings before the rewards the belief doubts (honest: never "
-                           "reads the true world)",
-                           bind_parameters, Requirements{.perfect_information = true}, make_planner);
+  return planner_descriptor<PosteriorRolloutPlanner>(
+      "posterior_rollout",
+      "one-step lookahead over rollouts of posterior sampling: each action, then the "
+      "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
+      "from the belief, with readings before the rewards the belief doubts (honest: never "
+      "reads the true world)",
+      bind_parameters, Requirements{.perfect_information = true});
 }
 
 }  // namespace

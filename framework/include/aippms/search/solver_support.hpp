@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -69,6 +70,22 @@ AIPPMS_API const std::shared_ptr<const Problem>& require_problem(std::string_vie
 // The context's problem as a field problem; a UsageError naming `solver` if it is not one (or there is none).
 AIPPMS_API std::shared_ptr<const FieldProblem> require_field_problem(std::string_view solver,
                                                                      const PlanningContext& context);
+
+// The descriptor of a solver plugin whose trial's planner is PlannerType(settings, problem, seed), the
+// settings read by the schema `bind` makes and the problem the context's: require_field_problem's if
+// PlannerType takes a FieldProblem, else require_problem's. (tree_search_descriptor is the same for the
+// tree searches, which also take a rollout policy.)
+template <class PlannerType, class Settings>
+PluginDescriptor planner_descriptor(std::string name, std::string summary, BindParameters<Settings> bind,
+                                    Requirements requirements) {
+  auto make = [name](const Settings& settings, const PlanningContext& context) -> std::unique_ptr<Planner> {
+    if constexpr (std::is_constructible_v<PlannerType, const Settings&, std::shared_ptr<const Problem>, std::uint64_t>)
+      return std::make_unique<PlannerType>(settings, require_problem(name, context), context.seed);
+    else
+      return std::make_unique<PlannerType>(settings, require_field_problem(name, context), context.seed);
+  };
+  return solver_descriptor(std::move(name), std::move(summary), bind, requirements, std::move(make));
+}
 
 // The feasible actions at the belief a planner is asked to plan from, into `actions`; an Error naming
 // `solver` if the belief is terminal or has none (the simulator never asks there).
