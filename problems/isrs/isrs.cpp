@@ -584,10 +584,8 @@ void bind_parameters(aippms::SettingsSchema<IsrsSettings>& s) {
   s.bind("beacons", &S::beacons,
          "number of beacons b, on distinct random cells holding no rock (rocks + beacons <= n*n)")
       .at_least(0);
-  s.bind("good_probability", &S::good_probability,
-         "probability p that a rock is good, independently for every rock")
-      .at_least(0.0)
-      .at_most(1.0);
+  s.bind_probability("good_probability", &S::good_probability,
+                     "probability p that a rock is good, independently for every rock");
   s.bind("budget", &S::budget, "travel budget B; an action is feasible if spent + cost + dist(next, start) <= B")
       .above(0.0);
   s.bind("info_weight", &S::info_weight,

@@ -466,10 +466,8 @@ class TagProblem final : public aippms::Problem,
 // The parameters, each bound to its field of TagSettings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<TagSettings>& s) {
   using aippms::ParamSpec;
-  s.bind("move_away_probability", &TagSettings::move_away_probability,
-         "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays")
-      .at_least(0.0)
-      .at_most(1.0);
+  s.bind_probability("move_away_probability", &TagSettings::move_away_probability,
+                     "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays");
   s.add(ParamSpec::choice("upper_bound", "mdp", {"mdp", "shortest_path"},
                           "the ValueBound (DESPOT's upper bound): mdp = the fully observed problem's optimal "
                           "value; shortest_path = walk the shortest path to a standing opponent and tag"),

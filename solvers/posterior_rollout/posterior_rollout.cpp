@@ -264,10 +264,8 @@ void bind_parameters(SettingsSchema<Settings>& s) {
          "(field problems with a per-location belief such as `discrete`; 0 = it never reads)")
       .at_least(0)
       .at_most(1000);
-  s.bind("reading_confidence", &Settings::reading_confidence,
-         "the continuation reads before a reward whose value the belief holds with less than this")
-      .at_least(0.0)
-      .at_most(1.0);
+  s.bind_probability("reading_confidence", &Settings::reading_confidence,
+                     "the continuation reads before a reward whose value the belief holds with less than this");
   s.bind("reading_ratio", &Settings::reading_ratio,
          "a reading it takes must tell the location's values apart by at least this likelihood ratio")
       .at_least(1.0);

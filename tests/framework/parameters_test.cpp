@@ -158,5 +158,17 @@ TEST(Parameters, ABoundChoiceDefaultsToTheFieldsWordAndReadsEachWordIntoItsValue
   EXPECT_THROW(unlisted.bind_choice("shade", &ShadeSettings::shade, {{"light", Shade::light}}, "help"), std::logic_error);
 }
 
+TEST(Parameters, ABoundProbabilityIsARealInZeroOne) {
+  struct Odds {
+    double p = 0.25;
+  };
+  SettingsSchema<Odds> schema;
+  const ParamSpec& spec = schema.bind_probability("p", &Odds::p, "help");
+  EXPECT_EQ(std::get<double>(spec.default_value), 0.25);
+  EXPECT_EQ(std::get<double>(spec.parse("c", "1")), 1.0);
+  EXPECT_NE(error_of(spec, "1.5"), "");
+  EXPECT_NE(error_of(spec, "-0.1"), "");
+}
+
 }  // namespace
 }  // namespace aippms

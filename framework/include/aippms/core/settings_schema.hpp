@@ -53,6 +53,13 @@ class SettingsSchema {
     }
   }
 
+  // A probability stored in the real `field`: a real parameter in [0, 1].
+  template <class Owner>
+    requires std::derived_from<Settings, Owner>
+  ParamSpec& bind_probability(std::string name, double Owner::*field, std::string help) {
+    return bind(std::move(name), field, std::move(help)).at_least(0.0).at_most(1.0);
+  }
+
   // A choice parameter whose words stand for values of `field` (an enum or a bool, say): `words` pairs each
   // allowed word, in the order help shows them, with its value; the default is the word of
   // Settings{}.*field (one of the words, else an Error when the schema is made).
