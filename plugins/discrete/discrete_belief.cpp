@@ -31,7 +31,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -45,6 +44,7 @@
 #include "aippms/core/field.hpp"
 #include "aippms/core/problem_interfaces.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_cache.hpp"
 #include "aippms/core/settings_descriptors.hpp"
 
 namespace {
@@ -323,32 +323,14 @@ class DiscreteBeliefModel final : public aippms::BeliefModel {
   std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
                                                       aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
-    auto layout = layout_for(field);
+    auto layout = layouts_.get(field, [&](const FieldProblem& p) { return build_layout(p, problem_prior_); });
     return std::make_shared<DiscreteBelief>(field, field->initial_agent(), layout, layout->initial,
                                             layout->initial_total);
   }
 
  private:
-  // One layout per problem instance; the last one is kept in case a solver asks for the initial belief
-  // again. Owners are compared, not addresses, since a freed problem's address may be reused.
-  std::shared_ptr<const Layout> layout_for(const std::shared_ptr<const FieldProblem>& problem) const {
-    {
-      std::lock_guard lock(mutex_);
-      if (!cached_problem_.expired() && !cached_problem_.owner_before(problem) &&
-          !problem.owner_before(cached_problem_))
-        return cached_layout_;
-    }
-    auto layout = build_layout(*problem, problem_prior_);
-    std::lock_guard lock(mutex_);
-    cached_problem_ = problem;
-    cached_layout_ = layout;
-    return layout;
-  }
-
   bool problem_prior_;
-  mutable std::mutex mutex_;
-  mutable std::weak_ptr<const FieldProblem> cached_problem_;
-  mutable std::shared_ptr<const Layout> cached_layout_;
+  mutable aippms::LastProblemCache<FieldProblem, Layout> layouts_;  // one layout per problem instance
 };
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).

@@ -20,7 +20,6 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -37,6 +36,7 @@
 #include "aippms/gp/gaussian_process.hpp"
 #include "aippms/gp/local_gaussian_process.hpp"
 #include "aippms/core/plugin.hpp"
+#include "aippms/core/problem_cache.hpp"
 #include "aippms/core/settings_descriptors.hpp"
 
 namespace {
@@ -138,7 +138,7 @@ class GpBeliefModel final : public aippms::BeliefModel {
   std::shared_ptr<const aippms::Belief> initial_belief(std::shared_ptr<const aippms::Problem> problem,
                                                       aippms::Rng& /*rng*/) const override {
     auto field = aippms::require_field_problem(problem, plugin_name);
-    auto prior = prior_for(field);
+    auto prior = priors_.get(field, [&](const FieldProblem& p) { return build_prior(p); });
     if (local_for(*prior, *field))
       return std::make_shared<GpBelief<LocalGaussianProcessPosterior>>(
           field, field->initial_agent(), LocalGaussianProcessPosterior(std::move(prior), settings_.cutoff));
@@ -162,23 +162,6 @@ class GpBeliefModel final : public aippms::BeliefModel {
       return true;
     }
     return prior.is_grid() && prior.size() > local_above_points;
-  }
-
-  // One prior per problem instance. The model is made once per trial and asked for one initial belief,
-  // but a solver may ask again (a root re-initialised per planning step, say); the last prior is kept.
-  std::shared_ptr<const GaussianProcessPrior> prior_for(const std::shared_ptr<const FieldProblem>& problem) const {
-    {
-      std::lock_guard lock(mutex_);
-      // Compare owners, not addresses: a freed problem's address may be reused by a new one.
-      if (!cached_problem_.expired() && !cached_problem_.owner_before(problem) &&
-          !problem.owner_before(cached_problem_))
-        return cached_prior_;
-    }
-    auto prior = build_prior(*problem);
-    std::lock_guard lock(mutex_);
-    cached_problem_ = problem;
-    cached_prior_ = prior;
-    return prior;
   }
 
   std::shared_ptr<const GaussianProcessPrior> build_prior(const FieldProblem& problem) const {
@@ -205,9 +188,7 @@ class GpBeliefModel final : public aippms::BeliefModel {
   }
 
   GpSettings settings_;
-  mutable std::mutex mutex_;
-  mutable std::weak_ptr<const FieldProblem> cached_problem_;
-  mutable std::shared_ptr<const GaussianProcessPrior> cached_prior_;
+  mutable aippms::LastProblemCache<FieldProblem, GaussianProcessPrior> priors_;  // one prior per problem instance
 };
 
 aippms::ParamSpec problem_or_number(std::string name, std::string help, double min, double max) {
