@@ -2,46 +2,25 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <system_error>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
+#include "support/scratch_file.hpp"
 
 namespace aippms {
 namespace {
 
 const std::filesystem::path fixture_dir = std::filesystem::path(AIPPMS_SOURCE_DIR) / "tests/fixtures/experiments";
 
-// The scratch files this process wrote, removed when it exits.
-struct ScratchFiles {
-  std::vector<std::filesystem::path> paths;
-  ~ScratchFiles() {
-    std::error_code ignored;
-    for (const auto& path : paths) std::filesystem::remove(path, ignored);
-  }
-};
-
-// Named after the running test and the process: ctest runs the tests of this file in parallel, and two of
-// them writing one scratch file read each other's text.
-std::filesystem::path write_file(const std::string& name, const std::string& text) {
-  static ScratchFiles written;
-  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const auto path = std::filesystem::temp_directory_path() / (test + "-" + std::to_string(::getpid()) + "-" + name);
-  std::ofstream(path) << text;
-  written.paths.push_back(path);
-  return path;
-}
+using test::write_scratch_file;
 
 std::string error_of(const std::string& text) {
-  const auto path = write_file("aippms_bad_experiment.toml", text);
+  const auto path = write_scratch_file("aippms_bad_experiment.toml", text);
   try {
     const Experiment x = load_experiment(path);
     plan_experiment(x, test::plugins());
@@ -71,7 +50,7 @@ TEST(ExperimentFile, AValidFileGivesTheGridTheConfigurationsAndOneJobPerTrial) {
   EXPECT_EQ(x.trials, 3);
   EXPECT_EQ(x.seed, 4u);
   EXPECT_TRUE(x.figures);
-  EXPECT_FALSE(load_experiment(write_file("aippms_no_figures.toml", "figures = false\n" + valid)).figures);
+  EXPECT_FALSE(load_experiment(write_scratch_file("aippms_no_figures.toml", "figures = false\n" + valid)).figures);
   ASSERT_EQ(x.grid.size(), 1u);
   EXPECT_EQ(x.grid[0].key, "budget");
   ASSERT_EQ(x.configurations.size(), 2u);
@@ -153,7 +132,7 @@ values = [10, 20]
 name = "POMCP"
 solver = "pomcp"
 )toml";
-  const Experiment x = load_experiment(write_file("aippms_instances.toml", body));
+  const Experiment x = load_experiment(write_scratch_file("aippms_instances.toml", body));
   EXPECT_EQ(x.problem, "");
   ASSERT_EQ(x.instances.size(), 3u);
   ASSERT_EQ(x.grid.size(), 2u);
@@ -179,7 +158,7 @@ solver = "pomcp"
   EXPECT_NE(experiment_table(x, std::vector<std::string>{}).find("| instance | pomcp.tree_queries |"), std::string::npos);
 
   // The file's problem is the default of an instance that names none.
-  const Experiment defaulted = load_experiment(write_file("aippms_instances_default.toml",
+  const Experiment defaulted = load_experiment(write_scratch_file("aippms_instances_default.toml",
       "problem = \"tiger\"\n[[instance]]\nname = \"a\"\n[[configuration]]\nname = \"P\"\nsolver = \"pomcp\"\n"));
   EXPECT_EQ(defaulted.instances[0].problem, "tiger");
 
@@ -202,6 +181,12 @@ solver = "pomcp"
 // negative count that runs nothing.
 TEST(ExperimentFile, IntegersOutOfRangeAreRefusedWithTheKeyAndTheRange) {
   const std::string body = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n";
+  // What the messages say of a number past 64 bits (the TOML parser's refusal) and of one past 32 bits
+  // for an integer parameter without a declared bound.
+  const std::string past_64_bits =
+      "does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, 9223372036854775807])";
+  const std::string past_32_bits = "is not allowed: expected an integer in [1, 2147483647] (an integer parameter "
+                                   "without a declared bound is limited to 32 bits)";
   for (const char* trials : {"4294967297", "2147483648", "1000001", "0", "-3", "-9223372036854775808"})
     EXPECT_EQ(error_of(std::string("trials = ") + trials + "\n" + body),
               std::string("1: 'trials' = ") + trials + " is not allowed: expected an integer in [1, 1000000]")
@@ -210,30 +195,26 @@ TEST(ExperimentFile, IntegersOutOfRangeAreRefusedWithTheKeyAndTheRange) {
   EXPECT_EQ(error_of("seed = -1\n" + body),
             "1: 'seed' = -1 is not allowed: expected an integer in [0, 9223372036854775807] (TOML integers are "
             "signed 64-bit)");
-  EXPECT_EQ(load_experiment(write_file("aippms_big_seed.toml", "seed = 9223372036854775807\n" + body)).seed,
+  EXPECT_EQ(load_experiment(write_scratch_file("aippms_big_seed.toml", "seed = 9223372036854775807\n" + body)).seed,
             9223372036854775807u);
   // Past 64 bits the TOML parser itself refuses the number; the message still names the key and its range.
   EXPECT_EQ(error_of("seed = 18446744073709551615\n" + body),
-            "1: 'seed' = 18446744073709551615 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
-            "9223372036854775807]); expected an integer in [0, 9223372036854775807] (TOML integers are signed 64-bit)");
+            "1: 'seed' = 18446744073709551615 " + past_64_bits +
+                "; expected an integer in [0, 9223372036854775807] (TOML integers are signed 64-bit)");
   EXPECT_EQ(error_of("trials = 99999999999999999999\n" + body),
-            "1: 'trials' = 99999999999999999999 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
-            "9223372036854775807]); expected an integer in [1, 1000000]");
+            "1: 'trials' = 99999999999999999999 " + past_64_bits + "; expected an integer in [1, 1000000]");
   EXPECT_EQ(error_of(body + "set = { budget = 1e999 }\n"),
             "6: 'budget' = 1e999 is beyond the range of a double (magnitudes from about 2.2e-308 to 1.8e308, or 0)");
   EXPECT_EQ(error_of(body + "[[grid]]\nkey = \"size\"\nvalues = [5,\n  99999999999999999999]\n"),
-            "9: 99999999999999999999 does not fit in a TOML integer (signed 64-bit: [-9223372036854775808, "
-            "9223372036854775807])");
+            "9: 99999999999999999999 " + past_64_bits);
   // Grid values and settings for integer parameters: the parameter's own range, or int's without one.
   EXPECT_EQ(error_of(body + "[[grid]]\nkey = \"size\"\nvalues = [5, 4294967297]\n"),
             "6: rover: parameter 'size' = '4294967297' is not allowed: expected an integer in [2, 1000]");
   const std::string dpw = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"mcts_dpw\"\n";
   EXPECT_EQ(error_of(dpw + "set = { iterations = 4294967297 }\n"),
-            "6: mcts_dpw: parameter 'iterations' = '4294967297' is not allowed: expected an integer in [1, 2147483647] (an "
-            "integer parameter without a declared bound is limited to 32 bits)");
+            "6: mcts_dpw: parameter 'iterations' = '4294967297' " + past_32_bits);
   EXPECT_EQ(error_of(body + "set = { max_steps = 2147483648 }\n"),
-            "6: run: parameter 'max_steps' = '2147483648' is not allowed: expected an integer in [1, 2147483647] (an "
-            "integer parameter without a declared bound is limited to 32 bits)");
+            "6: run: parameter 'max_steps' = '2147483648' " + past_32_bits);
   EXPECT_EQ(error_of(body + "set = { budget = inf }\n"),
             "6: rover: parameter 'budget' = 'inf' is not allowed: expected a finite number in (0, inf)");
   EXPECT_EQ(error_of(body + "set = { sigma_s = nan }\n").substr(0, 50), "6: rover: parameter 'sigma_s' = 'nan' is not allow");
@@ -329,11 +310,12 @@ TEST(ExperimentTable, TheScoreFollowsTheDiscountOrTheFile) {
   };
   const std::string body = "problem = \"tiger\"\n[[configuration]]\nname = \"POMCP\"\nsolver = \"pomcp\"\n";
   const std::vector<std::string> lines{discounted_line(1, 10.0, 2.0), discounted_line(2, 20.0, 4.0)};
-  const std::string by_default = experiment_table(load_experiment(write_file("aippms_score_default.toml", body)), lines);
+  const std::string by_default =
+      experiment_table(load_experiment(write_scratch_file("aippms_score_default.toml", body)), lines);
   EXPECT_NE(by_default.find("| **3.00 ± 1.00** |"), std::string::npos) << by_default;
   EXPECT_NE(by_default.find("mean discounted return (gamma 0.95)"), std::string::npos) << by_default;
   const std::string total =
-      experiment_table(load_experiment(write_file("aippms_score_total.toml", "score = \"total\"\n" + body)), lines);
+      experiment_table(load_experiment(write_scratch_file("aippms_score_total.toml", "score = \"total\"\n" + body)), lines);
   EXPECT_NE(total.find("| **15.00 ± 5.00** |"), std::string::npos) << total;
   EXPECT_NE(total.find("mean sum of rewards"), std::string::npos) << total;
   EXPECT_EQ(error_of("score = \"best\"\n" + body),
@@ -342,7 +324,7 @@ TEST(ExperimentTable, TheScoreFollowsTheDiscountOrTheFile) {
 
 // `bound = "clairvoyant"` adds the oracle's column; the others show their share of its mean.
 TEST(ExperimentTable, TheBoundColumnIsTheOracleAndCellsShowTheirShareOfIt) {
-  const Experiment x = load_experiment(write_file("aippms_bound.toml", "bound = \"clairvoyant\"\n" + valid));
+  const Experiment x = load_experiment(write_scratch_file("aippms_bound.toml", "bound = \"clairvoyant\"\n" + valid));
   ASSERT_EQ(x.configurations.size(), 2u);
   const ExperimentConfiguration& bound = x.configurations.back();
   EXPECT_TRUE(bound.bound);

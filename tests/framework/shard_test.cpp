@@ -3,20 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <fstream>
 #include <map>
 
 #include "aippms/core/error.hpp"
 #include "support/plugins.hpp"
+#include "support/scratch_file.hpp"
 
 namespace aippms {
 namespace {
 
-std::filesystem::path write_file(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / name;
-  std::ofstream(path) << text;
-  return path;
-}
+using test::write_scratch_file;
 
 TEST(Shards, ASpecIsIOfNWithIFromOneToN) {
   EXPECT_EQ(parse_shard("1/1"), (ShardSpec{1, 1}));
@@ -67,7 +63,7 @@ set = { iterations = 5, budget = 30 }
 )";
 
 TEST(Shards, TheSplitIsBalancedByCostAndTheSameEveryTime) {
-  const Experiment x = load_experiment(write_file("aippms_shard_two_sizes.toml", two_sizes));
+  const Experiment x = load_experiment(write_scratch_file("aippms_shard_two_sizes.toml", two_sizes));
   const ExperimentPlan plan = plan_experiment(x, test::plugins());
   ASSERT_EQ(plan.jobs.size(), 16u);
   const double small = expected_trial_cost(*plan.jobs.front().config), large = expected_trial_cost(*plan.jobs.back().config);
@@ -94,9 +90,9 @@ TEST(Shards, TheSplitIsBalancedByCostAndTheSameEveryTime) {
 }
 
 TEST(Shards, TheHeaderTiesAShardToItsFileContentAndBuild) {
-  const auto a = write_file("aippms_shard_hash_a.toml", two_sizes);
-  const auto b = write_file("aippms_shard_hash_b.toml", two_sizes);
-  const auto c = write_file("aippms_shard_hash_c.toml", std::string(two_sizes) + "#\n");
+  const auto a = write_scratch_file("aippms_shard_hash_a.toml", two_sizes);
+  const auto b = write_scratch_file("aippms_shard_hash_b.toml", two_sizes);
+  const auto c = write_scratch_file("aippms_shard_hash_c.toml", std::string(two_sizes) + "#\n");
   EXPECT_EQ(experiment_hash(a), experiment_hash(b));  // the content, not the name
   EXPECT_NE(experiment_hash(a), experiment_hash(c));
   EXPECT_EQ(experiment_hash(a).rfind("fnv1a64:", 0), 0u);
