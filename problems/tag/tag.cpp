@@ -467,10 +467,8 @@ class TagProblem final : public aippms::Problem,
 // The parameters, each bound to its field of TagSettings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<TagSettings>& s) {
   using aippms::ParamSpec;
-  s.bind("move_away_probability", &TagSettings::move_away_probability,
-         "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays")
-      .at_least(0.0)
-      .at_most(1.0);
+  s.bind_probability("move_away_probability", &TagSettings::move_away_probability,
+                     "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays");
   s.add(ParamSpec::choice("upper_bound", "mdp", {"mdp", "shortest_path"},
                           "the ValueBound (DESPOT's upper bound): mdp = the fully observed problem's optimal "
                           "value; shortest_path = walk the shortest path to a standing opponent and tag"),
@@ -491,12 +489,8 @@ aippms::PluginDescriptor describe() {
       [](const TagSettings& s, std::uint64_t /*instance_seed*/) { return std::make_shared<TagProblem>(s); },
       aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& /*values*/) {
-    aippms::ProblemSuggestions suggestions;
-    suggestions.settings.emplace_back("max_depth", suggested_depth);
-    suggestions.settings.emplace_back("rollout", std::string("problem"));
-    suggestions.settings.emplace_back("exploration", tag_reward - failed_tag_reward);
-    suggestions.max_steps = suggested_max_steps;
-    return suggestions;
+    return aippms::tree_search_suggestions(suggested_depth, "problem", tag_reward - failed_tag_reward,
+                                           suggested_max_steps);
   };
   return d;
 }

@@ -18,7 +18,6 @@
 // under that (at least one batch), so more time buys more worlds. Statistics: iterations = worlds
 // drawn; planner_values: cpu_ms (this thread's CPU time for the step), q_best (the chosen action's Q).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -38,11 +37,9 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  long samples = 16;
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 16};  // max_time_ms 0: one batch of `samples` worlds
   double information_weight = 0.0;
   double slack_weight = 0.01;
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class HindsightPlanner final : public Planner {
@@ -55,15 +52,12 @@ class HindsightPlanner final : public Planner {
         rng_(seed) {}
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
+    const PlanningClock clock;
     const FieldBelief& b = as_field_belief(belief);
-    if (b.is_terminal()) throw Error("hindsight: called on a terminal belief (no feasible action remains)");
-    b.actions(actions_);
-    if (actions_.empty()) throw Error("hindsight: no feasible action at the belief");
+    require_feasible_actions("hindsight", b, actions_);
     sum_.assign(actions_.size(), 0.0);
     slack_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds, clock, [&] {
       const std::unique_ptr<State> world = b.sample(rng_);
       if (!perfect_.perfect_information_action_values(*world, actions_, values_))
         throw UsageError(fmt::format("hindsight: problem '{}' has no perfect-information plan to plan with",
@@ -85,13 +79,7 @@ class HindsightPlanner final : public Planner {
       score[i] = q[i] + settings_.slack_weight * slack_[i] / static_cast<double>(std::max(worlds, 1L));
     for (std::size_t i = 1; i < actions_.size(); ++i)
       if (score[i] > score[best] + 1e-12) best = i;
-    Plan result;
-    result.action = actions_[best];
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started}, {"q_best", q[best]}};
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    return world_batches_plan(actions_[best], worlds, clock, {{"q_best", q[best]}});
   }
 
  private:
@@ -119,7 +107,7 @@ class HindsightPlanner final : public Planner {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(SettingsSchema<Settings>& s) {
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
+  bind_world_batches(s, &Settings::worlds);
   s.bind("information_weight", &Settings::information_weight,
          "weight of the problem's belief reward (after one simulated reading) added to actions that "
          "collect no reward (moves, sensing); 0 = pure hindsight")
@@ -129,18 +117,14 @@ void bind_parameters(SettingsSchema<Settings>& s) {
       .at_least(0.0);
 }
 
-std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
-  return std::make_unique<HindsightPlanner>(settings, require_field_problem("hindsight", context), context.seed);
-}
-
 PluginDescriptor describe() {
-  return solver_descriptor("hindsight",
-                           "hindsight optimisation: the action best on average over worlds sampled from the belief, "
-                           "each solved to the end of the budget with the problem's perfect-information plan "
-                           "(honest: never reads the true world)",
-                           bind_parameters,
-                           Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .perfect_information = true},
-                           make_planner);
+  return planner_descriptor<HindsightPlanner>(
+      "hindsight",
+      "hindsight optimisation: the action best on average over worlds sampled from the belief, "
+      "each solved to the end of the budget with the problem's perfect-information plan "
+      "(honest: never reads the true world)",
+      bind_parameters,
+      Requirements{.field_problem = true, .field_belief = true, .belief_mdp = true, .perfect_information = true});
 }
 
 }  // namespace

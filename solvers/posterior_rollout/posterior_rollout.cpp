@@ -27,7 +27,6 @@
 // `max_time_ms` > 0 more batches while the step's CPU time is below that. Statistics: iterations = worlds
 // drawn; planner_values: cpu_ms, q_best (the chosen action's Q).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -47,13 +46,11 @@ namespace {
 using namespace aippms;
 
 struct Settings {
-  long samples = 64;
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 64};  // max_time_ms 0: one batch of `samples` worlds
   double time_discount = 0.995;
   int readings = 4;                 // readings the continuation may take (field problems, see below)
   double reading_confidence = 0.9;  // it reads before a reward whose value its belief holds below this
   double reading_ratio = 2.0;       // ... with the action whose likelihood ratio for that value is largest, if >= this
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 class PosteriorRolloutPlanner final : public Planner {
@@ -71,14 +68,10 @@ class PosteriorRolloutPlanner final : public Planner {
   }
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
-    if (belief.is_terminal())
-      throw Error("posterior_rollout: called on a terminal belief (no feasible action remains)");
-    belief.actions(actions_);
-    if (actions_.empty()) throw Error("posterior_rollout: no feasible action at the belief");
+    const PlanningClock clock;
+    require_feasible_actions("posterior_rollout", belief, actions_);
     sum_.assign(actions_.size(), 0.0);
-    const long worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+    const long worlds = draw_world_batches(settings_.worlds, clock, [&] {
       const std::unique_ptr<State> world = belief.sample(rng_);
       const std::uint64_t stream = rng_.next();
       for (std::size_t i = 0; i < actions_.size(); ++i) {
@@ -90,13 +83,7 @@ class PosteriorRolloutPlanner final : public Planner {
     std::size_t best = 0;
     for (std::size_t i = 1; i < actions_.size(); ++i)
       if (sum_[i] > sum_[best] + 1e-9 * n) best = i;
-    Plan result;
-    result.action = actions_[best];
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started}, {"q_best", sum_[best] / n}};
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    return world_batches_plan(actions_[best], worlds, clock, {{"q_best", sum_[best] / n}});
   }
 
  private:
@@ -266,7 +253,7 @@ class PosteriorRolloutPlanner final : public Planner {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(SettingsSchema<Settings>& s) {
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms);
+  bind_world_batches(s, &Settings::worlds);
   s.bind("time_discount", &Settings::time_discount,
          "the rollouts' own discount per step, on top of the problem's: of two actions whose plans "
          "collect the same, the one that collects sooner wins (1 = none)")
@@ -277,27 +264,21 @@ void bind_parameters(SettingsSchema<Settings>& s) {
          "(field problems with a per-location belief such as `discrete`; 0 = it never reads)")
       .at_least(0)
       .at_most(1000);
-  s.bind("reading_confidence", &Settings::reading_confidence,
-         "the continuation reads before a reward whose value the belief holds with less than this")
-      .at_least(0.0)
-      .at_most(1.0);
+  s.bind_probability("reading_confidence", &Settings::reading_confidence,
+                     "the continuation reads before a reward whose value the belief holds with less than this");
   s.bind("reading_ratio", &Settings::reading_ratio,
          "a reading it takes must tell the location's values apart by at least this likelihood ratio")
       .at_least(1.0);
 }
 
-std::unique_ptr<Planner> make_planner(const Settings& settings, const PlanningContext& context) {
-  return std::make_unique<PosteriorRolloutPlanner>(settings, require_problem("posterior_rollout", context),
-                                                   context.seed);
-}
-
 PluginDescriptor describe() {
-  return solver_descriptor("posterior_rollout",
-                           "one-step lookahead over rollouts of posterior sampling: each action, then the "
-                           "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
-                           "from the belief, with readings before the rewards the belief doubts (honest: never "
-                           "reads the true world)",
-                           bind_parameters, Requirements{.perfect_information = true}, make_planner);
+  return planner_descriptor<PosteriorRolloutPlanner>(
+      "posterior_rollout",
+      "one-step lookahead over rollouts of posterior sampling: each action, then the "
+      "perfect-information plan of a world drawn from the posterior, replayed in worlds drawn "
+      "from the belief, with readings before the rewards the belief doubts (honest: never "
+      "reads the true world)",
+      bind_parameters, Requirements{.perfect_information = true});
 }
 
 }  // namespace

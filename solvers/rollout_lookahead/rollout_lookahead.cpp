@@ -26,7 +26,6 @@
 // value support shared by every location. A drill's reward is learnt by stepping the problem on a probe
 // state, so the policy knows which values pay without reading the problem's books.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -65,13 +64,11 @@ constexpr long readings_most = 100;
 enum class Lookahead { policies, actions };
 
 struct Settings {
-  long samples = 64;         // 0: act with the base policy alone
-  double max_time_ms = 0.0;  // 0: one batch of `samples` worlds
+  WorldBatches worlds{.samples = 64};  // samples 0: act with the base policy alone; max_time_ms 0: one batch
   Thresholds base;
   std::vector<Thresholds> alternatives;  // the other members of the policy family
   Lookahead lookahead = Lookahead::policies;
   double override_margin = 3.0;  // lookahead = actions
-  WorldBatches worlds() const { return {.samples = samples, .max_time_ms = max_time_ms}; }
 };
 
 // One rollout candidate: the first action, then the policy with these thresholds.
@@ -184,8 +181,7 @@ class LookaheadPlanner final : public Planner {
   }
 
   Plan plan(const Belief& belief, const State* /*world: never read, see the header*/) override {
-    const auto started = std::chrono::steady_clock::now();
-    const double cpu_started = thread_cpu_ms();
+    const PlanningClock clock;
     const FieldBelief& b = as_field_belief(belief);
     if (b.is_terminal()) throw Error("rollout_lookahead: called on a terminal belief (no feasible action remains)");
     const AgentState& agent = b.agent();
@@ -220,10 +216,10 @@ class LookaheadPlanner final : public Planner {
     long worlds = 0;
     const std::size_t n = candidates_.size();
     std::vector<double> q(n, 0.0), gain(n, 0.0), gain_squares(n, 0.0);
-    if (settings_.samples > 0 && undecided) {
+    if (settings_.worlds.samples > 0 && undecided) {
       auto observation = problem_->make_observation();
       std::vector<double> returns(n);
-      worlds = draw_world_batches(settings_.worlds(), cpu_started, [&] {
+      worlds = draw_world_batches(settings_.worlds, clock, [&] {
         const std::unique_ptr<State> world = b.sample(rng_);
         const std::uint64_t noise_seed = rng_.next();
         for (std::size_t i = 0; i < n; ++i)
@@ -253,15 +249,9 @@ class LookaheadPlanner final : public Planner {
     if (chosen != sweep_.sample) mdp_.observed_locations(agent, chosen, observed_);
     last_location_ = observed_.empty() ? agent.location : observed_.front();
     last_steps_ = agent.steps + 1;
-    Plan result;
-    result.action = chosen;
-    result.statistics.iterations = std::max(worlds, 1L);
-    result.statistics.values = {{"cpu_ms", thread_cpu_ms() - cpu_started},
-                                {"overridden", chosen == own ? 0.0 : 1.0}};
-    if (worlds > 0) result.statistics.values.emplace_back("q_best", q[best]);  // no rollout, no estimate
-    result.statistics.wall_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-    return result;
+    std::vector<std::pair<std::string, double>> values{{"overridden", chosen == own ? 0.0 : 1.0}};
+    if (worlds > 0) values.emplace_back("q_best", q[best]);  // no rollout, no estimate
+    return world_batches_plan(chosen, worlds, clock, std::move(values));
   }
 
  private:
@@ -450,7 +440,7 @@ constexpr const char* default_alternatives = "0.3/0.3/1/0.3, 0.7/0.2/3/0.3, 0.5/
 // thresholds, the route, the lookahead and the alternatives are read into their fields by readers.
 void bind_parameters(SettingsSchema<Settings>& s) {
   const Thresholds base{};
-  bind_world_batches(s, &Settings::samples, &Settings::max_time_ms,
+  bind_world_batches(s, &Settings::worlds,
                      "worlds drawn from the belief per planning step, each rolled out with every candidate "
                      "(the primary budget); 0 = act with the base policy alone",
                      0);
@@ -479,13 +469,9 @@ void bind_parameters(SettingsSchema<Settings>& s) {
                           "how the policy ranks the cells it heads for: walk = p / (distance + drill cost); detour = "
                           "p / (what going there adds to the way to the goal + drill cost)"),
         [](const ParamValues& values, Settings& t) { t.base.detour = values.text("route") == "detour"; });
-  s.add(ParamSpec::choice("lookahead", Settings{}.lookahead == Lookahead::actions ? "actions" : "policies",
-                          {"policies", "actions"},
-                          "policies: take the first action of the best of the policy family (the base policy and "
-                          "the alternatives); actions: the best first action followed by the base policy"),
-        [](const ParamValues& values, Settings& t) {
-          t.lookahead = values.text("lookahead") == "actions" ? Lookahead::actions : Lookahead::policies;
-        });
+  s.bind_choice("lookahead", &Settings::lookahead, {{"policies", Lookahead::policies}, {"actions", Lookahead::actions}},
+                "policies: take the first action of the best of the policy family (the base policy and the "
+                "alternatives); actions: the best first action followed by the base policy");
   s.add(ParamSpec::text("alternatives", default_alternatives,
                         "the policy family's other members, drill/confirm/readings/target thresholds each, "
                         "optionally /walk or /detour (the route), separated by commas (lookahead = policies)"),

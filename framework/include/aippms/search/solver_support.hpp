@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "aippms/core/pomdp.hpp"
 #include "aippms/core/settings_schema.hpp"
 #include "aippms/core/stop.hpp"
+#include "aippms/search/planning_budget.hpp"
 
 namespace aippms {
 
@@ -69,6 +71,26 @@ AIPPMS_API const std::shared_ptr<const Problem>& require_problem(std::string_vie
 AIPPMS_API std::shared_ptr<const FieldProblem> require_field_problem(std::string_view solver,
                                                                      const PlanningContext& context);
 
+// The descriptor of a solver plugin whose trial's planner is PlannerType(settings, problem, seed), the
+// settings read by the schema `bind` makes and the problem the context's: require_field_problem's if
+// PlannerType takes a FieldProblem, else require_problem's. (tree_search_descriptor is the same for the
+// tree searches, which also take a rollout policy.)
+template <class PlannerType, class Settings>
+PluginDescriptor planner_descriptor(std::string name, std::string summary, BindParameters<Settings> bind,
+                                    Requirements requirements) {
+  auto make = [name](const Settings& settings, const PlanningContext& context) -> std::unique_ptr<Planner> {
+    if constexpr (std::is_constructible_v<PlannerType, const Settings&, std::shared_ptr<const Problem>, std::uint64_t>)
+      return std::make_unique<PlannerType>(settings, require_problem(name, context), context.seed);
+    else
+      return std::make_unique<PlannerType>(settings, require_field_problem(name, context), context.seed);
+  };
+  return solver_descriptor(std::move(name), std::move(summary), bind, requirements, std::move(make));
+}
+
+// The feasible actions at the belief a planner is asked to plan from, into `actions`; an Error naming
+// `solver` if the belief is terminal or has none (the simulator never asks there).
+AIPPMS_API void require_feasible_actions(std::string_view solver, const Belief& belief, std::vector<Action>& actions);
+
 // This thread's CPU time in milliseconds (CLOCK_THREAD_CPUTIME_ID).
 AIPPMS_API double thread_cpu_ms();
 
@@ -81,32 +103,45 @@ struct WorldBatches {
 };
 // The parameter `max_time_ms` of WorldBatches (the solver declares its own `samples`).
 AIPPMS_API ParamSpec batch_time_parameter();
-// The two parameters of WorldBatches, bound to a solver's settings fields: `samples` (at least `least`,
-// at most 10^6, with `samples_help`) and batch_time_parameter()'s `max_time_ms`.
+// The two parameters of WorldBatches, bound to a solver's settings field `worlds`, whose defaults are
+// theirs: `samples` (at least `least`, at most 10^6, with `samples_help`) and batch_time_parameter()'s
+// `max_time_ms`.
 template <class Settings, class Owner>
-void bind_world_batches(SettingsSchema<Settings>& schema, long Owner::*samples, double Owner::*max_time_ms,
+void bind_world_batches(SettingsSchema<Settings>& schema, WorldBatches Owner::*worlds,
                         std::string samples_help = "worlds drawn from the belief per planning step (the primary budget)",
                         double least = 1) {
-  schema.bind("samples", samples, std::move(samples_help)).at_least(least).at_most(1000000);
-  schema.add(batch_time_parameter(), max_time_ms);
+  const WorldBatches defaults = Settings{}.*worlds;
+  schema
+      .add(ParamSpec::integer("samples", defaults.samples, std::move(samples_help)),
+           [worlds](const ParamValues& values, Settings& s) { (s.*worlds).samples = values.integer("samples"); })
+      .at_least(least)
+      .at_most(1000000);
+  ParamSpec time = batch_time_parameter();
+  time.default_value = defaults.max_time_ms;
+  schema.add(std::move(time),
+             [worlds](const ParamValues& values, Settings& s) { (s.*worlds).max_time_ms = values.real("max_time_ms"); });
 }
 // WorldBatches from the resolved parameters `samples` and `max_time_ms`.
 AIPPMS_API WorldBatches world_batches_from(const ParamValues& values);
 
-// Runs draw() once per world within `batches`, the step's CPU clock started at `cpu_started_ms`
-// (thread_cpu_ms): one batch, then more while the time limit allows; a stop request ends it early.
-// Returns the worlds drawn.
+// Runs draw() once per world within `batches`, the step's time kept by `clock`: one batch, then more
+// while the time limit allows; a stop request ends it early. Returns the worlds drawn.
 template <class Draw>
-long draw_world_batches(const WorldBatches& batches, double cpu_started_ms, Draw&& draw) {
+long draw_world_batches(const WorldBatches& batches, const PlanningClock& clock, Draw&& draw) {
   long worlds = 0;
   do {
     for (long k = 0; k < batches.samples && !stop_requested(); ++k) {
       draw();
       ++worlds;
     }
-  } while (batches.max_time_ms > 0.0 && thread_cpu_ms() - cpu_started_ms < batches.max_time_ms &&
-           !stop_requested());
+  } while (batches.max_time_ms > 0.0 && clock.cpu_ms() < batches.max_time_ms && !stop_requested());
   return worlds;
 }
+
+// The Plan of a planner that drew `worlds` worlds (draw_world_batches) to choose `action`: iterations =
+// the worlds (at least 1: a stop before the first still made a choice), planner_values cpu_ms (the step's,
+// from `clock`) followed by `values`, and the step's wall time.
+AIPPMS_API Plan world_batches_plan(Action action, long worlds, const PlanningClock& clock,
+                                   std::vector<std::pair<std::string, double>> values);
 
 }  // namespace aippms
