@@ -71,11 +71,11 @@
 //   checks (default): the check readings of the history make each rock's odds of being good (a reading
 //            right with probability a multiplies them by a / (1 - a) or its inverse, a the check's accuracy
 //            from where it was made; a check on the rock decides). On an unsampled rock with odds above 1,
-//            sample; otherwise check the nearest unsampled rock whose odds lie between 1:4 and 4:1 (Manhattan
-//            distance, ties: the lower rock number); with none, move to the nearest unsampled rock with
-//            odds above 1 (along x first, then y); with none, east to the exit. Its memory of a history is
-//            the odds (the cells of the history's checks are found by undoing its moves from the state's
-//            cell). As DESPOT's lower bound it values what checking and collecting earn, which east alone
+//            sample; otherwise check the nearest unsampled rock whose odds lie between 1:4 and 4:1 and that
+//            was read fewer than 3 times (Manhattan distance, ties: the lower rock number); with none, move
+//            to the nearest unsampled rock with odds above 1 (along x first, then y); with none, east to
+//            the exit. Its memory of a history is the odds and the count of readings of each rock (the
+//            cells of the history's checks are found by undoing its moves from the state's cell). As DESPOT's lower bound it values what checking and collecting earn, which east alone
 //            never does (RockSample(7,8), DESPOT at 20 ms per step, 50 trials: 21.71 against 20.74 with
 //            east; an exploiting variant that never checks, 19.11).
 //   east:    move east until the exit, the lower bound of the DESPOT code and paper; its return is
@@ -134,8 +134,11 @@ constexpr int minimum_suggested_depth = 30;
 // far from 0, has told enough.
 constexpr int history_most_checks = 5;
 constexpr int history_decided_net = 2;
-// The `checks` default policy checks a rock until its odds of being good are 4 to 1 or 1 to 4.
+// The `checks` default policy checks a rock until its odds of being good are 4 to 1 or 1 to 4, three
+// times at most: readings from far away, where a check is right with probability near 1/2, barely move
+// the odds, and without the limit it would check the same rock until its rollout ends.
 const double checked_log_odds = std::log(4.0);
+constexpr int most_policy_checks = 3;
 // The prior's value when preferred_actions is on: above what the search finds (its discounted returns
 // stay below 30), so that it draws the search to the preferred actions rather than holding them back
 // (RockSample(7,8), 1000 queries, preferred rollout: 0.00 with the default value 0, 15.46 with 30).
@@ -149,6 +152,7 @@ struct Cell {
 // The `checks` default policy's memory of a history: each rock's log odds of being good.
 struct ReadingOdds final : aippms::RolloutMemory {
   std::array<double, max_rocks> log_odds{};
+  std::array<std::uint8_t, max_rocks> checks{};  // readings of each rock (saturating)
   std::unique_ptr<aippms::RolloutMemory> clone() const override { return std::make_unique<ReadingOdds>(*this); }
 };
 
@@ -244,14 +248,17 @@ class RockSampleProblem final : public aippms::Problem,
                                 aippms::Rng& /*rng*/) const override {
     if (!memory) return east;
     const auto& s = as_rocksample(state);
-    const auto& odds = static_cast<const ReadingOdds&>(*memory).log_odds;
+    const auto& memory_of = static_cast<const ReadingOdds&>(*memory);
+    const auto& odds = memory_of.log_odds;
     if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here) && odds[static_cast<std::size_t>(here)] > 0.0)
       return sample;
     // The rocks from the nearest, so that the first one that qualifies is the nearest one.
     const std::span<const int> by_distance(rocks_by_distance_.data() + cell_number(s.x, s.y) * rocks_.size(),
                                            rocks_.size());
     for (int i : by_distance)
-      if (!s.is_sampled(i) && std::abs(odds[static_cast<std::size_t>(i)]) < checked_log_odds) return first_check + i;
+      if (!s.is_sampled(i) && std::abs(odds[static_cast<std::size_t>(i)]) < checked_log_odds &&
+          memory_of.checks[static_cast<std::size_t>(i)] < most_policy_checks)
+        return first_check + i;
     int target = -1;
     for (int i : by_distance)
       if (!s.is_sampled(i) && odds[static_cast<std::size_t>(i)] > 0.0) {
@@ -551,6 +558,8 @@ class RockSampleProblem final : public aippms::Problem,
     if (reading == Reading::none) return;
     const int rock = check - first_check;
     const double weight = reading_weight_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(rock)];
+    std::uint8_t& checks = memory.checks[static_cast<std::size_t>(rock)];
+    if (checks < std::numeric_limits<std::uint8_t>::max()) ++checks;
     double& odds = memory.log_odds[static_cast<std::size_t>(rock)];
     if (!std::isinf(odds)) odds += reading == Reading::good ? weight : -weight;
   }

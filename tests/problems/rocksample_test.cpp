@@ -503,6 +503,19 @@ TEST(RockSampleProblem, ChecksDefaultPolicyFollowsTheHistorysOdds) {
   cancel.push_back({check(2), &good});
   cancel.push_back({check(2), &bad});
   EXPECT_EQ(action_after(rover_at(0, 3), cancel), "check_2");
+  // Readings from afar barely move the odds when the half-efficiency distance is short (d0 = 0.01: right
+  // with probability 0.5 (1 + 2^-200) from (0,3)); after three readings of rock 2 the policy checks the
+  // next nearest rock, rock 5 at (2,4), instead of checking rock 2 until its rollout ends.
+  const auto blurred = rocksample_7_8({"half_efficiency_distance=0.01"});
+  const auto& blurred_policy = *problem_interface<DefaultPolicy>(*blurred);
+  std::vector<HistoryStep> three{{check(2), &good}, {check(2), &bad}};
+  auto blurred_action = [&](const std::vector<HistoryStep>& history) {
+    const auto memory = blurred_policy.remember(rover_at(0, 3), history);
+    return blurred->action_name(blurred_policy.default_action(rover_at(0, 3), memory.get(), rng));
+  };
+  EXPECT_EQ(blurred_action(three), "check_2");
+  three.push_back({check(2), &good});
+  EXPECT_EQ(blurred_action(three), "check_5");
   // observe() adds a step as remember() reads it.
   std::unique_ptr<RolloutMemory> memory = policy.remember(rover_at(0, 3), all_bad_but({2}));
   policy.observe(*memory, rover_at(0, 3), check(2), good);
