@@ -149,10 +149,13 @@ struct Cell {
   int y = 0;
 };
 
-// The `checks` default policy's memory of a history: each rock's log odds of being good.
+// The `checks` default policy's memory of a history: each rock's log odds of being good, and what they
+// make of it as bits (a rollout asks at every step, and bits are cheaper to scan than odds).
 struct ReadingOdds final : aippms::RolloutMemory {
   std::array<double, max_rocks> log_odds{};
   std::array<std::uint8_t, max_rocks> checks{};  // readings of each rock (saturating)
+  std::uint64_t uncertain = 0;  // bit i: rock i's odds lie between 1:4 and 4:1 and it was read fewer than 3 times
+  std::uint64_t favoured = 0;   // bit i: rock i's odds are above 1
   std::unique_ptr<aippms::RolloutMemory> clone() const override { return std::make_unique<ReadingOdds>(*this); }
 };
 
@@ -248,24 +251,19 @@ class RockSampleProblem final : public aippms::Problem,
                                 aippms::Rng& /*rng*/) const override {
     if (!memory) return east;
     const auto& s = as_rocksample(state);
-    const auto& memory_of = static_cast<const ReadingOdds&>(*memory);
-    const auto& odds = memory_of.log_odds;
-    if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here) && odds[static_cast<std::size_t>(here)] > 0.0)
-      return sample;
+    const auto& odds = static_cast<const ReadingOdds&>(*memory);
+    const std::uint64_t uncertain = odds.uncertain & ~s.sampled, favoured = odds.favoured & ~s.sampled;
+    if (const int here = rock_here(s); here >= 0 && ((favoured >> here) & 1u)) return sample;
     // The rocks from the nearest, so that the first one that qualifies is the nearest one.
-    const std::span<const int> by_distance(rocks_by_distance_.data() + cell_number(s.x, s.y) * rocks_.size(),
-                                           rocks_.size());
-    for (int i : by_distance)
-      if (!s.is_sampled(i) && std::abs(odds[static_cast<std::size_t>(i)]) < checked_log_odds &&
-          memory_of.checks[static_cast<std::size_t>(i)] < most_policy_checks)
-        return first_check + i;
-    int target = -1;
-    for (int i : by_distance)
-      if (!s.is_sampled(i) && odds[static_cast<std::size_t>(i)] > 0.0) {
-        target = i;
-        break;
-      }
-    if (target < 0) return east;
+    auto nearest = [&](std::uint64_t rocks) {
+      const int* order = rocks_by_distance_.data() + cell_number(s.x, s.y) * rocks_.size();
+      for (std::size_t k = 0; k < rocks_.size(); ++k)
+        if ((rocks >> order[k]) & 1u) return order[k];
+      return -1;
+    };
+    if (uncertain) return first_check + nearest(uncertain);
+    if (!favoured) return east;
+    const int target = nearest(favoured);
     const Cell& rock = rocks_[static_cast<std::size_t>(target)];
     if (rock.x != s.x) return rock.x > s.x ? east : west;
     return rock.y > s.y ? north : south;
@@ -275,6 +273,7 @@ class RockSampleProblem final : public aippms::Problem,
                                                   std::span<const aippms::HistoryStep> history) const override {
     if (!policy_reads_history_) return nullptr;
     auto memory = std::make_unique<ReadingOdds>();
+    memory->uncertain = rock_count() == max_rocks ? ~std::uint64_t{0} : (std::uint64_t{1} << rock_count()) - 1;
     const auto& s = as_rocksample(state);
     int x = s.x, y = s.y;
     for (std::size_t k = history.size(); k-- > 0;) {
@@ -562,6 +561,10 @@ class RockSampleProblem final : public aippms::Problem,
     if (checks < std::numeric_limits<std::uint8_t>::max()) ++checks;
     double& odds = memory.log_odds[static_cast<std::size_t>(rock)];
     if (!std::isinf(odds)) odds += reading == Reading::good ? weight : -weight;
+    const std::uint64_t bit = std::uint64_t{1} << rock;
+    memory.favoured = odds > 0.0 ? memory.favoured | bit : memory.favoured & ~bit;
+    const bool uncertain = std::abs(odds) < checked_log_odds && checks < most_policy_checks;
+    memory.uncertain = uncertain ? memory.uncertain | bit : memory.uncertain & ~bit;
   }
 
   // Tabulated per (cell, rock): every check asks, and planners check millions of times.
