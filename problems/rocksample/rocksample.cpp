@@ -70,9 +70,9 @@
 // Default policy (DefaultPolicy, the `problem` rollout; DESPOT's lower bound), `default_policy`:
 //   checks (default): the check readings of the history make each rock's odds of being good (a reading
 //            right with probability a multiplies them by a / (1 - a) or its inverse, a the check's accuracy
-//            from where it was made; a check on the rock decides). On an unsampled rock with odds above 1,
-//            sample; otherwise check the nearest unsampled rock whose odds lie between 1:4 and 4:1 and that
-//            was read fewer than 3 times (Manhattan distance, ties: the lower rock number); with none, move
+//            from where it was made; a check on the rock decides). On an unsampled rock: sample if its odds
+//            are 20:1 or more, check it (a check there decides) if they are above 1:4. Otherwise check the
+//            nearest unsampled rock whose odds lie between 1:4 and 4:1 and that was read fewer than 3 times (Manhattan distance, ties: the lower rock number); with none, move
 //            to the nearest unsampled rock with odds above 1 (along x first, then y); with none, east to
 //            the exit. Its memory of a history is the odds and the count of readings of each rock (the
 //            cells of the history's checks are found by undoing its moves from the state's cell). As DESPOT's lower bound it values what checking and collecting earn, which east alone
@@ -139,6 +139,9 @@ constexpr int history_decided_net = 2;
 // the odds, and without the limit it would check the same rock until its rollout ends.
 const double checked_log_odds = std::log(4.0);
 constexpr int most_policy_checks = 3;
+// It samples a rock without checking it on the spot when its odds are 20 to 1 or more: checking first,
+// worth gamma 10 p against 10 (2 p - 1) for sampling now, is better for p < 1 / (2 - gamma) = 0.952.
+const double sampled_log_odds = std::log(20.0);
 // The prior's value when preferred_actions is on: above what the search finds (its discounted returns
 // stay below 30), so that it draws the search to the preferred actions rather than holding them back
 // (RockSample(7,8), 1000 queries, preferred rollout: 0.00 with the default value 0, 15.46 with 30).
@@ -216,9 +219,15 @@ class RockSampleProblem final : public aippms::Problem,
       for (int x = 0; x < size; ++x)
         for (int i = 0; i < rock_count(); ++i)
           accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(i)] = computed_check_accuracy(x, y, i);
+    if (policy_reads_history_) tabulate_policy();
+    if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
+  }
+
+  // The `checks` policy's tables: each cell's rocks by distance, each reading's weight.
+  void tabulate_policy() {
     rocks_by_distance_.resize(accuracy_.size());
-    for (int y = 0; y < size; ++y)
-      for (int x = 0; x < size; ++x) {
+    for (int y = 0; y < size_; ++y)
+      for (int x = 0; x < size_; ++x) {
         const auto order = rocks_by_distance_.begin() + static_cast<std::ptrdiff_t>(cell_number(x, y) * rocks_.size());
         for (int i = 0; i < rock_count(); ++i) order[i] = i;
         std::stable_sort(order, order + rock_count(),
@@ -228,7 +237,6 @@ class RockSampleProblem final : public aippms::Problem,
     for (std::size_t c = 0; c < accuracy_.size(); ++c)
       reading_weight_[c] = accuracy_[c] >= 1.0 ? std::numeric_limits<double>::infinity()
                                                : std::log(accuracy_[c] / (1.0 - accuracy_[c]));
-    if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
   }
 
   // See the top of this file.
@@ -253,7 +261,12 @@ class RockSampleProblem final : public aippms::Problem,
     const auto& s = as_rocksample(state);
     const auto& odds = static_cast<const ReadingOdds&>(*memory);
     const std::uint64_t uncertain = odds.uncertain & ~s.sampled, favoured = odds.favoured & ~s.sampled;
-    if (const int here = rock_here(s); here >= 0 && ((favoured >> here) & 1u)) return sample;
+    // On a rock a check decides for free but a step: sample at once only when the odds are 20:1 or more.
+    if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here)) {
+      const double here_odds = odds.log_odds[static_cast<std::size_t>(here)];
+      if (here_odds >= sampled_log_odds) return sample;
+      if (here_odds > -checked_log_odds) return first_check + here;
+    }
     // The rocks from the nearest, so that the first one that qualifies is the nearest one.
     auto nearest = [&](std::uint64_t rocks) {
       const int* order = rocks_by_distance_.data() + cell_number(s.x, s.y) * rocks_.size();

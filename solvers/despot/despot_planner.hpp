@@ -31,7 +31,8 @@
 //   l0(b)      = the default policy's value: sum over b's scenarios of gamma^Delta / K times the discounted
 //                return of a rollout of the rollout policy from the scenario's state, D - Delta steps at
 //                most, stepped with the scenario's streams (the rollout at depth t draws its action and its
-//                step from stream(seed, t));
+//                step from stream(seed, t)); a policy that reads the history (RolloutMemory) starts from b's
+//                memory: the root's made from the episode's real steps, a child's its parent's told the step;
 //   u0(b)      = sum over b's scenarios of gamma^Delta / K * U0(s), U0 the problem's ValueBound, or the
 //                generic bound below;
 //   lower(b)   = max(l0(b) - lambda, max_a [rho(b, a) + sum of lower(b') over the children of a]);
@@ -145,8 +146,9 @@ inline void bind_parameters(SettingsSchema<Settings>& s) {
                 "observed MDP (capability enumerable); generic = the largest reward seen, every step (loose, a "
                 "guess); auto = the first of these the problem has");
   s.add(ParamSpec::text("rollout", "random",
-                        "the default policy whose rollouts give the lower bound; it must read only the sampled "
-                        "state (random, problem; preferred is a fully observed guess, not a lower bound)"));
+                        "the default policy whose rollouts give the lower bound; it must read only what the agent "
+                        "observes of the state and the history (random, problem; preferred is a fully observed "
+                        "guess, not a lower bound)"));
 }
 
 class DespotPlanner final : public Planner, public HistoryListener {
@@ -332,7 +334,8 @@ class DespotPlanner final : public Planner, public HistoryListener {
   double rollout_value(State& state, int scenario, int depth, const RolloutMemory* memory,
                        double* largest_reward = nullptr) {
     double value = 0.0, scale = 1.0;
-    std::unique_ptr<RolloutMemory> seen = memory ? memory->clone() : nullptr;
+    std::unique_ptr<RolloutMemory> seen =
+        memory && depth < settings_.max_depth && !problem_->is_terminal(state) ? memory->clone() : nullptr;
     for (int t = depth; t < settings_.max_depth && !problem_->is_terminal(state); ++t) {
       Rng stream = stream_of(scenario, t);
       const Action a = rollout_->action(RolloutInput{*problem_, &state, nullptr, seen.get()}, stream);
@@ -406,7 +409,7 @@ class DespotPlanner final : public Planner, public HistoryListener {
   // A child's memory: its parent's, told the step that led to it (`state` one of its scenarios).
   void remember_step(BeliefNode& child) {
     const BeliefNode& parent = tree_.nodes[static_cast<std::size_t>(child.parent)];
-    if (!parent.memory || child.particle_count == 0) return;
+    if (!parent.memory || child.particle_count == 0 || child.depth >= settings_.max_depth) return;
     child.memory = parent.memory->clone();
     const State& state = *particles_[static_cast<std::size_t>(child.first_particle)].state;
     rollout_->observe(*problem_, *child.memory, state,

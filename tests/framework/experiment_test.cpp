@@ -177,19 +177,21 @@ solver = "pomcp"
   EXPECT_EQ(wrong_key.rfind("4: unknown parameter 'size': no selected component (tiger,", 0), 0u) << wrong_key;
 }
 
-// Integers are range-checked before any narrowing cast: 4294967297 trials would wrap to 1, 2147483648 to a
-// negative count that runs nothing.
-TEST(ExperimentFilters, CellValuesMayHoldCommas) {
+TEST(ExperimentFilters, CellValuesMayHoldCommasInBrackets) {
   using V = std::vector<std::string>;
   EXPECT_EQ(cell_list("budget=12"), V{"budget=12"});
   EXPECT_EQ(cell_list("budget=12,budget=16"), (V{"budget=12", "budget=16"}));
   EXPECT_EQ(cell_list("instance=RockSample(7,8),instance=Tag"), (V{"instance=RockSample(7,8)", "instance=Tag"}));
-  EXPECT_EQ(cell_list("instance=RockSample(15,15)"), V{"instance=RockSample(15,15)"});
-  // A first word without '=' stays a word of its own, for filter_experiment to refuse.
+  EXPECT_EQ(cell_list("instance=Foo(a=1,b=2)"), V{"instance=Foo(a=1,b=2)"});
+  EXPECT_EQ(cell_list("instance=[1,2],instance={3,4}"), (V{"instance=[1,2]", "instance={3,4}"}));
+  // A word without '=' stays a word of its own, for filter_experiment to refuse with its name.
   EXPECT_EQ(cell_list("budget,budget=12"), (V{"budget", "budget=12"}));
   EXPECT_THROW(cell_list("budget=12,,budget=16"), UsageError);
+  EXPECT_THROW(cell_list("budget=12,"), UsageError);
 }
 
+// Integers are range-checked before any narrowing cast: 4294967297 trials would wrap to 1, 2147483648 to a
+// negative count that runs nothing.
 TEST(ExperimentFile, IntegersOutOfRangeAreRefusedWithTheKeyAndTheRange) {
   const std::string body = "problem = \"rover\"\n[[configuration]]\nname=\"A\"\nbelief=\"gp\"\nsolver=\"raster\"\n";
   // What the messages say of a number past 64 bits (the TOML parser's refusal) and of one past 32 bits

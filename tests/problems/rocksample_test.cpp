@@ -467,20 +467,34 @@ TEST(RockSampleProblem, ChecksDefaultPolicyFollowsTheHistorysOdds) {
   EXPECT_EQ(problem->action_name(policy.default_action(rover_at(0, 3, 0xFF), nullptr, rng)), "east");
   EXPECT_EQ(action_after(rover_at(0, 3, 0xFF), {}), "check_2");
   EXPECT_EQ(action_after(rover_at(0, 3, 0x00), {}), "check_2");
-  // Rock 2 read good, the others bad: go to it (south twice), and sample on it.
+  // Rock 2 at (0,1) read good from the start (0,3), the others bad: go to it (south twice); on it the odds
+  // are 0.9665 / 0.0335 = 29:1, at least 20:1, so sample without checking again.
   std::vector<HistoryStep> only_2 = all_bad_but({2});
   only_2.push_back({check(2), &good});
   EXPECT_EQ(action_after(rover_at(0, 3), only_2), "south");
+  only_2.push_back({south, &none});
+  only_2.push_back({south, &none});
   EXPECT_EQ(action_after(rover_at(0, 1), only_2), "sample");
   // Once sampled (the state says so): nothing left, east.
   RockSampleState sampled = rover_at(0, 1);
   sampled.sampled = 0x02;
   EXPECT_EQ(action_after(sampled, only_2), "east");
-  // Rock 1 at (2,0) read good from the start: along x first (east), then south.
+  // Rock 1 at (2,0) read good from the start (distance 3.61: accuracy 0.5 (1 + 2^(-3.61/20)) = 0.9415,
+  // odds 16:1): along x first (east twice), then south three times; on it, below 20:1, check it (a check
+  // there decides), and sample once it reads good.
   std::vector<HistoryStep> only_1 = all_bad_but({1});
   only_1.push_back({check(1), &good});
   EXPECT_EQ(action_after(rover_at(0, 3), only_1), "east");
+  only_1.push_back({east, &none});
+  only_1.push_back({east, &none});
   EXPECT_EQ(action_after(rover_at(2, 3), only_1), "south");
+  for (int k = 0; k < 3; ++k) only_1.push_back({south, &none});
+  EXPECT_EQ(action_after(rover_at(2, 0), only_1), "check_1");
+  only_1.push_back({check(1), &good});
+  EXPECT_EQ(action_after(rover_at(2, 0), only_1), "sample");
+  // Read bad there instead: decided, and nothing else is left: east.
+  only_1.back() = {check(1), &bad};
+  EXPECT_EQ(action_after(rover_at(2, 0), only_1), "east");
   // The nearest of two good rocks: from (0,3) rock 2 (distance 2) before rock 5 (distance 3).
   std::vector<HistoryStep> two = all_bad_but({2, 5});
   two.push_back({check(5), &good});

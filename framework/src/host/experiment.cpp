@@ -391,12 +391,24 @@ std::vector<std::string> comma_list(const std::string& text, const std::string& 
 
 std::vector<std::string> cell_list(const std::string& text) {
   std::vector<std::string> cells;
-  for (std::string& word : comma_list(text, "cells")) {
-    if (word.find('=') == std::string::npos && !cells.empty())
-      cells.back() += "," + word;
-    else
-      cells.push_back(std::move(word));
+  std::string word;
+  int depth = 0;  // of (), [] and {}
+  auto end_word = [&] {
+    if (word.empty())
+      throw UsageError(fmt::format("--cells '{}': an empty pair; separate key=value pairs with single commas", text));
+    cells.push_back(std::move(word));
+    word.clear();
+  };
+  for (char c : text) {
+    if (c == ',' && depth == 0) {
+      end_word();
+      continue;
+    }
+    if (c == '(' || c == '[' || c == '{') ++depth;
+    if ((c == ')' || c == ']' || c == '}') && depth > 0) --depth;
+    word += c;
   }
+  end_word();
   return cells;
 }
 

@@ -149,7 +149,8 @@ class AIPPMS_API RolloutPolicy {
   virtual bool needs_belief() const { return false; }
   // A policy that reads the history of actions and observations returns its memory of `history` (the
   // episode's real steps, then the tree path; `state` is one state it leads to, of which only the observed
-  // part may be read); others return null, and the solver then keeps no history for it. A solver that
+  // part may be read), for every history, an empty one included; others return null, and the solver then
+  // keeps no history for it (POMCP and POMCPOW stop asking after the first null). A solver that
   // simulates states (DESPOT, POMCP, POMCPOW) makes the memory where a rollout starts, passes it in
   // RolloutInput::memory and tells it each step of the rollout with observe (`state` after the step).
   virtual std::unique_ptr<RolloutMemory> remember(const Problem& /*problem*/, const State& /*state*/,

@@ -255,7 +255,7 @@ class HistorySearchPlanner : public Planner, public HistoryListener {
   // a policy that keeps none is not asked again).
   double rollout(int node, State& state, const Belief* belief, int steps) {
     std::unique_ptr<RolloutMemory> memory;
-    if (steps > 0 && !rollout_keeps_no_memory_) {
+    if (steps > 0 && !rollout_keeps_no_memory_ && !problem_->is_terminal(state)) {
       memory = rollout_->remember(*problem_, state, tree_.history_of(node, real_steps_));
       rollout_keeps_no_memory_ = memory == nullptr;
     }
