@@ -83,10 +83,13 @@
 // Both read only the rover's position, the sampled rocks and the history, so their return is a value the
 // agent can collect.
 //
-// Suggested settings: rollout `random`; exploration = 20, the range of one step's reward (-10 .. 10), as
-// POMCP's own code sets it (with the default 1 the UCB term is small against return differences of several
-// units, so the first rollouts' luck decides a node for good and more queries change little: POMCP with
-// random rollouts at 16384 queries, RockSample(7,8), 50 trials: 12.3 with 1, 13.7 with 20); max_depth =
+// Suggested settings: rollout `problem`, the default policy above (POMCP at 16384 queries, RockSample(7,8),
+// 50 trials, --max-steps 89: 19.37 +- 0.76 with `checks`, 13.73 +- 0.70 with `random`, 18.82 +- 0.91 with
+// `preferred`, which plays each sample's fully observed greedy move); exploration = 20, the range of one
+// step's reward (-10 .. 10), as POMCP's own code sets it (with the default 1 the UCB term is small against
+// return differences of several units, so the first rollouts' luck decides a node for good and more
+// queries change little: POMCP with random rollouts at 16384 queries, RockSample(7,8), 50 trials: 12.3
+// with 1, 13.7 with 20); max_depth =
 // max(30, 2 (n + k)): leaving the grid takes up to n moves and each rock adds about a detour and a check,
 // and 30 steps (0.95^30 = 0.21) cover a run on the classic instances; max_steps = 200, since rewards are
 // at most 10 in size, the return after step 200 is at most 10 * 0.95^200 / 0.05 < 0.01 in size, so the cap
@@ -657,7 +660,7 @@ aippms::PluginDescriptor describe() {
   d.suggest = [](const aippms::ParamValues& values) {
     const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,
                                                       2 * (values.integer("size") + values.integer("rocks")));
-    auto suggestions = aippms::tree_search_suggestions(depth, "random", good_rock_reward - bad_rock_reward,
+    auto suggestions = aippms::tree_search_suggestions(depth, "problem", good_rock_reward - bad_rock_reward,
                                                        suggested_max_steps);
     suggestions.settings.emplace_back("preferred_value", suggested_preferred_value);
     return suggestions;

@@ -115,7 +115,7 @@ TEST(RockSampleProblem, SuggestsDepthRolloutExplorationAndEpisodeCap) {
   // max_depth = max(30, 2 (n + k)): 30 for (4,4) and (7,8), 44 for (11,11), 60 for (15,15); exploration =
   // the reward range of one step, 10 - (-10); the prior's value above the returns.
   EXPECT_EQ(suggestions(4, 4).settings, (Settings{{"max_depth", std::int64_t{30}},
-                                                  {"rollout", std::string("random")},
+                                                  {"rollout", std::string("problem")},
                                                   {"exploration", 20.0},
                                                   {"preferred_value", 30.0}}));
   EXPECT_EQ(suggestions(4, 4).max_steps, 200);
