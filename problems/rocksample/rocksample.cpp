@@ -631,8 +631,9 @@ void bind_parameters(aippms::SettingsSchema<RockSampleSettings>& s) {
         &RockSampleSettings::layout);
   s.add(ParamSpec::choice("default_policy", "checks", {"checks", "east"},
                           "the default policy (the problem rollout, DESPOT's lower bound): checks = check the "
-                          "rocks the history leaves uncertain, nearest first, then sample those its readings favour, "
-                          "nearest first, then east; east = east to the exit"),
+                          "rocks the history's readings leave uncertain, nearest first, then collect those they "
+                          "favour, nearest first (checking on the rock below odds of 20:1), then east; east = east "
+                          "to the exit"),
         &RockSampleSettings::default_policy);
 }
 
