@@ -132,7 +132,7 @@ int experiment_command(const std::vector<std::string>& args) {
       for (auto& name : comma_list(text, "only")) paths.filters.only.push_back(std::move(name));
   if (values.count("cells"))
     for (const auto& text : values["cells"].as<std::vector<std::string>>())
-      for (auto& pair : cell_list(text)) paths.filters.cells.push_back(std::move(pair));
+      for (auto& pair : comma_list(text, "cells")) paths.filters.cells.push_back(std::move(pair));
   if (values.count("set")) paths.filters.settings = values["set"].as<std::vector<std::string>>();
   const Experiment experiment = filter_experiment(load_experiment(paths.file), paths.filters);
   const Registry registry = load_registry(values);

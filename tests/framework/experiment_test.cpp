@@ -179,15 +179,15 @@ solver = "pomcp"
 
 TEST(ExperimentFilters, CellValuesMayHoldCommasInBrackets) {
   using V = std::vector<std::string>;
-  EXPECT_EQ(cell_list("budget=12"), V{"budget=12"});
-  EXPECT_EQ(cell_list("budget=12,budget=16"), (V{"budget=12", "budget=16"}));
-  EXPECT_EQ(cell_list("instance=RockSample(7,8),instance=Tag"), (V{"instance=RockSample(7,8)", "instance=Tag"}));
-  EXPECT_EQ(cell_list("instance=Foo(a=1,b=2)"), V{"instance=Foo(a=1,b=2)"});
-  EXPECT_EQ(cell_list("instance=[1,2],instance={3,4}"), (V{"instance=[1,2]", "instance={3,4}"}));
+  EXPECT_EQ(comma_list("budget=12", "cells"), V{"budget=12"});
+  EXPECT_EQ(comma_list("budget=12,budget=16", "cells"), (V{"budget=12", "budget=16"}));
+  EXPECT_EQ(comma_list("instance=RockSample(7,8),instance=Tag", "cells"), (V{"instance=RockSample(7,8)", "instance=Tag"}));
+  EXPECT_EQ(comma_list("instance=Foo(a=1,b=2)", "cells"), V{"instance=Foo(a=1,b=2)"});
+  EXPECT_EQ(comma_list("instance=[1,2],instance={3,4}", "cells"), (V{"instance=[1,2]", "instance={3,4}"}));
   // A word without '=' stays a word of its own, for filter_experiment to refuse with its name.
-  EXPECT_EQ(cell_list("budget,budget=12"), (V{"budget", "budget=12"}));
-  EXPECT_THROW(cell_list("budget=12,,budget=16"), UsageError);
-  EXPECT_THROW(cell_list("budget=12,"), UsageError);
+  EXPECT_EQ(comma_list("budget,budget=12", "cells"), (V{"budget", "budget=12"}));
+  EXPECT_THROW(comma_list("budget=12,,budget=16", "cells"), UsageError);
+  EXPECT_THROW(comma_list("budget=12,", "cells"), UsageError);
 }
 
 // Integers are range-checked before any narrowing cast: 4294967297 trials would wrap to 1, 2147483648 to a

@@ -377,26 +377,12 @@ std::string ExperimentFilters::text() const { return fmt::format("{}", fmt::join
 
 std::vector<std::string> comma_list(const std::string& text, const std::string& option) {
   std::vector<std::string> words;
-  std::size_t from = 0;
-  while (true) {
-    const std::size_t comma = text.find(',', from);
-    const std::string word = text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
-    if (word.empty())
-      throw UsageError(fmt::format("--{} '{}': an empty name; separate names with single commas", option, text));
-    words.push_back(word);
-    if (comma == std::string::npos) return words;
-    from = comma + 1;
-  }
-}
-
-std::vector<std::string> cell_list(const std::string& text) {
-  std::vector<std::string> cells;
   std::string word;
   int depth = 0;  // of (), [] and {}
   auto end_word = [&] {
     if (word.empty())
-      throw UsageError(fmt::format("--cells '{}': an empty pair; separate key=value pairs with single commas", text));
-    cells.push_back(std::move(word));
+      throw UsageError(fmt::format("--{} '{}': an empty name; separate names with single commas", option, text));
+    words.push_back(std::move(word));
     word.clear();
   };
   for (char c : text) {
@@ -409,7 +395,7 @@ std::vector<std::string> cell_list(const std::string& text) {
     word += c;
   }
   end_word();
-  return cells;
+  return words;
 }
 
 Experiment filter_experiment(Experiment x, const ExperimentFilters& filters) {

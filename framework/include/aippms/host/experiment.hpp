@@ -77,12 +77,10 @@ struct AIPPMS_API ExperimentFilters {
   // The words joined by spaces ("--only A,B --cells budget=30 --set iterations=10"); "" without filters.
   std::string text() const;
 };
-// Splits "a,b,c" (an --only or --cells value) into its words; an empty word is a UsageError naming `option`.
+// Splits "a,b,c" (an --only or --cells value) into its words at the commas outside brackets, since a name
+// or a value may hold commas: "instance=RockSample(7,8),instance=Tag" is two words. An empty word is a
+// UsageError naming `option`.
 AIPPMS_API std::vector<std::string> comma_list(const std::string& text, const std::string& option);
-// Splits "key=value,key=value" (a --cells value) into its pairs at the commas outside brackets, since a
-// value may hold commas: "instance=RockSample(7,8),instance=Tag" is two pairs. An empty pair is a
-// UsageError.
-AIPPMS_API std::vector<std::string> cell_list(const std::string& text);
 // The experiment with the filters applied: the configurations named (in the file's order), the grid's axes
 // cut to the values named (the paper values with them), the settings in Experiment::overrides. A name that
 // is no configuration, a key that is no grid axis, a value the axis does not hold, or a --set of a grid
