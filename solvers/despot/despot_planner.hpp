@@ -270,17 +270,16 @@ class DespotPlanner final : public Planner, public HistoryListener {
   static std::uint64_t stream_seed(std::uint64_t scenario_seed, int depth) {
     return splitmix64(scenario_seed ^ (static_cast<std::uint64_t>(depth) + 1) * 0xD1B54A32D192ED03ULL);
   }
-  // A fresh copy of scenario k's generator at `depth`. The generators of a depth are seeded once per planning
-  // call, when that depth is first reached: a scenario is stepped at a depth once per action and again in
-  // rollouts, and copying a generator is cheaper than seeding one.
+  // A fresh copy of scenario k's generator at `depth`. A scenario's generators are seeded once per planning
+  // call, each when its depth is first reached: a scenario is stepped at a depth once per action and again
+  // in rollouts, and copying a generator is cheaper than seeding one. They are kept per scenario, in depth
+  // order, because a rollout reads one scenario's depths in turn (kept per depth, its reads missed the cache
+  // and took 18% of DESPOT's time on Tag).
   Rng stream_of(int scenario, int depth) {
-    if (streams_.size() <= static_cast<std::size_t>(depth)) streams_.resize(static_cast<std::size_t>(depth) + 1);
-    std::vector<Rng>& row = streams_[static_cast<std::size_t>(depth)];
-    if (row.empty()) {
-      row.reserve(scenario_seeds_.size());
-      for (std::uint64_t seed : scenario_seeds_) row.emplace_back(stream_seed(seed, depth));
-    }
-    return row[static_cast<std::size_t>(scenario)];
+    std::vector<Rng>& column = streams_[static_cast<std::size_t>(scenario)];
+    while (column.size() <= static_cast<std::size_t>(depth))
+      column.emplace_back(stream_seed(scenario_seeds_[static_cast<std::size_t>(scenario)], static_cast<int>(column.size())));
+    return column[static_cast<std::size_t>(depth)];
   }
 
   // gamma^depth / K: a scenario's weight at `depth`.
@@ -291,7 +290,7 @@ class DespotPlanner final : public Planner, public HistoryListener {
   void sample_scenarios(const Belief& belief, const State* world) {
     particles_.clear();
     scenario_seeds_.clear();
-    for (auto& row : streams_) row.clear();  // (capacity kept)
+    for (auto& column : streams_) column.clear();  // (capacity kept)
     tree_.restart();
     int terminal_in_a_row = 0;
     while (static_cast<long>(particles_.size()) < settings_.scenarios) {
@@ -306,6 +305,7 @@ class DespotPlanner final : public Planner, public HistoryListener {
       terminal_in_a_row = 0;
       particles_.push_back({static_cast<int>(scenario_seeds_.size()), std::move(state)});
       scenario_seeds_.push_back(rng_.next());
+      if (streams_.size() < scenario_seeds_.size()) streams_.emplace_back();
     }
     BeliefNode& root = tree_.nodes[0];
     root.particle_count = static_cast<int>(particles_.size());
@@ -673,7 +673,7 @@ class DespotPlanner final : public Planner, public HistoryListener {
 
   std::vector<Action> root_actions_, feasible_;
   std::vector<std::uint64_t> scenario_seeds_;
-  std::vector<std::vector<Rng>> streams_;  // [depth][scenario], seeded on first use in a planning call
+  std::vector<std::vector<Rng>> streams_;  // [scenario][depth], seeded on first use in a planning call
   std::vector<Particle> particles_;
   SearchTreeStore<BeliefNode, Entry> tree_;
 
