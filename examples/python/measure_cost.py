@@ -39,8 +39,9 @@ def main():
     for title, python_problem, plugin, plugin_settings, solver, queries, trials in cases:
         if quick:
             queries, trials = 50, 2
-        # The random rollout in both: the plugin suggests its own default policy, which a Python problem lacks.
-        settings = {"tree_queries": queries, "rollout": "random"}
+        # The random rollout and no prior in both: the plugin suggests its own default policy and a prior from
+        # its history knowledge, which a Python problem lacks.
+        settings = {"tree_queries": queries, "rollout": "random", "preferred_actions": False}
         cpp = measure(plugin, solver, {**plugin_settings, **settings}, trials)
         py = measure(python_problem, solver, settings, trials)
         print(f"{title:<16} {solver:<8} {queries:>7} {trials:>6}  {cpp['planning_ms']:>11.3f} {py['planning_ms']:>10.3f} "

@@ -51,12 +51,22 @@
 // sampled state as if the rover knew the rocks (optimistic, like QMDP); as a prior it favours what is good
 // for the sample that created a node.
 //
-// History knowledge (HistoryKnowledge: POMCP's and POMCPOW's prior), of Silver and Veness's kind, reads the
-// check readings of the history instead, a rock's net reading being its good readings minus its bad: on
-// an unsampled rock whose net reading is positive, sample; otherwise, if no unsampled rock has a net
-// reading >= 0, east; otherwise the feasible moves towards any such rock (north if one lies north, ...)
-// and the checks of the unsampled rocks checked fewer than 5 times whose net reading is -1, 0 or 1. It
-// never samples without evidence. Of the state it reads only the rover's cell and the sampled rocks.
+// History knowledge (HistoryKnowledge: POMCP's and POMCPOW's prior) reads the check readings of the history
+// instead; `knowledge`:
+//   policy (default): the `checks` default policy's one action for the history (below), at every node:
+//            the prior leads the tree to what that policy would do after the node's history, and the
+//            rollouts then value it. RockSample(7,8), POMCP, 50 trials, --max-steps 89, prior against no
+//            prior per trial on the same worlds: at 16384 queries +0.97 +- 0.35 with the checks rollout
+//            (20.34), +0.68 +- 0.43 with the preferred one (19.49), +4.12 +- 0.67 with the random one
+//            (17.85); at 1000 queries +0.25, +3.72 and +4.15.
+//   readings: Silver and Veness's kind, a rock's net reading being its good readings minus its bad: on
+//            an unsampled rock whose net reading is positive, sample; otherwise, if no unsampled rock has a
+//            net reading >= 0, east; otherwise the feasible moves towards any such rock (north if one lies
+//            north, ...) and the checks of the unsampled rocks checked fewer than 5 times whose net
+//            reading is -1, 0 or 1. It never samples without evidence, but a net reading counts a far,
+//            unreliable reading as much as a near one (the same runs: -0.81 +- 0.44 with the checks rollout
+//            at 16384 queries, +1.51 with the random one).
+// Both read of the state only the rover's cell and the sampled rocks.
 //
 // Upper bound (ValueBound, DESPOT's): the perfect-information value of the state, exact. Moves are
 // deterministic and only good rocks pay, so the best a rover that knew the rocks could do from cell c with
@@ -93,8 +103,10 @@
 // max(30, 2 (n + k)): leaving the grid takes up to n moves and each rock adds about a detour and a check,
 // and 30 steps (0.95^30 = 0.21) cover a run on the classic instances; max_steps = 200, since rewards are
 // at most 10 in size, the return after step 200 is at most 10 * 0.95^200 / 0.05 < 0.01 in size, so the cap
-// changes a trial's discounted return by less; preferred_value = 30, for the preferred-action prior when
-// it is turned on (see suggested_preferred_value).
+// changes a trial's discounted return by less; preferred_actions = true with preferred_value = 30, the
+// prior from the history knowledge above (see suggested_preferred_value; POMCP at 20 ms of CPU per step,
+// RockSample(7,8), 50 trials: 20.16 with it, 17.78 without, +2.38 +- 0.39 per trial; POMCPOW 17.22 and
+// 16.47, +0.74 +- 0.41).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -145,7 +157,7 @@ constexpr int most_policy_checks = 3;
 // It samples a rock without checking it on the spot when its odds are 20 to 1 or more: checking first,
 // worth gamma 10 p against 10 (2 p - 1) for sampling now, is better for p < 1 / (2 - gamma) = 0.952.
 const double sampled_log_odds = std::log(20.0);
-// The prior's value when preferred_actions is on: above what the search finds (its discounted returns
+// The prior's value (preferred_actions is suggested too): above what the search finds (its discounted returns
 // stay below 30), so that it draws the search to the preferred actions rather than holding them back
 // (RockSample(7,8), 1000 queries, preferred rollout: 0.00 with the default value 0, 15.46 with 30).
 constexpr double suggested_preferred_value = 30.0;
@@ -209,11 +221,13 @@ class RockSampleProblem final : public aippms::Problem,
                                 public aippms::DefaultPolicy,
                                 public aippms::HistoryKnowledge {
  public:
-  RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance, bool policy_reads_history)
+  RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance, bool policy_reads_history,
+                    bool knowledge_is_policy)
       : size_(size),
         rocks_(std::move(rocks)),
         half_efficiency_distance_(half_efficiency_distance),
         policy_reads_history_(policy_reads_history),
+        knowledge_is_policy_(knowledge_is_policy),
         rock_at_(static_cast<std::size_t>(size) * size, -1) {
     for (std::size_t i = 0; i < rocks_.size(); ++i)
       rock_at_[cell_number(rocks_[i].x, rocks_[i].y)] = static_cast<int>(i);
@@ -222,7 +236,7 @@ class RockSampleProblem final : public aippms::Problem,
       for (int x = 0; x < size; ++x)
         for (int i = 0; i < rock_count(); ++i)
           accuracy_[cell_number(x, y) * rocks_.size() + static_cast<std::size_t>(i)] = computed_check_accuracy(x, y, i);
-    if (policy_reads_history_) tabulate_policy();
+    if (policy_reads_history_ || knowledge_is_policy_) tabulate_policy();
     if (rock_count() <= max_tabulated_rocks) tabulate_perfect_information();
   }
 
@@ -261,8 +275,23 @@ class RockSampleProblem final : public aippms::Problem,
   aippms::Action default_action(const aippms::State& state, const aippms::RolloutMemory* memory,
                                 aippms::Rng& /*rng*/) const override {
     if (!memory) return east;
-    const auto& s = as_rocksample(state);
-    const auto& odds = static_cast<const ReadingOdds&>(*memory);
+    return checks_action(as_rocksample(state), static_cast<const ReadingOdds&>(*memory));
+  }
+  // The cells of the history's checks, by undoing its moves from `state`'s cell backwards.
+  std::unique_ptr<aippms::RolloutMemory> remember(const aippms::State& state,
+                                                  std::span<const aippms::HistoryStep> history) const override {
+    if (!policy_reads_history_) return nullptr;
+    return reading_odds(state, history);
+  }
+  void observe(aippms::RolloutMemory& memory, const aippms::State& state, Action action,
+               const aippms::Observation& observation) const override {
+    if (!is_check(action)) return;
+    const auto& s = as_rocksample(state);  // a check does not move the rover
+    add_reading(static_cast<ReadingOdds&>(memory), s.x, s.y, action, observation);
+  }
+
+  // The checks policy's action (see the top of this file).
+  aippms::Action checks_action(const RockSampleState& s, const ReadingOdds& odds) const {
     const std::uint64_t uncertain = odds.uncertain & ~s.sampled, favoured = odds.favoured & ~s.sampled;
     // On a rock a check decides for free but a step: sample at once only when the odds are 20:1 or more.
     if (const int here = rock_here(s); here >= 0 && !s.is_sampled(here)) {
@@ -284,10 +313,10 @@ class RockSampleProblem final : public aippms::Problem,
     if (rock.x != s.x) return rock.x > s.x ? east : west;
     return rock.y > s.y ? north : south;
   }
-  // The cells of the history's checks, by undoing its moves from `state`'s cell backwards.
-  std::unique_ptr<aippms::RolloutMemory> remember(const aippms::State& state,
-                                                  std::span<const aippms::HistoryStep> history) const override {
-    if (!policy_reads_history_) return nullptr;
+  // The odds of the history's check readings; the cells of its checks are found by undoing its moves from
+  // `state`'s cell backwards.
+  std::unique_ptr<ReadingOdds> reading_odds(const aippms::State& state,
+                                            std::span<const aippms::HistoryStep> history) const {
     auto memory = std::make_unique<ReadingOdds>();
     memory->uncertain = rock_count() == max_rocks ? ~std::uint64_t{0} : (std::uint64_t{1} << rock_count()) - 1;
     const auto& s = as_rocksample(state);
@@ -304,12 +333,6 @@ class RockSampleProblem final : public aippms::Problem,
       y -= step.action == north ? 1 : step.action == south ? -1 : 0;
     }
     return memory;
-  }
-  void observe(aippms::RolloutMemory& memory, const aippms::State& state, Action action,
-               const aippms::Observation& observation) const override {
-    if (!is_check(action)) return;
-    const auto& s = as_rocksample(state);  // a check does not move the rover
-    add_reading(static_cast<ReadingOdds&>(memory), s.x, s.y, action, observation);
   }
 
   std::unique_ptr<aippms::State> initial_state(aippms::Rng& rng) const override {
@@ -467,6 +490,10 @@ class RockSampleProblem final : public aippms::Problem,
     out.clear();
     const auto& s = as_rocksample(state);
     if (s.exited) return;
+    if (knowledge_is_policy_) {
+      out.push_back(checks_action(s, *reading_odds(state, history)));
+      return;
+    }
     thread_local std::vector<int> net, checks;
     net.assign(rocks_.size(), 0);
     checks.assign(rocks_.size(), 0);
@@ -596,6 +623,7 @@ class RockSampleProblem final : public aippms::Problem,
   std::vector<Cell> rocks_;
   double half_efficiency_distance_;
   bool policy_reads_history_;  // default_policy = checks
+  bool knowledge_is_policy_;   // knowledge = policy
   std::vector<int> rock_at_;  // per cell y n + x: the rock there, or -1
   std::vector<double> rock_discount_;         // gamma^d for the distances d on the grid
   std::vector<double> perfect_information_;  // W(rock i, G) at i 2^k + G (empty with more than 14 rocks)
@@ -611,6 +639,7 @@ struct RockSampleSettings {
   double half_efficiency_distance = 20.0;
   std::string layout = "standard";
   std::string default_policy = "checks";
+  std::string knowledge = "policy";
 };
 
 // The parameters, each bound to its field of RockSampleSettings (core/settings_schema.hpp).
@@ -635,6 +664,11 @@ void bind_parameters(aippms::SettingsSchema<RockSampleSettings>& s) {
                           "favour, nearest first (checking on the rock below odds of 20:1), then east; east = east "
                           "to the exit"),
         &RockSampleSettings::default_policy);
+  s.add(ParamSpec::choice("knowledge", "policy", {"policy", "readings"},
+                          "the history knowledge (the preferred-action prior of POMCP and POMCPOW): policy = the "
+                          "checks policy's action; readings = Silver and Veness's set from the net readings (moves "
+                          "towards rocks not read bad, checks of undecided rocks, sample on a positive net reading)"),
+        &RockSampleSettings::knowledge);
 }
 
 aippms::PluginDescriptor describe() {
@@ -656,13 +690,14 @@ aippms::PluginDescriptor describe() {
             if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
         if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
         return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance,
-                                                   settings.default_policy == "checks");
+                                                   settings.default_policy == "checks", settings.knowledge == "policy");
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,
                                                       2 * (values.integer("size") + values.integer("rocks")));
     auto suggestions = aippms::tree_search_suggestions(depth, "problem", good_rock_reward - bad_rock_reward,
                                                        suggested_max_steps);
+    suggestions.settings.emplace_back("preferred_actions", true);
     suggestions.settings.emplace_back("preferred_value", suggested_preferred_value);
     return suggestions;
   };

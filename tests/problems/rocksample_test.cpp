@@ -113,10 +113,11 @@ TEST(RockSampleProblem, SuggestsDepthRolloutExplorationAndEpisodeCap) {
   };
   using Settings = std::vector<std::pair<std::string, ParamValue>>;
   // max_depth = max(30, 2 (n + k)): 30 for (4,4) and (7,8), 44 for (11,11), 60 for (15,15); exploration =
-  // the reward range of one step, 10 - (-10); the prior's value above the returns.
+  // the reward range of one step, 10 - (-10); the prior on, its value above the returns.
   EXPECT_EQ(suggestions(4, 4).settings, (Settings{{"max_depth", std::int64_t{30}},
                                                   {"rollout", std::string("problem")},
                                                   {"exploration", 20.0},
+                                                  {"preferred_actions", true},
                                                   {"preferred_value", 30.0}}));
   EXPECT_EQ(suggestions(4, 4).max_steps, 200);
   EXPECT_EQ(suggestions(7, 8).settings[0], (std::pair<std::string, ParamValue>{"max_depth", std::int64_t{30}}));
@@ -394,10 +395,50 @@ TEST(RockSampleProblem, PreferredActionsInHandBuiltStates) {
       }
 }
 
-// The history knowledge (HistoryKnowledge) on hand-made histories of check readings: it reads the net
-// readings (good minus bad) and the rover's cell, never the hidden rock values.
-TEST(RockSampleProblem, HistoryKnowledgeReadsTheCheckReadings) {
+// By default (knowledge = policy) the history knowledge is the checks policy's one action for the history.
+TEST(RockSampleProblem, HistoryKnowledgeIsTheChecksPolicysAction) {
   const auto problem = rocksample_7_8();
+  const HistoryKnowledge* knowledge = problem_interface<HistoryKnowledge>(*problem);
+  const auto& policy = *problem_interface<DefaultPolicy>(*problem);
+  ASSERT_NE(knowledge, nullptr);
+  const RockSampleObservation good = reading(Reading::good), bad = reading(Reading::bad), none = reading(Reading::none);
+  Rng rng(1);
+  auto both = [&](const RockSampleState& state, const std::vector<HistoryStep>& history) {
+    std::vector<Action> out;
+    knowledge->history_preferred_actions(state, history, out);
+    const std::unique_ptr<RolloutMemory> memory = policy.remember(state, history);
+    EXPECT_EQ(out, std::vector<Action>{policy.default_action(state, memory.get(), rng)});
+    return test::action_names(*problem, out);
+  };
+  using V = std::vector<std::string>;
+  // No reading from the start (0,3): check the nearest rock, rock 2 at (0,1), as the policy does, where
+  // the net-reading rule would offer moves and every check.
+  EXPECT_EQ(both(rover_at(0, 3, 0xFF), {}), V{"check_2"});
+  // Rock 1 at (2,0) read good on it (a check there decides): sample.
+  EXPECT_EQ(both(rover_at(2, 0, 0x00), {{check(1), &good}}), V{"sample"});
+  // Every rock read bad from the start: east, to the exit.
+  std::vector<HistoryStep> all_bad;
+  for (int i = 1; i <= 8; ++i) all_bad.push_back({check(i), &bad});
+  EXPECT_EQ(both(rover_at(0, 3), all_bad), V{"east"});
+  all_bad.push_back({east, &none});
+  EXPECT_EQ(both(rover_at(1, 3), all_bad), V{"east"});
+  RockSampleState done = rover_at(6, 3);
+  done.exited = true;
+  std::vector<Action> out{sample};
+  knowledge->history_preferred_actions(done, all_bad, out);
+  EXPECT_TRUE(out.empty());
+  // The knowledge is the checks policy's also when the rollout policy is east.
+  const auto east_rollout = rocksample_7_8({"default_policy=east"});
+  knowledge = problem_interface<HistoryKnowledge>(*east_rollout);
+  knowledge->history_preferred_actions(rover_at(0, 3, 0xFF), {}, out);
+  EXPECT_EQ(test::action_names(*problem, out), V{"check_2"});
+}
+
+// With knowledge = readings the history knowledge is Silver and Veness's kind, on hand-made histories of
+// check readings: it reads the net readings (good minus bad) and the rover's cell, never the hidden rock
+// values.
+TEST(RockSampleProblem, HistoryKnowledgeReadsTheCheckReadings) {
+  const auto problem = rocksample_7_8({"knowledge=readings"});
   const auto* knowledge = problem_interface<HistoryKnowledge>(*problem);
   ASSERT_NE(knowledge, nullptr);
   using V = std::vector<std::string>;

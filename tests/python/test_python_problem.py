@@ -23,9 +23,9 @@ def test_python_tiger_makes_the_trials_of_the_cpp_tiger(solver):
 
 
 def test_python_rocksample_makes_the_trials_of_the_cpp_rocksample():
-    # The random rollout in both: the plugin suggests its own default policy (the `problem` rollout), which a
-    # Python problem does not offer.
-    settings = {"tree_queries": 100, "rollout": "random"}
+    # The random rollout and no prior in both: the plugin suggests its own default policy (the `problem`
+    # rollout) and a prior from its history knowledge, which a Python problem does not offer.
+    settings = {"tree_queries": 100, "rollout": "random", "preferred_actions": False}
     python = aippms.run(problem=RockSample(), solver="pomcp", settings=settings, trials=2, seed=1, max_steps=40)
     cpp = aippms.run(problem="rocksample", solver="pomcp", settings={"size": 7, "rocks": 8, **settings}, trials=2,
                      seed=1, max_steps=40)
