@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "aippms/core/descriptors.hpp"
-#include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 
 namespace {
@@ -16,15 +15,12 @@ namespace {
 class PreferredRollout final : public aippms::RolloutPolicy {
  public:
   aippms::Action action(const aippms::RolloutInput& input, aippms::Rng& rng) const override {
-    if (!input.state)
-      throw aippms::UsageError(
-          "preferred: the rollout reads the problem's preferred actions in a sampled state, and the solver gave "
-          "it none (only a belief); use it with a solver that simulates states, such as pomcp or pomcpow");
+    const aippms::State& state = aippms::require_sampled_state(input, "preferred", "reads the problem's preferred actions", ", such as pomcp or pomcpow");
     // Rollouts run millions of times: reuse the buffers (one pair per thread, as trials run in parallel).
     thread_local std::vector<aippms::Action> feasible, preferred;
-    input.problem.actions(*input.state, feasible);
+    input.problem.actions(state, feasible);
     if (feasible.empty()) return aippms::no_action;
-    input.problem.preferred_actions(*input.state, preferred);
+    input.problem.preferred_actions(state, preferred);
     // Preferred actions are a subset of the feasible ones by contract; keep a problem's slip harmless.
     std::erase_if(preferred, [&](aippms::Action a) {
       return std::find(feasible.begin(), feasible.end(), a) == feasible.end();

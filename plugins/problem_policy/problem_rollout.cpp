@@ -8,7 +8,6 @@
 #include <typeinfo>
 
 #include "aippms/core/descriptors.hpp"
-#include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/problem_interfaces.hpp"
 
@@ -17,12 +16,9 @@ namespace {
 class ProblemRollout final : public aippms::RolloutPolicy {
  public:
   aippms::Action action(const aippms::RolloutInput& input, aippms::Rng& rng) const override {
-    if (!input.state)
-      throw aippms::UsageError(
-          "problem: the rollout asks the problem's default policy in a sampled state, and the solver gave it none "
-          "(only a belief); use it with a solver that simulates states (pomcp, pomcpow, despot)");
-    if (input.problem.is_terminal(*input.state)) return aippms::no_action;
-    return policy_of(input.problem).default_action(*input.state, input.memory, rng);
+    const aippms::State& state = aippms::require_sampled_state(input, "problem", "asks the problem's default policy", " (pomcp, pomcpow, despot)");
+    if (input.problem.is_terminal(state)) return aippms::no_action;
+    return policy_of(input.problem).default_action(state, input.memory, rng);
   }
   std::unique_ptr<aippms::RolloutMemory> remember(const aippms::Problem& problem, const aippms::State& state,
                                                   std::span<const aippms::HistoryStep> history) const override {

@@ -15,6 +15,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 #include "support/plugins.hpp"
+#include "support/usage_error.hpp"
 
 namespace aippms {
 namespace {
@@ -86,15 +87,11 @@ TEST(PreferredRollout, DescriptorIsARolloutWithoutRequirements) {
 }
 
 TEST(PreferredRollout, RefusesToRunWithoutAState) {
-  const auto policy = preferred_rollout();
   const auto problem = test::make_problem("tiger");
   Rng rng(1);
-  try {
-    policy->action(RolloutInput{*problem, nullptr, nullptr}, rng);
-    FAIL() << "no UsageError";
-  } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find("preferred"), std::string::npos) << e.what();
-  }
+  EXPECT_EQ(test::usage_error_of([&] { preferred_rollout()->action(RolloutInput{*problem, nullptr, nullptr}, rng); }),
+            "preferred: the rollout reads the problem's preferred actions in a sampled state, and the solver gave it "
+            "none (only a belief); use it with a solver that simulates states, such as pomcp or pomcpow");
 }
 
 TEST(PreferredRollout, AlwaysListensOnTiger) {

@@ -7,9 +7,11 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
+#include "aippms/core/error.hpp"
 #include "aippms/core/export.hpp"
 #include "aippms/core/random.hpp"
 
@@ -160,6 +162,17 @@ class AIPPMS_API RolloutPolicy {
   virtual void observe(const Problem& /*problem*/, RolloutMemory& /*memory*/, const State& /*state*/,
                        Action /*action*/, const Observation& /*observation*/) const {}
 };
+
+// The sampled state a rollout policy that reads one is given, else UsageError "<rollout>: the rollout <reads> in a
+// sampled state, and the solver gave it none (only a belief); use it with a solver that simulates states<solvers>".
+// Inline: a plugin that calls it needs no newer framework library than its ABI tag promises.
+inline const State& require_sampled_state(const RolloutInput& input, std::string_view rollout, std::string_view reads,
+                                          std::string_view solvers) {
+  if (input.state) return *input.state;
+  throw UsageError(std::string(rollout) + ": the rollout " + std::string(reads) +
+                   " in a sampled state, and the solver gave it none (only a belief); use it with a solver that "
+                   "simulates states" + std::string(solvers));
+}
 
 // What one planning call did.
 struct PlanStatistics {
