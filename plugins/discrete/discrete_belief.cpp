@@ -335,10 +335,9 @@ class DiscreteBeliefModel final : public aippms::BeliefModel {
 
 // The parameters, each bound to its field of Settings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<Settings>& s) {
-  s.add(aippms::ParamSpec::choice("prior", "uniform", {"uniform", "problem"},
-                                  "each location's prior: uniform over its values, or the problem's own prior "
-                                  "(DiscreteField::value_prior; the rover's exact marginal)"),
-        &Settings::prior);
+  s.bind_choice("prior", &Settings::prior, {"uniform", "problem"},
+                "each location's prior: uniform over its values, or the problem's own prior "
+                "(DiscreteField::value_prior; the rover's exact marginal)");
 }
 
 aippms::PluginDescriptor describe() {

@@ -266,10 +266,9 @@ void bind_parameters(aippms::SettingsSchema<GpSettings>& s) {
         [](const ParamValues& values, GpSettings& settings) {
           settings.prior_mean = number_or_problem(values, "prior_mean");
         });
-  s.add(ParamSpec::choice("conditioning", "auto", {"auto", "exact", "local"},
-                          "exact: every measurement conditions the whole map; local: only within cutoff "
-                          "length scales of it (grids only); auto: local on grids of more than 10000 cells"),
-        &GpSettings::conditioning);
+  s.bind_choice("conditioning", &GpSettings::conditioning, {"auto", "exact", "local"},
+                "exact: every measurement conditions the whole map; local: only within cutoff length scales of "
+                "it (grids only); auto: local on grids of more than 10000 cells");
   s.bind("cutoff", &GpSettings::cutoff,
          "local conditioning's reach, in length scales (squared exponential: the prior "
          "covariance it drops is below exp(-cutoff^2 / 2) of the variance; matern52 "

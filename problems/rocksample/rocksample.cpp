@@ -654,21 +654,18 @@ void bind_parameters(aippms::SettingsSchema<RockSampleSettings>& s) {
   s.bind("half_efficiency_distance", &RockSampleSettings::half_efficiency_distance,
          "d0: a check at distance d is right with probability 0.5 (1 + 2^(-d / d0))")
       .above(0.0);
-  s.add(ParamSpec::choice("layout", "standard", {"standard", "random"},
-                          "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
-                          "from the instance seed; random = always drawn from the instance seed"),
-        &RockSampleSettings::layout);
-  s.add(ParamSpec::choice("default_policy", "checks", {"checks", "east"},
-                          "the default policy (the problem rollout, DESPOT's lower bound): checks = check the "
-                          "rocks the history's readings leave uncertain, nearest first, then collect those they "
-                          "favour, nearest first (checking on the rock below odds of 20:1), then east; east = east "
-                          "to the exit"),
-        &RockSampleSettings::default_policy);
-  s.add(ParamSpec::choice("knowledge", "policy", {"policy", "readings"},
-                          "the history knowledge (the preferred-action prior of POMCP and POMCPOW): policy = the "
-                          "checks policy's action; readings = Silver and Veness's set from the net readings (moves "
-                          "towards rocks not read bad, checks of undecided rocks, sample on a positive net reading)"),
-        &RockSampleSettings::knowledge);
+  s.bind_choice("layout", &RockSampleSettings::layout, {"standard", "random"},
+                "standard = the published rock layout for (n, k) = (7, 8) and (11, 11), otherwise drawn "
+                "from the instance seed; random = always drawn from the instance seed");
+  s.bind_choice("default_policy", &RockSampleSettings::default_policy, {"checks", "east"},
+                "the default policy (the problem rollout, DESPOT's lower bound): checks = check the "
+                "rocks the history's readings leave uncertain, nearest first, then collect those they "
+                "favour, nearest first (checking on the rock below odds of 20:1), then east; east = east "
+                "to the exit");
+  s.bind_choice("knowledge", &RockSampleSettings::knowledge, {"policy", "readings"},
+                "the history knowledge (the preferred-action prior of POMCP and POMCPOW): policy = the "
+                "checks policy's action; readings = Silver and Veness's set from the net readings (moves "
+                "towards rocks not read bad, checks of undecided rocks, sample on a positive net reading)");
 }
 
 aippms::PluginDescriptor describe() {

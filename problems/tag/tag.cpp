@@ -469,15 +469,13 @@ void bind_parameters(aippms::SettingsSchema<TagSettings>& s) {
   using aippms::ParamSpec;
   s.bind_probability("move_away_probability", &TagSettings::move_away_probability,
                      "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays");
-  s.add(ParamSpec::choice("upper_bound", "mdp", {"mdp", "shortest_path"},
-                          "the ValueBound (DESPOT's upper bound): mdp = the fully observed problem's optimal "
-                          "value; shortest_path = walk the shortest path to a standing opponent and tag"),
-        &TagSettings::upper_bound);
-  s.add(ParamSpec::choice("default_policy", "sweep", {"sweep", "random_walk"},
-                          "the DefaultPolicy (the `problem` rollout, DESPOT's lower bound): sweep = a fixed loop "
-                          "that herds the opponent; random_walk = random moves that do not double back; both tag "
-                          "when the opponent is seen"),
-        &TagSettings::default_policy);
+  s.bind_choice("upper_bound", &TagSettings::upper_bound, {"mdp", "shortest_path"},
+                "the ValueBound (DESPOT's upper bound): mdp = the fully observed problem's optimal "
+                "value; shortest_path = walk the shortest path to a standing opponent and tag");
+  s.bind_choice("default_policy", &TagSettings::default_policy, {"sweep", "random_walk"},
+                "the DefaultPolicy (the `problem` rollout, DESPOT's lower bound): sweep = a fixed loop "
+                "that herds the opponent; random_walk = random moves that do not double back; both tag "
+                "when the opponent is seen");
 }
 
 aippms::PluginDescriptor describe() {

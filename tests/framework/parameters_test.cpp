@@ -158,6 +158,25 @@ TEST(Parameters, ABoundChoiceDefaultsToTheFieldsWordAndReadsEachWordIntoItsValue
   EXPECT_THROW(unlisted.bind_choice("shade", &ShadeSettings::shade, {{"light", Shade::light}}, "help"), std::logic_error);
 }
 
+TEST(Parameters, AChoiceHeldAsItsWordDefaultsToTheFieldsWord) {
+  struct Paint {
+    std::string colour = "green";
+  };
+  SettingsSchema<Paint> schema;
+  schema.bind_choice("colour", &Paint::colour, {"red", "green"}, "help");
+  const ParamSpec spec = schema.parameters().front();
+  EXPECT_EQ(spec.type, ParamType::choice);
+  EXPECT_EQ(spec.choices, (std::vector<std::string>{"red", "green"}));
+  EXPECT_EQ(std::get<std::string>(spec.default_value), "green");
+  ParamValues values(schema.parameters());
+  EXPECT_EQ(schema.read(values).colour, "green");
+  values.set("colour", std::string("red"));
+  EXPECT_EQ(schema.read(values).colour, "red");
+  EXPECT_NE(error_of(spec, "blue"), "");
+  SettingsSchema<Paint> unlisted;
+  EXPECT_THROW(unlisted.bind_choice("colour", &Paint::colour, {"red"}, "help"), std::logic_error);
+}
+
 TEST(Parameters, ABoundProbabilityIsARealInZeroOne) {
   struct Odds {
     double p = 0.25;

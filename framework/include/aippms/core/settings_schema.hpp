@@ -12,9 +12,10 @@
 // A plugin writes its bindings as one function (BindParameters) and hands it to its descriptor
 // (core/settings_descriptors.hpp, solver_descriptor), which makes the schema once and reads the settings.
 //
-// A choice of words held as an enum or a bool is bound with bind_choice. A parameter whose value the
+// A choice of words held as an enum, a bool or the word itself is bound with bind_choice. A parameter whose value the
 // settings hold in another form (a word or a number, say) is added with its own reader; one that the
 // framework reads itself (a solver's `rollout`) with none.
+#include <algorithm>
 #include <concepts>
 #include <deque>
 #include <stdexcept>
@@ -64,7 +65,7 @@ class SettingsSchema {
   // allowed word, in the order help shows them, with its value; the default is the word of
   // Settings{}.*field (one of the words, else an Error when the schema is made).
   template <class Owner, class Field>
-    requires std::derived_from<Settings, Owner>
+    requires std::derived_from<Settings, Owner> && (!std::same_as<Field, std::string>)
   ParamSpec& bind_choice(std::string name, Field Owner::*field, std::vector<std::pair<std::string, Field>> words,
                          std::string help) {
     const Field value = Settings{}.*field;
@@ -82,6 +83,19 @@ class SettingsSchema {
       for (const auto& [word, meaning] : words)
         if (word == given) s.*field = meaning;
     });
+  }
+
+  // A choice parameter held as its word (a std::string field): `words` are the allowed ones, in the order
+  // help shows them; the default is Settings{}.*field (one of the words, else an Error when the schema is
+  // made), so it is written once, in the settings.
+  template <class Owner>
+    requires std::derived_from<Settings, Owner>
+  ParamSpec& bind_choice(std::string name, std::string Owner::*field, std::vector<std::string> words,
+                         std::string help) {
+    std::string value = Settings{}.*field;
+    if (std::find(words.begin(), words.end(), value) == words.end())
+      throw std::logic_error("parameter '" + name + "': its settings field's default is none of its words");
+    return add(ParamSpec::choice(std::move(name), std::move(value), std::move(words), std::move(help)), field);
   }
 
   // A parameter made elsewhere (a helper's, such as max_time_parameter) stored in `field`. Its default must
