@@ -68,6 +68,11 @@
 //            at 16384 queries, +1.51 with the random one).
 // Both read of the state only the rover's cell and the sampled rocks.
 //
+// Reinvigoration (ParticleReinvigoration, when every particle contradicts an observation): only a check
+// on the rock itself (accuracy 1) can contradict a particle, so the particle with that rock made what the
+// reading says; the other rocks keep the particle's values (with 15 rocks and 1000 particles, 2 of 50
+// POMCP and POMCPOW trials of RockSample(15,15) lost every particle to such a check before this).
+//
 // Upper bound (ValueBound, DESPOT's): the perfect-information value of the state, exact. Moves are
 // deterministic and only good rocks pay, so the best a rover that knew the rocks could do from cell c with
 // the good rocks G is W(c, G) = max(exit(c), max over i in G of gamma^d(c, i) (10 + gamma W(rock i, G - i))),
@@ -219,7 +224,8 @@ class RockSampleProblem final : public aippms::Problem,
                                 public aippms::ObservationText,
                                 public aippms::ValueBound,
                                 public aippms::DefaultPolicy,
-                                public aippms::HistoryKnowledge {
+                                public aippms::HistoryKnowledge,
+                                public aippms::ParticleReinvigoration {
  public:
   RockSampleProblem(int size, std::vector<Cell> rocks, double half_efficiency_distance, bool policy_reads_history,
                     bool knowledge_is_policy)
@@ -412,6 +418,19 @@ class RockSampleProblem final : public aippms::Problem,
   }
 
   int action_count() const override { return first_check + rock_count(); }
+
+  // See the top of this file.
+  std::unique_ptr<aippms::State> consistent_state(const aippms::State& particle, Action action,
+                                                  const aippms::Observation& observation,
+                                                  aippms::Rng& /*rng*/) const override {
+    const Reading reading = static_cast<const RockSampleObservation&>(observation).reading;
+    if (!is_check(action)) return reading == Reading::none ? particle.clone() : nullptr;
+    if (reading == Reading::none) return nullptr;
+    auto state = std::make_unique<RockSampleState>(as_rocksample(particle));
+    const std::uint64_t bit = std::uint64_t{1} << (action - first_check);
+    state->good = reading == Reading::good ? state->good | bit : state->good & ~bit;
+    return state;
+  }
 
   // As JSON: an observation is "good" or "bad" after a check and "none" after any other action; a state
   // {"x", "y", "exited", "good": [one boolean per rock], "sampled": [one boolean per rock]}.

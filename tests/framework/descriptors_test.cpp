@@ -120,7 +120,7 @@ TEST(Descriptors, EachInTreeProblemHasItsCapabilities) {
       {"tiger", "observation_likelihood, observation_equality, preferred_actions, value_bound, default_policy, "
                 "observation_text, reinvigoration, enumerable"},
       {"rocksample", "observation_likelihood, observation_equality, preferred_actions, value_bound, default_policy, "
-                     "observation_text, history_knowledge"},
+                     "observation_text, reinvigoration, history_knowledge"},
       {"light_dark", "observation_likelihood, preferred_actions, value_bound, default_policy, observation_text, "
                      "reinvigoration"},
       {"tag", "observation_likelihood, observation_equality, preferred_actions, value_bound, default_policy, "

@@ -395,6 +395,32 @@ TEST(RockSampleProblem, PreferredActionsInHandBuiltStates) {
       }
 }
 
+// Only a check on the rock can contradict a particle: the reinvigorated state has that rock as read, the
+// rest of the particle as it was; other actions' "none" keeps the particle, and a reading after a move has
+// no consistent state.
+TEST(RockSampleProblem, ReinvigorationMakesTheCheckedRockWhatTheReadingSays) {
+  const auto problem = rocksample_7_8();
+  const auto& hook = require_problem_interface<ParticleReinvigoration>(*problem, "test");
+  Rng rng(1);
+  const RockSampleObservation good = reading(Reading::good), bad = reading(Reading::bad), none = reading(Reading::none);
+  RockSampleState on_rock_1 = rover_at(2, 0, 0b10100100);  // rock 1 (bit 0) bad in the particle
+  on_rock_1.sampled = 0b100;
+  auto made = hook.consistent_state(on_rock_1, check(1), good, rng);
+  ASSERT_NE(made, nullptr);
+  const auto& fixed = static_cast<const RockSampleState&>(*made);
+  EXPECT_EQ(fixed.good, std::uint64_t{0b10100101});
+  EXPECT_EQ(fixed.sampled, on_rock_1.sampled);
+  EXPECT_EQ(fixed.x, 2);
+  EXPECT_EQ(fixed.y, 0);
+  EXPECT_GT(problem->observation_likelihood(on_rock_1, check(1), fixed, good), 0.0);
+  made = hook.consistent_state(rover_at(2, 0, 0xFF), check(1), bad, rng);
+  EXPECT_EQ(static_cast<const RockSampleState&>(*made).good, std::uint64_t{0xFE});
+  made = hook.consistent_state(rover_at(2, 0, 0xFF), north, none, rng);
+  EXPECT_EQ(static_cast<const RockSampleState&>(*made).good, std::uint64_t{0xFF});
+  EXPECT_EQ(hook.consistent_state(rover_at(2, 0, 0xFF), north, good, rng), nullptr);
+  EXPECT_EQ(hook.consistent_state(rover_at(2, 0, 0xFF), check(1), none, rng), nullptr);
+}
+
 // By default (knowledge = policy) the history knowledge is the checks policy's one action for the history.
 TEST(RockSampleProblem, HistoryKnowledgeIsTheChecksPolicysAction) {
   const auto problem = rocksample_7_8();
