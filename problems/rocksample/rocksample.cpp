@@ -70,7 +70,8 @@
 //
 // Reinvigoration (ParticleReinvigoration, when every particle contradicts an observation): only a check
 // on the rock itself (accuracy 1) can contradict a particle, so the particle with that rock made what the
-// reading says; the other rocks keep the particle's values (with 15 rocks and 1000 particles, 2 of 50
+// reading says (after any other reading the particle itself; none for a reading of a sampled rock or
+// after a move); the other rocks keep the particle's values (with 15 rocks and 1000 particles, 2 of 50
 // POMCP and POMCPOW trials of RockSample(15,15) lost every particle to such a check before this).
 //
 // Upper bound (ValueBound, DESPOT's): the perfect-information value of the state, exact. Moves are
@@ -98,9 +99,10 @@
 // Both read only the rover's position, the sampled rocks and the history, so their return is a value the
 // agent can collect.
 //
-// Suggested settings: rollout `problem`, the default policy above (POMCP at 16384 queries, RockSample(7,8),
-// 50 trials, --max-steps 89: 19.37 +- 0.76 with `checks`, 13.73 +- 0.70 with `random`, 18.82 +- 0.91 with
-// `preferred`, which plays each sample's fully observed greedy move); exploration = 20, the range of one
+// Suggested settings: rollout `problem`, the default policy above (POMCP at 16384 queries without the
+// prior, RockSample(7,8), 50 trials, --max-steps 89: 19.37 +- 0.76 with `checks`, 13.73 +- 0.70 with
+// `random`, 18.82 +- 0.91 with `preferred`, which plays each sample's fully observed greedy move; 20.34,
+// 17.85 and 19.49 with the suggested prior); exploration = 20, the range of one
 // step's reward (-10 .. 10), as POMCP's own code sets it (with the default 1 the UCB term is small against
 // return differences of several units, so the first rollouts' luck decides a node for good and more
 // queries change little: POMCP with random rollouts at 16384 queries, RockSample(7,8), 50 trials: 12.3
@@ -150,8 +152,8 @@ constexpr double bad_rock_reward = -10.0;
 constexpr double rocksample_discount = 0.95;
 constexpr int suggested_max_steps = 200;
 constexpr int minimum_suggested_depth = 30;
-// History knowledge (see the top of this file): a rock checked this often, or whose net reading is this
-// far from 0, has told enough.
+// The `readings` history knowledge (see the top of this file): a rock checked this often, or whose net
+// reading is this far from 0, has told enough.
 constexpr int history_most_checks = 5;
 constexpr int history_decided_net = 2;
 // The `checks` default policy checks a rock until its odds of being good are 4 to 1 or 1 to 4, three
@@ -162,9 +164,10 @@ constexpr int most_policy_checks = 3;
 // It samples a rock without checking it on the spot when its odds are 20 to 1 or more: checking first,
 // worth gamma 10 p against 10 (2 p - 1) for sampling now, is better for p < 1 / (2 - gamma) = 0.952.
 const double sampled_log_odds = std::log(20.0);
-// The prior's value (preferred_actions is suggested too): above what the search finds (its discounted returns
-// stay below 30), so that it draws the search to the preferred actions rather than holding them back
-// (RockSample(7,8), 1000 queries, preferred rollout: 0.00 with the default value 0, 15.46 with 30).
+// The prior's value (preferred_actions is suggested too): above what the search finds (its discounted
+// returns stay below 30), so that it draws the search to the preferred actions rather than holding them
+// back (RockSample(7,8), 1000 queries, preferred rollout, the `readings` knowledge at every depth: 0.00
+// with the default value 0, 15.46 with 30).
 constexpr double suggested_preferred_value = 30.0;
 
 struct Cell {
@@ -425,9 +428,12 @@ class RockSampleProblem final : public aippms::Problem,
                                                   aippms::Rng& /*rng*/) const override {
     const Reading reading = static_cast<const RockSampleObservation&>(observation).reading;
     if (!is_check(action)) return reading == Reading::none ? particle.clone() : nullptr;
-    if (reading == Reading::none) return nullptr;
-    auto state = std::make_unique<RockSampleState>(as_rocksample(particle));
-    const std::uint64_t bit = std::uint64_t{1} << (action - first_check);
+    const auto& s = as_rocksample(particle);
+    const int rock = action - first_check;
+    if (reading == Reading::none || s.is_sampled(rock)) return nullptr;
+    if (check_accuracy(s.x, s.y, rock) < 1.0) return particle.clone();  // a noisy reading contradicts nothing
+    auto state = std::make_unique<RockSampleState>(s);
+    const std::uint64_t bit = std::uint64_t{1} << rock;
     state->good = reading == Reading::good ? state->good | bit : state->good & ~bit;
     return state;
   }
@@ -663,7 +669,6 @@ struct RockSampleSettings {
 
 // The parameters, each bound to its field of RockSampleSettings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<RockSampleSettings>& s) {
-  using aippms::ParamSpec;
   s.bind("size", &RockSampleSettings::size, "grid side n; the rover starts at (0, n/2) on the west edge")
       .at_least(1)
       .at_most(1000);

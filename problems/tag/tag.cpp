@@ -466,7 +466,6 @@ class TagProblem final : public aippms::Problem,
 
 // The parameters, each bound to its field of TagSettings (core/settings_schema.hpp).
 void bind_parameters(aippms::SettingsSchema<TagSettings>& s) {
-  using aippms::ParamSpec;
   s.bind_probability("move_away_probability", &TagSettings::move_away_probability,
                      "p: the opponent steps away from the robot with probability p (p/2 per axis), else stays");
   s.bind_choice("upper_bound", &TagSettings::upper_bound, {"mdp", "shortest_path"},

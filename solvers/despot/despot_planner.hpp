@@ -271,8 +271,8 @@ class DespotPlanner final : public Planner, public HistoryListener {
     return splitmix64(scenario_seed ^ (static_cast<std::uint64_t>(depth) + 1) * 0xD1B54A32D192ED03ULL);
   }
   // A fresh copy of scenario k's generator at `depth`. A scenario's generators are seeded once per planning
-  // call, each when its depth is first reached: a scenario is stepped at a depth once per action and again
-  // in rollouts, and copying a generator is cheaper than seeding one. They are kept per scenario, in depth
+  // call, in depth order up to the deepest asked for: a scenario is stepped at a depth once per action and
+  // again in rollouts, and copying a generator is cheaper than seeding one. They are kept per scenario, in depth
   // order, because a rollout reads one scenario's depths in turn (kept per depth, its reads missed the cache
   // and took 18% of DESPOT's time on Tag).
   Rng stream_of(int scenario, int depth) {

@@ -63,7 +63,7 @@ TEST(ParameterConformance, InTreeDefaultsAreThePublishedOnes) {
                "near_efficiency=2.5 far_cost=2 far_efficiency=10"},
       {"survey", "graph= nodes=50 start=first goal=last sense_wide_cost=0.5 sense_point_cost=2 levels=11"},
       {"tiger", "listen_accuracy=0.85 discount=0.95 horizon=10"},
-      {"rocksample", "size=4 rocks=4 half_efficiency_distance=20 layout=standard"},
+      {"rocksample", "size=4 rocks=4 half_efficiency_distance=20 layout=standard default_policy=checks knowledge=policy"},
       {"light_dark", "radius=60 light=10 min_noise=0.0001 initial_halfwidth=30 discount=0.95"},
       {"tag", "move_away_probability=0.8 upper_bound=mdp default_policy=sweep"},
   };

@@ -16,6 +16,7 @@
 #include "aippms/core/error.hpp"
 #include "aippms/core/plugin.hpp"
 #include "aippms/core/problem_interfaces.hpp"
+#include "aippms/host/runner.hpp"
 #include "support/plugins.hpp"
 
 namespace aippms {
@@ -396,29 +397,58 @@ TEST(RockSampleProblem, PreferredActionsInHandBuiltStates) {
 }
 
 // Only a check on the rock can contradict a particle: the reinvigorated state has that rock as read, the
-// rest of the particle as it was; other actions' "none" keeps the particle, and a reading after a move has
-// no consistent state.
+// rest of the particle as it was; a noisy reading from afar and other actions' "none" keep the particle;
+// a reading after a move, no reading after a check and a reading of a sampled rock have no consistent state.
 TEST(RockSampleProblem, ReinvigorationMakesTheCheckedRockWhatTheReadingSays) {
   const auto problem = rocksample_7_8();
   const auto& hook = require_problem_interface<ParticleReinvigoration>(*problem, "test");
   Rng rng(1);
   const RockSampleObservation good = reading(Reading::good), bad = reading(Reading::bad), none = reading(Reading::none);
-  RockSampleState on_rock_1 = rover_at(2, 0, 0b10100100);  // rock 1 (bit 0) bad in the particle
-  on_rock_1.sampled = 0b100;
+  auto good_rocks_of = [](const std::unique_ptr<State>& state) {
+    EXPECT_NE(state, nullptr);
+    return state ? static_cast<const RockSampleState&>(*state).good : ~std::uint64_t{0};
+  };
+  RockSampleState on_rock_1 = rover_at(2, 0, 0b10100000);  // rock 1 (bit 0) bad in the particle
+  on_rock_1.sampled = 0b100;                                 // rock 3 sampled (and bad)
+  EXPECT_EQ(problem->observation_likelihood(on_rock_1, check(1), on_rock_1, good), 0.0);
   auto made = hook.consistent_state(on_rock_1, check(1), good, rng);
   ASSERT_NE(made, nullptr);
   const auto& fixed = static_cast<const RockSampleState&>(*made);
-  EXPECT_EQ(fixed.good, std::uint64_t{0b10100101});
+  EXPECT_EQ(fixed.good, std::uint64_t{0b10100001});
   EXPECT_EQ(fixed.sampled, on_rock_1.sampled);
   EXPECT_EQ(fixed.x, 2);
   EXPECT_EQ(fixed.y, 0);
-  EXPECT_GT(problem->observation_likelihood(on_rock_1, check(1), fixed, good), 0.0);
-  made = hook.consistent_state(rover_at(2, 0, 0xFF), check(1), bad, rng);
-  EXPECT_EQ(static_cast<const RockSampleState&>(*made).good, std::uint64_t{0xFE});
-  made = hook.consistent_state(rover_at(2, 0, 0xFF), north, none, rng);
-  EXPECT_EQ(static_cast<const RockSampleState&>(*made).good, std::uint64_t{0xFF});
+  EXPECT_EQ(problem->observation_likelihood(on_rock_1, check(1), fixed, good), 1.0);
+  EXPECT_EQ(good_rocks_of(hook.consistent_state(rover_at(2, 0, 0xFF), check(1), bad, rng)), std::uint64_t{0xFE});
+  // From (0,3) rock 1 at (2,0) is read right with probability below 1: the particle stays as it was.
+  EXPECT_EQ(good_rocks_of(hook.consistent_state(rover_at(0, 3, 0xFF), check(1), bad, rng)), std::uint64_t{0xFF});
+  EXPECT_EQ(good_rocks_of(hook.consistent_state(rover_at(2, 0, 0xFF), north, none, rng)), std::uint64_t{0xFF});
   EXPECT_EQ(hook.consistent_state(rover_at(2, 0, 0xFF), north, good, rng), nullptr);
   EXPECT_EQ(hook.consistent_state(rover_at(2, 0, 0xFF), check(1), none, rng), nullptr);
+  EXPECT_EQ(hook.consistent_state(on_rock_1, check(3), good, rng), nullptr);
+}
+
+// With one particle, a check on a rock that the particle has wrong kills it: with depletion = fail some
+// trials end in an error at such a check, and with RockSample's reinvigoration (the default, auto) the same
+// trials finish.
+TEST(RockSampleProblem, AParticleBeliefRecoversFromACheckOnTheRock) {
+  const std::vector<std::string> one_particle{"size=5", "rocks=3", "particles=1", "tree_queries=50", "max_steps=40"};
+  auto with = [&](std::vector<std::string> more) {
+    more.insert(more.begin(), one_particle.begin(), one_particle.end());
+    return test::configure("rocksample", "particles", "pomcp", more);
+  };
+  const RunConfiguration failing = with({"depletion=fail"});
+  const RunConfiguration recovering = with(std::vector<std::string>{});
+  int failed = 0;
+  for (int trial = 1; trial <= 12; ++trial) {
+    const TrialResult result = run_trial(failing, 1, trial);
+    if (result.status != "error") continue;
+    ++failed;
+    EXPECT_NE(result.error.find("every particle was inconsistent"), std::string::npos) << result.error;
+    EXPECT_EQ(result.steps.back().action_name.rfind("check_", 0), 0u) << result.steps.back().action_name;
+    EXPECT_EQ(run_trial(recovering, 1, trial).status, "ok") << trial;
+  }
+  EXPECT_GT(failed, 0);
 }
 
 // By default (knowledge = policy) the history knowledge is the checks policy's one action for the history.
@@ -453,11 +483,16 @@ TEST(RockSampleProblem, HistoryKnowledgeIsTheChecksPolicysAction) {
   std::vector<Action> out{sample};
   knowledge->history_preferred_actions(done, all_bad, out);
   EXPECT_TRUE(out.empty());
-  // The knowledge is the checks policy's also when the rollout policy is east.
+  // The knowledge is the checks policy's also when the rollout policy is east: rock 2 at (0,1) read good
+  // from (0,3) and every other rock read bad, south towards it.
   const auto east_rollout = rocksample_7_8({"default_policy=east"});
   knowledge = problem_interface<HistoryKnowledge>(*east_rollout);
   knowledge->history_preferred_actions(rover_at(0, 3, 0xFF), {}, out);
   EXPECT_EQ(test::action_names(*problem, out), V{"check_2"});
+  std::vector<HistoryStep> only_2;
+  for (int i = 1; i <= 8; ++i) only_2.push_back({check(i), i == 2 ? &good : &bad});
+  knowledge->history_preferred_actions(rover_at(0, 3, 0xFF), only_2, out);
+  EXPECT_EQ(test::action_names(*problem, out), V{"south"});
 }
 
 // With knowledge = readings the history knowledge is Silver and Veness's kind, on hand-made histories of

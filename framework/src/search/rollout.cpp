@@ -19,7 +19,8 @@ std::vector<ParamSpec> preferred_action_parameters() {
                         "state = always the latter"),
       ParamSpec::choice("preferred_below_root", "single", {"single", "all"},
                         "with the history's knowledge, which nodes below the root get the prior: single = those "
-                        "where it names one action (sample on evidence, leave when all looks bad), all = every one"),
+                        "where it names one action (a knowledge that always names one, such as RockSample's default, "
+                        "applies everywhere either way), all = every one"),
   };
 }
 

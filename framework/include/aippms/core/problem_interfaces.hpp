@@ -140,7 +140,8 @@ class AIPPMS_API FigureHints {
 
 // A problem that can propose a state consistent with an observation, for a particle filter whose every
 // particle contradicted it (the `particles` belief, depletion = auto or problem): Tag moves the
-// opponent to where it was seen, Tiger puts the tiger behind the door heard.
+// opponent to where it was seen, Tiger puts the tiger behind the door heard, RockSample makes a rock
+// checked on its cell what the reading says.
 class AIPPMS_API ParticleReinvigoration {
  public:
   static constexpr const char* capability = "reinvigoration";
