@@ -24,15 +24,24 @@ std::string shard_file(const std::filesystem::path& dir, int index, int count) {
   return (dir / ("trials.shard-" + std::to_string(index) + "-of-" + std::to_string(count) + ".jsonl")).string();
 }
 
-// The single-machine run every test compares with, made once.
+// A folder removed when the test process ends.
+struct RemovedAtExit {
+  std::filesystem::path dir;
+  ~RemovedAtExit() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+};
+
+// The single-machine run every test compares with, made once per test process (and removed after it).
 const std::filesystem::path& plain_run() {
-  static const std::filesystem::path dir = [] {
+  static const RemovedAtExit made{[] {
     auto d = fresh_dir("plain");
     const auto r = run_cli("experiment " + experiment + " --jobs 2 --out " + d.string());
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return d;
-  }();
-  return dir;
+  }()};
+  return made.dir;
 }
 
 void run_shards(const std::filesystem::path& dir, int count) {
