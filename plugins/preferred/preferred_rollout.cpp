@@ -15,7 +15,8 @@ namespace {
 class PreferredRollout final : public aippms::RolloutPolicy {
  public:
   aippms::Action action(const aippms::RolloutInput& input, aippms::Rng& rng) const override {
-    const aippms::State& state = aippms::require_sampled_state(input, "preferred", "reads the problem's preferred actions", ", such as pomcp or pomcpow");
+    const aippms::State& state = aippms::require_sampled_state(
+        input, "preferred", "reads the problem's preferred actions", ", such as pomcp or pomcpow");
     // Rollouts run millions of times: reuse the buffers (one pair per thread, as trials run in parallel).
     thread_local std::vector<aippms::Action> feasible, preferred;
     input.problem.actions(state, feasible);

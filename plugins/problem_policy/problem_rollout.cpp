@@ -16,7 +16,8 @@ namespace {
 class ProblemRollout final : public aippms::RolloutPolicy {
  public:
   aippms::Action action(const aippms::RolloutInput& input, aippms::Rng& rng) const override {
-    const aippms::State& state = aippms::require_sampled_state(input, "problem", "asks the problem's default policy", " (pomcp, pomcpow, despot)");
+    const aippms::State& state = aippms::require_sampled_state(
+        input, "problem", "asks the problem's default policy", " (pomcp, pomcpow, despot)");
     if (input.problem.is_terminal(state)) return aippms::no_action;
     return policy_of(input.problem).default_action(state, input.memory, rng);
   }

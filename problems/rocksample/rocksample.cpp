@@ -88,10 +88,12 @@
 //            right with probability a multiplies them by a / (1 - a) or its inverse, a the check's accuracy
 //            from where it was made; a check on the rock decides). On an unsampled rock: sample if its odds
 //            are 20:1 or more, check it (a check there decides) if they are above 1:4. Otherwise check the
-//            nearest unsampled rock whose odds lie between 1:4 and 4:1 and that was read fewer than 3 times (Manhattan distance, ties: the lower rock number); with none, move
-//            to the nearest unsampled rock with odds above 1 (along x first, then y); with none, east to
-//            the exit. Its memory of a history is the odds and the count of readings of each rock (the
-//            cells of the history's checks are found by undoing its moves from the state's cell). As DESPOT's lower bound it values what checking and collecting earn, which east alone
+//            nearest unsampled rock whose odds lie between 1:4 and 4:1 and that was read fewer than 3
+//            times (Manhattan distance, ties: the lower rock number); with none, move to the nearest
+//            unsampled rock with odds above 1 (along x first, then y); with none, east to the exit. Its
+//            memory of a history is the odds and the count of readings of each rock (the cells of the
+//            history's checks are found by undoing its moves from the state's cell). As DESPOT's lower
+//            bound it values what checking and collecting earn, which east alone
 //            never does (RockSample(7,8), DESPOT at 20 ms per step, 50 trials: 21.71 against 20.74 with
 //            east; an exploiting variant that never checks, 19.11).
 //   east:    move east until the exit, the lower bound of the DESPOT code and paper; its return is
@@ -290,7 +292,7 @@ class RockSampleProblem final : public aippms::Problem,
   std::unique_ptr<aippms::RolloutMemory> remember(const aippms::State& state,
                                                   std::span<const aippms::HistoryStep> history) const override {
     if (!policy_reads_history_) return nullptr;
-    return reading_odds(state, history);
+    return std::make_unique<ReadingOdds>(reading_odds(state, history));
   }
   void observe(aippms::RolloutMemory& memory, const aippms::State& state, Action action,
                const aippms::Observation& observation) const override {
@@ -324,16 +326,15 @@ class RockSampleProblem final : public aippms::Problem,
   }
   // The odds of the history's check readings; the cells of its checks are found by undoing its moves from
   // `state`'s cell backwards.
-  std::unique_ptr<ReadingOdds> reading_odds(const aippms::State& state,
-                                            std::span<const aippms::HistoryStep> history) const {
-    auto memory = std::make_unique<ReadingOdds>();
-    memory->uncertain = rock_count() == max_rocks ? ~std::uint64_t{0} : (std::uint64_t{1} << rock_count()) - 1;
+  ReadingOdds reading_odds(const aippms::State& state, std::span<const aippms::HistoryStep> history) const {
+    ReadingOdds memory;
+    memory.uncertain = rock_count() == max_rocks ? ~std::uint64_t{0} : (std::uint64_t{1} << rock_count()) - 1;
     const auto& s = as_rocksample(state);
     int x = s.x, y = s.y;
     for (std::size_t k = history.size(); k-- > 0;) {
       const aippms::HistoryStep& step = history[k];
       if (is_check(step.action)) {
-        if (step.observation) add_reading(*memory, x, y, step.action, *step.observation);
+        if (step.observation) add_reading(memory, x, y, step.action, *step.observation);
         continue;
       }
       const bool exit = s.exited && k + 1 == history.size();  // the step that left the grid moved nothing
@@ -516,7 +517,7 @@ class RockSampleProblem final : public aippms::Problem,
     const auto& s = as_rocksample(state);
     if (s.exited) return;
     if (knowledge_is_policy_) {
-      out.push_back(checks_action(s, *reading_odds(state, history)));
+      out.push_back(checks_action(s, reading_odds(state, history)));  // no heap copy per node expanded
       return;
     }
     thread_local std::vector<int> net, checks;
@@ -711,7 +712,8 @@ aippms::PluginDescriptor describe() {
             if (layout.size == size && static_cast<int>(layout.rocks.size()) == rock_count) rocks = layout.rocks;
         if (rocks.size() != static_cast<std::size_t>(rock_count)) rocks = random_layout(size, rock_count, instance_seed);
         return std::make_shared<RockSampleProblem>(size, std::move(rocks), settings.half_efficiency_distance,
-                                                   settings.default_policy == "checks", settings.knowledge == "policy");
+                                                   settings.default_policy == "checks",
+                                                   settings.knowledge == "policy");
       }, aippms::ProblemTraits{.observation_equality = true});
   d.suggest = [](const aippms::ParamValues& values) {
     const std::int64_t depth = std::max<std::int64_t>(minimum_suggested_depth,

@@ -277,8 +277,9 @@ class DespotPlanner final : public Planner, public HistoryListener {
   // and took 18% of DESPOT's time on Tag).
   Rng stream_of(int scenario, int depth) {
     std::vector<Rng>& column = streams_[static_cast<std::size_t>(scenario)];
+    const std::uint64_t seed = scenario_seeds_[static_cast<std::size_t>(scenario)];
     while (column.size() <= static_cast<std::size_t>(depth))
-      column.emplace_back(stream_seed(scenario_seeds_[static_cast<std::size_t>(scenario)], static_cast<int>(column.size())));
+      column.emplace_back(stream_seed(seed, static_cast<int>(column.size())));
     return column[static_cast<std::size_t>(depth)];
   }
 
