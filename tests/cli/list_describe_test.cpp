@@ -160,7 +160,7 @@ TEST(CliUsage, HelpAndVersionOnEverySubcommand) {
   }
   const auto v = run_cli("--version");
   EXPECT_EQ(v.exit_code, 0);
-  EXPECT_EQ(v.out.rfind("aippms 0.6.4\nplugin ABI aippms-0.6r4|", 0), 0u) << v.out;
+  EXPECT_EQ(v.out.rfind("aippms 0.6.5\nplugin ABI aippms-0.6r4|", 0), 0u) << v.out;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -169,12 +170,62 @@ solver = "pomcp"
   EXPECT_EQ(error_of("[[instance]]\nname = \"a\"\nproblem = \"tiger\"\n[[instance]]\nname = \"a\"\nproblem = \"tiger\"\n" + config),
             "4: instance name 'a' appears twice");
   EXPECT_EQ(error_of("[[instance]]\nname = \"a\"\nproblem = \"tiger\"\ncolour = 1\n" + config),
-            "4: unknown key 'colour' in [[instance]] (allowed: name, problem, set)");
+            "4: unknown key 'colour' in [[instance]] (allowed: name, problem, trials, set)");
   EXPECT_EQ(error_of("problem = \"tiger\"\n[[instance]]\nname = \"a\"\n[[grid]]\nkey = \"instance\"\nvalues = [1]\n" + config),
             "4: grid key 'instance' is the axis of the [[instance]] tables; give them instead");
   EXPECT_EQ(error_of(config), "1: the experiment needs 'problem'");
   const std::string wrong_key = error_of("[[instance]]\nname = \"t\"\nproblem = \"tiger\"\nset = { size = 4 }\n" + config);
   EXPECT_EQ(wrong_key.rfind("4: unknown parameter 'size': no selected component (tiger,", 0), 0u) << wrong_key;
+}
+
+// An [[instance]] may have trials of its own (a problem whose returns vary more needs more to decide):
+// its cells plan that many per configuration, the others the experiment's, and the table says which.
+TEST(ExperimentFile, AnInstanceMayHaveTrialsOfItsOwn) {
+  const std::string body = R"toml(trials = 2
+[set]
+max_steps = 10
+[[instance]]
+name = "Tiger"
+problem = "tiger"
+trials = 5
+[[instance]]
+name = "RockSample(4,4)"
+problem = "rocksample"
+set = { size = 4, rocks = 4 }
+[[configuration]]
+name = "POMCP"
+solver = "pomcp"
+set = { tree_queries = 10 }
+[[configuration]]
+name = "POMCPOW"
+solver = "pomcpow"
+set = { tree_queries = 10 }
+)toml";
+  const Experiment x = load_experiment(write_scratch_file("aippms_instance_trials.toml", body));
+  ASSERT_EQ(x.cells().size(), 2u);
+  EXPECT_EQ(x.trials_of(x.cells()[0]), 5);
+  EXPECT_EQ(x.trials_of(x.cells()[1]), 2);
+  const ExperimentPlan plan = plan_experiment(x, test::plugins());
+  ASSERT_EQ(plan.jobs.size(), 2u * 5u + 2u * 2u);
+  std::map<std::pair<std::string, std::string>, int> last;  // (cell, configuration): the last trial planned
+  for (const TrialJob& job : plan.jobs) last[{job.cell, job.label}] = std::max(last[{job.cell, job.label}], job.trial);
+  EXPECT_EQ((last[{"instance=Tiger", "POMCPOW"}]), 5);
+  EXPECT_EQ((last[{"instance=RockSample(4,4)", "POMCP"}]), 2);
+  // Filtered to the other instance, the plan is the experiment's count only.
+  EXPECT_EQ(plan_experiment(filter_experiment(x, {{}, {"instance=RockSample(4,4)"}, {}}), test::plugins()).jobs.size(),
+            2u * 2u);
+  EXPECT_NE(experiment_table(x, std::vector<std::string>{}).find("over the trials (5 on Tiger, 2 elsewhere)"),
+            std::string::npos);
+
+  const std::string config = "[[configuration]]\nname = \"P\"\nsolver = \"pomcp\"\n";
+  EXPECT_EQ(error_of("[[instance]]\nname = \"a\"\nproblem = \"tiger\"\ntrials = 0\n" + config),
+            "4: 'trials' = 0 is not allowed: expected an integer in [1, 1000000]");
+  EXPECT_EQ(error_of("trials = 1000000\n[[instance]]\nname = \"a\"\nproblem = \"tiger\"\n[[instance]]\nname = \"b\"\n"
+                     "problem = \"tiger\"\ntrials = 1000000\n[[configuration]]\nname = \"P\"\nsolver = \"pomcp\"\n"
+                     "[[configuration]]\nname = \"Q\"\nsolver = \"pomcp\"\n[[configuration]]\nname = \"R\"\n"
+                     "solver = \"pomcp\"\n[[configuration]]\nname = \"S\"\nsolver = \"pomcp\"\n[[configuration]]\n"
+                     "name = \"T\"\nsolver = \"pomcp\"\n[[configuration]]\nname = \"U\"\nsolver = \"pomcp\"\n"),
+            "1: 1000000 trials x 2 grid cells x 6 configurations is more than 10000000 trials in all; run fewer");
 }
 
 TEST(ExperimentFilters, CellValuesMayHoldCommasInBrackets) {
@@ -277,7 +328,9 @@ TEST(ExperimentFile, EveryShippedExperimentPlans) {
     try {
       const Experiment x = load_experiment(file);
       const ExperimentPlan plan = plan_experiment(x, test::plugins());
-      EXPECT_EQ(plan.jobs.size(), x.cells().size() * x.configurations.size() * static_cast<std::size_t>(x.trials));
+      std::size_t trials = 0;
+      for (const auto& cell : x.cells()) trials += static_cast<std::size_t>(x.trials_of(cell));
+      EXPECT_EQ(plan.jobs.size(), trials * x.configurations.size());
     } catch (const Error& e) {
       ADD_FAILURE() << e.what();
     }

@@ -258,7 +258,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     for (const toml::node& node : *list) {
       const toml::table* table = node.as_table();
       if (!table) r.fail(node.source(), "each [[instance]] must be a table with a name");
-      r.only_keys(*table, {"name", "problem", "set"}, "[[instance]]");
+      r.only_keys(*table, {"name", "problem", "trials", "set"}, "[[instance]]");
       ExperimentInstance instance;
       instance.line = r.line(node);
       instance.name = r.text(r.need(*table, "name", "[[instance]]"), "name");
@@ -268,6 +268,8 @@ Experiment load_experiment(const std::filesystem::path& path) {
       if (instance.problem.empty())
         r.fail(node.source(), fmt::format("instance '{}' names no problem, and the experiment has no 'problem'", instance.name));
       if (const toml::node* set = table->get("set")) instance.settings = r.settings(*set, "set");
+      if (const toml::node* trials = table->get("trials"))
+        instance.trials = static_cast<int>(r.integer(*trials, "trials", 1, max_trials, range_text(1, max_trials)));
       axis.values.emplace_back(instance.name);
       x.instances.push_back(std::move(instance));
     }
@@ -354,8 +356,14 @@ Experiment load_experiment(const std::filesystem::path& path) {
     c.settings.push_back(std::move(oracle));
     x.configurations.push_back(std::move(c));
   }
-  const auto jobs = static_cast<std::int64_t>(cell_count) * static_cast<std::int64_t>(x.configurations.size());
-  if (jobs > max_jobs / x.trials) {
+  // Each term is at most max_trials x the configurations, so the sum stops growing past max_jobs well
+  // before an int64 could overflow.
+  std::int64_t jobs = 0;
+  for (const auto& cell : x.cells()) {
+    jobs += static_cast<std::int64_t>(x.trials_of(cell)) * static_cast<std::int64_t>(x.configurations.size());
+    if (jobs > max_jobs) break;
+  }
+  if (jobs > max_jobs) {
     const toml::node* trials = root.get("trials");
     r.fail(trials ? trials->source() : root.source(),
            fmt::format("{} trials x {} grid cells x {} configurations is more than {} trials in all; run fewer",
@@ -477,7 +485,22 @@ const ExperimentInstance& instance_named(const Experiment& x, const std::string&
   throw UsageError(fmt::format("{}: no instance is named '{}'", x.file.string(), name));  // filters keep names
 }
 
+// Every trial the experiment plans (load_experiment keeps it within max_jobs).
+std::int64_t planned_trials(const Experiment& x) {
+  std::int64_t total = 0;
+  for (const auto& cell : x.cells())
+    total += static_cast<std::int64_t>(x.trials_of(cell)) * static_cast<std::int64_t>(x.configurations.size());
+  return total;
+}
+
 }  // namespace
+
+int Experiment::trials_of(const std::vector<std::size_t>& cell) const {
+  for (std::size_t a = 0; a < grid.size() && a < cell.size(); ++a)
+    if (grid[a].key == instance_axis && !instances.empty())
+      return instance_named(*this, std::get<std::string>(grid[a].values[cell[a]])).trials.value_or(trials);
+  return trials;
+}
 
 ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, int parallel_trials) {
   ExperimentPlan plan;
@@ -512,17 +535,14 @@ ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, in
         // Create each component once, so that a refusal (a budget that cannot reach the goal, a size one
         // trial's memory cannot hold) is reported now, with the line, rather than as failed trials.
         // Trials at once: the --jobs, or all the trials if fewer; any of them may be this configuration's.
-        check_before_trials(*config, static_cast<int>(std::min<std::int64_t>(
-                                         parallel_trials, static_cast<std::int64_t>(x.trials) *
-                                                              static_cast<std::int64_t>(x.cells().size()) *
-                                                              static_cast<std::int64_t>(x.configurations.size()))));
+        check_before_trials(*config, static_cast<int>(std::min<std::int64_t>(parallel_trials, planned_trials(x))));
         plan.configurations.push_back(std::move(config));
       } catch (const UsageError& e) {
         const std::string what = e.what();
         if (what.rfind(x.file.string() + ":", 0) == 0) throw;
         throw UsageError(fmt::format("{}:{}: configuration '{}' ({}): {}", x.file.string(), c.line, c.name, cell_text, what));
       }
-      for (int t = 1; t <= x.trials; ++t)
+      for (int t = 1; t <= x.trials_of(cell); ++t)
         plan.jobs.push_back({plan.configurations.back().get(), c.name, cell_text, x.seed, t});
     }
   }
@@ -721,8 +741,14 @@ std::string experiment_table(const Experiment& x, const std::function<bool(std::
   for (const auto& c : x.configurations) any_paper |= !c.paper.empty();
   bool any_bound = false;
   for (const auto& c : x.configurations) any_bound |= c.bound;
-  out += fmt::format("Cells: mean {} ± standard error over the trials{}{}; best of the row in bold.\n",
-                     score_description(score.value_or(Score::total), discount),
+  // Instances with trials of their own say so; the others have the experiment's.
+  std::string trial_counts;
+  for (const auto& instance : x.instances)
+    if (instance.trials && *instance.trials != x.trials)
+      trial_counts += fmt::format("{}{} on {}", trial_counts.empty() ? "" : ", ", *instance.trials, instance.name);
+  if (!trial_counts.empty()) trial_counts = fmt::format(" ({}, {} elsewhere)", trial_counts, x.trials);
+  out += fmt::format("Cells: mean {} ± standard error over the trials{}{}{}; best of the row in bold.\n",
+                     score_description(score.value_or(Score::total), discount), trial_counts,
                      any_paper ? "; [the paper's value]" : "",
                      any_bound ? "; (the share of the bound's mean); the bound is the oracle's mean on the same "
                                  "instances, exact where every trial's plan is proved optimal"

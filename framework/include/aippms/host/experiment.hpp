@@ -24,6 +24,9 @@ struct ExperimentInstance {
   std::string name;     // "RockSample(7,8)", the row's label
   std::string problem;  // never empty once loaded
   std::vector<Setting> settings;
+  // Its own trials per (cell, configuration), for an instance whose returns vary more than the others'
+  // (the [[instance]]'s `trials`); nullopt: the experiment's.
+  std::optional<int> trials;
   int line = 0;
 };
 
@@ -59,6 +62,7 @@ struct AIPPMS_API Experiment {
   // The grid cells in row order, each the list of (axis, value index).
   std::vector<std::vector<std::size_t>> cells() const;
   std::string cell_text(const std::vector<std::size_t>& cell) const;  // "sigma_s=0.1 budget=30"
+  int trials_of(const std::vector<std::size_t>& cell) const;          // the cell's instance's, else `trials`
 };
 
 // Reads and checks an experiment file. Every mistake is a UsageError "FILE:LINE: what; what is allowed".
