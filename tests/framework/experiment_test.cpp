@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <map>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "aippms/core/error.hpp"
@@ -110,7 +110,8 @@ TEST(ExperimentFile, EachMistakeIsOneLineWithTheFileTheLineAndWhatIsAllowed) {
 }
 
 // [[instance]] tables: rows of several problems in one table. Each is a value of the grid's first axis,
-// `instance`, with its own problem (or the file's) and settings; a [[grid]] axis crosses them all.
+// `instance`, with its own problem (or the file's), settings and trials (or the file's: an instance whose
+// returns vary more needs more to decide); a [[grid]] axis crosses them all.
 TEST(ExperimentFile, InstancesAreTheFirstAxisEachWithItsProblemAndSettings) {
   const std::string body = R"toml(trials = 2
 [set]
@@ -125,6 +126,7 @@ set = { listen_accuracy = 0.7 }
 [[instance]]
 name = "RockSample(4,4)"
 problem = "rocksample"
+trials = 3
 set = { size = 4, rocks = 4 }
 [[grid]]
 key = "pomcp.tree_queries"
@@ -140,13 +142,16 @@ solver = "pomcp"
   EXPECT_EQ(x.grid[0].key, "instance");
   ASSERT_EQ(x.cells().size(), 6u);
   EXPECT_EQ(x.cell_text(x.cells()[3]), "instance=Tiger 0.7 pomcp.tree_queries=20");
+  EXPECT_EQ(x.trials_of(x.cells()[3]), 2);
+  EXPECT_EQ(x.trials_of(x.cells()[5]), 3);
   const ExperimentPlan plan = plan_experiment(x, test::plugins());
-  ASSERT_EQ(plan.jobs.size(), 6u * 2u);
+  ASSERT_EQ(plan.jobs.size(), 4u * 2u + 2u * 3u);
   const RunConfiguration& tiger_07 = *plan.jobs[6].config;  // cell 3, trial 1
   EXPECT_EQ(plan.jobs[6].cell, "instance=Tiger 0.7 pomcp.tree_queries=20");
   EXPECT_EQ(tiger_07.problem.name(), "tiger");
   EXPECT_DOUBLE_EQ(tiger_07.problem.values.real("listen_accuracy"), 0.7);
   EXPECT_EQ(tiger_07.solver.values.integer("tree_queries"), 20);
+  EXPECT_EQ(plan.jobs.back().trial, 3);
   const RunConfiguration& rocks = *plan.jobs.back().config;
   EXPECT_EQ(rocks.problem.name(), "rocksample");
   EXPECT_EQ(rocks.problem.values.integer("size"), 4);
@@ -155,8 +160,12 @@ solver = "pomcp"
   // Filters pick instances by name; the table's rows are labelled by them.
   const Experiment only_rocks = filter_experiment(x, {{}, {"instance=RockSample(4,4)"}, {}});
   EXPECT_EQ(only_rocks.cells().size(), 2u);
-  EXPECT_EQ(plan_experiment(only_rocks, test::plugins()).jobs[0].config->problem.name(), "rocksample");
-  EXPECT_NE(experiment_table(x, std::vector<std::string>{}).find("| instance | pomcp.tree_queries |"), std::string::npos);
+  const ExperimentPlan rocks_plan = plan_experiment(only_rocks, test::plugins());
+  EXPECT_EQ(rocks_plan.jobs.size(), 2u * 3u);
+  EXPECT_EQ(rocks_plan.jobs[0].config->problem.name(), "rocksample");
+  const std::string table = experiment_table(x, std::vector<std::string>{});
+  EXPECT_NE(table.find("| instance | pomcp.tree_queries |"), std::string::npos);
+  EXPECT_NE(table.find("over the trials (3 on RockSample(4,4), 2 elsewhere)"), std::string::npos) << table;
 
   // The file's problem is the default of an instance that names none.
   const Experiment defaulted = load_experiment(write_scratch_file("aippms_instances_default.toml",
@@ -173,59 +182,17 @@ solver = "pomcp"
             "4: unknown key 'colour' in [[instance]] (allowed: name, problem, trials, set)");
   EXPECT_EQ(error_of("problem = \"tiger\"\n[[instance]]\nname = \"a\"\n[[grid]]\nkey = \"instance\"\nvalues = [1]\n" + config),
             "4: grid key 'instance' is the axis of the [[instance]] tables; give them instead");
+  EXPECT_EQ(error_of("[[instance]]\nname = \"a\"\nproblem = \"tiger\"\ntrials = 0\n" + config),
+            "4: 'trials' = 0 is not allowed: expected an integer in [1, 1000000]");
+  std::string six_configurations;
+  for (const char* name : {"P", "Q", "R", "S", "T", "U"})
+    six_configurations += fmt::format("[[configuration]]\nname = \"{}\"\nsolver = \"pomcp\"\n", name);
+  EXPECT_EQ(error_of("trials = 1000000\n[[instance]]\nname = \"a\"\nproblem = \"tiger\"\n[[instance]]\nname = \"b\"\n"
+                     "problem = \"tiger\"\ntrials = 1000000\n" + six_configurations),
+            "1: 1000000 trials x 2 grid cells x 6 configurations is more than 10000000 trials in all; run fewer");
   EXPECT_EQ(error_of(config), "1: the experiment needs 'problem'");
   const std::string wrong_key = error_of("[[instance]]\nname = \"t\"\nproblem = \"tiger\"\nset = { size = 4 }\n" + config);
   EXPECT_EQ(wrong_key.rfind("4: unknown parameter 'size': no selected component (tiger,", 0), 0u) << wrong_key;
-}
-
-// An [[instance]] may have trials of its own (a problem whose returns vary more needs more to decide):
-// its cells plan that many per configuration, the others the experiment's, and the table says which.
-TEST(ExperimentFile, AnInstanceMayHaveTrialsOfItsOwn) {
-  const std::string body = R"toml(trials = 2
-[set]
-max_steps = 10
-[[instance]]
-name = "Tiger"
-problem = "tiger"
-trials = 5
-[[instance]]
-name = "RockSample(4,4)"
-problem = "rocksample"
-set = { size = 4, rocks = 4 }
-[[configuration]]
-name = "POMCP"
-solver = "pomcp"
-set = { tree_queries = 10 }
-[[configuration]]
-name = "POMCPOW"
-solver = "pomcpow"
-set = { tree_queries = 10 }
-)toml";
-  const Experiment x = load_experiment(write_scratch_file("aippms_instance_trials.toml", body));
-  ASSERT_EQ(x.cells().size(), 2u);
-  EXPECT_EQ(x.trials_of(x.cells()[0]), 5);
-  EXPECT_EQ(x.trials_of(x.cells()[1]), 2);
-  const ExperimentPlan plan = plan_experiment(x, test::plugins());
-  ASSERT_EQ(plan.jobs.size(), 2u * 5u + 2u * 2u);
-  std::map<std::pair<std::string, std::string>, int> last;  // (cell, configuration): the last trial planned
-  for (const TrialJob& job : plan.jobs) last[{job.cell, job.label}] = std::max(last[{job.cell, job.label}], job.trial);
-  EXPECT_EQ((last[{"instance=Tiger", "POMCPOW"}]), 5);
-  EXPECT_EQ((last[{"instance=RockSample(4,4)", "POMCP"}]), 2);
-  // Filtered to the other instance, the plan is the experiment's count only.
-  EXPECT_EQ(plan_experiment(filter_experiment(x, {{}, {"instance=RockSample(4,4)"}, {}}), test::plugins()).jobs.size(),
-            2u * 2u);
-  EXPECT_NE(experiment_table(x, std::vector<std::string>{}).find("over the trials (5 on Tiger, 2 elsewhere)"),
-            std::string::npos);
-
-  const std::string config = "[[configuration]]\nname = \"P\"\nsolver = \"pomcp\"\n";
-  EXPECT_EQ(error_of("[[instance]]\nname = \"a\"\nproblem = \"tiger\"\ntrials = 0\n" + config),
-            "4: 'trials' = 0 is not allowed: expected an integer in [1, 1000000]");
-  EXPECT_EQ(error_of("trials = 1000000\n[[instance]]\nname = \"a\"\nproblem = \"tiger\"\n[[instance]]\nname = \"b\"\n"
-                     "problem = \"tiger\"\ntrials = 1000000\n[[configuration]]\nname = \"P\"\nsolver = \"pomcp\"\n"
-                     "[[configuration]]\nname = \"Q\"\nsolver = \"pomcp\"\n[[configuration]]\nname = \"R\"\n"
-                     "solver = \"pomcp\"\n[[configuration]]\nname = \"S\"\nsolver = \"pomcp\"\n[[configuration]]\n"
-                     "name = \"T\"\nsolver = \"pomcp\"\n[[configuration]]\nname = \"U\"\nsolver = \"pomcp\"\n"),
-            "1: 1000000 trials x 2 grid cells x 6 configurations is more than 10000000 trials in all; run fewer");
 }
 
 TEST(ExperimentFilters, CellValuesMayHoldCommasInBrackets) {
