@@ -83,10 +83,9 @@
 //
 // Published values (discounted return from the initial belief, discount 0.95): SARSOP -6.03, DESPOT
 // -6.26, POMCP -7.14 (the DESPOT papers' tables; quoted, not re-derived here). Measured here (5000
-// particles, seed 1, the MDP bound): DESPOT at 20 ms of CPU per step with the sweep, -6.52 +- 0.44 over 200
-// trials (-7.74 +- 0.84 over the 50 of experiments/classic_pomdps_tag.toml); the sweep alone, played as
-// the policy on the same 200 worlds, -6.97 +- 0.45 (-6.72 +- 0.10 over 4000): at these budgets DESPOT's
-// search adds nothing measurable to its default policy.
+// particles, seed 1, the MDP bound): DESPOT at 20 ms of CPU per step with the sweep, -6.13 +- 0.19 over
+// 1000 trials, -6.49 +- 0.43 over the first 200 and -7.66 over the first 50 (seed 1's first worlds are hard
+// ones); the sweep alone, played as the policy, -6.97 +- 0.45 on the first 200 (-6.72 +- 0.10 over 4000).
 #include <algorithm>
 #include <array>
 #include <cmath>
