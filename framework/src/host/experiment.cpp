@@ -123,6 +123,16 @@ constexpr const char* instance_axis = "instance";
 // Trials per (cell, configuration): each is a job held in memory until the run ends, so a count that
 // fits in an int but not in memory (2^31 - 1) would end in std::bad_alloc rather than in a message.
 constexpr std::int64_t max_trials = 1000000;
+
+// Every trial the experiment plans (load_experiment keeps it within max_jobs; each term is at most
+// max_trials x the configurations, far from overflowing).
+std::int64_t planned_trials(const Experiment& x) {
+  std::int64_t total = 0;
+  for (const auto& cell : x.cells())
+    total += static_cast<std::int64_t>(x.trials_of(cell)) * static_cast<std::int64_t>(x.configurations.size());
+  return total;
+}
+
 // ... and in all, over the grid's cells and the configurations.
 constexpr std::int64_t max_jobs = 10000000;
 // A TOML integer is a signed 64-bit number, so a seed from a file stops at 2^63 - 1 (--seed takes [0, 2^64)).
@@ -356,14 +366,7 @@ Experiment load_experiment(const std::filesystem::path& path) {
     c.settings.push_back(std::move(oracle));
     x.configurations.push_back(std::move(c));
   }
-  // Each term is at most max_trials x the configurations, so the sum stops growing past max_jobs well
-  // before an int64 could overflow.
-  std::int64_t jobs = 0;
-  for (const auto& cell : x.cells()) {
-    jobs += static_cast<std::int64_t>(x.trials_of(cell)) * static_cast<std::int64_t>(x.configurations.size());
-    if (jobs > max_jobs) break;
-  }
-  if (jobs > max_jobs) {
+  if (planned_trials(x) > max_jobs) {
     const toml::node* trials = root.get("trials");
     r.fail(trials ? trials->source() : root.source(),
            fmt::format("{} trials x {} grid cells x {} configurations is more than {} trials in all; run fewer",
@@ -485,14 +488,6 @@ const ExperimentInstance& instance_named(const Experiment& x, const std::string&
   throw UsageError(fmt::format("{}: no instance is named '{}'", x.file.string(), name));  // filters keep names
 }
 
-// Every trial the experiment plans (load_experiment keeps it within max_jobs).
-std::int64_t planned_trials(const Experiment& x) {
-  std::int64_t total = 0;
-  for (const auto& cell : x.cells())
-    total += static_cast<std::int64_t>(x.trials_of(cell)) * static_cast<std::int64_t>(x.configurations.size());
-  return total;
-}
-
 }  // namespace
 
 int Experiment::trials_of(const std::vector<std::size_t>& cell) const {
@@ -504,6 +499,7 @@ int Experiment::trials_of(const std::vector<std::size_t>& cell) const {
 
 ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, int parallel_trials) {
   ExperimentPlan plan;
+  const std::int64_t trials_at_once = std::min<std::int64_t>(parallel_trials, planned_trials(x));
   for (const auto& cell : x.cells()) {
     const std::string cell_text = x.cell_text(cell);
     for (const auto& c : x.configurations) {
@@ -535,7 +531,7 @@ ExperimentPlan plan_experiment(const Experiment& x, const Registry& registry, in
         // Create each component once, so that a refusal (a budget that cannot reach the goal, a size one
         // trial's memory cannot hold) is reported now, with the line, rather than as failed trials.
         // Trials at once: the --jobs, or all the trials if fewer; any of them may be this configuration's.
-        check_before_trials(*config, static_cast<int>(std::min<std::int64_t>(parallel_trials, planned_trials(x))));
+        check_before_trials(*config, static_cast<int>(trials_at_once));
         plan.configurations.push_back(std::move(config));
       } catch (const UsageError& e) {
         const std::string what = e.what();
